@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.22)
+project(armtwin VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the user says otherwise: the twin and the learner are only
+# useful optimised, and the benchmarks are meaningless without it.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ARMTWIN_BUILD_TESTS "Build the GoogleTest suite and the benchmarks" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Warnings for our own targets only (never for generated or system code).
+add_library(armtwin_warnings INTERFACE)
+target_compile_options(armtwin_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
+  -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion)
+
+# Dependencies: all from Debian's archive (scripts/install-deps.sh).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode>=0.16)
+
+add_subdirectory(sim)
+add_subdirectory(services)
+
+if(ARMTWIN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest 1.12 REQUIRED)
+  find_package(benchmark 1.7 REQUIRED)
+  add_subdirectory(tests)
+endif()

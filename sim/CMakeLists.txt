@@ -1,0 +1,25 @@
+# armtwin_sim: the arm's parameters, analytic model, ODE twin, reference
+# trajectories, disturbance profiles and CSV I/O. No DDS include.
+add_library(armtwin_sim
+  analytic_twin.cc
+  arm_dynamics.cc
+  arm_kinematics.cc
+  arm_model.cc
+  csv.cc
+  disturbance.cc
+  ode_twin.cc
+  replay.cc
+  trajectory.cc
+  twin.cc
+  yaml_fields.cc
+)
+add_library(armtwin::sim ALIAS armtwin_sim)
+target_include_directories(armtwin_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(armtwin_sim
+  PUBLIC Eigen3::Eigen
+  PRIVATE PkgConfig::ODE yaml-cpp armtwin_warnings)
+# ODE's headers are needed by code that reaches into the twin's world (the
+# benchmark), so expose them to whoever asks for armtwin::sim_ode.
+add_library(armtwin_sim_ode INTERFACE)
+add_library(armtwin::sim_ode ALIAS armtwin_sim_ode)
+target_link_libraries(armtwin_sim_ode INTERFACE armtwin_sim PkgConfig::ODE)

@@ -1,0 +1,148 @@
+#include "sim/twin.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "sim/arm_kinematics.h"
+#include "sim/yaml_fields.h"
+
+namespace armtwin::sim {
+namespace {
+
+void RequireFinite(const Vector3& v, const char* what) {
+  if (!AllFinite(v)) {
+    std::ostringstream msg;
+    msg << what << " is not finite: (" << v.transpose() << ")";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+constexpr int kMaxSubsteps = 100000;
+
+}  // namespace
+
+int TwinConfig::Substeps() const {
+  return static_cast<int>(std::lround(control_period / ode_step));
+}
+
+void Validate(const TwinConfig& config) {
+  auto fail = [](const std::string& msg) { throw std::invalid_argument(msg); };
+  if (!std::isfinite(config.control_period) || config.control_period <= 0.0) {
+    fail("twin.control_period: must be > 0 s, got " + std::to_string(config.control_period));
+  }
+  if (!std::isfinite(config.ode_step) || config.ode_step <= 0.0 ||
+      config.ode_step > config.control_period) {
+    fail("twin.ode_step: must be in (0, control_period = " + std::to_string(config.control_period) +
+         "] s, got " + std::to_string(config.ode_step));
+  }
+  const double ratio = config.control_period / config.ode_step;
+  if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio) {
+    std::ostringstream msg;
+    msg << "twin.ode_step: " << config.ode_step << " s does not divide twin.control_period "
+        << config.control_period << " s into whole steps";
+    fail(msg.str());
+  }
+  if (ratio > kMaxSubsteps) {
+    fail("twin.ode_step: more than " + std::to_string(kMaxSubsteps) + " steps a control period");
+  }
+}
+
+TwinConfig ParseTwinConfig(const std::string& yaml_text) {
+  const YAML::Node doc = ParseYamlDocument(yaml_text, "twin config");
+  TwinConfig config;
+  if (doc && doc.IsMap()) {
+    YamlSection twin(doc["twin"], "twin");
+    twin.Read("control_period", &config.control_period);
+    twin.Read("ode_step", &config.ode_step);
+    twin.RejectUnknownKeys();
+  } else if (doc && !doc.IsNull()) {
+    throw std::invalid_argument("twin config: expected a mapping at the top level");
+  }
+  Validate(config);
+  return config;
+}
+
+TwinConfig LoadTwinConfig(const std::string& path) {
+  try {
+    return ParseTwinConfig(ReadTextFile(path));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+}
+
+std::optional<std::string> JointLimitViolation(const ArmModel& model, const TwinState& state) {
+  for (int i = 0; i < kNumJoints; ++i) {
+    std::ostringstream msg;
+    if (state.q(i) < model.position_min(i) || state.q(i) > model.position_max(i)) {
+      msg << "joint " << i + 1 << " angle " << state.q(i) << " rad outside ["
+          << model.position_min(i) << ", " << model.position_max(i) << "]";
+      return msg.str();
+    }
+    if (std::abs(state.qd(i)) > model.velocity_limit(i)) {
+      msg << "joint " << i + 1 << " rate " << state.qd(i) << " rad/s beyond the limit "
+          << model.velocity_limit(i);
+      return msg.str();
+    }
+  }
+  return std::nullopt;
+}
+
+ArmTwin::ArmTwin(const ArmModel& model, const TwinConfig& config)
+    : model_(model), config_(config) {
+  Validate(model_);
+  Validate(config_);
+  state_.q = Vector3(0.0, -M_PI / 2.0, 0.0);
+}
+
+ArmTwin::~ArmTwin() = default;
+
+void ArmTwin::Reset(const Vector3& q, const Vector3& qd) {
+  RequireFinite(q, "reset joint angles q");
+  RequireFinite(qd, "reset joint rates qd");
+  TwinState fresh;
+  fresh.q = q;
+  fresh.qd = qd;
+  DoReset(q, qd, &fresh);
+  state_ = fresh;
+}
+
+const TwinState& ArmTwin::Step(const TwinInput& input) {
+  RequireFinite(input.torque, "commanded torque");
+  RequireFinite(input.joint_disturbance, "joint disturbance");
+  if (!AllFinite(input.wrench_WE)) {
+    std::ostringstream msg;
+    msg << "end-effector wrench is not finite: (" << input.wrench_WE.transpose() << ")";
+    throw std::invalid_argument(msg.str());
+  }
+  if (input.joint_disturbance.cwiseAbs().maxCoeff() > model_.max_disturbance ||
+      input.wrench_WE.cwiseAbs().maxCoeff() > model_.max_disturbance) {
+    std::ostringstream msg;
+    msg << "disturbance beyond arm.max_disturbance = " << model_.max_disturbance
+        << ": joint (" << input.joint_disturbance.transpose() << "), wrench ("
+        << input.wrench_WE.transpose() << ")";
+    throw std::invalid_argument(msg.str());
+  }
+  const Vector3 applied = input.torque.cwiseMax(-model_.torque_limit).cwiseMin(model_.torque_limit);
+
+  TwinState next;
+  next.step = state_.step + 1;
+  next.t = static_cast<double>(next.step) * config_.control_period;
+  next.applied_torque = applied;
+  next.disturbance_torque = input.joint_disturbance +
+                            EndEffectorJacobian(model_, state_.q).transpose() * input.wrench_WE;
+  DoAdvance(applied + input.joint_disturbance, input.wrench_WE, &next);
+  if (!AllFinite(next.q) || !AllFinite(next.qd) || !AllFinite(next.qdd) || !AllFinite(next.p_WE)) {
+    const TwinState before = state_;
+    TwinState restored = before;
+    DoReset(before.q, before.qd, &restored);
+    std::ostringstream msg;
+    msg << "integration diverged at step " << next.step << " (state restored to step "
+        << before.step << ")";
+    throw std::runtime_error(msg.str());
+  }
+  state_ = next;
+  return state_;
+}
+
+}  // namespace armtwin::sim

@@ -1,0 +1,130 @@
+#pragma once
+
+/// @file
+/// The twin of the arm: a simulator that advances one control period at a
+/// time under a held (zero-order-hold) input. ArmTwin owns what every twin
+/// shares (input validation, torque saturation, the state record, the
+/// protection against a diverging integrator); OdeTwin and AnalyticTwin
+/// supply the integration.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "sim/arm_model.h"
+#include "sim/types.h"
+
+namespace armtwin::sim {
+
+/// How a twin integrates. One per twin; loaded from the `twin:` section.
+struct TwinConfig {
+  /// Control period in s: the twin advances this much per Step().
+  double control_period = 0.01;
+  /// Integration step inside a control period in s; must divide the
+  /// control period. ODE's stepper is first order, so the error against the
+  /// exact model is proportional to the step: over 2 s of open-loop motion
+  /// of 0.5–1 rad per joint, 0.5 ms gave up to 0.44 mm at the tip, beyond
+  /// DESIGN.md's 0.4 mm bound; 0.25 ms halves that (tests/sim/ode_twin_test).
+  double ode_step = 0.00025;
+
+  /// Integration steps per control period (control_period / ode_step).
+  int Substeps() const;
+};
+
+/// Throws std::invalid_argument naming the key ("twin.ode_step") when the
+/// config is invalid: a non-positive or non-finite period or step, a step
+/// that does not divide the period, or more than 100000 steps a period.
+void Validate(const TwinConfig& config);
+
+/// Reads the `twin:` mapping of a YAML document (absent keys keep their
+/// defaults, unknown keys are rejected); throws std::invalid_argument
+/// naming the key.
+TwinConfig ParseTwinConfig(const std::string& yaml_text);
+
+/// Same as ParseTwinConfig on the contents of `path`.
+TwinConfig LoadTwinConfig(const std::string& path);
+
+/// What acts on the arm during one control period (held constant).
+struct TwinInput {
+  /// Commanded joint torques in N·m, saturated to ±τmax by the twin. (dim 3)
+  Vector3 torque = Vector3::Zero();
+  /// External joint-space disturbance τ_d in N·m (not saturated). (dim 3)
+  Vector3 joint_disturbance = Vector3::Zero();
+  /// External wrench at the end effector in the world frame: force (N) then
+  /// torque (N·m). (dim 6)
+  Vector6 wrench_WE = Vector6::Zero();
+};
+
+/// The twin's state after a Step() (or a Reset()).
+struct TwinState {
+  /// Control steps since the last reset.
+  std::int64_t step = 0;
+  /// Simulated time since the last reset in s.
+  double t = 0.0;
+  /// Joint angles in rad (θ1 continuous, not wrapped). (dim 3)
+  Vector3 q = Vector3::Zero();
+  /// Joint rates in rad/s. (dim 3)
+  Vector3 qd = Vector3::Zero();
+  /// Joint accelerations in rad/s²: the mean over the last integration step
+  /// (zero after a reset). (dim 3)
+  Vector3 qdd = Vector3::Zero();
+  /// End-effector position in the world frame in m. (dim 3)
+  Vector3 p_WE = Vector3::Zero();
+  /// Actuator torque applied during the last period, after saturation, in
+  /// N·m. (dim 3)
+  Vector3 applied_torque = Vector3::Zero();
+  /// The last period's external disturbance expressed as joint torque,
+  /// τ_d + Jᵀ(q) w at the period's start, in N·m. (dim 3)
+  Vector3 disturbance_torque = Vector3::Zero();
+};
+
+/// A description of the first joint limit `state` violates (position or
+/// speed), or nothing when it is within the model's limits.
+std::optional<std::string> JointLimitViolation(const ArmModel& model, const TwinState& state);
+
+/// Common base of the twins. Not copyable (a twin owns an integrator).
+class ArmTwin {
+ public:
+  virtual ~ArmTwin();
+  ArmTwin(const ArmTwin&) = delete;
+  ArmTwin& operator=(const ArmTwin&) = delete;
+
+  /// Puts the arm at joint angles `q` (rad) and rates `qd` (rad/s), step 0.
+  /// @throws std::invalid_argument on a non-finite value; the twin is
+  ///   unchanged then.
+  void Reset(const Vector3& q, const Vector3& qd);
+
+  /// Advances one control period under `input`, the commanded torque
+  /// saturated to ±τmax.
+  /// @throws std::invalid_argument on a non-finite input or a disturbance
+  ///   component beyond ArmModel::max_disturbance (the integrator is not
+  ///   touched); std::runtime_error if the integration produced a
+  ///   non-finite state, after restoring the state before the call.
+  const TwinState& Step(const TwinInput& input);
+
+  /// The current state.
+  const TwinState& state() const { return state_; }
+  /// The arm being simulated.
+  const ArmModel& model() const { return model_; }
+  /// The integration settings.
+  const TwinConfig& config() const { return config_; }
+
+ protected:
+  /// Validates both, and starts at q = (0, −π/2, 0) (hanging) at rest;
+  /// derived constructors must call Reset() once their integrator exists.
+  ArmTwin(const ArmModel& model, const TwinConfig& config);
+
+  /// Sets the integrator to (q, q̇) and fills `state->p_WE`.
+  virtual void DoReset(const Vector3& q, const Vector3& qd, TwinState* state) = 0;
+  /// Integrates one control period with the (saturated) joint torque
+  /// `tau` (N·m) and the world-frame tip wrench `wrench_WE`, and fills q,
+  /// q̇, q̈ and p_WE of `next` (the rest is filled by the caller).
+  virtual void DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) = 0;
+
+ private:
+  ArmModel model_;
+  TwinConfig config_;
+  TwinState state_;
+};
+
+}  // namespace armtwin::sim

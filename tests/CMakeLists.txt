@@ -1,0 +1,30 @@
+include(GoogleTest)
+
+# Shared test helpers (CompareMatrices and friends).
+add_library(armtwin_test_util INTERFACE)
+target_include_directories(armtwin_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(armtwin_test_util INTERFACE armtwin_sim GTest::gtest GTest::gtest_main)
+
+# armtwin_test(dir/name_test): one GoogleTest executable from dir/name_test.cc.
+function(armtwin_test path)
+  get_filename_component(name ${path} NAME)
+  add_executable(${name} ${path}.cc)
+  target_link_libraries(${name} PRIVATE armtwin_test_util armtwin_warnings ${ARGN})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "ARMTWIN_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+endfunction()
+
+armtwin_test(sim/arm_model_test)
+armtwin_test(sim/arm_kinematics_test)
+armtwin_test(sim/arm_dynamics_test)
+armtwin_test(sim/ode_twin_test PkgConfig::ODE)
+armtwin_test(sim/analytic_twin_test)
+armtwin_test(sim/trajectory_test)
+armtwin_test(sim/disturbance_test)
+armtwin_test(sim/csv_test)
+armtwin_test(services/arm_sim_test)
+add_dependencies(arm_sim_test arm_sim)
+
+# Benchmarks: programs that print figures, never run as tests.
+add_executable(sim_bench bench/sim_bench.cc)
+target_link_libraries(sim_bench PRIVATE armtwin_sim_ode benchmark::benchmark armtwin_warnings)

@@ -1,0 +1,86 @@
+#include "sim/csv.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace armtwin::sim {
+namespace {
+
+std::string WriteFile(const std::string& name, const std::string& contents) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << contents;
+  return path;
+}
+
+void ExpectCsvError(const std::string& contents, const std::string& needle) {
+  const std::string path = WriteFile("bad.csv", contents);
+  try {
+    ReadCsvColumns(path, {"a", "b"});
+    FAIL() << "parsed: " << contents;
+  } catch (const CsvError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+TEST(CsvTest, ReadsNamedColumnsInAnyOrder) {
+  const std::string path = WriteFile("good.csv", "b, extra ,a\n1.5,x,-2\n\n+3e-3,y, 4 \n");
+  const Eigen::MatrixXd t = ReadCsvColumns(path, {"a", "b"});
+  ASSERT_EQ(t.rows(), 2);
+  EXPECT_EQ(t(0, 0), -2.0);
+  EXPECT_EQ(t(0, 1), 1.5);
+  EXPECT_EQ(t(1, 0), 4.0);
+  EXPECT_EQ(t(1, 1), 3e-3);
+}
+
+TEST(CsvTest, ErrorsNameTheFileAndLine) {
+  ExpectCsvError("a,c\n1,2\n", "bad.csv:1: missing column 'b'");
+  ExpectCsvError("a,b\n1,2\n3\n", "bad.csv:3: expected 2 fields, got 1");
+  ExpectCsvError("a,b\n1,2\n3,four\n", "bad.csv:3: column 'b': 'four' is not a number");
+  ExpectCsvError("a,b\n1,2\n3,nan\n", "bad.csv:3: column 'b': 'nan' is not finite");
+  ExpectCsvError("a,b\n1,inf\n", "bad.csv:2: column 'b': 'inf' is not finite");
+  ExpectCsvError("a,b\n1,1e999\n", "bad.csv:2");
+  ExpectCsvError("a,b\n1,\n", "bad.csv:2: column 'b': '' is not a number");
+  ExpectCsvError("a,b\n1,2 3\n", "bad.csv:2");
+  ExpectCsvError("", "empty file");
+  EXPECT_THROW(ReadCsvColumns("/nonexistent.csv", {"a"}), CsvError);
+}
+
+TEST(CsvTest, FormatDoubleRoundTrips) {
+  for (double x : {0.1, -1.0 / 3.0, 1e-300, 6.02214076e23, std::nextafter(1.0, 2.0)}) {
+    EXPECT_EQ(std::stod(FormatDouble(x)), x);
+  }
+}
+
+TEST(AtomicFileTest, AppearsOnlyOnCommit) {
+  const std::string path = ::testing::TempDir() + "/atomic.txt";
+  std::filesystem::remove(path);
+  {
+    AtomicFile file(path);
+    file.stream() << "half";
+    EXPECT_FALSE(std::filesystem::exists(path));
+  }
+  // Abandoned: neither the file nor its temporary is left.
+  EXPECT_FALSE(std::filesystem::exists(path));
+  for (const auto& entry : std::filesystem::directory_iterator(::testing::TempDir())) {
+    EXPECT_EQ(entry.path().filename().string().find("atomic.txt.tmp"), std::string::npos);
+  }
+  {
+    AtomicFile file(path);
+    file.stream() << "whole\n";
+    file.Commit();
+  }
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "whole");
+  EXPECT_THROW(AtomicFile("/nonexistent-dir/x.csv"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace armtwin::sim

@@ -1,0 +1,353 @@
+#include "sim/disturbance.h"
+
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace armtwin::sim {
+namespace {
+
+using armtwin::testing::CompareMatrices;
+
+constexpr double kDt = 0.01;
+
+Vector6 Values(double a, double b, double c, double d = 0.0, double e = 0.0, double f = 0.0) {
+  Vector6 v;
+  v << a, b, c, d, e, f;
+  return v;
+}
+
+// Expects Validate(profile) to throw std::invalid_argument whose message
+// contains `field`.
+void ExpectRejected(const DisturbanceProfile& profile, const std::string& field) {
+  try {
+    Validate(profile);
+    ADD_FAILURE() << "Validate accepted a profile with a bad " << field;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos)
+        << "message '" << e.what() << "' does not name " << field;
+  }
+}
+
+TEST(DisturbanceTest, WindowIsHalfOpen) {
+  DisturbanceProfile d;
+  d.start_step = 10;
+  d.end_step = 20;
+  EXPECT_FALSE(d.ActiveAt(9));
+  EXPECT_TRUE(d.ActiveAt(10));
+  EXPECT_TRUE(d.ActiveAt(19));
+  EXPECT_FALSE(d.ActiveAt(20));
+  EXPECT_FALSE(d.ActiveAt(-1));
+}
+
+TEST(DisturbanceTest, OpenEndedWindowLastsForever) {
+  DisturbanceProfile d;
+  d.start_step = 3;
+  d.end_step = kOpenEnded;
+  EXPECT_FALSE(d.ActiveAt(2));
+  EXPECT_TRUE(d.ActiveAt(3));
+  EXPECT_TRUE(d.ActiveAt(std::int64_t{1} << 40));
+}
+
+TEST(DisturbanceTest, ConstantIsExactInsideAndZeroOutside) {
+  DisturbanceProfile d;
+  d.values = Values(0.1, -0.2, 0.3);
+  d.start_step = 5;
+  d.end_step = 8;
+  EXPECT_NO_THROW(Validate(d));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(4, kDt), Vector6::Zero(), 0.0));
+  for (std::int64_t k = 5; k < 8; ++k) {
+    EXPECT_TRUE(CompareMatrices(d.ValueAt(k, kDt), d.values, 0.0)) << "step " << k;
+  }
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(8, kDt), Vector6::Zero(), 0.0));
+}
+
+TEST(DisturbanceTest, ImpulseIsExactInsideItsWindow) {
+  DisturbanceProfile d;
+  d.target = DisturbanceTarget::kEndEffectorWrench;
+  d.shape = DisturbanceShape::kImpulse;
+  d.values = Values(1.0, 2.0, 3.0, 0.4, 0.5, 0.6);
+  d.start_step = 100;
+  d.end_step = 101;
+  EXPECT_NO_THROW(Validate(d));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(99, kDt), Vector6::Zero(), 0.0));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(100, kDt), d.values, 0.0));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(101, kDt), Vector6::Zero(), 0.0));
+}
+
+TEST(DisturbanceTest, SineUsesAbsoluteTime) {
+  DisturbanceProfile d;
+  d.shape = DisturbanceShape::kSine;
+  d.values = Values(0.5, -1.0, 2.0);
+  d.frequency = 1.5;
+  d.phase = 0.3;
+  d.start_step = 50;
+  EXPECT_NO_THROW(Validate(d));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(49, kDt), Vector6::Zero(), 0.0));
+  for (std::int64_t k : {50, 51, 77, 1234}) {
+    const double t = static_cast<double>(k) * kDt;
+    const Vector6 expected = d.values * std::sin(2.0 * M_PI * 1.5 * t + 0.3);
+    EXPECT_TRUE(CompareMatrices(d.ValueAt(k, kDt), expected, 0.0)) << "step " << k;
+  }
+}
+
+DisturbanceProfile RandomProfile(std::uint64_t seed) {
+  DisturbanceProfile d;
+  d.target = DisturbanceTarget::kEndEffectorWrench;
+  d.shape = DisturbanceShape::kRandom;
+  d.values = Values(1.0, 0.5, 0.0, 2.0, 0.25, 3.0);
+  d.seed = seed;
+  return d;
+}
+
+TEST(DisturbanceTest, RandomIsBoundedAndMeanNearZero) {
+  const DisturbanceProfile d = RandomProfile(42);
+  EXPECT_NO_THROW(Validate(d));
+  constexpr int kSteps = 100000;
+  Vector6 sum = Vector6::Zero();
+  Vector6 max_abs = Vector6::Zero();
+  for (int k = 0; k < kSteps; ++k) {
+    const Vector6 v = d.ValueAt(k, kDt);
+    for (int i = 0; i < 6; ++i) {
+      ASSERT_LE(std::abs(v(i)), d.values(i)) << "step " << k << " component " << i;
+    }
+    sum += v;
+    max_abs = max_abs.cwiseMax(v.cwiseAbs());
+  }
+  const Vector6 mean = sum / kSteps;
+  // Uniform on [−b, b]: standard deviation b/√3, so the mean of 1e5 draws
+  // has standard deviation b/√3/√1e5 ≈ 0.0018 b; allow 5 of those.
+  for (int i = 0; i < 6; ++i) {
+    const double b = d.values(i);
+    EXPECT_LE(std::abs(mean(i)), 5.0 * b / std::sqrt(3.0 * kSteps)) << "component " << i;
+    // The draws fill the interval: the largest |value| is close to b.
+    EXPECT_GE(max_abs(i), 0.999 * b) << "component " << i;
+  }
+  std::cout << "random mean over " << kSteps << " steps: " << mean.transpose() << "\n";
+}
+
+TEST(DisturbanceTest, RandomIsUniform) {
+  const DisturbanceProfile d = RandomProfile(99);
+  constexpr int kSteps = 100000, kBins = 10;
+  std::vector<int> bins(kBins, 0);
+  for (int k = 0; k < kSteps; ++k) {
+    const double u = d.ValueAt(k, kDt)(0) / d.values(0);  // in [−1, 1)
+    ++bins[static_cast<std::size_t>((u + 1.0) / 2.0 * kBins)];
+  }
+  // Each bin holds 1e4 ± √(1e4 · 0.9) ≈ ±95 draws; allow 5 standard deviations.
+  const double expected = static_cast<double>(kSteps) / kBins;
+  for (int b = 0; b < kBins; ++b) {
+    EXPECT_NEAR(bins[static_cast<std::size_t>(b)], expected, 5.0 * std::sqrt(expected * 0.9))
+        << "bin " << b;
+  }
+}
+
+TEST(DisturbanceTest, RandomIsDeterministicInAnyOrder) {
+  const DisturbanceProfile a = RandomProfile(7);
+  const DisturbanceProfile b = RandomProfile(7);
+  std::vector<Vector6> forward;
+  for (int k = 0; k < 200; ++k) forward.push_back(a.ValueAt(k, kDt));
+  for (int k = 199; k >= 0; --k) {
+    EXPECT_TRUE(CompareMatrices(b.ValueAt(k, kDt), forward[static_cast<std::size_t>(k)], 0.0))
+        << "step " << k;
+  }
+  // A step evaluated twice, between others, gives the same value.
+  EXPECT_TRUE(CompareMatrices(a.ValueAt(123, kDt), forward[123], 0.0));
+  // The control period does not enter the random shape.
+  EXPECT_TRUE(CompareMatrices(a.ValueAt(123, 0.002), forward[123], 0.0));
+}
+
+TEST(DisturbanceTest, RandomSeedsAndStepsDiffer) {
+  const DisturbanceProfile a = RandomProfile(1);
+  const DisturbanceProfile b = RandomProfile(2);
+  int equal_seeds = 0, equal_steps = 0;
+  for (int k = 0; k < 1000; ++k) {
+    const Vector6 va = a.ValueAt(k, kDt);
+    if (va(0) == b.ValueAt(k, kDt)(0)) ++equal_seeds;
+    if (va(0) == a.ValueAt(k + 1, kDt)(0)) ++equal_steps;
+  }
+  EXPECT_EQ(equal_seeds, 0);
+  EXPECT_EQ(equal_steps, 0);
+  // Components are not copies of each other.
+  const Vector6 v = a.ValueAt(10, kDt);
+  EXPECT_NE(v(0) / a.values(0), v(1) / a.values(1));
+}
+
+TEST(DisturbanceTest, RandomIsZeroOutsideItsWindow) {
+  DisturbanceProfile d = RandomProfile(3);
+  d.start_step = 10;
+  d.end_step = 20;
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(9, kDt), Vector6::Zero(), 0.0));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(20, kDt), Vector6::Zero(), 0.0));
+  EXPECT_GT(d.ValueAt(15, kDt).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(DisturbanceTest, ValidateAcceptsDefaults) { EXPECT_NO_THROW(Validate(DisturbanceProfile{})); }
+
+TEST(DisturbanceTest, ValidateRejectsEachBadField) {
+  {
+    DisturbanceProfile d;
+    d.values(1) = std::nan("");
+    ExpectRejected(d, "disturbance.values[1]");
+  }
+  {
+    DisturbanceProfile d;
+    d.target = DisturbanceTarget::kEndEffectorWrench;
+    d.values(5) = HUGE_VAL;
+    ExpectRejected(d, "disturbance.values[5]");
+  }
+  {
+    DisturbanceProfile d;
+    d.values(3) = 1.0;  // a joint torque has only three components
+    ExpectRejected(d, "disturbance.values[3]");
+  }
+  {
+    DisturbanceProfile d;
+    d.start_step = -1;
+    ExpectRejected(d, "disturbance.start_step");
+  }
+  {
+    DisturbanceProfile d;
+    d.start_step = 10;
+    d.end_step = 5;
+    ExpectRejected(d, "disturbance.end_step (5) must be > start_step (10)");
+  }
+  {
+    DisturbanceProfile d;
+    d.start_step = 10;
+    d.end_step = 10;  // an empty window
+    ExpectRejected(d, "disturbance.end_step");
+  }
+  {
+    DisturbanceProfile d;
+    d.end_step = -5;  // negative, but not the kOpenEnded sentinel
+    ExpectRejected(d, "disturbance.end_step");
+  }
+  {
+    DisturbanceProfile d;
+    d.shape = DisturbanceShape::kImpulse;
+    ExpectRejected(d, "disturbance.end_step");
+  }
+  {
+    DisturbanceProfile d;
+    d.shape = DisturbanceShape::kSine;
+    d.frequency = 0.0;
+    ExpectRejected(d, "disturbance.frequency");
+  }
+  {
+    DisturbanceProfile d;
+    d.shape = DisturbanceShape::kSine;
+    d.frequency = -2.0;
+    ExpectRejected(d, "disturbance.frequency");
+  }
+  {
+    DisturbanceProfile d;
+    d.frequency = std::nan("");
+    ExpectRejected(d, "disturbance.frequency");
+  }
+  {
+    DisturbanceProfile d;
+    d.shape = DisturbanceShape::kSine;
+    d.frequency = 1.0;
+    d.phase = -HUGE_VAL;
+    ExpectRejected(d, "disturbance.phase");
+  }
+  {
+    DisturbanceProfile d;
+    d.shape = DisturbanceShape::kRandom;
+    d.values(2) = -0.1;
+    ExpectRejected(d, "disturbance.values[2]");
+  }
+  {
+    DisturbanceProfile d;
+    d.shape = static_cast<DisturbanceShape>(17);
+    ExpectRejected(d, "disturbance.shape");
+  }
+  {
+    DisturbanceProfile d;
+    d.target = static_cast<DisturbanceTarget>(9);
+    ExpectRejected(d, "disturbance.target");
+  }
+}
+
+TEST(DisturbanceTest, ValidateAcceptsGoodProfiles) {
+  DisturbanceProfile sine;
+  sine.shape = DisturbanceShape::kSine;
+  sine.frequency = 2.0;
+  sine.values = Values(-0.3, 0.3, 0.0);  // a negative amplitude is a phase flip
+  EXPECT_NO_THROW(Validate(sine));
+  DisturbanceProfile impulse;
+  impulse.shape = DisturbanceShape::kImpulse;
+  impulse.start_step = 4;
+  impulse.end_step = 5;
+  EXPECT_NO_THROW(Validate(impulse));
+}
+
+TEST(DisturbanceTest, NamesRoundTrip) {
+  for (DisturbanceShape shape : {DisturbanceShape::kConstant, DisturbanceShape::kImpulse,
+                                 DisturbanceShape::kSine, DisturbanceShape::kRandom}) {
+    EXPECT_EQ(ParseDisturbanceShape(ToString(shape)), shape) << ToString(shape);
+  }
+  for (DisturbanceTarget target :
+       {DisturbanceTarget::kJointTorque, DisturbanceTarget::kEndEffectorWrench}) {
+    EXPECT_EQ(ParseDisturbanceTarget(ToString(target)), target) << ToString(target);
+  }
+  EXPECT_EQ(ToString(DisturbanceShape::kSine), "sine");
+  EXPECT_EQ(ToString(DisturbanceTarget::kJointTorque), "joint_torque");
+  EXPECT_EQ(ToString(DisturbanceTarget::kEndEffectorWrench), "ee_wrench");
+}
+
+TEST(DisturbanceTest, ParseRejectsUnknownNames) {
+  try {
+    ParseDisturbanceShape("square");
+    ADD_FAILURE() << "accepted 'square'";
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    for (const char* name : {"square", "constant", "impulse", "sine", "random"}) {
+      EXPECT_NE(msg.find(name), std::string::npos) << msg;
+    }
+  }
+  EXPECT_THROW(ParseDisturbanceShape("Sine"), std::invalid_argument);
+  EXPECT_THROW(ParseDisturbanceShape(""), std::invalid_argument);
+  EXPECT_THROW(ParseDisturbanceTarget("joint"), std::invalid_argument);
+  EXPECT_THROW(ParseDisturbanceTarget("kJointTorque"), std::invalid_argument);
+}
+
+TEST(DisturbanceTest, SumSplitsByTarget) {
+  DisturbanceProfile torque_a;
+  torque_a.values = Values(0.1, 0.2, 0.3);
+  DisturbanceProfile torque_b;
+  torque_b.values = Values(1.0, 0.0, -1.0);
+  torque_b.start_step = 5;
+  torque_b.end_step = 10;
+  DisturbanceProfile wrench;
+  wrench.target = DisturbanceTarget::kEndEffectorWrench;
+  wrench.values = Values(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
+  DisturbanceProfile wrench_sine = wrench;
+  wrench_sine.shape = DisturbanceShape::kSine;
+  wrench_sine.frequency = 1.0;
+  const std::vector<DisturbanceProfile> profiles = {torque_a, torque_b, wrench, wrench_sine};
+
+  const DisturbanceSum at0 = SumDisturbances(profiles, 0, kDt);
+  EXPECT_TRUE(CompareMatrices(at0.joint_torque, Vector3(0.1, 0.2, 0.3), 0.0));
+  EXPECT_TRUE(CompareMatrices(at0.wrench_WE, wrench.values, 0.0));  // sin(0) = 0
+
+  const DisturbanceSum at7 = SumDisturbances(profiles, 7, kDt);
+  EXPECT_TRUE(CompareMatrices(at7.joint_torque, Vector3(1.1, 0.2, -0.7), 1e-15));
+  const Vector6 expected_wrench = wrench.values * (1.0 + std::sin(2.0 * M_PI * 0.07));
+  EXPECT_TRUE(CompareMatrices(at7.wrench_WE, expected_wrench, 1e-14));
+
+  const DisturbanceSum empty = SumDisturbances({}, 3, kDt);
+  EXPECT_TRUE(CompareMatrices(empty.joint_torque, Vector3::Zero(), 0.0));
+  EXPECT_TRUE(CompareMatrices(empty.wrench_WE, Vector6::Zero(), 0.0));
+}
+
+}  // namespace
+}  // namespace armtwin::sim

@@ -1,0 +1,43 @@
+#pragma once
+
+/// @file
+/// Helpers shared by the tests.
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+
+namespace armtwin::testing {
+
+/// Compares two matrices entry by entry to an absolute tolerance and, on
+/// failure, prints both sides and the largest difference.
+template <typename A, typename B>
+::testing::AssertionResult CompareMatrices(const Eigen::MatrixBase<A>& actual,
+                                           const Eigen::MatrixBase<B>& expected,
+                                           double tolerance) {
+  if (actual.rows() != expected.rows() || actual.cols() != expected.cols()) {
+    return ::testing::AssertionFailure()
+           << "size mismatch: " << actual.rows() << "x" << actual.cols() << " vs "
+           << expected.rows() << "x" << expected.cols();
+  }
+  const double diff = (actual - expected).cwiseAbs().maxCoeff();
+  if (!(diff <= tolerance)) {
+    Eigen::IOFormat fmt(Eigen::FullPrecision, 0, ", ", "\n", "[", "]");
+    return ::testing::AssertionFailure()
+           << "max |difference| " << diff << " > tolerance " << tolerance
+           << "\nactual:\n" << actual.format(fmt) << "\nexpected:\n" << expected.format(fmt);
+  }
+  return ::testing::AssertionSuccess();
+}
+
+/// Directory of the built executables (build/bin), from ARMTWIN_BIN_DIR.
+inline std::string BinDir() {
+  const char* dir = std::getenv("ARMTWIN_BIN_DIR");
+  return dir != nullptr ? std::string(dir) : std::string("build/bin");
+}
+
+}  // namespace armtwin::testing
