@@ -58,7 +58,8 @@ struct DisturbanceProfile {
   double frequency = 0.0;
   /// Sine phase in rad (kSine only).
   double phase = 0.0;
-  /// Generator seed (kRandom only).
+  /// Generator seed (kRandom only); two random profiles with the same seed
+  /// draw the same sequence, so give each its own.
   std::uint64_t seed = 0;
 
   /// True when `step` lies in [start_step, end_step).

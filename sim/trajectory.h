@@ -45,7 +45,8 @@ struct TrajectoryOptions {
 /// A sampled reference trajectory.
 class Trajectory {
  public:
-  /// @throws std::invalid_argument if `points` is empty or control_period ≤ 0.
+  /// @throws std::invalid_argument if `points` is empty or control_period is
+  ///   not a positive finite number.
   Trajectory(std::string name, double control_period, std::vector<TrajectoryPoint> points);
 
   /// The name it was made from (`circle2d`, `cycles:7`, or the CSV path).
@@ -82,8 +83,9 @@ Trajectory MakeTrajectory(const ArmModel& model, const std::string& name,
 /// Reads a trajectory from a CSV file with the header `t,x,y,z` (extra
 /// columns ignored), one row per control period (t advancing by
 /// `options.control_period` within 1e-6 s), positions in m in the world
-/// frame; at least 3 rows. Desired rates and accelerations come from
-/// second-order finite differences of the joint angles.
+/// frame; at least 3 rows. The points' times are k · control period from
+/// 0, whatever the file's first t. Desired rates and accelerations come
+/// from second-order finite differences of the joint angles.
 /// @throws CsvError naming the file and line for malformed rows;
 ///   UnreachableError naming the line for a point the arm cannot follow.
 Trajectory LoadTrajectoryCsv(const ArmModel& model, const std::string& path,

@@ -10,6 +10,7 @@ function(armtwin_test path)
   get_filename_component(name ${path} NAME)
   add_executable(${name} ${path}.cc)
   target_link_libraries(${name} PRIVATE armtwin_test_util armtwin_warnings ${ARGN})
+  target_compile_definitions(${name} PRIVATE ARMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "ARMTWIN_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 endfunction()

@@ -101,3 +101,30 @@ TEST(TwinConfigTest, ParsesAndValidates) {
 
 }  // namespace
 }  // namespace armtwin::sim
+
+namespace armtwin::sim {
+namespace {
+
+// The shipped config documents every key at its default value.
+TEST(ArmModelTest, ShippedConfigIsTheDefaults) {
+  const std::string path = std::string(ARMTWIN_SOURCE_DIR) + "/config/twin.yaml";
+  const ArmModel model = LoadArmModel(path);
+  const ArmModel defaults;
+  EXPECT_EQ(model.link_length, defaults.link_length);
+  EXPECT_EQ(model.link_mass, defaults.link_mass);
+  EXPECT_EQ(model.link_radius, defaults.link_radius);
+  EXPECT_EQ(model.gravity, defaults.gravity);
+  EXPECT_EQ(model.torque_limit, defaults.torque_limit);
+  EXPECT_EQ(model.position_min, defaults.position_min);
+  EXPECT_EQ(model.position_max, defaults.position_max);
+  EXPECT_EQ(model.velocity_limit, defaults.velocity_limit);
+  EXPECT_EQ(model.max_disturbance, defaults.max_disturbance);
+  EXPECT_EQ(model.viscous_friction, defaults.viscous_friction);
+  EXPECT_EQ(model.mass_scale, defaults.mass_scale);
+  const TwinConfig twin = LoadTwinConfig(path);
+  EXPECT_EQ(twin.control_period, TwinConfig{}.control_period);
+  EXPECT_EQ(twin.ode_step, TwinConfig{}.ode_step);
+}
+
+}  // namespace
+}  // namespace armtwin::sim

@@ -11,6 +11,7 @@
 #include "sim/analytic_twin.h"
 #include "sim/arm_dynamics.h"
 #include "sim/arm_kinematics.h"
+#include "sim/disturbance.h"
 #include "test_util.h"
 
 namespace armtwin::sim {
@@ -123,11 +124,16 @@ TEST(OdeTwinTest, MatchesTheAnalyticModelWithinTheFidelityBound) {
   // DESIGN.md: within 0.4 mm of the exact model over 2 s of motion of about
   // a radian per joint, at the default ODE step (0.25 ms). Observed
   // 0.09–0.22 mm; at 0.5 ms the second profile reaches 0.44 mm.
+  TwinConfig twice;
+  twice.ode_step = 2.0 * TwinConfig{}.ode_step;
   for (const SineProfile& profile : kProfiles) {
     OdeTwin twin;
     const Comparison c = CompareWithReference(twin, profile);
-    std::printf("ODE vs exact model: %.4f mm, joint span %.2f %.2f %.2f rad\n", c.max_tip_error * 1e3,
-                c.span(0), c.span(1), c.span(2));
+    OdeTwin coarse(ArmModel{}, twice);
+    std::printf("ODE vs exact model: %.4f mm at %g s (%.4f mm at %g s), joint span %.2f %.2f %.2f rad\n",
+                c.max_tip_error * 1e3, twin.config().ode_step,
+                CompareWithReference(coarse, profile).max_tip_error * 1e3, twice.ode_step, c.span(0),
+                c.span(1), c.span(2));
     EXPECT_LT(c.max_tip_error, 0.4e-3) << "profile amplitude " << profile.amplitude.transpose();
     EXPECT_GT(c.span.minCoeff(), 0.3) << "the profile must move every joint: " << c.span.transpose();
   }
@@ -226,6 +232,39 @@ TEST(OdeTwinTest, JointDisturbanceAddsToTheCommand) {
   EXPECT_TRUE(CompareMatrices(a.state().q, b.state().q, 0.0));
   EXPECT_TRUE(CompareMatrices(a.state().disturbance_torque, split.joint_disturbance, 0.0));
   EXPECT_TRUE(CompareMatrices(a.state().applied_torque, split.torque, 0.0));
+}
+
+TEST(OdeTwinTest, ProfileDisturbanceActsExactlyInItsWindow) {
+  // The paper's impulse, scaled to this test: an end-effector torque during
+  // steps [5, 10). The state after step k is the k-th Step(); it differs
+  // from an undisturbed run from state 6 on (period 5 → 6 is the first one
+  // disturbed) and the disturbance is reported exactly there.
+  DisturbanceProfile impulse;
+  impulse.target = DisturbanceTarget::kEndEffectorWrench;
+  impulse.shape = DisturbanceShape::kImpulse;
+  impulse.values(4) = -0.05;
+  impulse.start_step = 5;
+  impulse.end_step = 10;
+  OdeTwin disturbed, clean;
+  disturbed.Reset(Vector3(0.0, 0.3, -0.8), Vector3::Zero());
+  clean.Reset(Vector3(0.0, 0.3, -0.8), Vector3::Zero());
+  for (std::int64_t k = 0; k < 15; ++k) {
+    const DisturbanceSum d = SumDisturbances({impulse}, k, disturbed.config().control_period);
+    TwinInput input;
+    input.torque = GravityTorque(clean.model(), clean.state().q);
+    TwinInput with = input;
+    with.joint_disturbance = d.joint_torque;
+    with.wrench_WE = d.wrench_WE;
+    const TwinState& a = disturbed.Step(with);
+    const TwinState& b = clean.Step(input);
+    const bool in_window = k >= 5 && k < 10;
+    EXPECT_EQ(a.disturbance_torque.norm() > 0.0, in_window) << "step " << k;
+    if (k < 5) {
+      EXPECT_TRUE(CompareMatrices(a.q, b.q, 0.0)) << "state " << k + 1;
+    } else {
+      EXPECT_GT((a.q - b.q).norm(), 0.0) << "state " << k + 1;
+    }
+  }
 }
 
 TEST(OdeTwinTest, TorqueSaturatesAtTheLimit) {
