@@ -23,9 +23,13 @@ armtwin_test(sim/analytic_twin_test)
 armtwin_test(sim/trajectory_test)
 armtwin_test(sim/disturbance_test)
 armtwin_test(sim/csv_test)
+armtwin_test(sim/replay_test)
+armtwin_test(sim/twin_test)
 armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE armtwin_sim_ode benchmark::benchmark armtwin_warnings)
+# Only that it still runs (figures come from running it by hand).
+add_test(NAME sim_bench_runs COMMAND sim_bench --benchmark_min_time=0.001)

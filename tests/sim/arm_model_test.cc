@@ -88,17 +88,6 @@ TEST(ArmModelTest, LoadFromFilePrefixesThePath) {
   ExpectInvalid([&] { LoadArmModel(path); }, path + ": arm.link_radius[1]");
 }
 
-TEST(TwinConfigTest, ParsesAndValidates) {
-  const TwinConfig config = ParseTwinConfig("twin: {control_period: 0.02, ode_step: 0.001}");
-  EXPECT_EQ(config.control_period, 0.02);
-  EXPECT_EQ(config.Substeps(), 20);
-  EXPECT_EQ(TwinConfig{}.Substeps(), 40);
-  ExpectInvalid([] { ParseTwinConfig("twin: {ode_step: 0.0003}"); }, "twin.ode_step");
-  ExpectInvalid([] { ParseTwinConfig("twin: {ode_step: 0.02}"); }, "twin.ode_step");
-  ExpectInvalid([] { ParseTwinConfig("twin: {control_period: -1}"); }, "twin.control_period");
-  ExpectInvalid([] { ParseTwinConfig("twin: {odestep: 0.001}"); }, "twin.odestep");
-}
-
 }  // namespace
 }  // namespace armtwin::sim
 

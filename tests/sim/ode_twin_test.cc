@@ -385,18 +385,5 @@ TEST(OdeTwinTest, RawWorldIsTheTwinsWorld) {
   EXPECT_DOUBLE_EQ(gravity[2], -9.8);
 }
 
-TEST(JointLimitTest, ReportsTheFirstViolation) {
-  const ArmModel model;
-  TwinState s;
-  s.q = Vector3(0.0, 0.0, 0.0);
-  EXPECT_FALSE(JointLimitViolation(model, s).has_value());
-  s.q(2) = 3.0;
-  ASSERT_TRUE(JointLimitViolation(model, s).has_value());
-  EXPECT_NE(JointLimitViolation(model, s)->find("joint 3"), std::string::npos);
-  s.q(2) = 0.0;
-  s.qd(0) = -25.0;
-  EXPECT_NE(JointLimitViolation(model, s)->find("joint 1 rate"), std::string::npos);
-}
-
 }  // namespace
 }  // namespace armtwin::sim
