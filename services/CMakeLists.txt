@@ -1,4 +1,33 @@
-# Thin executables: argument parsing and a main() around sim/ (and, in later
-# issues, agent/ and Fast DDS).
+# Thin executables around sim/ (and, in later issues, agent/) on Fast DDS,
+# and armtwin_dds, the small layer they share: QoS profiles, RAII
+# participant, typed readers/writers, message conversions, the lockstep
+# client.
+
+# The QoS profiles ship next to the binaries: build/share/armtwin/.
+configure_file(qos/armtwin_qos.xml ${CMAKE_BINARY_DIR}/share/armtwin/armtwin_qos.xml COPYONLY)
+
+add_library(armtwin_dds
+  dds/convert.cc
+  dds/dds.cc
+  dds/twin_client.cc
+)
+add_library(armtwin::dds ALIAS armtwin_dds)
+target_include_directories(armtwin_dds PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(armtwin_dds PRIVATE
+  ARMTWIN_QOS_SOURCE_FILE="${CMAKE_CURRENT_SOURCE_DIR}/qos/armtwin_qos.xml")
+target_link_libraries(armtwin_dds
+  PUBLIC armtwin_idl armtwin_sim fastrtps
+  PRIVATE spdlog::spdlog armtwin_warnings)
+
 add_executable(arm_sim arm_sim/main.cc)
+target_include_directories(arm_sim PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(arm_sim PRIVATE armtwin_sim CLI11::CLI11 armtwin_warnings)
+
+add_executable(twin_service twin_service/main.cc twin_service/twin_server.cc)
+target_link_libraries(twin_service PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+
+add_executable(disturbance_service disturbance_service/main.cc)
+target_link_libraries(disturbance_service PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+
+add_executable(twinctl twinctl/main.cc)
+target_link_libraries(twinctl PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)

@@ -9,6 +9,7 @@ add_library(armtwin_sim
   disturbance.cc
   ode_twin.cc
   replay.cc
+  scenario.cc
   trajectory.cc
   twin.cc
   yaml_fields.cc

@@ -31,6 +31,9 @@ class YamlSection {
   void Read(const std::string& key, bool* value);
   void Read(const std::string& key, std::string* value);
 
+  /// Marks `key` as known without reading it (the caller reads it itself).
+  void Allow(const std::string& key) { known_.insert(key); }
+
   /// Throws std::invalid_argument naming every key that no Read() asked for.
   void RejectUnknownKeys() const;
 

@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "services/cli_parse.h"
 #include "sim/analytic_twin.h"
 #include "sim/arm_model.h"
 #include "sim/ode_twin.h"
@@ -23,26 +24,8 @@ namespace {
 
 // Parses "a,b,c" into a 3-vector; throws naming the option.
 sim::Vector3 ParseTriple(const std::string& text, const std::string& option) {
-  std::vector<double> values;
-  std::stringstream in(text);
-  std::string field;
-  while (std::getline(in, field, ',')) {
-    std::size_t used = 0;
-    double value = 0.0;
-    try {
-      value = std::stod(field, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != field.size() || !std::isfinite(value)) {
-      throw std::invalid_argument(option + ": '" + field + "' is not a finite number");
-    }
-    values.push_back(value);
-  }
-  if (values.size() != 3) {
-    throw std::invalid_argument(option + ": expected three comma-separated numbers, got '" + text + "'");
-  }
-  return sim::Vector3(values[0], values[1], values[2]);
+  const std::vector<double> v = ParseNumbers(text, 3, option);
+  return sim::Vector3(v[0], v[1], v[2]);
 }
 
 int Run(int argc, char** argv) {

@@ -1,0 +1,148 @@
+#include "services/dds/convert.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace armtwin::services {
+namespace {
+
+constexpr double kMaxWindowStep = 1e9;
+constexpr double kMaxNowDuration = 1e6;  // s
+
+template <std::size_t N>
+bool Finite(const std::array<double, N>& a) {
+  for (double x : a) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+msg::JointState ToStateMessage(const std::string& twin_id, std::uint32_t episode,
+                               const sim::TwinState& state, bool limit_violated, msg::TwinMode mode) {
+  msg::JointState m;
+  m.twin_id(twin_id);
+  m.episode(episode);
+  m.step(state.step);
+  m.t(state.t);
+  m.q(ToArray(state.q));
+  m.qd(ToArray(state.qd));
+  m.qdd(ToArray(state.qdd));
+  m.p_WE(ToArray(state.p_WE));
+  m.applied_torque(ToArray(state.applied_torque));
+  m.disturbance_torque(ToArray(state.disturbance_torque));
+  m.limit_violated(limit_violated);
+  m.mode(mode);
+  return m;
+}
+
+sim::TwinState FromStateMessage(const msg::JointState& m) {
+  sim::TwinState s;
+  s.step = m.step();
+  s.t = m.t();
+  s.q = ToVector(m.q());
+  s.qd = ToVector(m.qd());
+  s.qdd = ToVector(m.qdd());
+  s.p_WE = ToVector(m.p_WE());
+  s.applied_torque = ToVector(m.applied_torque());
+  s.disturbance_torque = ToVector(m.disturbance_torque());
+  return s;
+}
+
+bool AllFinite(const msg::JointState& m) {
+  return std::isfinite(m.t()) && Finite(m.q()) && Finite(m.qd()) && Finite(m.qdd()) &&
+         Finite(m.p_WE()) && Finite(m.applied_torque()) && Finite(m.disturbance_torque());
+}
+
+sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t current_step,
+                                  double control_period, double max_disturbance) {
+  auto fail = [&](const std::string& what) {
+    throw std::invalid_argument("disturbance '" + m.disturbance_id().to_string() + "': " + what);
+  };
+  sim::DisturbanceProfile p;
+  switch (m.kind()) {
+    case msg::DISTURBANCE_JOINT_TORQUE: p.target = sim::DisturbanceTarget::kJointTorque; break;
+    case msg::DISTURBANCE_EE_WRENCH: p.target = sim::DisturbanceTarget::kEndEffectorWrench; break;
+    default: fail("unknown kind " + std::to_string(static_cast<int>(m.kind())));
+  }
+  switch (m.shape()) {
+    case msg::DISTURBANCE_CONSTANT: p.shape = sim::DisturbanceShape::kConstant; break;
+    case msg::DISTURBANCE_IMPULSE: p.shape = sim::DisturbanceShape::kImpulse; break;
+    case msg::DISTURBANCE_SINE: p.shape = sim::DisturbanceShape::kSine; break;
+    case msg::DISTURBANCE_RANDOM: p.shape = sim::DisturbanceShape::kRandom; break;
+    default: fail("unknown shape " + std::to_string(static_cast<int>(m.shape())));
+  }
+  for (int i = 0; i < 6; ++i) {
+    const double v = m.values()[static_cast<std::size_t>(i)];
+    if (!std::isfinite(v) || std::abs(v) > max_disturbance) {
+      std::ostringstream msg;
+      msg << "values[" << i << "] = " << v << " is not finite or beyond +-" << max_disturbance;
+      fail(msg.str());
+    }
+    p.values(i) = v;
+  }
+  if (m.now()) {
+    if (!std::isfinite(m.duration()) || m.duration() <= 0.0 || m.duration() > kMaxNowDuration) {
+      std::ostringstream msg;
+      msg << "duration " << m.duration() << " s must be in (0, " << kMaxNowDuration << "]";
+      fail(msg.str());
+    }
+    p.start_step = current_step;
+    p.end_step = current_step + static_cast<std::int64_t>(std::ceil(m.duration() / control_period - 1e-9));
+    if (p.shape == sim::DisturbanceShape::kConstant) p.shape = sim::DisturbanceShape::kImpulse;
+  } else {
+    if (m.start_step() < 0 || static_cast<double>(m.start_step()) > kMaxWindowStep) {
+      fail("start_step " + std::to_string(m.start_step()) + " must be in [0, 1e9]");
+    }
+    if (m.end_step() != sim::kOpenEnded &&
+        (m.end_step() <= m.start_step() || static_cast<double>(m.end_step()) > kMaxWindowStep)) {
+      fail("end_step " + std::to_string(m.end_step()) + " must be -1 or in (start_step, 1e9]");
+    }
+    p.start_step = m.start_step();
+    p.end_step = m.end_step();
+  }
+  p.frequency = m.frequency();
+  p.phase = m.phase();
+  p.seed = m.seed();
+  try {
+    sim::Validate(p);
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  }
+  return p;
+}
+
+msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,
+                                      const sim::DisturbanceProfile& p) {
+  msg::Disturbance m;
+  m.twin_id(twin_id);
+  m.disturbance_id(id);
+  m.kind(p.target == sim::DisturbanceTarget::kJointTorque ? msg::DISTURBANCE_JOINT_TORQUE
+                                                          : msg::DISTURBANCE_EE_WRENCH);
+  switch (p.shape) {
+    case sim::DisturbanceShape::kConstant: m.shape(msg::DISTURBANCE_CONSTANT); break;
+    case sim::DisturbanceShape::kImpulse: m.shape(msg::DISTURBANCE_IMPULSE); break;
+    case sim::DisturbanceShape::kSine: m.shape(msg::DISTURBANCE_SINE); break;
+    case sim::DisturbanceShape::kRandom: m.shape(msg::DISTURBANCE_RANDOM); break;
+  }
+  std::array<double, 6> values{};
+  for (int i = 0; i < 6; ++i) values[static_cast<std::size_t>(i)] = p.values(i);
+  m.values(values);
+  m.start_step(p.start_step);
+  m.end_step(p.end_step);
+  m.now(false);
+  m.duration(0.0);
+  m.frequency(p.frequency);
+  m.phase(p.phase);
+  m.seed(p.seed);
+  m.cancel(false);
+  return m;
+}
+
+std::string ToString(msg::TwinMode mode) {
+  return mode == msg::TWIN_MODE_REALTIME ? "realtime" : "lockstep";
+}
+
+}  // namespace armtwin::services

@@ -1,0 +1,47 @@
+#pragma once
+
+/// @file
+/// Conversions between the IDL messages and sim/'s types, and the checks a
+/// message must pass before it touches a twin.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "idl/armtwin.h"
+#include "sim/disturbance.h"
+#include "sim/twin.h"
+#include "sim/types.h"
+
+namespace armtwin::services {
+
+inline sim::Vector3 ToVector(const std::array<double, 3>& a) { return sim::Vector3(a[0], a[1], a[2]); }
+inline std::array<double, 3> ToArray(const sim::Vector3& v) { return {v(0), v(1), v(2)}; }
+
+/// A twin state as a message.
+msg::JointState ToStateMessage(const std::string& twin_id, std::uint32_t episode,
+                               const sim::TwinState& state, bool limit_violated, msg::TwinMode mode);
+/// A state message as a twin state (the fields TwinState has).
+sim::TwinState FromStateMessage(const msg::JointState& state);
+
+/// True when every number in the state message is finite.
+bool AllFinite(const msg::JointState& state);
+
+/// A disturbance message as a profile. `current_step` and `control_period`
+/// place a `now` window: it starts at the current step and covers
+/// ceil(duration / control_period) steps.
+/// @throws std::invalid_argument naming the field for an unknown kind or
+///   shape, non-finite or absurd values (beyond `max_disturbance`), or an
+///   absurd window (start beyond 1e9 steps, end not after start, a `now`
+///   duration not in (0, 1e6] s).
+sim::DisturbanceProfile ToProfile(const msg::Disturbance& message, std::int64_t current_step,
+                                  double control_period, double max_disturbance);
+
+/// A profile as a disturbance message (never `now`, never `cancel`).
+msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,
+                                      const sim::DisturbanceProfile& profile);
+
+/// "lockstep" or "realtime".
+std::string ToString(msg::TwinMode mode);
+
+}  // namespace armtwin::services

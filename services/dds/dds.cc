@@ -1,0 +1,141 @@
+#include "services/dds/dds.h"
+
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <spdlog/spdlog.h>
+
+namespace armtwin::services {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+std::atomic<bool> g_stop{false};
+
+void OnStopSignal(int) { g_stop.store(true); }
+
+std::string ShippedQosFile() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto next_to_binaries = exe.parent_path().parent_path() / "share/armtwin/armtwin_qos.xml";
+    if (std::filesystem::exists(next_to_binaries)) return next_to_binaries.string();
+  }
+  return ARMTWIN_QOS_SOURCE_FILE;
+}
+
+}  // namespace
+
+void CheckId(const std::string& id, const std::string& what, bool allow_wildcard) {
+  if (id.empty() || id.size() > kMaxIdLength) {
+    throw std::invalid_argument(what + " '" + id + "' must have 1 to " + std::to_string(kMaxIdLength) +
+                                " characters");
+  }
+  if (allow_wildcard && id == "*") return;
+  for (char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.' || c == ':';
+    if (!ok) {
+      throw std::invalid_argument(what + " '" + id + "' may only hold letters, digits and _ - . :");
+    }
+  }
+}
+
+std::string LoadQosProfiles() {
+  static std::once_flag once;
+  static std::string in_use;
+  std::call_once(once, [] {
+    const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+    if (env != nullptr && *env != '\0') {
+      // Fast DDS loads it when the factory starts; make sure it exists.
+      if (!std::filesystem::exists(env)) {
+        throw std::runtime_error(std::string("FASTRTPS_DEFAULT_PROFILES_FILE='") + env +
+                                 "' does not exist");
+      }
+      dds::DomainParticipantFactory::get_instance();
+      in_use = env;
+      return;
+    }
+    const std::string file = ShippedQosFile();
+    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot load the QoS profiles file '" + file + "'");
+    }
+    in_use = file;
+  });
+  return in_use;
+}
+
+Participant::Participant(int domain, const std::string& name) : domain_(domain) {
+  if (domain < 0 || domain > 232) {
+    throw std::invalid_argument("--domain " + std::to_string(domain) + ": a DDS domain id is 0 to 232");
+  }
+  LoadQosProfiles();
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos qos = factory->get_default_participant_qos();
+  factory->get_participant_qos_from_profile("armtwin_participant", qos);
+  qos.name(name);
+  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos);
+  if (participant_ == nullptr) {
+    throw std::runtime_error("cannot create a DDS participant on domain " + std::to_string(domain));
+  }
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    throw std::runtime_error("cannot create a DDS publisher/subscriber");
+  }
+}
+
+Participant::~Participant() {
+  participant_->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string& profile) {
+  dds::DataWriter* writer = publisher_->create_datawriter_with_profile(topic, profile);
+  if (writer == nullptr) {
+    spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
+                 LoadQosProfiles(), topic->get_name());
+    writer = publisher_->create_datawriter(topic, dds::DATAWRITER_QOS_DEFAULT);
+  }
+  if (writer == nullptr) throw std::runtime_error("cannot create a writer for " + topic->get_name());
+  return writer;
+}
+
+dds::DataReader* Participant::CreateReader(dds::Topic* topic, const std::string& profile) {
+  dds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile);
+  if (reader == nullptr) {
+    spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
+                 LoadQosProfiles(), topic->get_name());
+    reader = subscriber_->create_datareader(topic, dds::DATAREADER_QOS_DEFAULT);
+  }
+  if (reader == nullptr) throw std::runtime_error("cannot create a reader for " + topic->get_name());
+  return reader;
+}
+
+const std::atomic<bool>& StopRequested() { return g_stop; }
+
+void InstallStopSignals() {
+  struct sigaction action = {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms) {
+  const auto count = ms.count();
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(count / 1000),
+                                        static_cast<uint32_t>((count % 1000) * 1000000));
+}
+
+}  // namespace armtwin::services

@@ -1,0 +1,185 @@
+#pragma once
+
+/// @file
+/// The thin layer between armtwin's services and Fast DDS 2.9: the QoS
+/// profiles file, a participant that owns every entity it creates (RAII),
+/// and typed writers and readers for the generated IDL types. The only
+/// place, with services/, that includes Fast DDS.
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/core/condition/StatusCondition.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+namespace armtwin::services {
+
+/// Topic names: the contract of DESIGN.md.
+inline constexpr char kCommandTopic[] = "armtwin/command";
+inline constexpr char kStateTopic[] = "armtwin/state";
+inline constexpr char kResetTopic[] = "armtwin/reset";
+inline constexpr char kDisturbanceTopic[] = "armtwin/disturbance";
+inline constexpr char kStatusTopic[] = "armtwin/status";
+inline constexpr char kMetricsTopic[] = "armtwin/metrics";
+
+/// Longest twin id or disturbance id the IDL carries (string<64>).
+inline constexpr std::size_t kMaxIdLength = 64;
+
+/// Throws std::invalid_argument naming `what` when `id` is empty, longer
+/// than kMaxIdLength, or holds characters other than [A-Za-z0-9_.:-] (and
+/// '*' when `allow_wildcard`).
+void CheckId(const std::string& id, const std::string& what, bool allow_wildcard = false);
+
+/// Makes sure the QoS profiles are loaded and returns the file in use:
+/// FASTRTPS_DEFAULT_PROFILES_FILE if set (Fast DDS loads it itself), else
+/// the file shipped with armtwin (build/share/armtwin/armtwin_qos.xml next
+/// to the executables, or the source tree's services/qos/armtwin_qos.xml).
+/// Throws std::runtime_error if none can be loaded.
+std::string LoadQosProfiles();
+
+/// A DDS domain participant that owns its publisher, subscriber, topics,
+/// writers and readers; all are deleted with it.
+class Participant {
+ public:
+  /// Joins `domain` (0–232) as `name`. Throws std::runtime_error when the
+  /// participant cannot be created, std::invalid_argument for a bad domain.
+  Participant(int domain, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// The topic `name` of type `PubSubType`, created on first use.
+  template <typename PubSubType>
+  eprosima::fastdds::dds::Topic* GetTopic(const std::string& name);
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  int domain() const { return domain_; }
+
+  /// A data writer from the XML profile `profile` (Fast DDS defaults, with a
+  /// warning, when the profiles file lacks it). Owned by the participant.
+  eprosima::fastdds::dds::DataWriter* CreateWriter(eprosima::fastdds::dds::Topic* topic,
+                                                   const std::string& profile);
+  /// Same for a data reader.
+  eprosima::fastdds::dds::DataReader* CreateReader(eprosima::fastdds::dds::Topic* topic,
+                                                   const std::string& profile);
+
+ private:
+  int domain_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+/// A typed writer of `T` (generated type) through `PubSubType`. A handle:
+/// the participant owns the entity and must outlive it.
+template <typename T, typename PubSubType>
+class Writer {
+ public:
+  Writer(Participant& participant, const std::string& topic, const std::string& profile)
+      : writer_(participant.CreateWriter(participant.GetTopic<PubSubType>(topic), profile)) {}
+
+  /// Publishes `sample`; throws std::runtime_error when Fast DDS refuses.
+  void Write(const T& sample) {
+    if (!writer_->write(const_cast<T*>(&sample))) {
+      throw std::runtime_error("DDS write on '" + writer_->get_topic()->get_name() + "' failed");
+    }
+  }
+  /// Readers currently matched.
+  int MatchedReaders() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.current_count;
+  }
+  /// Waits until at least `count` readers match; false on timeout.
+  bool WaitForReaders(int count, std::chrono::milliseconds timeout) const;
+  eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
+
+ private:
+  eprosima::fastdds::dds::DataWriter* writer_;
+};
+
+/// A typed reader of `T`. A handle, like Writer.
+template <typename T, typename PubSubType>
+class Reader {
+ public:
+  Reader(Participant& participant, const std::string& topic, const std::string& profile)
+      : reader_(participant.CreateReader(participant.GetTopic<PubSubType>(topic), profile)) {
+    reader_->get_statuscondition().set_enabled_statuses(
+        eprosima::fastdds::dds::StatusMask::data_available());
+  }
+
+  /// Takes the next sample with valid data (skipping disposal notices);
+  /// false when none is left.
+  bool Take(T* sample, eprosima::fastdds::dds::SampleInfo* info = nullptr) {
+    eprosima::fastdds::dds::SampleInfo local;
+    eprosima::fastdds::dds::SampleInfo* i = info != nullptr ? info : &local;
+    while (reader_->take_next_sample(sample, i) == ReturnCode::RETCODE_OK) {
+      if (i->valid_data) return true;
+    }
+    return false;
+  }
+  /// Writers currently matched.
+  int MatchedWriters() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.current_count;
+  }
+  /// The condition a WaitSet waits on: data available.
+  eprosima::fastdds::dds::StatusCondition& condition() { return reader_->get_statuscondition(); }
+  eprosima::fastdds::dds::DataReader* get() const { return reader_; }
+
+ private:
+  using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+  eprosima::fastdds::dds::DataReader* reader_;
+};
+
+template <typename T, typename PubSubType>
+bool Writer<T, PubSubType>::WaitForReaders(int count, std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (MatchedReaders() < count) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+template <typename PubSubType>
+eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  eprosima::fastdds::dds::TypeSupport type(new PubSubType());
+  // Registering the same type twice is harmless (RETCODE_OK or
+  // PRECONDITION_NOT_MET for an identical name); a failure shows below.
+  type.register_type(participant_);
+  eprosima::fastdds::dds::Topic* topic = participant_->create_topic(
+      name, type.get_type_name(), eprosima::fastdds::dds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) throw std::runtime_error("cannot create DDS topic '" + name + "'");
+  topics_.emplace(name, topic);
+  return topic;
+}
+
+/// Set by SIGINT/SIGTERM once InstallStopSignals() has run.
+const std::atomic<bool>& StopRequested();
+/// Makes SIGINT and SIGTERM set StopRequested() instead of killing the
+/// process, so services can close their DDS entities cleanly.
+void InstallStopSignals();
+
+/// Milliseconds as a Fast DDS duration.
+eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms);
+
+}  // namespace armtwin::services

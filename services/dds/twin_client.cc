@@ -1,0 +1,136 @@
+#include "services/dds/twin_client.h"
+
+#include <thread>
+
+#include "services/dds/convert.h"
+
+namespace armtwin::services {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+// After a rejection, how long a state may still take to arrive (the
+// rejection may have been someone else's).
+constexpr std::chrono::milliseconds kRejectionGrace(100);
+
+}  // namespace
+
+TwinClient::TwinClient(Participant& participant, std::string twin_id, std::chrono::milliseconds timeout)
+    : participant_(participant),
+      twin_id_(std::move(twin_id)),
+      timeout_(timeout),
+      commands_(participant, kCommandTopic, "command_writer"),
+      resets_(participant, kResetTopic, "reset_writer"),
+      states_(participant, kStateTopic, "state_reader"),
+      statuses_(participant, kStatusTopic, "status_reader") {
+  CheckId(twin_id_, "twin id");
+  waitset_.attach_condition(states_.condition());
+  waitset_.attach_condition(statuses_.condition());
+}
+
+bool TwinClient::DrainStatus(std::uint64_t* rejections_seen) {
+  bool rejected = false;
+  msg::ServiceStatus status;
+  while (statuses_.Take(&status)) {
+    if (status.twin_id().to_string() != twin_id_ || status.service().to_string() != kTwinServiceName) {
+      continue;
+    }
+    if (rejections_seen != nullptr && status.rejections() > *rejections_seen) {
+      *rejections_seen = status.rejections();
+      rejected = true;
+    }
+    last_status_ = status;
+  }
+  return rejected;
+}
+
+msg::ServiceStatus TwinClient::WaitForTwin() {
+  const auto deadline = Clock::now() + timeout_;
+  bool seen = false;
+  while (Clock::now() < deadline) {
+    msg::ServiceStatus status;
+    while (statuses_.Take(&status)) {
+      if (status.twin_id().to_string() == twin_id_ && status.service().to_string() == kTwinServiceName) {
+        last_status_ = status;
+        seen = true;
+      }
+    }
+    if (seen && commands_.MatchedReaders() > 0 && resets_.MatchedReaders() > 0 &&
+        states_.MatchedWriters() > 0) {
+      return last_status_;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  throw TwinUnavailable("no twin '" + twin_id_ + "' answered on DDS domain " +
+                        std::to_string(participant_.domain()) + " within " +
+                        std::to_string(timeout_.count()) + " ms (is twin_service running with --twin " +
+                        twin_id_ + " --domain " + std::to_string(participant_.domain()) + "?)");
+}
+
+const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_t step, const char* what) {
+  const auto deadline = Clock::now() + timeout_;
+  std::uint64_t rejections = last_status_.rejections();
+  std::optional<Clock::time_point> rejected_at;
+  dds::ConditionSeq active;
+  while (true) {
+    msg::JointState state;
+    while (states_.Take(&state)) {
+      if (state.twin_id().to_string() == twin_id_ && state.episode() == episode && state.step() == step) {
+        last_state_ = state;
+        DrainStatus(&rejections);
+        return last_state_;
+      }
+    }
+    if (DrainStatus(&rejections) && !rejected_at) rejected_at = Clock::now();
+    const auto now = Clock::now();
+    if (rejected_at && now - *rejected_at > kRejectionGrace) {
+      throw InputRejected(std::string(what) + " rejected by twin '" + twin_id_ +
+                          "': " + last_status_.last_rejection().to_string());
+    }
+    if (now >= deadline) {
+      throw TwinUnavailable("twin '" + twin_id_ + "' did not answer the " + what + " (episode " +
+                            std::to_string(episode) + ", step " + std::to_string(step) + ") within " +
+                            std::to_string(timeout_.count()) + " ms");
+    }
+    waitset_.wait(active, ToDuration(std::chrono::milliseconds(20)));
+  }
+}
+
+const msg::JointState& TwinClient::Reset(msg::EpisodeReset reset) {
+  reset.twin_id(twin_id_);
+  resets_.Write(reset);
+  episode_ = reset.episode();
+  return AwaitState(episode_, 0, "reset");
+}
+
+const msg::JointState& TwinClient::Step(const sim::Vector3& torque) {
+  msg::JointCommand command;
+  command.twin_id(twin_id_);
+  command.episode(episode_);
+  command.step(last_state_.step());
+  command.torque(ToArray(torque));
+  commands_.Write(command);
+  return AwaitState(episode_, last_state_.step() + 1, "command");
+}
+
+void TwinClient::SendRaw(const msg::JointCommand& command) { commands_.Write(command); }
+void TwinClient::SendRaw(const msg::EpisodeReset& reset) { resets_.Write(reset); }
+
+std::optional<msg::ServiceStatus> TwinClient::WaitForRejection(std::uint64_t rejections,
+                                                               std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  dds::ConditionSeq active;
+  std::uint64_t seen = rejections;
+  while (Clock::now() < deadline) {
+    if (DrainStatus(&seen)) return last_status_;
+    // States are not awaited here; drop them so the condition clears.
+    msg::JointState state;
+    while (states_.Take(&state)) {
+    }
+    waitset_.wait(active, ToDuration(std::chrono::milliseconds(20)));
+  }
+  return std::nullopt;
+}
+
+}  // namespace armtwin::services

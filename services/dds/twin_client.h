@@ -1,0 +1,107 @@
+#pragma once
+
+/// @file
+/// A client of one lockstep twin over DDS: find it, reset it, step it and
+/// wait for each state, with timeouts and the twin's rejections surfaced as
+/// errors. Used by `twinctl replay`, the integration tests, the benchmark
+/// and the agent's DDS environment.
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+
+#include "idl/armtwinPubSubTypes.h"
+#include "services/dds/dds.h"
+#include "sim/types.h"
+
+namespace armtwin::services {
+
+/// No twin answered within the timeout.
+class TwinUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The twin rejected the input; the message is the twin's reason.
+class InputRejected : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+using CommandWriter = Writer<msg::JointCommand, msg::JointCommandPubSubType>;
+using StateReader = Reader<msg::JointState, msg::JointStatePubSubType>;
+using ResetWriter = Writer<msg::EpisodeReset, msg::EpisodeResetPubSubType>;
+using StatusReader = Reader<msg::ServiceStatus, msg::ServiceStatusPubSubType>;
+using StatusWriter = Writer<msg::ServiceStatus, msg::ServiceStatusPubSubType>;
+using DisturbanceWriter = Writer<msg::Disturbance, msg::DisturbancePubSubType>;
+using DisturbanceReader = Reader<msg::Disturbance, msg::DisturbancePubSubType>;
+using CommandReader = Reader<msg::JointCommand, msg::JointCommandPubSubType>;
+using StateWriter = Writer<msg::JointState, msg::JointStatePubSubType>;
+using ResetReader = Reader<msg::EpisodeReset, msg::EpisodeResetPubSubType>;
+using MetricsWriter = Writer<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
+using MetricsReader = Reader<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
+
+/// The service name twin_service puts in its status.
+inline constexpr char kTwinServiceName[] = "twin_service";
+
+/// Drives one twin in lockstep.
+class TwinClient {
+ public:
+  /// @param timeout how long to wait for the twin, and for each state.
+  TwinClient(Participant& participant, std::string twin_id,
+             std::chrono::milliseconds timeout = std::chrono::seconds(5));
+
+  /// Waits until the twin's status is seen and its command, reset and
+  /// state endpoints are matched. @throws TwinUnavailable naming the twin
+  /// and domain.
+  msg::ServiceStatus WaitForTwin();
+
+  /// Sends `reset` (twin_id filled in) and waits for its step-0 state.
+  /// @throws TwinUnavailable on timeout, InputRejected when refused.
+  const msg::JointState& Reset(msg::EpisodeReset reset);
+
+  /// Commands `torque` (N·m) for the current step and waits for the next
+  /// state. @throws TwinUnavailable on timeout, InputRejected when refused.
+  const msg::JointState& Step(const sim::Vector3& torque);
+
+  /// Sends a raw command (any episode, step, values) without waiting: for
+  /// tests of the twin's input checks.
+  void SendRaw(const msg::JointCommand& command);
+  void SendRaw(const msg::EpisodeReset& reset);
+
+  /// Waits up to `timeout` for a status of the twin whose rejection count
+  /// exceeds `rejections`; the status, or nothing on timeout.
+  std::optional<msg::ServiceStatus> WaitForRejection(std::uint64_t rejections,
+                                                     std::chrono::milliseconds timeout);
+
+  /// The latest status seen from the twin (after WaitForTwin).
+  const msg::ServiceStatus& last_status() const { return last_status_; }
+  /// The latest state of this client's episode.
+  const msg::JointState& last_state() const { return last_state_; }
+  const std::string& twin_id() const { return twin_id_; }
+
+ private:
+  // Waits for the state of (episode, step); throws as Reset/Step document.
+  const msg::JointState& AwaitState(std::uint32_t episode, std::int64_t step, const char* what);
+  // Takes every pending status of this twin into last_status_; true if one
+  // showed a new rejection.
+  bool DrainStatus(std::uint64_t* rejections_seen);
+
+  Participant& participant_;
+  std::string twin_id_;
+  std::chrono::milliseconds timeout_;
+  CommandWriter commands_;
+  ResetWriter resets_;
+  StateReader states_;
+  StatusReader statuses_;
+  eprosima::fastdds::dds::WaitSet waitset_;
+  msg::ServiceStatus last_status_;
+  msg::JointState last_state_;
+  std::uint32_t episode_ = 0;
+};
+
+}  // namespace armtwin::services

@@ -1,0 +1,75 @@
+// disturbance_service: publishes a scenario's disturbances to a twin,
+// reliably and transient-local, and keeps them available (a twin that
+// starts later still receives them) until stopped.
+//   disturbance_service --scenario FILE.yaml [--twin arm0] [--domain N] [--config FILE]
+
+#include <chrono>
+#include <exception>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+#include "sim/arm_model.h"
+#include "sim/scenario.h"
+
+int main(int argc, char** argv) {
+  using namespace armtwin;
+  CLI::App app{"disturbance_service: publish a disturbance scenario to a twin over DDS"};
+  std::string scenario_path, twin_id = "arm0", config_path;
+  int domain = 0;
+  app.add_option("--scenario", scenario_path, "YAML file with a 'disturbances:' list")->required();
+  app.add_option("--twin", twin_id, "twin id the disturbances are for")->capture_default_str();
+  app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
+  app.add_option("--config", config_path, "YAML with an arm: section (for arm.max_disturbance)");
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_pattern("[%H:%M:%S.%e] [disturbance_service] [%l] %v");
+  try {
+    services::CheckId(twin_id, "--twin");
+    const sim::ArmModel model = config_path.empty() ? sim::ArmModel{} : sim::LoadArmModel(config_path);
+    const auto scenario = sim::LoadScenario(scenario_path, model.max_disturbance);
+    services::InstallStopSignals();
+    services::Participant participant(domain, "disturbance_service:" + twin_id);
+    services::DisturbanceWriter writer(participant, services::kDisturbanceTopic, "disturbance_writer");
+    services::StatusWriter status_writer(participant, services::kStatusTopic, "status_writer");
+    spdlog::info("scenario '{}' ({} disturbances) for twin '{}' on domain {}, QoS profiles {}",
+                 scenario_path, scenario.size(), twin_id, domain, services::LoadQosProfiles());
+    for (const auto& d : scenario) {
+      writer.Write(services::ToDisturbanceMessage(twin_id, d.id, d.profile));
+      spdlog::info("published '{}': {} {} values [{}] steps [{}, {})", d.id, sim::ToString(d.profile.target),
+                   sim::ToString(d.profile.shape), fmt::join(d.profile.values.data(), d.profile.values.data() + 6, ", "),
+                   d.profile.start_step,
+                   d.profile.end_step == sim::kOpenEnded ? std::string("end") : std::to_string(d.profile.end_step));
+    }
+    msg::ServiceStatus status;
+    status.twin_id(twin_id);
+    status.service("disturbance_service");
+    status.health(msg::HEALTH_OK);
+    status.disturbances_accepted(scenario.size());
+    status.active_disturbances(static_cast<std::uint32_t>(scenario.size()));
+    status_writer.Write(status);
+    int matched = 0;
+    auto last_status = std::chrono::steady_clock::now();
+    while (!services::StopRequested().load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      const int now_matched = writer.MatchedReaders();
+      if (now_matched != matched) {
+        spdlog::info("{} reader(s) of {} matched", now_matched, services::kDisturbanceTopic);
+        matched = now_matched;
+      }
+      if (std::chrono::steady_clock::now() - last_status > std::chrono::seconds(1)) {
+        status_writer.Write(status);
+        last_status = std::chrono::steady_clock::now();
+      }
+    }
+    spdlog::info("stopped");
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

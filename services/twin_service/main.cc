@@ -1,0 +1,49 @@
+// twin_service: one ODE twin of the arm on Fast DDS.
+//   twin_service [--twin arm0] [--domain N] [--mode lockstep|realtime] [--config FILE]
+
+#include <exception>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/twin_service/twin_server.h"
+#include "sim/arm_model.h"
+#include "sim/twin.h"
+
+int main(int argc, char** argv) {
+  using namespace armtwin;
+  CLI::App app{"twin_service: the arm twin on Fast DDS (topics armtwin/*)"};
+  services::TwinServerOptions options;
+  std::string mode = "lockstep", config_path;
+  app.add_option("--twin", options.twin_id, "twin id: the key of the samples it answers")
+      ->capture_default_str();
+  app.add_option("--domain", options.domain, "DDS domain id")->capture_default_str();
+  app.add_option("--mode", mode, "lockstep (one period per command) or realtime (wall clock)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--config", config_path, "YAML with arm: and twin: sections (config/twin.yaml)");
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_pattern("[%H:%M:%S.%e] [twin_service] [%l] %v");
+  try {
+    if (!config_path.empty()) {
+      options.model = sim::LoadArmModel(config_path);
+      options.config = sim::LoadTwinConfig(config_path);
+    }
+    options.mode = mode == "realtime" ? msg::TWIN_MODE_REALTIME : msg::TWIN_MODE_LOCKSTEP;
+    services::CheckId(options.twin_id, "--twin");
+    services::InstallStopSignals();
+    services::TwinServer server(options);
+    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}",
+                 options.twin_id, options.domain, services::ToString(options.mode),
+                 options.config.control_period, options.config.ode_step, services::LoadQosProfiles());
+    server.Run(services::StopRequested());
+    spdlog::info("stopped");
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,385 @@
+// twinctl: the command-line DDS client of armtwin's twins.
+//   twinctl disturb --twin arm0 (--joint-torque a,b,c | --ee-wrench fx,fy,fz,tx,ty,tz)
+//                   (--steps FROM:TO | --now --duration S) [--id NAME] [--shape ...]
+//   twinctl cancel  --twin arm0 (--id NAME | --all)
+//   twinctl replay  --twin arm0 --torques IN.csv --out OUT.csv [--q0 a,b,c] [--qd0 a,b,c]
+//   twinctl watch   [--twin arm0] [--count N] [--timeout S]
+//   twinctl list    [--timeout S]
+// Every subcommand takes --domain N and --timeout S, waits for its peers up
+// to the timeout, and says plainly when no twin answers.
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <spdlog/spdlog.h>
+
+#include "services/cli_parse.h"
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+#include "sim/disturbance.h"
+#include "sim/replay.h"
+
+namespace armtwin::services {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+/// Options shared by every subcommand.
+struct Common {
+  std::string twin_id = "arm0";
+  int domain = 0;
+  double timeout = 5.0;  // s
+  std::chrono::milliseconds Timeout() const {
+    return std::chrono::milliseconds(static_cast<long>(timeout * 1000.0));
+  }
+};
+
+void AddCommon(CLI::App* sub, Common* c, bool twin_optional = false) {
+  sub->add_option("--twin", c->twin_id, twin_optional ? "only this twin (default: all)" : "twin id")
+      ->capture_default_str();
+  sub->add_option("--domain", c->domain, "DDS domain id")->capture_default_str();
+  sub->add_option("--timeout", c->timeout, "seconds to wait for the twin")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
+std::string Format(const std::array<double, 3>& a) {
+  char text[96];
+  std::snprintf(text, sizeof(text), "[%.6f, %.6f, %.6f]", a[0], a[1], a[2]);
+  return text;
+}
+
+const char* HealthName(msg::Health h) {
+  switch (h) {
+    case msg::HEALTH_OK: return "ok";
+    case msg::HEALTH_DEGRADED: return "degraded";
+    default: return "error";
+  }
+}
+
+std::string Describe(const msg::ServiceStatus& s) {
+  std::ostringstream out;
+  out << "status  " << s.twin_id().to_string() << " " << s.service().to_string() << " "
+      << HealthName(s.health()) << " " << ToString(s.mode()) << " episode " << s.episode() << " step "
+      << s.step() << " commands " << s.commands_accepted() << "/" << s.commands_rejected() << " rejected"
+      << " resets " << s.resets_accepted() << "/" << s.resets_rejected() << " disturbances "
+      << s.active_disturbances() << " active (" << s.disturbances_accepted() << " accepted, "
+      << s.disturbances_rejected() << " rejected) missed " << s.missed_deadlines();
+  if (!s.last_rejection().to_string().empty()) out << " | last rejection: " << s.last_rejection().to_string();
+  return out.str();
+}
+
+std::string Describe(const msg::JointState& s) {
+  std::ostringstream out;
+  out << "state   " << s.twin_id().to_string() << " episode " << s.episode() << " step " << s.step()
+      << " t " << s.t() << " q " << Format(s.q()) << " p_WE " << Format(s.p_WE()) << " disturbance "
+      << Format(s.disturbance_torque()) << (s.limit_violated() ? " LIMIT" : "");
+  return out.str();
+}
+
+std::string Describe(const msg::EpisodeMetrics& m) {
+  std::ostringstream out;
+  out << "metrics " << m.twin_id().to_string() << " stage " << m.stage() << " episode " << m.episode()
+      << " steps " << m.steps() << " rmse " << m.position_rmse() * 1e3 << " mm return "
+      << m.episode_return() << " wall " << m.wall_time() << " s";
+  return out.str();
+}
+
+// Publishes one disturbance (or cancellation) and waits for the twin to
+// acknowledge it in its status. Returns the exit code.
+int SendDisturbance(const Common& c, const msg::Disturbance& d) {
+  Participant participant(c.domain, "twinctl");
+  DisturbanceWriter writer(participant, kDisturbanceTopic, "disturbance_writer");
+  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  const std::string id = d.disturbance_id().to_string();
+  const auto deadline = Clock::now() + c.Timeout();
+  std::optional<msg::ServiceStatus> before;
+  msg::ServiceStatus s;
+  while (Clock::now() < deadline && !(before && writer.MatchedReaders() > 0)) {
+    while (statuses.Take(&s)) {
+      if (s.twin_id().to_string() == c.twin_id && s.service().to_string() == kTwinServiceName) before = s;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!before) {
+    std::cerr << "twinctl: no twin '" << c.twin_id << "' answered on DDS domain " << c.domain << " within "
+              << c.timeout << " s\n";
+    return 2;
+  }
+  writer.Write(d);
+  const auto accepted0 = before->disturbances_accepted(), rejected0 = before->disturbances_rejected();
+  while (Clock::now() < deadline + c.Timeout()) {
+    while (statuses.Take(&s)) {
+      if (s.twin_id().to_string() != c.twin_id || s.service().to_string() != kTwinServiceName) continue;
+      if (s.disturbances_rejected() > rejected0 && s.last_disturbance_id().to_string() == id) {
+        std::cerr << "twinctl: twin '" << c.twin_id << "' rejected it: " << s.last_rejection().to_string() << "\n";
+        return 1;
+      }
+      if (s.disturbances_accepted() > accepted0 && s.last_disturbance_id().to_string() == id) {
+        std::cout << (d.cancel() ? "cancelled '" : "twin '" + c.twin_id + "' accepted disturbance '") << id
+                  << "' (" << s.active_disturbances() << " active)\n";
+        return 0;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::cerr << "twinctl: twin '" << c.twin_id << "' did not acknowledge '" << id << "'\n";
+  return 2;
+}
+
+int Replay(const Common& c, const std::string& torques_path, const std::string& out_path,
+           const std::string& q0_text, const std::string& qd0_text, long episode) {
+  const std::vector<sim::Vector3> torques = sim::ReadTorqueCsv(torques_path);
+  auto triple = [](const std::string& text, const std::string& option, const sim::Vector3& fallback) {
+    if (text.empty()) return fallback;
+    const auto v = ParseNumbers(text, 3, option);
+    return sim::Vector3(v[0], v[1], v[2]);
+  };
+  const sim::Vector3 q0 = triple(q0_text, "--q0", sim::Vector3(0.0, -M_PI / 2.0, 0.0));
+  const sim::Vector3 qd0 = triple(qd0_text, "--qd0", sim::Vector3::Zero());
+  Participant participant(c.domain, "twinctl");
+  TwinClient client(participant, c.twin_id, c.Timeout());
+  client.WaitForTwin();
+  msg::EpisodeReset reset;
+  reset.episode(static_cast<std::uint32_t>(episode >= 0 ? episode : (::getpid() % 1000000) + 1000000));
+  reset.q0(ToArray(q0));
+  reset.qd0(ToArray(qd0));
+  reset.mode(msg::TWIN_MODE_LOCKSTEP);
+  std::vector<sim::TwinState> states;
+  states.reserve(torques.size() + 1);
+  states.push_back(FromStateMessage(client.Reset(reset)));
+  for (const sim::Vector3& tau : torques) states.push_back(FromStateMessage(client.Step(tau)));
+  sim::WriteStateCsv(out_path, states);
+  std::cout << "twinctl: replayed " << torques.size() << " periods on twin '" << c.twin_id << "' -> "
+            << out_path << "\n";
+  return 0;
+}
+
+int Watch(const Common& c, bool all_twins, long count) {
+  Participant participant(c.domain, "twinctl");
+  StateReader states(participant, kStateTopic, "state_reader");
+  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  MetricsReader metrics(participant, kMetricsTopic, "metrics_reader");
+  dds::WaitSet waitset;
+  waitset.attach_condition(states.condition());
+  waitset.attach_condition(statuses.condition());
+  waitset.attach_condition(metrics.condition());
+  InstallStopSignals();
+  long printed = 0;
+  auto mine = [&](const auto& id) { return all_twins || id.to_string() == c.twin_id; };
+  const auto deadline = Clock::now() + c.Timeout();
+  dds::ConditionSeq active;
+  while (!StopRequested().load() && (count <= 0 || printed < count)) {
+    waitset.wait(active, ToDuration(std::chrono::milliseconds(100)));
+    msg::JointState state;
+    msg::ServiceStatus status;
+    msg::EpisodeMetrics metric;
+    while ((count <= 0 || printed < count) && statuses.Take(&status)) {
+      if (mine(status.twin_id())) std::cout << Describe(status) << "\n", ++printed;
+    }
+    while ((count <= 0 || printed < count) && states.Take(&state)) {
+      if (mine(state.twin_id())) std::cout << Describe(state) << "\n", ++printed;
+    }
+    while ((count <= 0 || printed < count) && metrics.Take(&metric)) {
+      if (mine(metric.twin_id())) std::cout << Describe(metric) << "\n", ++printed;
+    }
+    std::cout.flush();
+    if (printed == 0 && Clock::now() > deadline) {
+      std::cerr << "twinctl: nothing heard from " << (all_twins ? "any twin" : "twin '" + c.twin_id + "'")
+                << " on DDS domain " << c.domain << " within " << c.timeout << " s\n";
+      return 2;
+    }
+  }
+  return 0;
+}
+
+int List(const Common& c) {
+  Participant participant(c.domain, "twinctl");
+  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  std::map<std::string, msg::ServiceStatus> twins;
+  const auto deadline = Clock::now() + c.Timeout();
+  msg::ServiceStatus s;
+  while (Clock::now() < deadline) {
+    while (statuses.Take(&s)) {
+      if (s.service().to_string() == kTwinServiceName) twins[s.twin_id().to_string()] = s;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (twins.empty()) {
+    std::cerr << "twinctl: no twins found on DDS domain " << c.domain << " within " << c.timeout << " s\n";
+    return 2;
+  }
+  std::printf("%-20s %-9s %-9s %10s %10s %8s\n", "twin", "mode", "health", "episode", "step", "active");
+  for (const auto& [id, st] : twins) {
+    std::printf("%-20s %-9s %-9s %10u %10lld %8u\n", id.c_str(), ToString(st.mode()).c_str(),
+                HealthName(st.health()), st.episode(), static_cast<long long>(st.step()),
+                st.active_disturbances());
+  }
+  return 0;
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app{"twinctl: command-line DDS client of armtwin's twins"};
+  app.require_subcommand(1);
+
+  Common disturb_common;
+  std::string joint_torque, ee_wrench, steps, id, shape;
+  bool now = false;
+  double duration = 0.0, frequency = 0.0, phase = 0.0;
+  std::uint64_t seed = 0;
+  CLI::App* disturb = app.add_subcommand("disturb", "apply a disturbance to a twin");
+  AddCommon(disturb, &disturb_common);
+  auto* jt = disturb->add_option("--joint-torque", joint_torque, "joint torques a,b,c in N*m");
+  auto* ew = disturb->add_option("--ee-wrench", ee_wrench, "end-effector wrench fx,fy,fz,tx,ty,tz (N, N*m, world)");
+  jt->excludes(ew);
+  auto* st = disturb->add_option("--steps", steps, "window FROM:TO of control steps ([FROM, TO), TO empty: to the end)");
+  auto* nw = disturb->add_flag("--now", now, "start at the twin's current step");
+  disturb->add_option("--duration", duration, "with --now: seconds the disturbance lasts");
+  st->excludes(nw);
+  disturb->add_option("--id", id, "disturbance id (default twinctl-<pid>), to cancel or replace it");
+  disturb->add_option("--shape", shape, "constant, impulse, sine or random (default: impulse for a bounded window)")
+      ->check(CLI::IsMember({"constant", "impulse", "sine", "random"}));
+  disturb->add_option("--frequency", frequency, "sine frequency in Hz");
+  disturb->add_option("--phase", phase, "sine phase in rad");
+  disturb->add_option("--seed", seed, "random generator seed");
+
+  Common cancel_common;
+  std::string cancel_id;
+  bool cancel_all = false;
+  CLI::App* cancel = app.add_subcommand("cancel", "remove a disturbance (or all) from a twin");
+  AddCommon(cancel, &cancel_common);
+  auto* ci = cancel->add_option("--id", cancel_id, "the disturbance id");
+  auto* ca = cancel->add_flag("--all", cancel_all, "every disturbance published so far");
+  ci->excludes(ca);
+
+  Common replay_common;
+  std::string torques_path, out_path, q0, qd0;
+  long episode = -1;
+  CLI::App* replay = app.add_subcommand("replay", "drive a lockstep twin open loop (arm_sim's CSV formats)");
+  AddCommon(replay, &replay_common);
+  replay->add_option("--torques", torques_path, "input CSV tau1,tau2,tau3, one row per period")->required();
+  replay->add_option("--out", out_path, "output CSV step,t,q1,q2,q3,qd1,qd2,qd3,x,y,z")->required();
+  replay->add_option("--q0", q0, "initial joint angles a,b,c in rad (default hanging 0,-pi/2,0)");
+  replay->add_option("--qd0", qd0, "initial joint rates a,b,c in rad/s");
+  replay->add_option("--episode", episode, "episode number to use (default: derived from the pid)");
+
+  Common watch_common;
+  long count = 0;
+  CLI::App* watch = app.add_subcommand("watch", "print states, statuses and metrics as they arrive");
+  AddCommon(watch, &watch_common, true);
+  watch->add_option("--count", count, "stop after this many lines (default: until Ctrl-C)");
+
+  Common list_common;
+  list_common.timeout = 2.0;
+  CLI::App* list = app.add_subcommand("list", "list the twins that answer");
+  list->add_option("--domain", list_common.domain, "DDS domain id")->capture_default_str();
+  list->add_option("--timeout", list_common.timeout, "seconds to listen")->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::warn);
+
+  if (*disturb) {
+    if (joint_torque.empty() == ee_wrench.empty()) {
+      throw std::invalid_argument("disturb: give one of --joint-torque or --ee-wrench");
+    }
+    if (steps.empty() == !now) throw std::invalid_argument("disturb: give one of --steps FROM:TO or --now");
+    CheckId(disturb_common.twin_id, "--twin");
+    msg::Disturbance d;
+    d.twin_id(disturb_common.twin_id);
+    d.disturbance_id(id.empty() ? "twinctl-" + std::to_string(::getpid()) : id);
+    CheckId(d.disturbance_id().to_string(), "--id");
+    std::array<double, 6> values{};
+    if (!joint_torque.empty()) {
+      const auto v = ParseNumbers(joint_torque, 3, "--joint-torque");
+      std::copy(v.begin(), v.end(), values.begin());
+      d.kind(msg::DISTURBANCE_JOINT_TORQUE);
+    } else {
+      const auto v = ParseNumbers(ee_wrench, 6, "--ee-wrench");
+      std::copy(v.begin(), v.end(), values.begin());
+      d.kind(msg::DISTURBANCE_EE_WRENCH);
+    }
+    d.values(values);
+    bool bounded = true;
+    if (now) {
+      if (!(duration > 0.0)) throw std::invalid_argument("disturb: --now needs --duration S > 0");
+      d.now(true);
+      d.duration(duration);
+    } else {
+      const auto colon = steps.find(':');
+      if (colon == std::string::npos) throw std::invalid_argument("--steps: expected FROM:TO, got '" + steps + "'");
+      try {
+        std::size_t used = 0;
+        const std::string from = steps.substr(0, colon), to = steps.substr(colon + 1);
+        d.start_step(std::stoll(from, &used));
+        if (used != from.size()) throw std::invalid_argument("");
+        if (to.empty() || to == "end") {
+          d.end_step(sim::kOpenEnded);
+          bounded = false;
+        } else {
+          d.end_step(std::stoll(to, &used));
+          if (used != to.size()) throw std::invalid_argument("");
+        }
+      } catch (const std::exception&) {
+        throw std::invalid_argument("--steps: expected whole numbers FROM:TO, got '" + steps + "'");
+      }
+    }
+    const sim::DisturbanceShape s =
+        shape.empty() ? (bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant)
+                      : sim::ParseDisturbanceShape(shape);
+    sim::DisturbanceProfile profile;
+    profile.shape = s;
+    d.shape(ToDisturbanceMessage("", "", profile).shape());
+    d.frequency(frequency);
+    d.phase(phase);
+    d.seed(seed);
+    return SendDisturbance(disturb_common, d);
+  }
+  if (*cancel) {
+    if (cancel_id.empty() && !cancel_all) throw std::invalid_argument("cancel: give --id NAME or --all");
+    CheckId(cancel_common.twin_id, "--twin");
+    msg::Disturbance d;
+    d.twin_id(cancel_common.twin_id);
+    d.disturbance_id(cancel_all ? "*" : cancel_id);
+    CheckId(d.disturbance_id().to_string(), "--id", true);
+    d.cancel(true);
+    return SendDisturbance(cancel_common, d);
+  }
+  if (*replay) {
+    CheckId(replay_common.twin_id, "--twin");
+    return Replay(replay_common, torques_path, out_path, q0, qd0, episode);
+  }
+  if (*watch) {
+    const bool all = watch->count("--twin") == 0;
+    return Watch(watch_common, all, count);
+  }
+  return List(list_common);
+}
+
+}  // namespace
+}  // namespace armtwin::services
+
+int main(int argc, char** argv) {
+  try {
+    return armtwin::services::Run(argc, argv);
+  } catch (const armtwin::services::TwinUnavailable& e) {
+    std::cerr << "twinctl: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "twinctl: error: " << e.what() << "\n";
+    return 1;
+  }
+}
