@@ -25,8 +25,18 @@ armtwin_test(sim/disturbance_test)
 armtwin_test(sim/csv_test)
 armtwin_test(sim/replay_test)
 armtwin_test(sim/twin_test)
+armtwin_test(sim/scenario_test)
 armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
+
+# DDS integration tests: real service processes, each test on its own
+# domain id (61–99), driven by twinctl or by the test as a DDS client.
+armtwin_test(services/twin_service_test armtwin_dds)
+armtwin_test(services/disturbance_service_test armtwin_dds)
+armtwin_test(services/twinctl_test)
+add_dependencies(twin_service_test twin_service)
+add_dependencies(disturbance_service_test twin_service disturbance_service)
+add_dependencies(twinctl_test twin_service twinctl arm_sim)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)

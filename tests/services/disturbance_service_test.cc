@@ -1,0 +1,107 @@
+// disturbance_service as a separate process: a scenario reaches a twin that
+// starts after it, and acts exactly in its window.
+
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "process.h"
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+#include "sim/arm_kinematics.h"
+#include "test_util.h"
+
+namespace armtwin::services {
+namespace {
+
+using armtwin::testing::Process;
+using armtwin::testing::TestDir;
+using namespace std::chrono_literals;
+
+TEST(DisturbanceServiceTest, ScenarioReachesALateTwinAndActsExactlyInItsWindow) {
+  const std::string dir = TestDir();
+  std::ofstream(dir + "/scenario.yaml") << R"(disturbances:
+  - id: joint_kick
+    kind: joint_torque
+    values: [0, 0.05, -0.02]
+    start_step: 5
+    end_step: 10
+  - id: tip_push
+    kind: ee_wrench
+    values: [0, 0, 0, 0, 0.3, 0]
+    start_step: 12
+    end_step: 14
+)";
+  Process service("disturbance_service", {"--scenario", dir + "/scenario.yaml", "--domain", "81"},
+                  dir + "/disturbance.log");
+  // Give it time to publish before any twin exists.
+  std::this_thread::sleep_for(800ms);
+  ASSERT_TRUE(service.running()) << service.log();
+  Process twin("twin_service", {"--domain", "81"}, dir + "/twin.log");
+  Participant participant(81, "test");
+  TwinClient client(participant, "arm0", 5s);
+  client.WaitForTwin();
+  // The twin holds both once transient-local delivery is done.
+  for (int i = 0; i < 50 && client.last_status().active_disturbances() < 2; ++i) {
+    client.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 100ms);
+  }
+  ASSERT_EQ(client.last_status().active_disturbances(), 2u) << twin.log();
+
+  msg::EpisodeReset reset;
+  reset.episode(1);
+  const sim::Vector3 q0(0.0, 0.3, -0.8);
+  reset.q0(ToArray(q0));
+  client.Reset(reset);
+  const sim::ArmModel model;
+  for (int k = 0; k < 20; ++k) {
+    const msg::JointState& s = client.Step(sim::Vector3::Zero());
+    // State k + 1 reports the disturbance of period k.
+    const std::int64_t period = s.step() - 1;
+    const sim::Vector3 d = ToVector(s.disturbance_torque());
+    if (period >= 5 && period < 10) {
+      EXPECT_TRUE(armtwin::testing::CompareMatrices(d, sim::Vector3(0, 0.05, -0.02), 0.0)) << period;
+    } else if (period >= 12 && period < 14) {
+      // The wrench through Jᵀ at the period's starting pose: a torque about
+      // +y acts on joints 2 and 3 as −cos θ1 each, nothing on joint 1.
+      EXPECT_NEAR(d(0), 0.0, 1e-12) << period;
+      EXPECT_NEAR(d(1), -0.3, 1e-9) << period;
+      EXPECT_NEAR(d(2), -0.3, 1e-9) << period;
+    } else {
+      EXPECT_EQ(d.norm(), 0.0) << period;
+    }
+  }
+  EXPECT_EQ(service.Stop(SIGINT), 0) << service.log();
+  EXPECT_NE(service.log().find("published 'joint_kick'"), std::string::npos) << service.log();
+}
+
+TEST(DisturbanceServiceTest, MalformedScenarioNamesTheEntryAndKey) {
+  const std::string dir = TestDir();
+  struct Case {
+    std::string yaml, needle;
+  };
+  const Case cases[] = {
+      {"disturbances:\n  - {kind: joint_torque, values: [0, 0.1, 0]}\n  - {kind: ee_wrench, values: [1, 2, 3]}\n",
+       "disturbances[1].values"},
+      {"disturbances:\n  - {kind: joint_torque, values: [0, 0.1, 0], start_step: 9, end_step: 3}\n",
+       "disturbances[0]"},
+      {"disturbances:\n  - {kind: gravity, values: [0, 0.1, 0]}\n", "disturbances[0]"},
+      {"disturbances:\n  - {kind: joint_torque, values: [0, 0.1, 0], colour: red}\n", "disturbances[0].colour"},
+      {"disturbances:\n  - {kind: joint_torque, values: [0, 1e9, 0]}\n", "disturbances[0].values[1]"},
+      {"disturbance: []\n", "disturbances"},
+  };
+  int i = 0;
+  for (const Case& c : cases) {
+    const std::string path = dir + "/bad" + std::to_string(i++) + ".yaml";
+    std::ofstream(path) << c.yaml;
+    std::string out;
+    EXPECT_EQ(armtwin::testing::RunTool("disturbance_service", {"--scenario", path, "--domain", "82"},
+                                        dir + "/run.log", &out),
+              1);
+    EXPECT_NE(out.find(c.needle), std::string::npos) << out;
+  }
+}
+
+}  // namespace
+}  // namespace armtwin::services

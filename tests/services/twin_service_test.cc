@@ -1,0 +1,301 @@
+// twin_service as a separate process, driven over DDS by this test (each
+// test on its own DDS domain so that tests never hear each other).
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "process.h"
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+#include "sim/arm_dynamics.h"
+#include "sim/ode_twin.h"
+#include "test_util.h"
+
+namespace armtwin::services {
+namespace {
+
+using armtwin::testing::Process;
+using armtwin::testing::TestDir;
+using namespace std::chrono_literals;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Process StartTwin(const std::string& dir, int domain, const std::string& twin = "arm0",
+                  const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {"--twin", twin, "--domain", std::to_string(domain)};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return Process("twin_service", args, dir + "/twin_" + twin + ".log");
+}
+
+msg::EpisodeReset MakeReset(std::uint32_t episode, const sim::Vector3& q0 = sim::Vector3(0.0, 0.3, -0.8)) {
+  msg::EpisodeReset reset;
+  reset.episode(episode);
+  reset.q0(ToArray(q0));
+  reset.mode(msg::TWIN_MODE_LOCKSTEP);
+  return reset;
+}
+
+msg::JointCommand MakeCommand(const std::string& twin, std::uint32_t episode, std::int64_t step,
+                              const std::array<double, 3>& torque) {
+  msg::JointCommand c;
+  c.twin_id(twin);
+  c.episode(episode);
+  c.step(step);
+  c.torque(torque);
+  return c;
+}
+
+TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 71);
+  Participant participant(71, "test");
+  TwinClient client(participant, "arm0", 5s);
+  // Every state the twin publishes, seen by a reader of our own.
+  StateReader all_states(participant, kStateTopic, "state_reader");
+  DisturbanceWriter disturbances(participant, kDisturbanceTopic, "disturbance_writer");
+  client.WaitForTwin();
+  std::uint64_t rejections = client.last_status().rejections();
+  int expected_command_rejections = 0, expected_reset_rejections = 0, expected_disturbance_rejections = 0;
+  auto expect_rejected = [&](const std::string& needle) {
+    const auto status = client.WaitForRejection(rejections, 3000ms);
+    ASSERT_TRUE(status.has_value()) << "no rejection for " << needle;
+    EXPECT_NE(status->last_rejection().to_string().find(needle), std::string::npos)
+        << status->last_rejection().to_string();
+    rejections = status->rejections();
+  };
+
+  // Before any reset.
+  client.SendRaw(MakeCommand("arm0", 1, 0, {0, 0, 0}));
+  expect_rejected("send a reset first");
+  ++expected_command_rejections;
+  // Resets with non-finite or out-of-range values.
+  msg::EpisodeReset bad_reset = MakeReset(1);
+  bad_reset.twin_id("arm0");
+  bad_reset.q0({0.0, kNaN, 0.0});
+  client.SendRaw(bad_reset);
+  expect_rejected("not finite");
+  bad_reset.q0({0.0, 0.0, 3.1});
+  client.SendRaw(bad_reset);
+  expect_rejected("joint limits");
+  bad_reset.q0({0.0, 0.0, 0.0});
+  bad_reset.use_model_options(true);
+  bad_reset.mass_scale({1.0, -1.0, 1.0});
+  client.SendRaw(bad_reset);
+  expect_rejected("arm.mass_scale[1]");
+  expected_reset_rejections += 3;
+
+  client.Reset(MakeReset(7));
+  client.Step(sim::Vector3(0.0, 0.3, 0.05));
+  const std::int64_t step = client.last_state().step();
+
+  // A stream of bad commands, each answered by a rejection, each followed
+  // by a valid step that the twin still takes.
+  const std::vector<std::pair<msg::JointCommand, std::string>> hostile = {
+      {MakeCommand("arm0", 7, step, {kNaN, 0, 0}), "not finite"},
+      {MakeCommand("arm0", 7, step, {0, kInf, 0}), "not finite"},
+      {MakeCommand("arm0", 7, step, {0, 0, -kInf}), "not finite"},
+      {MakeCommand("arm0", 7, step, {0, 1e9, 0}), "tau_max"},
+      {MakeCommand("arm0", 7, step + 5, {0, 0, 0}), "skips ahead"},
+      {MakeCommand("arm0", 7, step - 1, {0, 0, 0}), "stale"},
+      {MakeCommand("arm0", 8, step, {0, 0, 0}), "episode 8"},
+  };
+  for (const auto& [command, needle] : hostile) {
+    client.SendRaw(command);
+    expect_rejected(needle);
+    ++expected_command_rejections;
+    const std::int64_t before = client.last_state().step();
+    client.Step(sim::Vector3(0.0, 0.3, 0.05));
+    EXPECT_EQ(client.last_state().step(), before + 1);
+  }
+  // A command for a twin that does not exist changes nothing here.
+  client.SendRaw(MakeCommand("ghost", 7, client.last_state().step(), {0, 0, 0}));
+  // Absurd disturbances.
+  auto disturbance = [](const std::string& id) {
+    msg::Disturbance d;
+    d.twin_id("arm0");
+    d.disturbance_id(id);
+    d.kind(msg::DISTURBANCE_JOINT_TORQUE);
+    d.shape(msg::DISTURBANCE_IMPULSE);
+    d.values({0, 0.1, 0, 0, 0, 0});
+    d.start_step(10);
+    d.end_step(20);
+    return d;
+  };
+  std::vector<std::pair<msg::Disturbance, std::string>> bad_disturbances;
+  bad_disturbances.push_back({disturbance("window"), "end_step"});
+  bad_disturbances.back().first.end_step(5);
+  bad_disturbances.push_back({disturbance("far"), "start_step"});
+  bad_disturbances.back().first.start_step(1LL << 50);
+  bad_disturbances.push_back({disturbance("nan"), "values[2]"});
+  bad_disturbances.back().first.values({0, 0, kNaN, 0, 0, 0});
+  bad_disturbances.push_back({disturbance("huge"), "values[1]"});
+  bad_disturbances.back().first.values({0, 1e6, 0, 0, 0, 0});
+  bad_disturbances.push_back({disturbance("never"), "duration"});
+  bad_disturbances.back().first.now(true);
+  bad_disturbances.back().first.duration(-1.0);
+  bad_disturbances.push_back({disturbance("forever"), "duration"});
+  bad_disturbances.back().first.now(true);
+  bad_disturbances.back().first.duration(1e12);
+  bad_disturbances.push_back({disturbance("bad id!"), "disturbance id"});
+  bad_disturbances.push_back({disturbance("kind"), "unknown kind"});
+  bad_disturbances.back().first.kind(static_cast<msg::DisturbanceKind>(7));
+  ASSERT_TRUE(disturbances.WaitForReaders(1, 3000ms));
+  for (const auto& [d, needle] : bad_disturbances) {
+    disturbances.Write(d);
+    expect_rejected(needle);
+    ++expected_disturbance_rejections;
+    const std::int64_t before = client.last_state().step();
+    client.Step(sim::Vector3(0.0, 0.3, 0.05));
+    EXPECT_EQ(client.last_state().step(), before + 1);
+  }
+
+  // The counters add up, and nothing the twin published was non-finite.
+  client.Step(sim::Vector3::Zero());
+  std::this_thread::sleep_for(200ms);
+  client.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 1200ms);  // refresh the status
+  const msg::ServiceStatus& status = client.last_status();
+  EXPECT_EQ(status.commands_rejected(), static_cast<std::uint64_t>(expected_command_rejections));
+  EXPECT_EQ(status.resets_rejected(), static_cast<std::uint64_t>(expected_reset_rejections));
+  EXPECT_EQ(status.disturbances_rejected(), static_cast<std::uint64_t>(expected_disturbance_rejections));
+  EXPECT_EQ(status.active_disturbances(), 0u);
+  int seen = 0;
+  msg::JointState state;
+  while (all_states.Take(&state)) {
+    EXPECT_TRUE(AllFinite(state)) << "step " << state.step();
+    ++seen;
+  }
+  EXPECT_GT(seen, 15);
+  EXPECT_EQ(twin.Stop(SIGINT), 0) << twin.log();
+  EXPECT_NE(twin.log().find("rejected command"), std::string::npos);
+}
+
+TEST(TwinServiceTest, TwoTwinsInOneDomainDoNotSeeEachOthersCommands) {
+  const std::string dir = TestDir();
+  Process a = StartTwin(dir, 72, "armA");
+  Process b = StartTwin(dir, 72, "armB");
+  Participant participant(72, "test");
+  TwinClient client_a(participant, "armA", 5s);
+  TwinClient client_b(participant, "armB", 5s);
+  client_a.WaitForTwin();
+  client_b.WaitForTwin();
+  client_a.Reset(MakeReset(1));
+  client_b.Reset(MakeReset(1, sim::Vector3(0.5, 0.2, -0.4)));
+  for (int k = 0; k < 30; ++k) client_a.Step(sim::Vector3(0.0, 0.4, 0.08));
+  // B is where it was reset, at step 0, and has neither accepted nor
+  // rejected anything.
+  client_b.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 1200ms);
+  EXPECT_EQ(client_b.last_status().step(), 0);
+  EXPECT_EQ(client_b.last_status().commands_accepted(), 0u);
+  EXPECT_EQ(client_b.last_status().commands_rejected(), 0u);
+  // And still answers its own.
+  const msg::JointState& b1 = client_b.Step(sim::Vector3::Zero());
+  EXPECT_EQ(b1.step(), 1);
+  EXPECT_NEAR(b1.q()[0], 0.5, 1e-3);
+  EXPECT_EQ(client_a.last_state().step(), 30);
+}
+
+TEST(TwinServiceTest, ResetCarriesThePeriodAndTheDriftedModel) {
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 73);
+  Participant participant(73, "test");
+  TwinClient client(participant, "arm0", 5s);
+  client.WaitForTwin();
+  msg::EpisodeReset reset = MakeReset(3);
+  reset.control_period(0.02);
+  reset.use_model_options(true);
+  reset.mass_scale({1.0, 1.2, 1.2});
+  reset.viscous_friction({0.0, 0.001, 0.001});
+  client.Reset(reset);
+  sim::ArmModel model;
+  model.mass_scale = sim::Vector3(1.0, 1.2, 1.2);
+  model.viscous_friction = sim::Vector3(0.0, 0.001, 0.001);
+  sim::TwinConfig config;
+  config.control_period = 0.02;
+  sim::OdeTwin local(model, config);
+  local.Reset(ToVector(reset.q0()), sim::Vector3::Zero());
+  for (int k = 0; k < 20; ++k) {
+    const sim::Vector3 tau(0.0, 0.3, 0.06);
+    sim::TwinInput input;
+    input.torque = tau;
+    const sim::TwinState& expected = local.Step(input);
+    const msg::JointState& got = client.Step(tau);
+    EXPECT_DOUBLE_EQ(got.t(), expected.t);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(got.q()[static_cast<std::size_t>(i)], expected.q(i)) << "step " << k;
+      EXPECT_EQ(got.qd()[static_cast<std::size_t>(i)], expected.qd(i)) << "step " << k;
+    }
+  }
+}
+
+TEST(TwinServiceTest, RealtimeModeRunsOnTheClockAndHoldsTheCommand) {
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 74, "arm0", {"--mode", "realtime"});
+  Participant participant(74, "test");
+  StateReader states(participant, kStateTopic, "state_reader");
+  CommandWriter commands(participant, kCommandTopic, "command_writer");
+  ASSERT_TRUE(commands.WaitForReaders(1, 5000ms));
+  // Hold a torque that keeps the arm up where it starts hanging.
+  commands.Write(MakeCommand("arm0", 0, 0, {0.0, 0.2, 0.0}));
+  std::this_thread::sleep_for(200ms);
+  msg::JointState s;
+  while (states.Take(&s)) {
+  }
+  // Taken as they come: the reader keeps only the last 64.
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<msg::JointState> got;
+  while (std::chrono::steady_clock::now() - start < 1000ms) {
+    std::this_thread::sleep_for(10ms);
+    while (states.Take(&s)) got.push_back(s);
+  }
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_FALSE(got.empty());
+  // 100 Hz, within what a loaded 2-core machine allows.
+  const double rate = static_cast<double>(got.size()) / elapsed;
+  EXPECT_GT(rate, 80.0);
+  EXPECT_LT(rate, 110.0);
+  for (std::size_t k = 1; k < got.size(); ++k) {
+    EXPECT_GE(got[k].step(), got[k - 1].step() + 1);
+  }
+  EXPECT_EQ(got.back().mode(), msg::TWIN_MODE_REALTIME);
+  EXPECT_DOUBLE_EQ(got.back().applied_torque()[1], 0.2);
+  EXPECT_EQ(twin.Stop(SIGTERM), 0);
+}
+
+TEST(TwinServiceTest, SignalsEndItCleanlyWithinASecond) {
+  const std::string dir = TestDir();
+  for (int signal : {SIGINT, SIGTERM}) {
+    Process twin = StartTwin(dir, 75);
+    std::this_thread::sleep_for(500ms);
+    const auto start = std::chrono::steady_clock::now();
+    EXPECT_EQ(twin.Stop(signal, 1500ms), 0) << twin.log();
+    EXPECT_LT(std::chrono::steady_clock::now() - start, 1000ms);
+    EXPECT_NE(twin.log().find("twin 'arm0' on domain 75, lockstep mode"), std::string::npos) << twin.log();
+    EXPECT_NE(twin.log().find("QoS profiles"), std::string::npos);
+  }
+}
+
+TEST(TwinServiceTest, BadConfigOrOptionsStopItWithAClearMessage) {
+  const std::string dir = TestDir();
+  std::ofstream(dir + "/bad.yaml") << "arm:\n  link_mass: [0.1, 0, 0.1]\n";
+  std::string out;
+  EXPECT_EQ(armtwin::testing::RunTool("twin_service", {"--domain", "76", "--config", dir + "/bad.yaml"},
+                                      dir + "/bad.log", &out),
+            1);
+  EXPECT_NE(out.find("arm.link_mass[1]"), std::string::npos) << out;
+  EXPECT_NE(armtwin::testing::RunTool("twin_service", {"--domain", "76", "--twin", "no spaces"},
+                                      dir + "/id.log", &out),
+            0);
+  EXPECT_NE(out.find("--twin"), std::string::npos) << out;
+  EXPECT_NE(armtwin::testing::RunTool("twin_service", {"--domain", "500"}, dir + "/domain.log", &out), 0);
+  EXPECT_NE(out.find("domain"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace armtwin::services

@@ -1,0 +1,111 @@
+// twinctl against a real twin_service process, each test on its own domain.
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "process.h"
+#include "sim/csv.h"
+#include "test_util.h"
+
+namespace armtwin::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string TorqueCsv(int n) {
+  std::ostringstream out;
+  out << "tau1,tau2,tau3\n";
+  for (int k = 0; k < n; ++k) {
+    const double t = 0.01 * k;
+    out << sim::FormatDouble(3e-4 * std::sin(2 * t)) << ',' << sim::FormatDouble(0.2 + 0.14 * std::sin(3 * t))
+        << ',' << sim::FormatDouble(0.05 + 0.02 * std::sin(5 * t)) << '\n';
+  }
+  return out.str();
+}
+
+TEST(TwinctlTest, ReplayOverDdsIsBitIdenticalToArmSim) {
+  const std::string dir = TestDir();
+  std::ofstream(dir + "/in.csv") << TorqueCsv(300);
+  Process twin("twin_service", {"--domain", "61"}, dir + "/twin.log");
+  std::string out;
+  const std::vector<std::string> initial = {"--q0", "0.2,-1.1,0.4", "--qd0", "0.1,0,-0.3"};
+  std::vector<std::string> replay = {"replay", "--domain", "61", "--torques", dir + "/in.csv", "--out",
+                                     dir + "/dds.csv"};
+  replay.insert(replay.end(), initial.begin(), initial.end());
+  ASSERT_EQ(RunTool("twinctl", replay, dir + "/replay.log", &out), 0) << out;
+  std::vector<std::string> sim = {"--torques", dir + "/in.csv", "--out", dir + "/sim.csv"};
+  sim.insert(sim.end(), initial.begin(), initial.end());
+  ASSERT_EQ(RunTool("arm_sim", sim, dir + "/sim.log", &out), 0) << out;
+  const std::string a = ReadText(dir + "/dds.csv"), b = ReadText(dir + "/sim.csv");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 302);
+  EXPECT_EQ(a, b) << "the DDS replay and the in-process replay differ";
+}
+
+TEST(TwinctlTest, DisturbCancelWatchAndList) {
+  const std::string dir = TestDir();
+  Process twin("twin_service", {"--domain", "62", "--twin", "armX"}, dir + "/twin.log");
+  std::string out;
+  EXPECT_EQ(RunTool("twinctl", {"disturb", "--domain", "62", "--twin", "armX", "--ee-wrench", "0,0,0,0,1,0",
+                                "--steps", "500:550", "--id", "fig7"},
+                    dir + "/d1.log", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("accepted disturbance 'fig7' (1 active)"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"disturb", "--domain", "62", "--twin", "armX", "--joint-torque", "0,0.1,0",
+                                "--now", "--duration", "0.5"},
+                    dir + "/d2.log", &out),
+            0)
+      << out;
+  // Rejected by the twin: a window that ends before it starts.
+  EXPECT_EQ(RunTool("twinctl", {"disturb", "--domain", "62", "--twin", "armX", "--joint-torque", "0,0.1,0",
+                                "--steps", "9:3"},
+                    dir + "/d3.log", &out),
+            1);
+  EXPECT_NE(out.find("rejected"), std::string::npos) << out;
+  EXPECT_NE(out.find("end_step"), std::string::npos) << out;
+  // Refused before sending.
+  EXPECT_EQ(RunTool("twinctl", {"disturb", "--domain", "62", "--twin", "armX", "--joint-torque", "0,nan,0",
+                                "--steps", "1:3"},
+                    dir + "/d4.log", &out),
+            1);
+  EXPECT_NE(out.find("--joint-torque"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"cancel", "--domain", "62", "--twin", "armX", "--id", "fig7"}, dir + "/c.log", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("(1 active)"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"cancel", "--domain", "62", "--twin", "armX", "--all"}, dir + "/c2.log", &out), 0);
+  EXPECT_NE(out.find("(0 active)"), std::string::npos) << out;
+
+  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "62", "--timeout", "1.5"}, dir + "/list.log", &out), 0) << out;
+  EXPECT_NE(out.find("armX"), std::string::npos) << out;
+  EXPECT_NE(out.find("lockstep"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"watch", "--domain", "62", "--count", "2"}, dir + "/watch.log", &out), 0) << out;
+  EXPECT_NE(out.find("status  armX twin_service"), std::string::npos) << out;
+}
+
+TEST(TwinctlTest, SaysPlainlyWhenNoTwinAnswers) {
+  const std::string dir = TestDir();
+  std::ofstream(dir + "/in.csv") << TorqueCsv(3);
+  std::string out;
+  EXPECT_EQ(RunTool("twinctl", {"replay", "--domain", "63", "--timeout", "1", "--torques", dir + "/in.csv",
+                                "--out", dir + "/out.csv"},
+                    dir + "/replay.log", &out),
+            2);
+  EXPECT_NE(out.find("no twin 'arm0' answered on DDS domain 63"), std::string::npos) << out;
+  EXPECT_FALSE(std::ifstream(dir + "/out.csv").good());
+  EXPECT_EQ(RunTool("twinctl", {"disturb", "--domain", "63", "--timeout", "1", "--joint-torque", "0,0.1,0",
+                                "--steps", "1:3"},
+                    dir + "/d.log", &out),
+            2);
+  EXPECT_NE(out.find("no twin 'arm0' answered"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "63", "--timeout", "1"}, dir + "/l.log", &out), 2);
+  EXPECT_NE(out.find("no twins found on DDS domain 63"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"watch", "--domain", "63", "--timeout", "1"}, dir + "/w.log", &out), 2);
+  EXPECT_NE(out.find("nothing heard"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace armtwin::testing
