@@ -43,3 +43,7 @@ add_executable(sim_bench bench/sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE armtwin_sim_ode benchmark::benchmark armtwin_warnings)
 # Only that it still runs (figures come from running it by hand).
 add_test(NAME sim_bench_runs COMMAND sim_bench --benchmark_min_time=0.001)
+
+add_executable(dds_bench bench/dds_bench.cc)
+target_link_libraries(dds_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
+add_dependencies(dds_bench twin_service)

@@ -16,9 +16,23 @@
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <!-- Discovery announces itself often at start (20 times, 100 ms apart)
+         and every second after, so a service started late, or a burst of
+         lost announcements on a loaded host, costs a second, not Fast DDS's
+         default three; a peer is given up after 10 s of silence. -->
     <participant profile_name="armtwin_participant">
       <rtps>
         <name>armtwin</name>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>20</count>
+              <period><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+        </builtin>
       </rtps>
     </participant>
 

@@ -1,5 +1,6 @@
 #include "services/twin_service/twin_server.h"
 
+#include <sys/prctl.h>
 #include <time.h>
 
 #include <cmath>
@@ -42,14 +43,24 @@ std::string Triple(const std::array<double, 3>& a) {
   return out.str();
 }
 
-// Sleeps until `when` on CLOCK_MONOTONIC (steady_clock's clock on Linux),
-// with an absolute deadline so sleeps do not accumulate drift.
+// Waking from a sleep takes tens to hundreds of microseconds on a shared
+// VM; the last stretch before a deadline is spun instead, at the cost of
+// that much CPU a period (2 % at 100 Hz, 15 % at 1 kHz).
+constexpr auto kSpinBeforeDeadline = std::chrono::microseconds(150);
+
+// Waits until `when` on CLOCK_MONOTONIC (steady_clock's clock on Linux):
+// an absolute sleep (no drift) to shortly before, then a spin.
 void SleepUntil(Clock::time_point when) {
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
+  const auto wake = when - kSpinBeforeDeadline;
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(wake.time_since_epoch()).count();
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(ns / 1000000000);
   ts.tv_nsec = static_cast<long>(ns % 1000000000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  if (Clock::now() < wake) {
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+  }
+  while (Clock::now() < when) {
   }
 }
 
@@ -104,18 +115,25 @@ void TwinServer::ServeRealtimeTick() {
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(episode_config_.control_period));
   if (!tick_started_) {
+    // Linux lets a sleeping thread wake up to 50 µs late by default (timer
+    // slack); at 1 kHz that is jitter, so ask for none.
+    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
     next_tick_ = Clock::now() + period;
     tick_started_ = true;
+    state_ready_ = AdvanceRealtime();
   }
+  // The state integrated over the period that ends now is published now:
+  // its timing does not depend on how long the integration took, and the
+  // period used the command held at its start (causal zero-order hold).
   SleepUntil(next_tick_);
+  if (state_ready_) PublishState();
   DrainDisturbances();
   if (DrainResets()) {
     // The reset published step 0; the clock restarts from it.
     tick_started_ = false;
     return;
   }
-  DrainRealtimeCommands();
-  StepAndPublish(held_torque_);
+  state_ready_ = AdvanceRealtime();
   MaybePublishStatus();
   next_tick_ += period;
   const auto now = Clock::now();
@@ -128,6 +146,11 @@ void TwinServer::ServeRealtimeTick() {
     }
     last_rejection_time_ = now;
   }
+}
+
+bool TwinServer::AdvanceRealtime() {
+  DrainRealtimeCommands();
+  return Step(held_torque_);
 }
 
 void TwinServer::DrainDisturbances() {
@@ -287,7 +310,7 @@ void TwinServer::DrainLockstepCommands() {
       continue;
     }
     status_.commands_accepted(status_.commands_accepted() + 1);
-    StepAndPublish(ToVector(command.torque()));
+    if (Step(ToVector(command.torque()))) PublishState();
   }
 }
 
@@ -307,7 +330,7 @@ void TwinServer::DrainRealtimeCommands() {
   }
 }
 
-void TwinServer::StepAndPublish(const sim::Vector3& torque) {
+bool TwinServer::Step(const sim::Vector3& torque) {
   const std::int64_t step = twin_->state().step;
   sim::TwinInput input;
   input.torque = torque;
@@ -328,9 +351,9 @@ void TwinServer::StepAndPublish(const sim::Vector3& torque) {
     Reject("step " + std::to_string(step), e.what(), &rejected);
     status_.commands_rejected(rejected);
     PublishStatus();
-    return;
+    return false;
   }
-  PublishState();
+  return true;
 }
 
 void TwinServer::PublishState() {

@@ -62,7 +62,11 @@ class TwinServer {
   void DrainRealtimeCommands();
   void ApplyReset(const msg::EpisodeReset& reset);
   std::optional<std::string> CheckCommand(const msg::JointCommand& command, bool check_step) const;
-  void StepAndPublish(const sim::Vector3& torque);
+  // Integrates one period under `torque` and the held disturbances; false
+  // (and a rejection on the status) when the twin refused.
+  bool Step(const sim::Vector3& torque);
+  // Realtime: takes the latest command and integrates the next period.
+  bool AdvanceRealtime();
   void PublishState();
   void Reject(const std::string& what, const std::string& why, std::uint64_t* counter);
   void PublishStatus();
@@ -92,6 +96,8 @@ class TwinServer {
   std::chrono::steady_clock::time_point last_rejection_time_;
   std::chrono::steady_clock::time_point next_tick_;
   bool tick_started_ = false;
+  // Realtime: the twin holds a state not yet published (due at next_tick_).
+  bool state_ready_ = false;
 };
 
 }  // namespace armtwin::services

@@ -79,7 +79,7 @@ TEST(TwinctlTest, DisturbCancelWatchAndList) {
   EXPECT_EQ(RunTool("twinctl", {"cancel", "--domain", "62", "--twin", "armX", "--all"}, dir + "/c2.log", &out), 0);
   EXPECT_NE(out.find("(0 active)"), std::string::npos) << out;
 
-  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "62", "--timeout", "1.5"}, dir + "/list.log", &out), 0) << out;
+  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "62", "--timeout", "3"}, dir + "/list.log", &out), 0) << out;
   EXPECT_NE(out.find("armX"), std::string::npos) << out;
   EXPECT_NE(out.find("lockstep"), std::string::npos) << out;
   EXPECT_EQ(RunTool("twinctl", {"watch", "--domain", "62", "--count", "2"}, dir + "/watch.log", &out), 0) << out;

@@ -1,0 +1,296 @@
+// The DDS layer's speed, measured in one run on one machine:
+//  1. the floor: a raw Fast DDS ping-pong of the command/state payload
+//     between two processes (this program and a copy of it), same QoS;
+//  2. the lockstep step round trip through twin_service (command ->
+//     integrate one period -> state), and one period's integration measured
+//     in-process, so that  lockstep p50 / (ping-pong p50 + integration p50)
+//     is a ratio from the same run (goal <= 1.3);
+//  3. realtime mode at 100 Hz and 1 kHz: the achieved rate and the p99
+//     jitter of the state stream (goal at 1 kHz: < 200 us).
+//
+//   build/bin/dds_bench [--round-trips N] [--realtime-seconds S]
+//
+// It starts its own processes on DDS domains 200-203 and stops them.
+
+#include <signal.h>
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+#include "sim/arm_dynamics.h"
+#include "sim/ode_twin.h"
+
+namespace armtwin::services {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+constexpr int kPingDomain = 200;
+constexpr int kLockstepDomain = 201;
+constexpr int kRealtime100Domain = 202;
+constexpr int kRealtime1kDomain = 203;
+
+struct Percentiles {
+  double p50 = 0, p90 = 0, p99 = 0, max = 0;
+};
+
+Percentiles Summarise(std::vector<double> us) {
+  Percentiles p;
+  if (us.empty()) return p;
+  std::sort(us.begin(), us.end());
+  auto at = [&](double q) { return us[std::min(us.size() - 1, static_cast<std::size_t>(q * static_cast<double>(us.size())))]; };
+  p.p50 = at(0.50);
+  p.p90 = at(0.90);
+  p.p99 = at(0.99);
+  p.max = us.back();
+  return p;
+}
+
+void Print(const char* what, const Percentiles& p) {
+  std::printf("%-44s p50 %8.1f us  p90 %8.1f us  p99 %8.1f us  max %8.1f us\n", what, p.p50, p.p90, p.p99, p.max);
+}
+
+// A child process, killed (SIGTERM) when this goes out of scope.
+class Child {
+ public:
+  explicit Child(std::vector<std::string> argv) {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      std::vector<char*> args;
+      for (auto& a : argv) args.push_back(a.data());
+      args.push_back(nullptr);
+      const int devnull = ::open("/dev/null", O_WRONLY);
+      ::dup2(devnull, 1);
+      ::dup2(devnull, 2);
+      ::execv(args[0], args.data());
+      ::_exit(127);
+    }
+  }
+  ~Child() {
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+std::string BinDir() { return std::filesystem::read_symlink("/proc/self/exe").parent_path().string(); }
+
+// The pong side: answers every command with a state of the same step + 1.
+int Pong(int domain) {
+  InstallStopSignals();
+  Participant participant(domain, "dds_bench_pong");
+  CommandReader commands(participant, kCommandTopic, "command_reader");
+  StateWriter states(participant, kStateTopic, "state_writer");
+  dds::WaitSet waitset;
+  waitset.attach_condition(commands.condition());
+  dds::ConditionSeq active;
+  msg::JointCommand c;
+  msg::JointState s;
+  while (!StopRequested().load()) {
+    waitset.wait(active, ToDuration(100ms));
+    while (commands.Take(&c)) {
+      s.twin_id(c.twin_id());
+      s.episode(c.episode());
+      s.step(c.step() + 1);
+      s.applied_torque(c.torque());
+      states.Write(s);
+    }
+  }
+  return 0;
+}
+
+// Raw round trips: command out, wait for the matching state.
+std::vector<double> PingPong(int round_trips) {
+  Child pong({BinDir() + "/dds_bench", "--pong", std::to_string(kPingDomain)});
+  Participant participant(kPingDomain, "dds_bench_ping");
+  CommandWriter commands(participant, kCommandTopic, "command_writer");
+  StateReader states(participant, kStateTopic, "state_reader");
+  dds::WaitSet waitset;
+  waitset.attach_condition(states.condition());
+  if (!commands.WaitForReaders(1, 10s)) throw std::runtime_error("pong process did not match");
+  while (states.MatchedWriters() < 1) std::this_thread::sleep_for(5ms);
+  std::this_thread::sleep_for(200ms);
+  std::vector<double> us;
+  msg::JointCommand c;
+  c.twin_id("arm0");
+  msg::JointState s;
+  dds::ConditionSeq active;
+  const int warmup = round_trips / 10;
+  for (int k = 0; k < round_trips + warmup; ++k) {
+    c.step(k);
+    const auto t0 = Clock::now();
+    commands.Write(c);
+    bool got = false;
+    while (!got) {
+      waitset.wait(active, ToDuration(1000ms));
+      while (states.Take(&s)) got = got || s.step() == k + 1;
+    }
+    if (k >= warmup) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  return us;
+}
+
+// Lockstep round trips through twin_service, holding the arm near a pose.
+std::vector<double> Lockstep(int round_trips) {
+  Child twin({BinDir() + "/twin_service", "--domain", std::to_string(kLockstepDomain)});
+  Participant participant(kLockstepDomain, "dds_bench_lockstep");
+  TwinClient client(participant, "arm0", 10s);
+  client.WaitForTwin();
+  msg::EpisodeReset reset;
+  reset.episode(1);
+  reset.q0({0.0, 0.3, -0.8});
+  client.Reset(reset);
+  std::this_thread::sleep_for(200ms);
+  const sim::ArmModel model;
+  std::vector<double> us;
+  const int warmup = round_trips / 10;
+  for (int k = 0; k < round_trips + warmup; ++k) {
+    if (k % 1000 == 999) {
+      reset.episode(reset.episode() + 1);
+      client.Reset(reset);
+    }
+    const sim::Vector3 tau = sim::GravityTorque(model, ToVector(client.last_state().q()));
+    const auto t0 = Clock::now();
+    client.Step(tau);
+    if (k >= warmup) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  return us;
+}
+
+// One control period of the ODE twin in-process (what twin_service does
+// between receiving a command and publishing the state).
+std::vector<double> Integration(int periods) {
+  sim::OdeTwin twin;
+  twin.Reset(sim::Vector3(0.0, 0.3, -0.8), sim::Vector3::Zero());
+  std::vector<double> us;
+  for (int k = 0; k < periods; ++k) {
+    if (k % 1000 == 999) twin.Reset(sim::Vector3(0.0, 0.3, -0.8), sim::Vector3::Zero());
+    sim::TwinInput input;
+    input.torque = sim::GravityTorque(twin.model(), twin.state().q);
+    const auto t0 = Clock::now();
+    twin.Step(input);
+    us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  return us;
+}
+
+struct RealtimeResult {
+  double rate_hz = 0;
+  Percentiles source_jitter;   // |interval - period| of the twin's write times
+  Percentiles arrival_jitter;  // |interval - period| as received
+  std::uint64_t missed = 0;
+  std::size_t samples = 0;
+};
+
+RealtimeResult Realtime(int domain, double period, double seconds) {
+  const std::string config = "/tmp/dds_bench_rt_" + std::to_string(::getpid()) + ".yaml";
+  std::ofstream(config) << "twin:\n  control_period: " << period << "\n";
+  Child twin({BinDir() + "/twin_service", "--domain", std::to_string(domain), "--mode", "realtime", "--config",
+              config});
+  Participant participant(domain, "dds_bench_realtime");
+  StateReader states(participant, kStateTopic, "state_reader");
+  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  dds::WaitSet waitset;
+  waitset.attach_condition(states.condition());
+  while (states.MatchedWriters() < 1) std::this_thread::sleep_for(5ms);
+  std::this_thread::sleep_for(500ms);
+  msg::JointState s;
+  dds::SampleInfo info;
+  while (states.Take(&s)) {
+  }
+  msg::ServiceStatus status;
+  std::uint64_t missed0 = 0;
+  while (statuses.Take(&status)) missed0 = status.missed_deadlines();
+  std::vector<double> source_ns, arrival_ns;
+  const auto start = Clock::now();
+  dds::ConditionSeq active;
+  while (Clock::now() - start < std::chrono::duration<double>(seconds)) {
+    waitset.wait(active, ToDuration(100ms));
+    while (states.Take(&s, &info)) {
+      arrival_ns.push_back(std::chrono::duration<double, std::nano>(Clock::now() - start).count());
+      source_ns.push_back(static_cast<double>(info.source_timestamp.to_ns()));
+    }
+  }
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  std::this_thread::sleep_for(1100ms);  // the next periodic status
+  std::uint64_t missed1 = missed0;
+  while (statuses.Take(&status)) missed1 = status.missed_deadlines();
+  std::filesystem::remove(config);
+  auto jitter = [&](const std::vector<double>& t) {
+    std::vector<double> us;
+    for (std::size_t k = 1; k < t.size(); ++k) us.push_back(std::abs((t[k] - t[k - 1]) * 1e-3 - period * 1e6));
+    return Summarise(us);
+  };
+  RealtimeResult r;
+  r.samples = arrival_ns.size();
+  r.rate_hz = static_cast<double>(arrival_ns.size()) / elapsed;
+  r.source_jitter = jitter(source_ns);
+  r.arrival_jitter = jitter(arrival_ns);
+  r.missed = missed1 - missed0;
+  return r;
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app{"dds_bench: Fast DDS floor, lockstep round trip through twin_service, realtime jitter"};
+  int round_trips = 5000, pong_domain = -1;
+  double realtime_seconds = 5.0;
+  app.add_option("--round-trips", round_trips, "round trips per measurement")->capture_default_str();
+  app.add_option("--realtime-seconds", realtime_seconds, "seconds of each realtime run")->capture_default_str();
+  app.add_option("--pong", pong_domain, "(internal) run as the pong process on this domain");
+  CLI11_PARSE(app, argc, argv);
+  if (pong_domain >= 0) return Pong(pong_domain);
+
+  std::printf("dds_bench: %d round trips each, realtime runs of %.1f s\n\n", round_trips, realtime_seconds);
+  const Percentiles ping = Summarise(PingPong(round_trips));
+  Print("raw DDS ping-pong (command -> state)", ping);
+  const Percentiles integration = Summarise(Integration(round_trips));
+  Print("one control period integrated in-process", integration);
+  const Percentiles lockstep = Summarise(Lockstep(round_trips));
+  Print("lockstep step through twin_service", lockstep);
+  const double floor = ping.p50 + integration.p50;
+  std::printf("\nlockstep p50 / (ping-pong p50 + integration p50) = %.1f / (%.1f + %.1f) = %.3f (goal <= 1.3)\n\n",
+              lockstep.p50, ping.p50, integration.p50, lockstep.p50 / floor);
+
+  for (const auto& [domain, period] : {std::pair<int, double>{kRealtime100Domain, 0.01}, {kRealtime1kDomain, 0.001}}) {
+    const RealtimeResult r = Realtime(domain, period, realtime_seconds);
+    std::printf("realtime %5.0f Hz: achieved %8.2f Hz over %zu states, missed deadlines %llu\n", 1.0 / period,
+                r.rate_hz, r.samples, static_cast<unsigned long long>(r.missed));
+    Print("  jitter of the twin's write times", r.source_jitter);
+    Print("  jitter as received", r.arrival_jitter);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace armtwin::services
+
+int main(int argc, char** argv) {
+  try {
+    return armtwin::services::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dds_bench: %s\n", e.what());
+    return 1;
+  }
+}
