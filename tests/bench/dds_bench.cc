@@ -46,6 +46,8 @@ constexpr int kPingDomain = 200;
 constexpr int kLockstepDomain = 201;
 constexpr int kRealtime100Domain = 202;
 constexpr int kRealtime1kDomain = 203;
+// Round trips per block of the interleaved measurement.
+constexpr int kBlock = 250;
 
 struct Percentiles {
   double p50 = 0, p90 = 0, p99 = 0, max = 0;
@@ -122,79 +124,95 @@ int Pong(int domain) {
 }
 
 // Raw round trips: command out, wait for the matching state.
-std::vector<double> PingPong(int round_trips) {
-  Child pong({BinDir() + "/dds_bench", "--pong", std::to_string(kPingDomain)});
-  Participant participant(kPingDomain, "dds_bench_ping");
-  CommandWriter commands(participant, kCommandTopic, "command_writer");
-  StateReader states(participant, kStateTopic, "state_reader");
-  dds::WaitSet waitset;
-  waitset.attach_condition(states.condition());
-  if (!commands.WaitForReaders(1, 10s)) throw std::runtime_error("pong process did not match");
-  while (states.MatchedWriters() < 1) std::this_thread::sleep_for(5ms);
-  std::this_thread::sleep_for(200ms);
-  std::vector<double> us;
-  msg::JointCommand c;
-  c.twin_id("arm0");
-  msg::JointState s;
-  dds::ConditionSeq active;
-  const int warmup = round_trips / 10;
-  for (int k = 0; k < round_trips + warmup; ++k) {
-    c.step(k);
-    const auto t0 = Clock::now();
-    commands.Write(c);
-    bool got = false;
-    while (!got) {
-      waitset.wait(active, ToDuration(1000ms));
-      while (states.Take(&s)) got = got || s.step() == k + 1;
-    }
-    if (k >= warmup) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+class PingPong {
+ public:
+  PingPong()
+      : pong_({BinDir() + "/dds_bench", "--pong", std::to_string(kPingDomain)}),
+        participant_(kPingDomain, "dds_bench_ping"),
+        commands_(participant_, kCommandTopic, "command_writer"),
+        states_(participant_, kStateTopic, "state_reader") {
+    waitset_.attach_condition(states_.condition());
+    if (!commands_.WaitForReaders(1, 10s)) throw std::runtime_error("pong process did not match");
+    while (states_.MatchedWriters() < 1) std::this_thread::sleep_for(5ms);
+    command_.twin_id("arm0");
   }
-  return us;
-}
+  void Measure(int round_trips, std::vector<double>* us) {
+    msg::JointState s;
+    dds::ConditionSeq active;
+    for (int k = 0; k < round_trips; ++k) {
+      command_.step(command_.step() + 1);
+      const auto t0 = Clock::now();
+      commands_.Write(command_);
+      bool got = false;
+      while (!got) {
+        waitset_.wait(active, ToDuration(1000ms));
+        while (states_.Take(&s)) got = got || s.step() == command_.step() + 1;
+      }
+      us->push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+  }
+
+ private:
+  Child pong_;
+  Participant participant_;
+  CommandWriter commands_;
+  StateReader states_;
+  dds::WaitSet waitset_;
+  msg::JointCommand command_;
+};
 
 // Lockstep round trips through twin_service, holding the arm near a pose.
-std::vector<double> Lockstep(int round_trips) {
-  Child twin({BinDir() + "/twin_service", "--domain", std::to_string(kLockstepDomain)});
-  Participant participant(kLockstepDomain, "dds_bench_lockstep");
-  TwinClient client(participant, "arm0", 10s);
-  client.WaitForTwin();
-  msg::EpisodeReset reset;
-  reset.episode(1);
-  reset.q0({0.0, 0.3, -0.8});
-  client.Reset(reset);
-  std::this_thread::sleep_for(200ms);
-  const sim::ArmModel model;
-  std::vector<double> us;
-  const int warmup = round_trips / 10;
-  for (int k = 0; k < round_trips + warmup; ++k) {
-    if (k % 1000 == 999) {
-      reset.episode(reset.episode() + 1);
-      client.Reset(reset);
-    }
-    const sim::Vector3 tau = sim::GravityTorque(model, ToVector(client.last_state().q()));
-    const auto t0 = Clock::now();
-    client.Step(tau);
-    if (k >= warmup) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+class Lockstep {
+ public:
+  Lockstep()
+      : twin_({BinDir() + "/twin_service", "--domain", std::to_string(kLockstepDomain)}),
+        participant_(kLockstepDomain, "dds_bench_lockstep"),
+        client_(participant_, "arm0", 10s) {
+    client_.WaitForTwin();
+    reset_.q0({0.0, 0.3, -0.8});
+    NewEpisode();
   }
-  return us;
-}
+  void Measure(int round_trips, std::vector<double>* us) {
+    for (int k = 0; k < round_trips; ++k) {
+      if (client_.last_state().step() >= 1000) NewEpisode();
+      const sim::Vector3 tau = sim::GravityTorque(model_, ToVector(client_.last_state().q()));
+      const auto t0 = Clock::now();
+      client_.Step(tau);
+      us->push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+  }
+
+ private:
+  void NewEpisode() {
+    reset_.episode(reset_.episode() + 1);
+    client_.Reset(reset_);
+  }
+  Child twin_;
+  Participant participant_;
+  TwinClient client_;
+  msg::EpisodeReset reset_;
+  sim::ArmModel model_;
+};
 
 // One control period of the ODE twin in-process (what twin_service does
 // between receiving a command and publishing the state).
-std::vector<double> Integration(int periods) {
-  sim::OdeTwin twin;
-  twin.Reset(sim::Vector3(0.0, 0.3, -0.8), sim::Vector3::Zero());
-  std::vector<double> us;
-  for (int k = 0; k < periods; ++k) {
-    if (k % 1000 == 999) twin.Reset(sim::Vector3(0.0, 0.3, -0.8), sim::Vector3::Zero());
-    sim::TwinInput input;
-    input.torque = sim::GravityTorque(twin.model(), twin.state().q);
-    const auto t0 = Clock::now();
-    twin.Step(input);
-    us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+class Integration {
+ public:
+  Integration() { twin_.Reset(sim::Vector3(0.0, 0.3, -0.8), sim::Vector3::Zero()); }
+  void Measure(int periods, std::vector<double>* us) {
+    for (int k = 0; k < periods; ++k) {
+      if (twin_.state().step >= 1000) twin_.Reset(sim::Vector3(0.0, 0.3, -0.8), sim::Vector3::Zero());
+      sim::TwinInput input;
+      input.torque = sim::GravityTorque(twin_.model(), twin_.state().q);
+      const auto t0 = Clock::now();
+      twin_.Step(input);
+      us->push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
   }
-  return us;
-}
+
+ private:
+  sim::OdeTwin twin_;
+};
 
 struct RealtimeResult {
   double rate_hz = 0;
@@ -262,12 +280,27 @@ int Main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (pong_domain >= 0) return Pong(pong_domain);
 
-  std::printf("dds_bench: %d round trips each, realtime runs of %.1f s\n\n", round_trips, realtime_seconds);
-  const Percentiles ping = Summarise(PingPong(round_trips));
+  std::printf("dds_bench: %d round trips each, realtime runs of %.1f s\n", round_trips, realtime_seconds);
+  std::printf("(the three round-trip measurements run interleaved, in blocks of %d, so that they share\n"
+              " whatever else the machine is doing)\n\n", kBlock);
+  PingPong ping_pong;
+  Lockstep lockstep_client;
+  Integration integration_run;
+  std::this_thread::sleep_for(300ms);
+  // Warm-up, not recorded.
+  std::vector<double> ping_us, integration_us, lockstep_us, ignored;
+  ping_pong.Measure(kBlock, &ignored);
+  lockstep_client.Measure(kBlock, &ignored);
+  for (int done = 0; done < round_trips; done += kBlock) {
+    ping_pong.Measure(kBlock, &ping_us);
+    integration_run.Measure(kBlock, &integration_us);
+    lockstep_client.Measure(kBlock, &lockstep_us);
+  }
+  const Percentiles ping = Summarise(ping_us);
+  const Percentiles integration = Summarise(integration_us);
+  const Percentiles lockstep = Summarise(lockstep_us);
   Print("raw DDS ping-pong (command -> state)", ping);
-  const Percentiles integration = Summarise(Integration(round_trips));
   Print("one control period integrated in-process", integration);
-  const Percentiles lockstep = Summarise(Lockstep(round_trips));
   Print("lockstep step through twin_service", lockstep);
   const double floor = ping.p50 + integration.p50;
   std::printf("\nlockstep p50 / (ping-pong p50 + integration p50) = %.1f / (%.1f + %.1f) = %.3f (goal <= 1.3)\n\n",
