@@ -2,7 +2,9 @@
 // test on its own DDS domain so that tests never hear each other).
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -295,6 +297,26 @@ TEST(TwinServiceTest, BadConfigOrOptionsStopItWithAClearMessage) {
   EXPECT_NE(out.find("--twin"), std::string::npos) << out;
   EXPECT_NE(armtwin::testing::RunTool("twin_service", {"--domain", "500"}, dir + "/domain.log", &out), 0);
   EXPECT_NE(out.find("domain"), std::string::npos) << out;
+}
+
+TEST(TwinServiceTest, HonoursFastrtpsDefaultProfilesFile) {
+  const std::string dir = TestDir();
+  const std::string custom = dir + "/my_qos.xml";
+  std::ofstream(custom) << armtwin::testing::ReadText(armtwin::testing::BinDir() + "/../share/armtwin/armtwin_qos.xml");
+  ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", custom.c_str(), 1);
+  {
+    Process twin = StartTwin(dir, 77);
+    Participant participant(77, "test");
+    TwinClient client(participant, "arm0", 5s);
+    client.WaitForTwin();
+    EXPECT_EQ(twin.Stop(SIGINT), 0);
+    EXPECT_NE(twin.log().find("QoS profiles " + custom), std::string::npos) << twin.log();
+  }
+  ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", (dir + "/missing.xml").c_str(), 1);
+  std::string out;
+  EXPECT_EQ(armtwin::testing::RunTool("twin_service", {"--domain", "77"}, dir + "/missing.log", &out), 1);
+  EXPECT_NE(out.find("missing.xml"), std::string::npos) << out;
+  ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
 }
 
 }  // namespace
