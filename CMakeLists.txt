@@ -33,6 +33,7 @@ find_package(spdlog 1.10 REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(sim)
+add_subdirectory(agent)
 add_subdirectory(services)
 
 if(ARMTWIN_BUILD_TESTS)

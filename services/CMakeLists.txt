@@ -9,6 +9,7 @@ configure_file(qos/armtwin_qos.xml ${CMAKE_BINARY_DIR}/share/armtwin/armtwin_qos
 add_library(armtwin_dds
   dds/convert.cc
   dds/dds.cc
+  dds/dds_environment.cc
   dds/twin_client.cc
 )
 add_library(armtwin::dds ALIAS armtwin_dds)
@@ -16,7 +17,7 @@ target_include_directories(armtwin_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(armtwin_dds PRIVATE
   ARMTWIN_QOS_SOURCE_FILE="${CMAKE_CURRENT_SOURCE_DIR}/qos/armtwin_qos.xml")
 target_link_libraries(armtwin_dds
-  PUBLIC armtwin_idl armtwin_sim fastrtps
+  PUBLIC armtwin_idl armtwin_sim armtwin_agent fastrtps
   PRIVATE spdlog::spdlog armtwin_warnings)
 
 add_executable(arm_sim arm_sim/main.cc)
@@ -31,3 +32,8 @@ target_link_libraries(disturbance_service PRIVATE armtwin_dds CLI11::CLI11 spdlo
 
 add_executable(twinctl twinctl/main.cc)
 target_link_libraries(twinctl PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+
+find_package(nlohmann_json 3.11 REQUIRED)
+add_executable(agent_service agent_service/main.cc)
+target_link_libraries(agent_service PRIVATE armtwin_dds armtwin_agent nlohmann_json::nlohmann_json CLI11::CLI11
+  spdlog::spdlog armtwin_warnings)

@@ -74,6 +74,17 @@ void YamlSection::Read(const std::string& key, std::string* value) {
   *value = Convert<std::string>(node_[key], KeyPath(key), "a string");
 }
 
+void YamlSection::Read(const std::string& key, std::vector<int>* value) {
+  known_.insert(key);
+  if (!node_ || !node_[key]) return;
+  const YAML::Node list = node_[key];
+  if (!list.IsSequence()) throw std::invalid_argument(KeyPath(key) + ": expected a list of integers");
+  value->clear();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    value->push_back(Convert<int>(list[i], KeyPath(key) + "[" + std::to_string(i) + "]", "an integer"));
+  }
+}
+
 void YamlSection::RejectUnknownKeys() const {
   if (!node_ || !node_.IsMap()) return;
   std::string unknown;

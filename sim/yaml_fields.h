@@ -8,6 +8,7 @@
 
 #include <set>
 #include <string>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -30,6 +31,7 @@ class YamlSection {
   void Read(const std::string& key, int* value);
   void Read(const std::string& key, bool* value);
   void Read(const std::string& key, std::string* value);
+  void Read(const std::string& key, std::vector<int>* value);
 
   /// Marks `key` as known without reading it (the caller reads it itself).
   void Allow(const std::string& key) { known_.insert(key); }

@@ -332,18 +332,16 @@ void TwinServer::DrainRealtimeCommands() {
 
 bool TwinServer::Step(const sim::Vector3& torque) {
   const std::int64_t step = twin_->state().step;
+  // In id order (the map's), as the in-process environment sums them.
+  std::vector<sim::DisturbanceProfile> profiles;
+  for (const auto& [id, held] : held_) {
+    if (!held.episode.has_value() || *held.episode == episode_) profiles.push_back(held.profile);
+  }
+  const sim::DisturbanceSum d = sim::SumDisturbances(profiles, step, episode_config_.control_period);
   sim::TwinInput input;
   input.torque = torque;
-  for (const auto& [id, held] : held_) {
-    if (held.episode.has_value() && *held.episode != episode_) continue;
-    if (!held.profile.ActiveAt(step)) continue;
-    const sim::Vector6 v = held.profile.ValueAt(step, episode_config_.control_period);
-    if (held.profile.target == sim::DisturbanceTarget::kJointTorque) {
-      input.joint_disturbance += v.head<3>();
-    } else {
-      input.wrench_WE += v;
-    }
-  }
+  input.joint_disturbance = d.joint_torque;
+  input.wrench_WE = d.wrench_WE;
   try {
     twin_->Step(input);
   } catch (const std::exception& e) {

@@ -1,0 +1,21 @@
+# armtwin_agent: MLP, Adam, replay buffer, exploration noise, DDPG/TD3,
+# the tracking task (states, rewards (7)/(8)), the environment interface
+# with its in-process implementation, sequential training, checkpoints.
+# No DDS include; uses sim/ for trajectories and the in-process twin.
+add_library(armtwin_agent
+  adam.cc
+  checkpoint.cc
+  ddpg.cc
+  environment.cc
+  mlp.cc
+  noise.cc
+  replay_buffer.cc
+  tracking_task.cc
+  trainer.cc
+  training_config.cc
+)
+add_library(armtwin::agent ALIAS armtwin_agent)
+target_include_directories(armtwin_agent PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(armtwin_agent
+  PUBLIC Eigen3::Eigen armtwin_sim
+  PRIVATE yaml-cpp armtwin_warnings)

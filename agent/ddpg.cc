@@ -1,0 +1,206 @@
+#include "agent/ddpg.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace armtwin::agent {
+namespace {
+
+std::vector<int> Layers(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> sizes{in};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(out);
+  return sizes;
+}
+
+// OU's σ for a stationary standard deviation of 1 (in units of the scale)
+// with x ← (1 − θ)x + σN: Var = σ² / (1 − (1 − θ)²).
+double OuSigma(double theta) { return std::sqrt(theta * (2.0 - theta)); }
+
+void Require(bool ok, const std::string& key, const std::string& rule) {
+  if (!ok) throw std::invalid_argument(key + ": must be " + rule);
+}
+
+}  // namespace
+
+void Validate(const DdpgConfig& c, const std::string& prefix) {
+  auto key = [&](const char* name) { return prefix + "." + name; };
+  Require(!c.hidden.empty() && std::all_of(c.hidden.begin(), c.hidden.end(), [](int n) { return n > 0; }),
+          key("hidden"), "a non-empty list of positive widths");
+  Require(std::isfinite(c.gamma) && c.gamma >= 0.0 && c.gamma < 1.0, key("gamma"), "in [0, 1)");
+  Require(std::isfinite(c.actor_lr) && c.actor_lr > 0.0, key("actor_lr"), "> 0");
+  Require(std::isfinite(c.critic_lr) && c.critic_lr > 0.0, key("critic_lr"), "> 0");
+  Require(std::isfinite(c.rho) && c.rho > 0.0 && c.rho <= 1.0, key("rho"), "in (0, 1]");
+  Require(c.batch_size > 0, key("batch_size"), "> 0");
+  Require(c.buffer_size >= c.batch_size, key("buffer_size"), ">= batch_size");
+  Require(c.warmup_steps >= 0, key("warmup_steps"), ">= 0");
+  Require(c.updates_per_step >= 0, key("updates_per_step"), ">= 0");
+  Require(std::isfinite(c.grad_clip) && c.grad_clip >= 0.0, key("grad_clip"), ">= 0");
+  Require(c.noise == "ou" || c.noise == "gaussian", key("noise"), "ou or gaussian");
+  Require(std::isfinite(c.noise_sigma) && c.noise_sigma >= 0.0, key("noise_sigma"), ">= 0");
+  Require(std::isfinite(c.ou_theta) && c.ou_theta > 0.0 && c.ou_theta <= 1.0, key("ou_theta"), "in (0, 1]");
+  Require(c.policy_delay >= 1, key("policy_delay"), ">= 1");
+  Require(std::isfinite(c.target_noise) && c.target_noise >= 0.0, key("target_noise"), ">= 0");
+  Require(std::isfinite(c.target_noise_clip) && c.target_noise_clip >= 0.0, key("target_noise_clip"), ">= 0");
+  Require(c.n_step >= 1 && c.n_step <= 100, key("n_step"), "in [1, 100]");
+}
+
+DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
+                     Rng& rng)
+    : config_(config),
+      action_scale_(action_scale),
+      state_size_(state_size),
+      action_size_(action_size),
+      // Construction order fixes the draw order from rng: actor, critic 1,
+      // critic 2; targets start as copies.
+      actor_(Layers(state_size, config.hidden, action_size), OutputActivation::kTanh, action_scale, rng),
+      actor_target_(actor_),
+      critic1_(Layers(state_size + action_size, config.hidden, 1), OutputActivation::kLinear, Vector(), rng),
+      critic1_target_(critic1_),
+      critic2_(config.td3 ? Mlp(Layers(state_size + action_size, config.hidden, 1), OutputActivation::kLinear,
+                                Vector(), rng)
+                          : critic1_),
+      critic2_target_(critic2_),
+      actor_adam_(actor_.num_params(), static_cast<float>(config.actor_lr)),
+      critic1_adam_(critic1_.num_params(), static_cast<float>(config.critic_lr)),
+      critic2_adam_(critic2_.num_params(), static_cast<float>(config.critic_lr)),
+      buffer_(config.buffer_size, state_size, action_size),
+      ou_(action_size, config.ou_theta, OuSigma(config.ou_theta), 1.0),
+      gaussian_(action_size, 1.0) {
+  Validate(config_, "ddpg");
+  if (action_scale_.size() != action_size || !(action_scale_.array() > 0.0f).all()) {
+    throw std::invalid_argument("action scale must have " + std::to_string(action_size) + " positive entries");
+  }
+}
+
+Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
+  Vector a = actor_.Forward(s);
+  if (explore && config_.noise_sigma > 0.0) {
+    const Vector& n = config_.noise == "ou" ? ou_.Sample(rng) : gaussian_.Sample(rng);
+    a += (static_cast<float>(config_.noise_sigma) * n).cwiseProduct(action_scale_);
+    a = a.cwiseMax(-action_scale_).cwiseMin(action_scale_);
+  }
+  return a;
+}
+
+void DdpgAgent::BeginEpisode() {
+  ou_.Reset();
+  pending_.clear();
+}
+
+void DdpgAgent::Store(const Pending& first, double reward, bool terminal, const Vector& s_next,
+                      double discount) {
+  buffer_.Add(first.s, first.a, static_cast<float>(reward), terminal, s_next, static_cast<float>(discount));
+}
+
+void DdpgAgent::Observe(const Vector& s, const Vector& a, double r, const Vector& s_next, bool terminal,
+                        bool episode_end) {
+  const int n = config_.n_step;
+  if (n == 1) {
+    buffer_.Add(s, a, static_cast<float>(r), terminal, s_next, static_cast<float>(config_.gamma));
+    return;
+  }
+  pending_.push_back({s, a, r});
+  // Emits the transition from the oldest pending state: its n-step (or
+  // shorter, at the end) discounted reward, bootstrapped from s_next.
+  auto emit = [&]() {
+    double ret = 0.0, g = 1.0;
+    for (const Pending& p : pending_) {
+      ret += g * p.r;
+      g *= config_.gamma;
+    }
+    Store(pending_.front(), ret, terminal, s_next, g);
+    pending_.pop_front();
+  };
+  if (terminal || episode_end) {
+    while (!pending_.empty()) emit();
+  } else if (static_cast<int>(pending_.size()) == n) {
+    emit();
+  }
+}
+
+UpdateStats DdpgAgent::Train(Rng& rng) {
+  UpdateStats stats;
+  if (buffer_.size() < std::max<Eigen::Index>(config_.warmup_steps, config_.batch_size)) return stats;
+  for (int i = 0; i < config_.updates_per_step; ++i) stats = Update(rng);
+  return stats;
+}
+
+void DdpgAgent::UpdateCritic(Mlp& critic, Adam& adam, MlpWorkspace& ws, UpdateStats* stats) {
+  const Matrix& q = critic.Forward(x_, &ws);
+  const auto batch = static_cast<float>(config_.batch_size);
+  dq_ = (2.0f / batch) * (q.row(0) - y_.transpose());
+  critic.Backward(ws, dq_, &grad_, nullptr);
+  if (config_.grad_clip > 0.0) ClipGradNorm(&grad_, static_cast<float>(config_.grad_clip));
+  adam.Step(&critic.params(), grad_);
+  if (stats != nullptr) {
+    stats->critic_loss = (q.row(0) - y_.transpose()).squaredNorm() / batch;
+    stats->mean_q = q.mean();
+  }
+}
+
+UpdateStats DdpgAgent::Update(Rng& rng) {
+  UpdateStats stats;
+  const int b = config_.batch_size;
+  buffer_.Sample(b, rng, &batch_);
+  const Vector inv_scale = action_scale_.cwiseInverse();
+
+  // Target: y = r + γⁿ(1 − p) Q′(s′, π′(s′)) (TD3: smoothed, min of two).
+  a_next_ = actor_target_.Forward(batch_.s_next, &ws_actor_target_);
+  if (config_.td3 && config_.target_noise > 0.0) {
+    noise_.resize(action_size_, b);
+    const double clip = config_.target_noise_clip;
+    for (int j = 0; j < b; ++j) {
+      for (int i = 0; i < action_size_; ++i) {
+        const double n = std::clamp(config_.target_noise * rng.Normal(), -clip, clip);
+        noise_(i, j) = static_cast<float>(n) * action_scale_(i);
+      }
+    }
+    a_next_ += noise_;
+    a_next_ = a_next_.cwiseMax(-action_scale_.replicate(1, b)).cwiseMin(action_scale_.replicate(1, b));
+  }
+  x_next_.resize(state_size_ + action_size_, b);
+  x_next_.topRows(state_size_) = batch_.s_next;
+  x_next_.bottomRows(action_size_) = inv_scale.asDiagonal() * a_next_;
+  const Matrix& q1_next = critic1_target_.Forward(x_next_, &ws_target1_);
+  if (config_.td3) {
+    const Matrix& q2_next = critic2_target_.Forward(x_next_, &ws_target2_);
+    y_ = batch_.r + batch_.not_terminal_discount.cwiseProduct(q1_next.row(0).cwiseMin(q2_next.row(0)).transpose());
+  } else {
+    y_ = batch_.r + batch_.not_terminal_discount.cwiseProduct(q1_next.row(0).transpose());
+  }
+
+  // Critic(s): regress Q(s, a) on y.
+  x_.resize(state_size_ + action_size_, b);
+  x_.topRows(state_size_) = batch_.s;
+  x_.bottomRows(action_size_) = inv_scale.asDiagonal() * batch_.a;
+  UpdateCritic(critic1_, critic1_adam_, ws_critic_, &stats);
+  if (config_.td3) UpdateCritic(critic2_, critic2_adam_, ws_critic2_, nullptr);
+  ++updates_;
+
+  // Actor and targets: every update for DDPG, every policy_delay for TD3.
+  if (config_.td3 && updates_ % config_.policy_delay != 0) return stats;
+  const Matrix& a_pi = actor_.Forward(batch_.s, &ws_actor_);
+  x_actor_.resize(state_size_ + action_size_, b);
+  x_actor_.topRows(state_size_) = batch_.s;
+  x_actor_.bottomRows(action_size_) = inv_scale.asDiagonal() * a_pi;
+  critic1_.Forward(x_actor_, &ws_critic_actor_);
+  // Ascend mean Q: dL/dQ = −1/B, back to the action input, through the
+  // 1/scale of the critic's input, into the actor.
+  dq_.setConstant(1, b, -1.0f / static_cast<float>(b));
+  critic1_.Backward(ws_critic_actor_, dq_, nullptr, &dx_);
+  d_action_ = inv_scale.asDiagonal() * dx_.bottomRows(action_size_);
+  actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
+  if (config_.grad_clip > 0.0) ClipGradNorm(&grad_, static_cast<float>(config_.grad_clip));
+  actor_adam_.Step(&actor_.params(), grad_);
+  stats.actor_updated = true;
+
+  const auto rho = static_cast<float>(config_.rho);
+  actor_target_.SoftUpdateFrom(actor_, rho);
+  critic1_target_.SoftUpdateFrom(critic1_, rho);
+  if (config_.td3) critic2_target_.SoftUpdateFrom(critic2_, rho);
+  return stats;
+}
+
+}  // namespace armtwin::agent

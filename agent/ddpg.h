@@ -1,0 +1,150 @@
+#pragma once
+
+/// @file
+/// One actor–critic pair trained by DDPG (Lillicrap et al.; the paper's
+/// Section II.B and Algorithm 1), with TD3 (Fujimoto et al.: twin critics,
+/// delayed actor, target policy smoothing) and n-step returns as options of
+/// the same code.
+///
+///   critic:  y = r + γⁿ(1 − p) Q′(s′, π′(s′)),  minimise mean (Q(s, a) − y)²
+///   actor:   ascend mean Q(s, π(s)) along ∇ₐQ · ∇φπ
+///   targets: φ′ ← ρφ + (1 − ρ)φ′
+///
+/// An episode ended by its time limit is not terminal (p = 0): its last
+/// transition bootstraps. The critic sees the action divided by the action
+/// scale (in [−1, 1]); the actor outputs physical torques, scale ∘ tanh.
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agent/adam.h"
+#include "agent/mlp.h"
+#include "agent/noise.h"
+#include "agent/replay_buffer.h"
+#include "agent/rng.h"
+#include "agent/types.h"
+
+namespace armtwin::agent {
+
+/// Hyperparameters of one pair. Defaults are Table II of the paper where it
+/// gives them (γ, learning rates, ρ, 2 × 64); the rest are DDPG's usual.
+struct DdpgConfig {
+  /// Hidden layer widths of actor and critic (Table II: 2 × 64).
+  std::vector<int> hidden{64, 64};
+  /// Discount γ (Table II: 0.6).
+  double gamma = 0.6;
+  /// Learning rates (Table II: actor 1e-6, critic 1e-4).
+  double actor_lr = 1e-6;
+  double critic_lr = 1e-4;
+  /// Target update factor ρ (Table II: 0.01).
+  double rho = 0.01;
+  /// Minibatch size.
+  int batch_size = 64;
+  /// Replay capacity in transitions.
+  int buffer_size = 1000000;
+  /// Transitions stored before the first update.
+  int warmup_steps = 1000;
+  /// Gradient updates per environment step.
+  int updates_per_step = 1;
+  /// Gradient-norm clip (0: none).
+  double grad_clip = 0.0;
+  /// Exploration: "ou" (Ornstein–Uhlenbeck, DDPG's) or "gaussian".
+  std::string noise = "ou";
+  /// Exploration: the noise's standard deviation (for OU, its stationary
+  /// one) as a fraction of the action scale.
+  double noise_sigma = 0.1;
+  /// OU mean reversion θ per control step, in (0, 1]: x ← x + θ(0 − x) + σN.
+  double ou_theta = 0.15;
+  /// TD3 instead of DDPG.
+  bool td3 = false;
+  /// TD3: actor and targets updated every `policy_delay` critic updates.
+  int policy_delay = 2;
+  /// TD3 target smoothing noise σ and clip, fractions of the action scale.
+  double target_noise = 0.2;
+  double target_noise_clip = 0.5;
+  /// n-step returns (1: the paper's one-step target).
+  int n_step = 1;
+};
+
+/// Throws std::invalid_argument naming the key (prefix + ".gamma", ...).
+void Validate(const DdpgConfig& config, const std::string& prefix);
+
+/// Figures of the last update, for logs.
+struct UpdateStats {
+  float critic_loss = 0.0f;
+  float mean_q = 0.0f;
+  bool actor_updated = false;
+};
+
+/// One actor–critic pair with its replay buffer, optimisers and noise.
+class DdpgAgent {
+ public:
+  /// @param action_scale the actor's output bound per action (N·m). (dim action_size)
+  DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
+            Rng& rng);
+
+  /// π(s), with exploration noise added when `explore`, clipped to ±scale.
+  Vector Act(const Vector& s, bool explore, Rng& rng);
+
+  /// Starts an episode: resets the exploration noise and the n-step queue.
+  void BeginEpisode();
+
+  /// Records a transition. `terminal`: the episode failed here (p = 1);
+  /// `episode_end`: the last transition of the episode (flushes the n-step
+  /// queue, bootstrapping unless terminal).
+  void Observe(const Vector& s, const Vector& a, double r, const Vector& s_next, bool terminal,
+               bool episode_end);
+
+  /// Runs `updates_per_step` updates once the buffer holds warmup_steps
+  /// transitions (and at least a batch). @return the last update's stats.
+  UpdateStats Train(Rng& rng);
+
+  /// One update of the critic(s), and of the actor and targets when due.
+  UpdateStats Update(Rng& rng);
+
+  const DdpgConfig& config() const { return config_; }
+  const Vector& action_scale() const { return action_scale_; }
+  std::int64_t updates() const { return updates_; }
+
+  /// The networks, optimisers, buffer and noise, for checkpoints and tests.
+  Mlp& actor() { return actor_; }
+  Mlp& actor_target() { return actor_target_; }
+  Mlp& critic(int i) { return i == 0 ? critic1_ : critic2_; }
+  Mlp& critic_target(int i) { return i == 0 ? critic1_target_ : critic2_target_; }
+  Adam& actor_optimizer() { return actor_adam_; }
+  Adam& critic_optimizer(int i) { return i == 0 ? critic1_adam_ : critic2_adam_; }
+  ReplayBuffer& buffer() { return buffer_; }
+  OrnsteinUhlenbeckNoise& ou_noise() { return ou_; }
+  void set_updates(std::int64_t n) { updates_ = n; }
+
+ private:
+  struct Pending {
+    Vector s, a;
+    double r;
+  };
+  void Store(const Pending& first, double reward, bool terminal, const Vector& s_next, double discount);
+  void UpdateCritic(Mlp& critic, Adam& adam, MlpWorkspace& ws, UpdateStats* stats);
+
+  DdpgConfig config_;
+  Vector action_scale_;
+  int state_size_, action_size_;
+  Mlp actor_, actor_target_, critic1_, critic1_target_, critic2_, critic2_target_;
+  Adam actor_adam_, critic1_adam_, critic2_adam_;
+  ReplayBuffer buffer_;
+  OrnsteinUhlenbeckNoise ou_;
+  GaussianNoise gaussian_;
+  std::deque<Pending> pending_;
+  std::int64_t updates_ = 0;
+
+  // Preallocated work: batch, inputs, targets, gradients, workspaces.
+  ReplayBuffer::Batch batch_;
+  Matrix x_next_, x_, x_actor_, a_next_, d_action_, dx_, noise_;
+  Vector y_, grad_;
+  Matrix dq_;
+  MlpWorkspace ws_actor_, ws_actor_target_, ws_critic_, ws_critic2_, ws_target1_, ws_target2_, ws_critic_actor_;
+};
+
+}  // namespace armtwin::agent

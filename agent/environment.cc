@@ -1,0 +1,30 @@
+#include "agent/environment.h"
+
+#include <algorithm>
+
+namespace armtwin::agent {
+
+InProcessEnvironment::InProcessEnvironment(const sim::ArmModel& model, const sim::TwinConfig& config,
+                                           std::vector<sim::NamedDisturbance> disturbances)
+    : twin_(model, config) {
+  std::sort(disturbances.begin(), disturbances.end(),
+            [](const sim::NamedDisturbance& a, const sim::NamedDisturbance& b) { return a.id < b.id; });
+  for (const auto& d : disturbances) disturbances_.push_back(d.profile);
+}
+
+sim::TwinState InProcessEnvironment::Reset(const EpisodeStart& start) {
+  twin_.Reset(start.q0, start.qd0);
+  return twin_.state();
+}
+
+sim::TwinState InProcessEnvironment::Step(const sim::Vector3& torque) {
+  const sim::DisturbanceSum d =
+      sim::SumDisturbances(disturbances_, twin_.state().step, twin_.config().control_period);
+  sim::TwinInput input;
+  input.torque = torque;
+  input.joint_disturbance = d.joint_torque;
+  input.wrench_WE = d.wrench_WE;
+  return twin_.Step(input);
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,214 @@
+#include "agent/mlp.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace armtwin::agent {
+namespace {
+
+std::string ShapeString(Eigen::Index rows, Eigen::Index cols) {
+  return std::to_string(rows) + "x" + std::to_string(cols);
+}
+
+// dst = lhs · rhs (dst already sized). Eigen's matrix-matrix kernel tiles
+// the result in blocks of 3 SIMD packets of rows (48 rows with AVX-512, 12
+// with SSE), so a result of only a few rows (a thin output layer, the input
+// gradient of a small input) wastes most of each tile: up to 6 rows, one
+// vector-matrix product per row over the whole batch is 1.3-5x faster on
+// the development machine, with or without -march=native.
+constexpr Eigen::Index kMaxRowsForRowProducts = 6;
+
+template <typename Lhs, typename Rhs, typename Dst>
+void MultiplyInto(const Lhs& lhs, const Rhs& rhs, Dst& dst) {
+  if (dst.rows() <= kMaxRowsForRowProducts) {
+    for (Eigen::Index i = 0; i < dst.rows(); ++i) dst.row(i).noalias() = lhs.row(i) * rhs;
+  } else {
+    dst.noalias() = lhs * rhs;
+  }
+}
+
+std::string SizesString(const std::vector<int>& sizes) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < sizes.size(); ++i) out += (i > 0 ? ", " : "") + std::to_string(sizes[i]);
+  return out + "}";
+}
+
+}  // namespace
+
+Mlp::Mlp(std::vector<int> sizes, OutputActivation output, Vector output_scale, Rng& rng)
+    : sizes_(std::move(sizes)), output_(output) {
+  if (sizes_.size() < 2) {
+    throw std::invalid_argument("Mlp: sizes needs at least 2 entries {input, output}, got " +
+                                std::to_string(sizes_.size()));
+  }
+  for (std::size_t i = 0; i < sizes_.size(); ++i) {
+    if (sizes_[i] <= 0) {
+      throw std::invalid_argument("Mlp: sizes[" + std::to_string(i) + "] = " + std::to_string(sizes_[i]) +
+                                  " must be > 0");
+    }
+  }
+  if (output_ == OutputActivation::kTanh) {
+    if (output_scale.size() != output_size()) {
+      throw std::invalid_argument("Mlp: output_scale has " + std::to_string(output_scale.size()) +
+                                  " entries, the tanh output needs " + std::to_string(output_size()));
+    }
+    output_scale_ = std::move(output_scale);
+  } else {
+    output_scale_ = Vector::Ones(output_size());
+  }
+
+  const int num_layers = this->num_layers();
+  offsets_.resize(num_layers);
+  for (int l = 0; l < num_layers; ++l) {
+    offsets_[l] = num_params_;
+    num_params_ += Eigen::Index{sizes_[l + 1]} * (Eigen::Index{sizes_[l]} + 1);
+  }
+  params_.resize(num_params_);
+  // One draw per parameter in the order of params_: W_0, b_0, W_1, b_1, …
+  for (int l = 0; l < num_layers; ++l) {
+    const double r = l + 1 < num_layers ? 1.0 / std::sqrt(static_cast<double>(sizes_[l])) : 3e-3;
+    const Eigen::Index end = offsets_[l] + Eigen::Index{sizes_[l + 1]} * (Eigen::Index{sizes_[l]} + 1);
+    for (Eigen::Index i = offsets_[l]; i < end; ++i) params_(i) = static_cast<float>(rng.Uniform(-r, r));
+  }
+}
+
+Mlp::MatrixMap Mlp::Weight(int l) const {
+  return MatrixMap(params_.data() + offsets_[l], sizes_[l + 1], sizes_[l]);
+}
+
+Mlp::VectorMap Mlp::Bias(int l) const {
+  return VectorMap(params_.data() + offsets_[l] + Eigen::Index{sizes_[l + 1]} * sizes_[l], sizes_[l + 1]);
+}
+
+void Mlp::CheckParamsSize() const {
+  if (params_.size() != num_params_) {
+    throw std::logic_error("Mlp: params() was resized to " + std::to_string(params_.size()) + ", the network has " +
+                           std::to_string(num_params_) + " parameters");
+  }
+}
+
+const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& X, MlpWorkspace* ws) const {
+  if (ws == nullptr) throw std::invalid_argument("Mlp::Forward: ws is null");
+  if (X.rows() != input_size() || X.cols() == 0) {
+    throw std::invalid_argument("Mlp::Forward: X is " + ShapeString(X.rows(), X.cols()) + ", expected " +
+                                std::to_string(input_size()) + "xB with B >= 1");
+  }
+  CheckParamsSize();
+  const int num_layers = this->num_layers();
+  const Eigen::Index batch = X.cols();
+  std::vector<Matrix>& a = ws->activations;
+  a.resize(sizes_.size());
+  a[0] = X;  // resize() inside the assignment keeps the buffer when the shape is unchanged
+  for (int l = 0; l + 1 < num_layers; ++l) {
+    Matrix& next = a[l + 1];
+    next.resize(sizes_[l + 1], batch);
+    MultiplyInto(Weight(l), a[l], next);
+    next = (next.colwise() + Bias(l)).cwiseMax(0.0f);
+  }
+  const int last = num_layers - 1;
+  Matrix& y = a[num_layers];
+  y.resize(output_size(), batch);
+  if (output_ == OutputActivation::kLinear) {
+    MultiplyInto(Weight(last), a[last], y);
+    y.colwise() += Bias(last);
+    ws->tanh_output.resize(0, 0);
+  } else {
+    Matrix& t = ws->tanh_output;
+    t.resize(output_size(), batch);
+    MultiplyInto(Weight(last), a[last], t);
+    t = (t.colwise() + Bias(last)).array().tanh().matrix();
+    y = output_scale_.asDiagonal() * t;
+  }
+  return y;
+}
+
+void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, Vector* grad, Matrix* dX) const {
+  const int num_layers = this->num_layers();
+  const std::vector<Matrix>& a = ws.activations;
+  if (a.size() != sizes_.size()) {
+    throw std::invalid_argument("Mlp::Backward: the workspace holds a pass of " + std::to_string(a.size()) +
+                                " activations, this network has " + std::to_string(sizes_.size()) +
+                                "; call Forward with it first");
+  }
+  const Eigen::Index batch = a[0].cols();
+  for (std::size_t l = 0; l < sizes_.size(); ++l) {
+    if (a[l].rows() != sizes_[l] || a[l].cols() != batch) {
+      throw std::invalid_argument("Mlp::Backward: workspace activation " + std::to_string(l) + " is " +
+                                  ShapeString(a[l].rows(), a[l].cols()) + ", this network needs " +
+                                  ShapeString(sizes_[l], batch));
+    }
+  }
+  if (output_ == OutputActivation::kTanh &&
+      (ws.tanh_output.rows() != output_size() || ws.tanh_output.cols() != batch)) {
+    throw std::invalid_argument("Mlp::Backward: the workspace holds no tanh output of this network");
+  }
+  if (dY.rows() != output_size() || dY.cols() != batch) {
+    throw std::invalid_argument("Mlp::Backward: dY is " + ShapeString(dY.rows(), dY.cols()) + ", expected " +
+                                ShapeString(output_size(), batch) + " (the batch of the last Forward)");
+  }
+  CheckParamsSize();
+
+  std::vector<Matrix>& delta = ws.deltas;
+  delta.resize(num_layers);
+  const int last = num_layers - 1;
+  Matrix& delta_out = delta[last];
+  delta_out.resize(output_size(), batch);
+  if (output_ == OutputActivation::kLinear) {
+    delta_out = dY;
+  } else {
+    // d/dz [s tanh(z)] = s (1 − tanh²(z)).
+    delta_out.array() = (dY.array().colwise() * output_scale_.array()) * (1.0f - ws.tanh_output.array().square());
+  }
+  if (grad != nullptr) grad->resize(num_params_);
+
+  for (int l = last; l >= 0; --l) {
+    const Matrix& d = delta[l];
+    if (grad != nullptr) {
+      const Eigen::Index rows = sizes_[l + 1], cols = sizes_[l];
+      MutableMatrixMap grad_W(grad->data() + offsets_[l], rows, cols);
+      MultiplyInto(d, a[l].transpose(), grad_W);
+      MutableVectorMap(grad->data() + offsets_[l] + rows * cols, rows).noalias() = d.rowwise().sum();
+    }
+    if (l > 0) {
+      Matrix& prev = delta[l - 1];
+      prev.resize(sizes_[l], batch);
+      MultiplyInto(Weight(l).transpose(), d, prev);
+      // ReLU mask: a_l > 0 exactly where its pre-activation is.
+      prev = (a[l].array() > 0.0f).select(prev, 0.0f);
+    } else if (dX != nullptr) {
+      dX->resize(input_size(), batch);
+      MultiplyInto(Weight(0).transpose(), d, *dX);
+    }
+  }
+}
+
+Vector Mlp::Forward(const Eigen::Ref<const Vector>& x) const {
+  if (x.size() != input_size()) {
+    throw std::invalid_argument("Mlp::Forward: x has " + std::to_string(x.size()) + " entries, expected " +
+                                std::to_string(input_size()));
+  }
+  CheckParamsSize();
+  const int last = num_layers() - 1;
+  Vector a = x;
+  for (int l = 0; l < last; ++l) a = (Weight(l) * a + Bias(l)).cwiseMax(0.0f);
+  Vector y = Weight(last) * a + Bias(last);
+  if (output_ == OutputActivation::kTanh) y = output_scale_.cwiseProduct(y.array().tanh().matrix());
+  return y;
+}
+
+void Mlp::SoftUpdateFrom(const Mlp& source, float rho) {
+  if (source.sizes_ != sizes_) {
+    throw std::invalid_argument("Mlp::SoftUpdateFrom: source sizes " + SizesString(source.sizes_) +
+                                " differ from " + SizesString(sizes_));
+  }
+  if (!(rho >= 0.0f && rho <= 1.0f)) {
+    throw std::invalid_argument("Mlp::SoftUpdateFrom: rho = " + std::to_string(rho) + " must be in [0, 1]");
+  }
+  CheckParamsSize();
+  source.CheckParamsSize();
+  params_ = rho * source.params_ + (1.0f - rho) * params_;
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,154 @@
+#pragma once
+
+/// @file
+/// The tracking task of the paper seen from the learner: joint errors
+/// against the reference trajectory, the states s1 = [e2, e3, ė2, ė3, ∫e2,
+/// ∫e3] and s2 = [e1, ė1, ∫e1] (optionally scaled, optionally with the
+/// reference's own joint angles and rates appended), the rewards (7) and
+/// (8) as DESIGN.md reads them, and the episode's position errors.
+///
+/// Conventions: errors are desired minus actual (e = θd − θ); step k's
+/// observation uses state k and reference point k; the transition k → k+1
+/// is rewarded from the errors at k + 1.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "agent/types.h"
+#include "sim/trajectory.h"
+#include "sim/twin.h"
+#include "sim/types.h"
+
+namespace armtwin::agent {
+
+/// The constants of rewards (7) and (8). With e in rad, ė in rad/s, ë in
+/// rad/s², ∫e in rad·s and e_p in m:
+///   E_i = −a‖e_i‖₁ − b‖ė_i‖₁ − c‖ë_i‖₁
+///   r1  = max(E1, −20α) + max(−d‖∫e1‖₁, −20α)
+///   r2  = −f‖e_p‖₁ + max(E2, −20β) + max(−h‖∫e2‖₁, −20β)
+/// α = 2 (pair 1 drives joints 2 and 3), β = 1 (pair 2 drives joint 1).
+/// Defaults: the terms are of order 1 at the errors that matter. 1 mm at
+/// the tip is about 3e-3 rad of joint error (reach 0.3 m): a = 100/rad makes
+/// that −0.3 and a 0.4 rad error hit the clip −20α; f = 1000/m gives 1 mm of
+/// tip error −1 (‖·‖₁ of 3 components); rate and acceleration errors at a
+/// sub-millimetre track are ~1e-2 rad/s and ~1 rad/s², so b = 10 s/rad and c
+/// = 0.01 s²/rad weigh them below the angle; d = h = 100 /(rad·s) weigh the
+/// integral like the angle over one second.
+struct RewardConfig {
+  /// Weight of ‖e‖₁, 1/rad.
+  double a = 100.0;
+  /// Weight of ‖ė‖₁, s/rad.
+  double b = 10.0;
+  /// Weight of ‖ë‖₁, s²/rad.
+  double c = 0.01;
+  /// Weight of ‖∫e1‖₁ in r1, 1/(rad·s).
+  double d = 100.0;
+  /// Weight of ‖e_p‖₁ in r2, 1/m.
+  double f = 1000.0;
+  /// Weight of ‖∫e2‖₁ in r2, 1/(rad·s).
+  double h = 100.0;
+  /// α and β: the clips are −20α and −20β.
+  double alpha = 2.0;
+  double beta = 1.0;
+};
+
+/// How observations are built from the errors.
+struct ObservationConfig {
+  /// Joint angle errors are divided by this (rad); 1 keeps the paper's raw
+  /// units. A small scale lets a sub-millimetre error reach the network as
+  /// a number of order one.
+  double error_scale = 1.0;
+  /// Joint rate errors are divided by this (rad/s).
+  double rate_scale = 1.0;
+  /// Integral errors are divided by this (rad·s).
+  double integral_scale = 1.0;
+  /// |∫e| is held within this (rad·s) per joint (anti-windup); 0: no limit.
+  double integral_limit = 0.0;
+  /// Append the reference's joint angles (as sin and cos) and rates at
+  /// step k + 1 to both states: what the next period's feed-forward needs
+  /// (the gravity torque of the pose, the acceleration). Not in the paper.
+  bool desired = false;
+};
+
+/// Everything the task needs.
+struct TaskConfig {
+  RewardConfig reward;
+  ObservationConfig observation;
+};
+
+/// Throws std::invalid_argument naming the key ("task.reward.a") when a
+/// constant is negative or not finite, or a scale is not positive.
+void Validate(const TaskConfig& config);
+
+/// Rewards of one transition.
+struct Rewards {
+  double r1 = 0.0;
+  double r2 = 0.0;
+};
+
+/// Running state of one episode of tracking.
+class TrackingTask {
+ public:
+  /// @param trajectory the reference, one point a control period.
+  TrackingTask(const TaskConfig& config, const sim::Trajectory& trajectory);
+
+  /// Size of s1 and s2 for this configuration.
+  int state1_size() const;
+  int state2_size() const;
+
+  /// Starts an episode from `state` (step 0): zero integrals, errors at
+  /// point 0.
+  void Begin(const sim::TwinState& state);
+
+  /// Records the state after a step (at step k + 1) and returns the
+  /// transition's rewards. The integrals advance by e·dt.
+  Rewards Advance(const sim::TwinState& state);
+
+  /// Current states s1 and s2 (float, for the networks).
+  const Vector& state1() const { return s1_; }
+  const Vector& state2() const { return s2_; }
+
+  /// Index of the current point (the step of the last state seen).
+  std::int64_t step() const { return step_; }
+  /// True once the last point of the trajectory has been reached.
+  bool done() const { return step_ + 1 >= static_cast<std::int64_t>(trajectory_.size()); }
+
+  /// Joint errors at the current point, rad (dim 3).
+  const sim::Vector3& joint_error() const { return e_; }
+  /// Position error vector p_d − p at the current point, m (dim 3).
+  const sim::Vector3& position_error() const { return e_p_; }
+
+  /// sqrt(mean ‖e_p‖²) over the points after the start (1..k), m.
+  double position_rmse() const;
+  /// Largest ‖e_p‖ over those points, m.
+  double max_position_error() const { return max_error_; }
+  /// Sum of r1 and of r2 over the episode so far.
+  double return1() const { return return1_; }
+  double return2() const { return return2_; }
+
+  const sim::Trajectory& trajectory() const { return trajectory_; }
+
+ private:
+  void Measure(const sim::TwinState& state);
+  void BuildStates();
+
+  TaskConfig config_;
+  const sim::Trajectory& trajectory_;
+  std::int64_t step_ = 0;
+  sim::Vector3 e_ = sim::Vector3::Zero(), ed_ = sim::Vector3::Zero(), edd_ = sim::Vector3::Zero();
+  sim::Vector3 integral_ = sim::Vector3::Zero();
+  sim::Vector3 e_p_ = sim::Vector3::Zero();
+  double sum_sq_ = 0.0, max_error_ = 0.0;
+  std::int64_t counted_ = 0;
+  double return1_ = 0.0, return2_ = 0.0;
+  Vector s1_, s2_;
+};
+
+/// The rewards (7) and (8) for given errors (free function, for tests).
+/// @param e, ed, edd, integral joint errors (dim 3); pair 1 uses joints 2–3,
+///   pair 2 joint 1. @param e_p position error, m (dim 3).
+Rewards ComputeRewards(const RewardConfig& config, const sim::Vector3& e, const sim::Vector3& ed,
+                       const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p);
+
+}  // namespace armtwin::agent

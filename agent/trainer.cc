@@ -1,0 +1,174 @@
+#include "agent/trainer.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace armtwin::agent {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void ValidateStage(const StageConfig& s, const std::string& key) {
+  if (s.trajectory.empty()) throw std::invalid_argument(key + ".trajectory: required");
+  if (!std::isfinite(s.threshold) || s.threshold <= 0.0) {
+    throw std::invalid_argument(key + ".threshold: must be > 0 m, got " + std::to_string(s.threshold));
+  }
+  if (s.points < 0) throw std::invalid_argument(key + ".points: must be >= 0 (0: the default)");
+  if (s.max_episodes < 1) {
+    throw std::invalid_argument(key + ".max_episodes: must be >= 1, got " + std::to_string(s.max_episodes));
+  }
+}
+
+}  // namespace
+
+void Validate(const TrainingConfig& c) {
+  if (c.mode != "sequential" && c.mode != "joint") {
+    throw std::invalid_argument("mode: must be sequential or joint, got '" + c.mode + "'");
+  }
+  Validate(c.task);
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(c.action_scale(i)) || c.action_scale(i) <= 0.0) {
+      throw std::invalid_argument("task.action_scale[" + std::to_string(i) + "]: must be > 0 N*m, got " +
+                                  std::to_string(c.action_scale(i)));
+    }
+  }
+  Validate(c.pair1, "pair1");
+  Validate(c.pair2, "pair2");
+  ValidateStage(c.stage1, "stage1");
+  ValidateStage(c.stage2, "stage2");
+  if (c.checkpoint_every < 1) throw std::invalid_argument("checkpoint_every: must be >= 1");
+}
+
+Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Environment& env)
+    : config_(config), model_(model), env_(env), rng_(config.seed) {
+  Validate(config_);
+  for (int i = 0; i < 3; ++i) {
+    if (config_.action_scale(i) > model_.torque_limit(i)) {
+      throw std::invalid_argument("task.action_scale[" + std::to_string(i) + "] = " +
+                                  std::to_string(config_.action_scale(i)) + " exceeds the arm's torque limit " +
+                                  std::to_string(model_.torque_limit(i)));
+    }
+  }
+  auto make = [&](const StageConfig& stage) {
+    sim::TrajectoryOptions options;
+    options.control_period = env_.control_period();
+    options.points = stage.points;
+    return std::make_unique<sim::Trajectory>(sim::MakeTrajectory(model_, stage.trajectory, options));
+  };
+  trajectory1_ = make(config_.stage1);
+  trajectory2_ = make(config_.stage2);
+  const TrackingTask probe(config_.task, *trajectory1_);
+  const Vector scale1 = Vector{{static_cast<float>(config_.action_scale(1)), static_cast<float>(config_.action_scale(2))}};
+  const Vector scale2 = Vector{{static_cast<float>(config_.action_scale(0))}};
+  pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), 2, scale1, config_.pair1, rng_);
+  pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), 1, scale2, config_.pair2, rng_);
+  if (config_.mode == "joint") {
+    stage_ = 2;
+    stage_endings_.push_back("skipped (joint mode)");
+  }
+}
+
+const sim::Trajectory& Trainer::StageTrajectory(int stage) const {
+  return stage == 1 ? *trajectory1_ : *trajectory2_;
+}
+
+void Trainer::RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
+                              std::vector<std::string> stage_endings) {
+  stage_ = stage;
+  episodes_ = episodes;
+  stage_episodes_ = stage_episodes;
+  total_steps_ = total_steps;
+  stage_endings_ = std::move(stage_endings);
+}
+
+EpisodeReport Trainer::TrainEpisode() {
+  if (finished()) throw std::logic_error("training has finished");
+  const int stage = stage_;
+  ++episodes_;
+  ++stage_episodes_;
+  EpisodeReport report = RunEpisode(StageTrajectory(stage), true, stage == 2, nullptr);
+  report.stage = stage;
+  report.episode = episodes_;
+  report.stage_episode = stage_episodes_;
+  const StageConfig& sc = stage == 1 ? config_.stage1 : config_.stage2;
+  const bool reached = !report.terminated && report.position_rmse < sc.threshold;
+  if (reached || stage_episodes_ >= sc.max_episodes) {
+    stage_endings_.push_back(reached ? "threshold" : "episode limit");
+    ++stage_;
+    stage_episodes_ = 0;
+  }
+  return report;
+}
+
+EpisodeReport Trainer::Evaluate(const sim::Trajectory& trajectory,
+                                const std::function<void(const TraceRow&)>& trace) {
+  EpisodeReport report = RunEpisode(trajectory, false, true, trace);
+  report.stage = 0;
+  return report;
+}
+
+EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train, bool pair2_acts,
+                                  const std::function<void(const TraceRow&)>& trace) {
+  const auto start_time = Clock::now();
+  TrackingTask task(config_.task, trajectory);
+  EpisodeStart start;
+  start.episode = static_cast<std::uint32_t>(episodes_ + (train ? 0 : 1000000));
+  start.q0 = trajectory.points().front().q;
+  start.qd0 = trajectory.points().front().qd;
+  sim::TwinState state = env_.Reset(start);
+  task.Begin(state);
+  pair1_->BeginEpisode();
+  pair2_->BeginEpisode();
+  EpisodeReport report;
+  Vector a2 = Vector::Zero(1);
+  while (!task.done()) {
+    const Vector s1 = task.state1();
+    const Vector s2 = task.state2();
+    const Vector a1 = pair1_->Act(s1, train, rng_);
+    if (pair2_acts) a2 = pair2_->Act(s2, train, rng_);
+    const sim::Vector3 torque(a2(0), a1(0), a1(1));
+    state = env_.Step(torque);
+    const Rewards r = task.Advance(state);
+    const bool terminal = sim::JointLimitViolation(model_, state).has_value();
+    const bool end = terminal || task.done();
+    if (trace) {
+      TraceRow row;
+      row.step = state.step;
+      row.p_desired = trajectory.points()[static_cast<std::size_t>(task.step())].p_WE;
+      row.p_actual = state.p_WE;
+      row.joint_error = task.joint_error();
+      row.torque = state.applied_torque;
+      row.disturbance = state.disturbance_torque;
+      trace(row);
+    }
+    if (train) {
+      // A failed episode must not look better than a long one that keeps
+      // paying negative rewards: the terminal transition is charged the
+      // worst per-step reward for ever after, r_min γ / (1 − γ).
+      const RewardConfig& rc = config_.task.reward;
+      const double penalty1 = terminal ? -40.0 * rc.alpha * config_.pair1.gamma / (1.0 - config_.pair1.gamma) : 0.0;
+      const double penalty2 = terminal ? -40.0 * rc.beta * config_.pair2.gamma / (1.0 - config_.pair2.gamma) : 0.0;
+      pair1_->Observe(s1, a1, r.r1 + penalty1, task.state1(), terminal, end);
+      pair1_->Train(rng_);
+      if (pair2_acts) {
+        pair2_->Observe(s2, a2, r.r2 + penalty2, task.state2(), terminal, end);
+        pair2_->Train(rng_);
+      }
+    }
+    ++report.steps;
+    if (terminal) {
+      report.terminated = true;
+      break;
+    }
+  }
+  if (train) total_steps_ += report.steps;
+  report.total_steps = total_steps_;
+  report.position_rmse = task.position_rmse();
+  report.max_position_error = task.max_position_error();
+  report.return1 = task.return1();
+  report.return2 = task.return2();
+  report.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+  return report;
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,148 @@
+#pragma once
+
+/// @file
+/// Sequential training (Algorithm 1 of the paper): stage 1 trains pair 1
+/// (joints 2–3) on a planar trajectory with joint 1's torque held at zero
+/// until the episode's position RMSE is under its threshold; stage 2 trains
+/// both pairs, pair 1 continuing, on a 3D trajectory until RMSE is under its
+/// threshold. The joint mode trains both pairs from scratch on the 3D
+/// trajectory (the paper's Fig. 5 comparison). Also the deterministic
+/// evaluation episode of a trained policy.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agent/ddpg.h"
+#include "agent/environment.h"
+#include "agent/rng.h"
+#include "agent/tracking_task.h"
+#include "sim/arm_model.h"
+#include "sim/trajectory.h"
+
+namespace armtwin::agent {
+
+/// One training stage.
+struct StageConfig {
+  /// Reference trajectory name (sim/trajectory.h).
+  std::string trajectory;
+  /// The stage ends when an episode's position RMSE is below this, m.
+  double threshold = 0.01;
+  /// ...or after this many episodes (with a message saying so).
+  int max_episodes = 300;
+  /// Points of the trajectory; 0 takes its default (1000 for circle2d, 4000
+  /// for helix3d). Shorter episodes are for tests and smoke runs.
+  int points = 0;
+};
+
+/// Everything a training run is made of; loaded from YAML
+/// (agent/training_config.h).
+struct TrainingConfig {
+  /// Seed of the run's one generator.
+  std::uint64_t seed = 1;
+  /// "sequential" (Algorithm 1) or "joint" (both pairs from scratch on
+  /// stage 2's trajectory).
+  std::string mode = "sequential";
+  /// Observations and rewards.
+  TaskConfig task;
+  /// Bound of the actors' outputs per joint, N·m (at most the twin's τmax).
+  sim::Vector3 action_scale{2.0, 2.0, 2.0};
+  /// Pair 1 (joints 2–3) and pair 2 (joint 1).
+  DdpgConfig pair1, pair2;
+  StageConfig stage1{"circle2d", 0.01, 300, 0};
+  StageConfig stage2{"helix3d", 0.001, 600, 0};
+  /// Checkpoint every this many episodes (and at the end).
+  int checkpoint_every = 5;
+};
+
+/// Throws std::invalid_argument naming the key for an invalid config.
+void Validate(const TrainingConfig& config);
+
+/// What one episode did.
+struct EpisodeReport {
+  /// 1 or 2 (training stages), 0 for an evaluation.
+  int stage = 0;
+  /// Episodes trained so far in the run (1-based), and within the stage.
+  int episode = 0;
+  int stage_episode = 0;
+  /// Steps of this episode, and of the run so far.
+  std::int64_t steps = 0;
+  std::int64_t total_steps = 0;
+  /// Position RMSE and largest error over the episode, m.
+  double position_rmse = 0.0;
+  double max_position_error = 0.0;
+  /// Sums of r1 and r2.
+  double return1 = 0.0;
+  double return2 = 0.0;
+  /// True when the episode ended on a joint limit (terminal).
+  bool terminated = false;
+  /// Wall time of the episode, s.
+  double seconds = 0.0;
+};
+
+/// One step of an evaluation, for traces.
+struct TraceRow {
+  std::int64_t step = 0;
+  sim::Vector3 p_desired = sim::Vector3::Zero();
+  sim::Vector3 p_actual = sim::Vector3::Zero();
+  sim::Vector3 joint_error = sim::Vector3::Zero();
+  sim::Vector3 torque = sim::Vector3::Zero();
+  sim::Vector3 disturbance = sim::Vector3::Zero();
+};
+
+/// The two pairs, the run's generator, and the stage they are in.
+class Trainer {
+ public:
+  /// @param model the arm (for the reference trajectories' inverse
+  ///   kinematics and the joint limits; never inside a policy).
+  Trainer(const TrainingConfig& config, const sim::ArmModel& model, Environment& env);
+
+  /// Trains one episode of the current stage and advances the stage when
+  /// its threshold or episode limit is reached.
+  EpisodeReport TrainEpisode();
+
+  /// True when the last stage has ended.
+  bool finished() const { return stage_ > 2; }
+  /// Current stage: 1, 2, or 3 once finished.
+  int stage() const { return stage_; }
+  /// Why the last stage ended ("threshold" or "episode limit"), per stage.
+  const std::vector<std::string>& stage_endings() const { return stage_endings_; }
+
+  /// One deterministic episode (no exploration, no learning) on `trajectory`,
+  /// with both pairs acting. `trace` receives every step when given.
+  EpisodeReport Evaluate(const sim::Trajectory& trajectory,
+                         const std::function<void(const TraceRow&)>& trace = nullptr);
+
+  DdpgAgent& pair1() { return *pair1_; }
+  DdpgAgent& pair2() { return *pair2_; }
+  Rng& rng() { return rng_; }
+  const TrainingConfig& config() const { return config_; }
+  int episodes() const { return episodes_; }
+  int stage_episodes() const { return stage_episodes_; }
+  std::int64_t total_steps() const { return total_steps_; }
+  /// Restores the counters (checkpoint resume).
+  void RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
+                       std::vector<std::string> stage_endings);
+
+ private:
+  EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool train, bool pair2_acts,
+                           const std::function<void(const TraceRow&)>& trace);
+  const sim::Trajectory& StageTrajectory(int stage) const;
+
+  TrainingConfig config_;
+  sim::ArmModel model_;
+  Environment& env_;
+  Rng rng_;
+  std::unique_ptr<DdpgAgent> pair1_, pair2_;
+  std::unique_ptr<sim::Trajectory> trajectory1_, trajectory2_;
+  int stage_ = 1;
+  int episodes_ = 0;
+  int stage_episodes_ = 0;
+  std::int64_t total_steps_ = 0;
+  std::vector<std::string> stage_endings_;
+};
+
+}  // namespace armtwin::agent

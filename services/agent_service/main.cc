@@ -1,0 +1,292 @@
+// agent_service: trains the two actor–critic pairs (Algorithm 1) against a
+// twin over DDS or in-process, and evaluates a trained policy.
+//   agent_service train --config FILE --twin arm0 [--domain N] [--in-process] --out runs/NAME [--resume]
+//   agent_service evaluate --policy runs/NAME/policy.ckpt (--trajectory NAME | --trajectory-file FILE.csv)
+//                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "agent/checkpoint.h"
+#include "agent/environment.h"
+#include "agent/trainer.h"
+#include "agent/training_config.h"
+#include "services/dds/convert.h"
+#include "services/dds/dds.h"
+#include "services/dds/dds_environment.h"
+#include "services/dds/twin_client.h"
+#include "sim/arm_model.h"
+#include "sim/csv.h"
+#include "sim/scenario.h"
+#include "sim/twin.h"
+#include "sim/yaml_fields.h"
+
+namespace armtwin::services {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr char kMetricsHeader[] =
+    "stage,episode,stage_episode,steps,total_steps,position_rmse_m,max_position_error_m,return1,return2,"
+    "terminated,episode_seconds,wall_seconds";
+
+struct Options {
+  std::string config_path, twin_id = "arm0", out, policy, trajectory, trajectory_file, scenario;
+  int domain = 0;
+  bool in_process = false, resume = false;
+  double timeout = 10.0;
+};
+
+// The environment a command runs against: in-process, or the DDS twin.
+struct World {
+  std::unique_ptr<Participant> participant;
+  std::unique_ptr<agent::Environment> env;
+};
+
+World MakeWorld(const Options& o, const sim::ArmModel& model, const sim::TwinConfig& config,
+                std::vector<sim::NamedDisturbance> disturbances) {
+  World w;
+  // The participant exists in both modes: metrics go to armtwin/metrics.
+  w.participant = std::make_unique<Participant>(o.domain, "agent_service:" + o.twin_id);
+  if (o.in_process) {
+    w.env = std::make_unique<agent::InProcessEnvironment>(model, config, std::move(disturbances));
+  } else {
+    w.env = std::make_unique<DdsEnvironment>(*w.participant, o.twin_id,
+                                             std::chrono::milliseconds(static_cast<long>(o.timeout * 1000)),
+                                             config.control_period);
+  }
+  return w;
+}
+
+std::string Duration(double seconds) {
+  char text[32];
+  const int s = static_cast<int>(seconds);
+  std::snprintf(text, sizeof(text), "%dm%02ds", s / 60, s % 60);
+  return text;
+}
+
+int Train(const Options& o) {
+  fs::create_directories(o.out);
+  const std::string checkpoint = (fs::path(o.out) / "checkpoint.ckpt").string();
+  const std::string policy = (fs::path(o.out) / "policy.ckpt").string();
+  const std::string metrics_path = (fs::path(o.out) / "metrics.csv").string();
+  // On resume the run's own config wins: it is what the networks were made from.
+  const std::string config_text =
+      o.resume ? agent::ReadCheckpointConfig(checkpoint) : sim::ReadTextFile(o.config_path);
+  const agent::TrainingConfig config = agent::ParseTrainingConfig(config_text);
+  const sim::ArmModel model = sim::ParseArmModel(config_text);
+  const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
+  if (!o.resume) {
+    std::ofstream(fs::path(o.out) / "config.yaml") << config_text;
+    sim::AtomicFile header(metrics_path);
+    header.stream() << kMetricsHeader << "\n";
+    header.Commit();
+  }
+  World world = MakeWorld(o, model, twin_config, {});
+  MetricsWriter metrics(*world.participant, kMetricsTopic, "metrics_writer");
+  agent::Trainer trainer(config, model, *world.env);
+  if (o.resume) {
+    agent::LoadCheckpoint(checkpoint, trainer);
+    spdlog::info("resumed from {} at stage {}, episode {}", checkpoint, trainer.stage(), trainer.episodes());
+  }
+  spdlog::info("training on the {} ({} mode, seed {}), output in {}", world.env->Describe(), config.mode,
+               config.seed, o.out);
+  std::ofstream csv(metrics_path, std::ios::app);
+  InstallStopSignals();
+  const auto start = Clock::now();
+  std::int64_t steps_since_start = 0;
+  int last_stage = trainer.stage();
+  while (!trainer.finished() && !StopRequested().load()) {
+    const agent::EpisodeReport r = trainer.TrainEpisode();
+    steps_since_start += r.steps;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    const double rate = static_cast<double>(steps_since_start) / std::max(elapsed, 1e-9);
+    // The stage's remaining episodes at the current pace: an upper bound,
+    // since the stage may end on its threshold first.
+    const agent::StageConfig& sc = r.stage == 1 ? config.stage1 : config.stage2;
+    const double remaining = static_cast<double>(sc.max_episodes - r.stage_episode) * r.seconds +
+                             (r.stage == 1 ? static_cast<double>(config.stage2.max_episodes) * r.seconds * 4 : 0.0);
+    std::printf("stage %d episode %d (%d in stage): RMSE %.3f mm, return %.1f, %.0f env steps/s, elapsed %s, "
+                "at most %s left%s\n",
+                r.stage, r.episode, r.stage_episode, r.position_rmse * 1e3,
+                r.stage == 1 ? r.return1 : r.return1 + r.return2, rate, Duration(elapsed).c_str(),
+                Duration(remaining).c_str(), r.terminated ? " (ended on a joint limit)" : "");
+    std::fflush(stdout);
+    csv << r.stage << ',' << r.episode << ',' << r.stage_episode << ',' << r.steps << ',' << r.total_steps << ','
+        << sim::FormatDouble(r.position_rmse) << ',' << sim::FormatDouble(r.max_position_error) << ','
+        << sim::FormatDouble(r.return1) << ',' << sim::FormatDouble(r.return2) << ',' << (r.terminated ? 1 : 0)
+        << ',' << sim::FormatDouble(r.seconds) << ',' << sim::FormatDouble(elapsed) << '\n';
+    csv.flush();
+    msg::EpisodeMetrics m;
+    m.twin_id(o.twin_id);
+    m.stage(static_cast<std::uint32_t>(r.stage));
+    m.episode(static_cast<std::uint32_t>(r.episode));
+    m.steps(r.steps);
+    m.position_rmse(r.position_rmse);
+    m.episode_return(r.return1 + r.return2);
+    m.wall_time(elapsed);
+    metrics.Write(m);
+    if (trainer.stage() != last_stage) {
+      const std::string& why = trainer.stage_endings().back();
+      if (why == "threshold") {
+        spdlog::info("stage {} reached its threshold ({} mm) after {} episodes", last_stage, sc.threshold * 1e3,
+                     r.stage_episode);
+      } else {
+        spdlog::warn("stage {} stopped on its episode limit ({}) without reaching {} mm (last RMSE {:.3f} mm)",
+                     last_stage, sc.max_episodes, sc.threshold * 1e3, r.position_rmse * 1e3);
+      }
+      last_stage = trainer.stage();
+    }
+    if (r.episode % config.checkpoint_every == 0 || trainer.finished()) {
+      agent::SaveCheckpoint(checkpoint, trainer, config_text, agent::CheckpointKind::kFull);
+      agent::SaveCheckpoint(policy, trainer, config_text, agent::CheckpointKind::kPolicy);
+    }
+  }
+  agent::SaveCheckpoint(checkpoint, trainer, config_text, agent::CheckpointKind::kFull);
+  agent::SaveCheckpoint(policy, trainer, config_text, agent::CheckpointKind::kPolicy);
+  if (StopRequested().load()) {
+    spdlog::info("stopped by signal after episode {}; resume with --resume", trainer.episodes());
+    return 130;
+  }
+  spdlog::info("finished: {} episodes, {} env steps; policy in {}", trainer.episodes(), trainer.total_steps(), policy);
+  return 0;
+}
+
+int Evaluate(const Options& o) {
+  const std::string config_text = agent::ReadCheckpointConfig(o.policy);
+  const agent::TrainingConfig config = agent::ParseTrainingConfig(config_text);
+  const sim::ArmModel model = sim::ParseArmModel(config_text);
+  const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
+  std::vector<sim::NamedDisturbance> disturbances;
+  if (!o.scenario.empty()) disturbances = sim::LoadScenario(o.scenario, model.max_disturbance);
+  World world = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
+  // Over DDS the scenario is published to the twin (and withdrawn after).
+  std::unique_ptr<DisturbanceWriter> disturbance_writer;
+  if (!o.in_process && !disturbances.empty()) {
+    disturbance_writer = std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
+    auto* dds_env = static_cast<DdsEnvironment*>(world.env.get());
+    const std::uint64_t accepted = dds_env->client().last_status().disturbances_accepted();
+    for (const auto& d : disturbances) disturbance_writer->Write(ToDisturbanceMessage(o.twin_id, d.id, d.profile));
+    // Wait for the twin to hold them all before the episode starts.
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    while (dds_env->client().last_status().disturbances_accepted() < accepted + disturbances.size()) {
+      if (Clock::now() > deadline) throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
+      dds_env->client().WaitForRejection(~std::uint64_t{0}, std::chrono::milliseconds(50));
+    }
+  }
+  agent::Trainer trainer(config, model, *world.env);
+  agent::LoadCheckpoint(o.policy, trainer);
+  sim::TrajectoryOptions options;
+  options.control_period = world.env->control_period();
+  const sim::Trajectory trajectory = o.trajectory_file.empty()
+                                         ? sim::MakeTrajectory(model, o.trajectory, options)
+                                         : sim::LoadTrajectoryCsv(model, o.trajectory_file, options);
+  fs::create_directories(o.out);
+  sim::AtomicFile trace((fs::path(o.out) / "trace.csv").string());
+  std::ofstream& t = trace.stream();
+  t << "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,tau1,tau2,tau3,dist1,dist2,dist3\n";
+  const auto start = Clock::now();
+  const agent::EpisodeReport r = trainer.Evaluate(trajectory, [&](const agent::TraceRow& row) {
+    t << row.step;
+    for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
+      for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
+    }
+    t << ',' << sim::FormatDouble((row.p_desired - row.p_actual).norm());
+    for (const sim::Vector3* v : {&row.joint_error, &row.torque, &row.disturbance}) {
+      for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
+    }
+    t << '\n';
+  });
+  trace.Commit();
+  if (disturbance_writer) {
+    for (const auto& d : disturbances) {
+      msg::Disturbance cancel;
+      cancel.twin_id(o.twin_id);
+      cancel.disturbance_id(d.id);
+      cancel.cancel(true);
+      disturbance_writer->Write(cancel);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  nlohmann::json summary = {
+      {"position_rmse_m", r.position_rmse},
+      {"max_position_error_m", r.max_position_error},
+      {"steps", r.steps},
+      {"terminated", r.terminated},
+      {"trajectory", trajectory.name()},
+      {"scenario", o.scenario},
+      {"environment", world.env->Describe()},
+      {"policy", o.policy},
+      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
+  };
+  sim::AtomicFile out((fs::path(o.out) / "summary.json").string());
+  out.stream() << summary.dump(2) << "\n";
+  out.Commit();
+  std::printf("evaluate %s on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n", trajectory.name().c_str(),
+              world.env->Describe().c_str(), r.position_rmse * 1e3, r.max_position_error * 1e3,
+              static_cast<long long>(r.steps), o.out.c_str());
+  return 0;
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app{"agent_service: sequential DDPG training and evaluation against the arm twin"};
+  app.require_subcommand(1);
+  Options train_o, eval_o;
+  CLI::App* train = app.add_subcommand("train", "train both actor-critic pairs (Algorithm 1)");
+  train->add_option("--config", train_o.config_path, "training config YAML (configs/tuned.yaml)");
+  train->add_option("--twin", train_o.twin_id, "twin id")->capture_default_str();
+  train->add_option("--domain", train_o.domain, "DDS domain id")->capture_default_str();
+  train->add_flag("--in-process", train_o.in_process, "train against an in-process twin instead of DDS");
+  train->add_option("--out", train_o.out, "run directory (runs/NAME)")->required();
+  train->add_flag("--resume", train_o.resume, "continue from OUT/checkpoint.ckpt");
+  train->add_option("--timeout", train_o.timeout, "seconds to wait for the twin")->capture_default_str();
+  CLI::App* evaluate = app.add_subcommand("evaluate", "run one deterministic episode of a trained policy");
+  evaluate->add_option("--policy", eval_o.policy, "policy file (runs/NAME/policy.ckpt)")->required();
+  auto* tr = evaluate->add_option("--trajectory", eval_o.trajectory, "trajectory name (circle2d, helix3d, cycles:N...)");
+  auto* tf = evaluate->add_option("--trajectory-file", eval_o.trajectory_file, "CSV of t,x,y,z");
+  tr->excludes(tf);
+  evaluate->add_option("--scenario", eval_o.scenario, "disturbance scenario YAML");
+  evaluate->add_option("--twin", eval_o.twin_id, "twin id")->capture_default_str();
+  evaluate->add_option("--domain", eval_o.domain, "DDS domain id")->capture_default_str();
+  evaluate->add_flag("--in-process", eval_o.in_process, "evaluate on an in-process twin");
+  evaluate->add_option("--out", eval_o.out, "output directory")->required();
+  evaluate->add_option("--timeout", eval_o.timeout, "seconds to wait for the twin")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_pattern("[%H:%M:%S.%e] [agent_service] [%l] %v");
+  if (*train) {
+    if (train_o.config_path.empty() && !train_o.resume) throw std::invalid_argument("train: --config is required");
+    if (!train_o.in_process) CheckId(train_o.twin_id, "--twin");
+    return Train(train_o);
+  }
+  if (eval_o.trajectory.empty() == eval_o.trajectory_file.empty()) {
+    throw std::invalid_argument("evaluate: give one of --trajectory or --trajectory-file");
+  }
+  return Evaluate(eval_o);
+}
+
+}  // namespace
+}  // namespace armtwin::services
+
+int main(int argc, char** argv) {
+  try {
+    return armtwin::services::Run(argc, argv);
+  } catch (const armtwin::services::TwinUnavailable& e) {
+    spdlog::error("{} — stopping; nothing was trained on a stale state", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

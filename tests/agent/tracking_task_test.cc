@@ -1,0 +1,105 @@
+#include "agent/tracking_task.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "sim/arm_kinematics.h"
+#include "sim/trajectory.h"
+#include "test_util.h"
+
+namespace armtwin::agent {
+namespace {
+
+using sim::Vector3;
+
+TEST(RewardTest, HandComputedValues) {
+  RewardConfig c;  // a=100, b=10, c=0.01, d=100, f=1000, h=100, α=2, β=1
+  const Vector3 e(0.001, -0.002, 0.003), ed(0.01, 0.02, -0.03), edd(1.0, -2.0, 3.0);
+  const Vector3 integral(0.0001, 0.0002, -0.0003), e_p(0.0005, -0.0002, 0.0001);
+  const Rewards r = ComputeRewards(c, e, ed, edd, integral, e_p);
+  // E1 = −100(0.002+0.003) − 10(0.02+0.03) − 0.01(2+3) = −0.5 − 0.5 − 0.05 = −1.05
+  // r1 = max(−1.05, −40) + max(−100(0.0002+0.0003), −40) = −1.05 − 0.05 = −1.1
+  EXPECT_NEAR(r.r1, -1.1, 1e-12);
+  // E2 = −100·0.001 − 10·0.01 − 0.01·1 = −0.21
+  // r2 = −1000·0.0008 + max(−0.21, −20) + max(−100·0.0001, −20) = −0.8 − 0.21 − 0.01
+  EXPECT_NEAR(r.r2, -1.02, 1e-12);
+}
+
+TEST(RewardTest, ClipsAtTwentyTimesTheJointCount) {
+  RewardConfig c;
+  const Vector3 big(5.0, 5.0, 5.0), zero = Vector3::Zero();
+  const Rewards r = ComputeRewards(c, big, big, big, big, zero);
+  EXPECT_DOUBLE_EQ(r.r1, -40.0 - 40.0);  // α = 2
+  EXPECT_DOUBLE_EQ(r.r2, -20.0 - 20.0);  // β = 1; e_p = 0
+  // The position term of (8) is not clipped.
+  const Rewards far = ComputeRewards(c, zero, zero, zero, zero, Vector3(1.0, 0.0, 0.0));
+  EXPECT_DOUBLE_EQ(far.r2, -1000.0);
+  EXPECT_DOUBLE_EQ(far.r1, 0.0);
+}
+
+TEST(TrackingTaskTest, StatesErrorsAndRmse) {
+  const sim::ArmModel model;
+  sim::TrajectoryOptions options;
+  options.points = 400;
+  const sim::Trajectory traj = sim::MakeTrajectory(model, "helix3d", options);
+  TaskConfig config;
+  config.observation.error_scale = 0.01;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 6);
+  EXPECT_EQ(task.state2_size(), 3);
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  s.qd = traj.points()[0].qd;
+  s.p_WE = traj.points()[0].p_WE;
+  task.Begin(s);
+  EXPECT_EQ(task.state1().norm(), 0.0f);
+  // One step later, off by 0.002 rad on joint 2.
+  s.step = 1;
+  s.q = traj.points()[1].q + Vector3(0.0, -0.002, 0.0);
+  s.qd = traj.points()[1].qd;
+  s.qdd = traj.points()[1].qdd;
+  s.p_WE = sim::ForwardKinematics(model, s.q);
+  const Rewards r = task.Advance(s);
+  EXPECT_NEAR(task.state1()(0), 0.2f, 1e-6f);            // e2 / error_scale
+  EXPECT_NEAR(task.state1()(4), 0.002 * 0.01 / 1.0, 1e-9);  // ∫e2 = e·dt
+  EXPECT_NEAR(task.position_rmse(), (traj.points()[1].p_WE - s.p_WE).norm(), 1e-15);
+  EXPECT_LT(r.r1, 0.0);
+  EXPECT_FALSE(task.done());
+}
+
+TEST(TrackingTaskTest, DesiredFeaturesDescribeTheNextPoint) {
+  const sim::ArmModel model;
+  sim::TrajectoryOptions options;
+  options.points = 20;
+  const sim::Trajectory traj = sim::MakeTrajectory(model, "circle2d", options);
+  TaskConfig config;
+  config.observation.desired = true;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 13);
+  EXPECT_EQ(task.state2_size(), 10);
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  task.Begin(s);
+  const sim::TrajectoryPoint& next = traj.points()[1];
+  EXPECT_NEAR(task.state1()(6), std::sin(next.q(1)), 1e-6);
+  EXPECT_NEAR(task.state1()(9), std::cos(next.q(1) + next.q(2)), 1e-6);
+  EXPECT_NEAR(task.state2()(3 + 5), next.qd(1), 1e-6);
+}
+
+TEST(TrackingTaskTest, BadConfigNamesTheKey) {
+  TaskConfig config;
+  config.reward.f = -1.0;
+  try {
+    Validate(config);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("task.reward.f"), std::string::npos);
+  }
+  config = TaskConfig{};
+  config.observation.error_scale = 0.0;
+  EXPECT_THROW(Validate(config), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace armtwin::agent

@@ -1,0 +1,156 @@
+#include "agent/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include "agent/environment.h"
+#include "agent/training_config.h"
+#include "test_util.h"
+
+namespace armtwin::agent {
+namespace {
+
+// A small run: short trajectories, small buffers, a learning rate that
+// moves within a few episodes.
+TrainingConfig SmallConfig() {
+  TrainingConfig c;
+  c.seed = 11;
+  c.action_scale = sim::Vector3(0.5, 1.0, 0.5);
+  c.task.observation.error_scale = 0.01;
+  c.task.observation.rate_scale = 0.1;
+  c.task.observation.integral_scale = 0.01;
+  c.task.observation.desired = true;
+  for (DdpgConfig* p : {&c.pair1, &c.pair2}) {
+    p->gamma = 0.9;
+    p->actor_lr = 1e-3;
+    p->critic_lr = 1e-3;
+    p->buffer_size = 20000;
+    p->warmup_steps = 200;
+    p->noise = "gaussian";
+    p->noise_sigma = 0.02;
+  }
+  c.stage1 = {"circle2d", 0.002, 12, 200};
+  c.stage2 = {"helix3d", 0.001, 2, 200};
+  return c;
+}
+
+TEST(TrainerTest, EpisodesRunTheWholeTrajectoryUnlessALimitEndsThem) {
+  TrainingConfig config = SmallConfig();
+  config.stage1.max_episodes = 3;
+  // Limits out of reach: every episode runs all 199 steps of a 200-point
+  // trajectory; with the default limits an untrained arm falls out of them.
+  sim::ArmModel loose;
+  loose.velocity_limit = sim::Vector3::Constant(1e4);
+  loose.position_min = sim::Vector3::Constant(-1e4);
+  loose.position_max = sim::Vector3::Constant(1e4);
+  InProcessEnvironment env(loose, sim::TwinConfig{});
+  Trainer trainer(config, loose, env);
+  for (int i = 0; i < 3; ++i) {
+    const EpisodeReport r = trainer.TrainEpisode();
+    EXPECT_EQ(r.steps, 199);
+    EXPECT_FALSE(r.terminated);
+    EXPECT_EQ(r.total_steps, 199 * (i + 1));
+  }
+  InProcessEnvironment strict_env(sim::ArmModel{}, sim::TwinConfig{});
+  Trainer strict(config, sim::ArmModel{}, strict_env);
+  const EpisodeReport r = strict.TrainEpisode();
+  EXPECT_TRUE(r.terminated);
+  EXPECT_LT(r.steps, 199);
+}
+
+TEST(TrainerTest, StagesEndOnThresholdOrLimitAndSayWhich) {
+  TrainingConfig config = SmallConfig();
+  config.stage1.max_episodes = 2;
+  config.stage1.threshold = 1e-9;  // unreachable: ends on its limit
+  InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+  Trainer trainer(config, sim::ArmModel{}, env);
+  while (!trainer.finished()) trainer.TrainEpisode();
+  EXPECT_EQ(trainer.episodes(), 4);
+  ASSERT_EQ(trainer.stage_endings().size(), 2u);
+  EXPECT_EQ(trainer.stage_endings()[0], "episode limit");
+  config.mode = "joint";
+  Trainer joint(config, sim::ArmModel{}, env);
+  EXPECT_EQ(joint.stage(), 2);
+  const EpisodeReport r = joint.TrainEpisode();
+  EXPECT_EQ(r.stage, 2);
+}
+
+TEST(TrainerTest, SameSeedSameTrainingBitForBit) {
+  auto run = [] {
+    TrainingConfig config = SmallConfig();
+    config.stage1.max_episodes = 2;
+    InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+    Trainer trainer(config, sim::ArmModel{}, env);
+    std::vector<double> rmse;
+    for (int i = 0; i < 3; ++i) rmse.push_back(trainer.TrainEpisode().position_rmse);
+    return std::make_pair(rmse, trainer.pair1().actor().params());
+  };
+  const auto a = run(), b = run();
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_EQ(a.second, b.second);
+}
+
+TEST(TrainerTest, EvaluationIsDeterministicAndTraced) {
+  TrainingConfig config = SmallConfig();
+  InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+  Trainer trainer(config, sim::ArmModel{}, env);
+  trainer.TrainEpisode();
+  sim::TrajectoryOptions options;
+  options.points = 100;
+  const sim::Trajectory traj = sim::MakeTrajectory(sim::ArmModel{}, "circle3d", options);
+  int rows = 0;
+  const EpisodeReport a = trainer.Evaluate(traj, [&](const TraceRow& row) {
+    ++rows;
+    EXPECT_EQ(row.step, rows);
+  });
+  const EpisodeReport b = trainer.Evaluate(traj);
+  EXPECT_EQ(rows, a.steps);
+  EXPECT_GT(rows, 0);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.position_rmse, b.position_rmse);
+  EXPECT_EQ(a.stage, 0);
+}
+
+TEST(TrainingConfigTest, ParsesAndRejectsWithTheKeyNamed) {
+  const TrainingConfig c = ParseTrainingConfig(R"(
+seed: 5
+mode: joint
+task:
+  action_scale: [0.5, 1.0, 0.5]
+  observation: {error_scale: 0.01, desired: true}
+  reward: {f: 2000}
+pair1: {hidden: [32, 32], gamma: 0.95, td3: true, n_step: 3}
+stage2: {trajectory: cycles:7, threshold: 0.002, max_episodes: 9, points: 500}
+arm: {mass_scale: [1, 1, 1]}
+)");
+  EXPECT_EQ(c.seed, 5u);
+  EXPECT_EQ(c.mode, "joint");
+  EXPECT_EQ(c.pair1.hidden, (std::vector<int>{32, 32}));
+  EXPECT_TRUE(c.pair1.td3);
+  EXPECT_EQ(c.pair1.n_step, 3);
+  EXPECT_EQ(c.pair2.gamma, 0.6);
+  EXPECT_EQ(c.task.reward.f, 2000.0);
+  EXPECT_TRUE(c.task.observation.desired);
+  EXPECT_EQ(c.stage2.trajectory, "cycles:7");
+  EXPECT_EQ(c.stage2.points, 500);
+  auto expect_key = [](const std::string& yaml, const std::string& key) {
+    try {
+      ParseTrainingConfig(yaml);
+      FAIL() << yaml;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  expect_key("pair1: {gamma: 1.0}\n", "pair1.gamma");
+  expect_key("pair2: {actor_lr: -1}\n", "pair2.actor_lr");
+  expect_key("pair1: {hidden: [64, 0]}\n", "pair1.hidden");
+  expect_key("pair1: {hiden: [64]}\n", "pair1.hiden");
+  expect_key("task: {reward: {a: -1}}\n", "task.reward.a");
+  expect_key("task: {observation: {desired: maybe}}\n", "task.observation.desired");
+  expect_key("task: {action_scale: [1, 0, 1]}\n", "task.action_scale[1]");
+  expect_key("stage1: {threshold: 0}\n", "stage1.threshold");
+  expect_key("mode: parallel\n", "mode");
+  expect_key("seeds: 3\n", "config.seeds");
+}
+
+}  // namespace
+}  // namespace armtwin::agent
