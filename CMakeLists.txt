@@ -30,6 +30,7 @@ pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode>=0.16)
 find_package(fastcdr 1 REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(sim)

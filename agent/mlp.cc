@@ -16,8 +16,9 @@ std::string ShapeString(Eigen::Index rows, Eigen::Index cols) {
 // the result in blocks of 3 SIMD packets of rows (48 rows with AVX-512, 12
 // with SSE), so a result of only a few rows (a thin output layer, the input
 // gradient of a small input) wastes most of each tile: up to 6 rows, one
-// vector-matrix product per row over the whole batch is 1.3-5x faster on
-// the development machine, with or without -march=native.
+// vector-matrix product per row over the whole batch is 1.1-5x faster on
+// the development machine (64 columns of the other operand, batch 100), with
+// or without -march=native; from 8 rows on the matrix-matrix kernel wins.
 constexpr Eigen::Index kMaxRowsForRowProducts = 6;
 
 template <typename Lhs, typename Rhs, typename Dst>
@@ -149,6 +150,7 @@ void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, V
                                 ShapeString(output_size(), batch) + " (the batch of the last Forward)");
   }
   CheckParamsSize();
+  if (grad == nullptr && dX == nullptr) return;
 
   std::vector<Matrix>& delta = ws.deltas;
   delta.resize(num_layers);

@@ -33,7 +33,6 @@ target_link_libraries(disturbance_service PRIVATE armtwin_dds CLI11::CLI11 spdlo
 add_executable(twinctl twinctl/main.cc)
 target_link_libraries(twinctl PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
 
-find_package(nlohmann_json 3.11 REQUIRED)
 add_executable(agent_service agent_service/main.cc)
 target_link_libraries(agent_service PRIVATE armtwin_dds armtwin_agent nlohmann_json::nlohmann_json CLI11::CLI11
   spdlog::spdlog armtwin_warnings)

@@ -33,6 +33,7 @@ armtwin_test(agent/noise_test armtwin_agent)
 armtwin_test(agent/tracking_task_test armtwin_agent)
 armtwin_test(agent/ddpg_test armtwin_agent)
 armtwin_test(agent/trainer_test armtwin_agent)
+armtwin_test(agent/checkpoint_test armtwin_agent)
 armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
 
@@ -44,6 +45,8 @@ armtwin_test(services/twinctl_test)
 add_dependencies(twin_service_test twin_service)
 add_dependencies(disturbance_service_test twin_service disturbance_service)
 add_dependencies(twinctl_test twin_service twinctl arm_sim)
+armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
+add_dependencies(agent_service_test twin_service agent_service)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)

@@ -174,7 +174,8 @@ TEST(MlpTest, ForwardMatchesADoublePrecisionReference) {
     MlpWorkspace ws;
     const Matrix& Y = mlp.Forward(X, &ws);
     const Eigen::MatrixXd Y_ref = ReferenceForward(mlp, mlp.params().cast<double>(), X.cast<double>());
-    // Float rounding only: observed max |difference| 1.4e-7.
+    // Float rounding only: observed max |difference| 1.8e-7 (3.0e-7 without
+    // -march=native).
     EXPECT_TRUE(CompareMatrices(Y.cast<double>(), Y_ref, 1.5e-6));
     EXPECT_EQ(&Y, &ws.activations.back());
   }
@@ -190,7 +191,7 @@ TEST(MlpTest, BatchedForwardEqualsPerSampleForward) {
     const Matrix Y = mlp.Forward(X, &ws);
     for (Eigen::Index s = 0; s < X.cols(); ++s) {
       // The matrix-matrix and matrix-vector kernels sum in different orders:
-      // observed max |difference| 2.1e-7.
+      // observed max |difference| 1.8e-7.
       EXPECT_TRUE(CompareMatrices(mlp.Forward(Vector(X.col(s))), Y.col(s), 1e-6)) << "sample " << s;
     }
   }
@@ -349,7 +350,8 @@ TEST_P(MlpGradientTest, MatchesFiniteDifferences) {
     return ((analytic - fd).array().abs() / fd.array().abs().max(floor)).maxCoeff();
   };
   // Observed worst relative errors over the six cases: 9.8e-6 (parameters)
-  // and 1.2e-5 (inputs), both in {8, 12, 7} with tanh.
+  // and 1.2e-5 (inputs), both in {8, 12, 7} with tanh; 1.5e-5 and 2.1e-5
+  // without -march=native.
   EXPECT_LT(worst_relative_error(grad.cast<double>(), grad_fd), 1e-4);
   EXPECT_LT(worst_relative_error(dX.cast<double>(), dX_fd), 1e-4);
 }

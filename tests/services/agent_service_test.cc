@@ -1,0 +1,192 @@
+// agent_service as a separate process: in-process and over DDS (against a
+// real twin_service), each test on its own DDS domain.
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "process.h"
+#include "sim/csv.h"
+#include "test_util.h"
+
+namespace armtwin::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+// A short run whose arm limits are out of reach, so every episode runs to
+// its end; the same file configures the twin (arm:, twin:) and the agent.
+const char kConfig[] = R"(seed: 4
+checkpoint_every: 1
+arm: {velocity_limit: [1000, 1000, 1000], position_min: [-100, -100, -100], position_max: [100, 100, 100]}
+task:
+  action_scale: [0.2, 0.6, 0.12]
+  observation: {error_scale: 0.01, rate_scale: 0.1, integral_scale: 0.01, desired: true}
+pair1: &pair {gamma: 0.9, actor_lr: 1.0e-4, critic_lr: 1.0e-3, batch_size: 32, buffer_size: 5000, warmup_steps: 50}
+pair2: *pair
+stage1: {trajectory: circle2d, threshold: 0.00001, max_episodes: 2, points: 100}
+stage2: {trajectory: helix3d, threshold: 0.00001, max_episodes: 2, points: 400}
+)";
+
+std::string WriteConfig(const std::string& dir, const std::string& text = kConfig) {
+  std::ofstream(dir + "/config.yaml") << text;
+  return dir + "/config.yaml";
+}
+
+// metrics.csv without its two wall-time columns.
+std::string MetricsWithoutTimes(const std::string& path) {
+  std::istringstream in(ReadText(path));
+  std::string line, out;
+  while (std::getline(in, line)) {
+    for (int i = 0; i < 2; ++i) line = line.substr(0, line.rfind(','));
+    out += line + "\n";
+  }
+  return out;
+}
+
+TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
+  const std::string dir = TestDir();
+  const std::string config = WriteConfig(dir);
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "91", "--out",
+                                      dir + "/local"},
+                    dir + "/local.log", &out),
+            0)
+      << out;
+  Process twin("twin_service", {"--domain", "92", "--config", config}, dir + "/twin.log");
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "92", "--out", dir + "/dds"},
+                    dir + "/dds.log", &out),
+            0)
+      << out << twin.log();
+  EXPECT_NE(out.find("DDS twin 'arm0' on domain 92"), std::string::npos) << out;
+  EXPECT_NE(out.find("stage 2 episode 4 (2 in stage)"), std::string::npos) << out;
+  EXPECT_NE(out.find("env steps/s"), std::string::npos);
+  const std::string local = MetricsWithoutTimes(dir + "/local/metrics.csv");
+  EXPECT_EQ(std::count(local.begin(), local.end(), '\n'), 5);
+  EXPECT_EQ(local, MetricsWithoutTimes(dir + "/dds/metrics.csv"));
+  EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"))
+      << "the policies trained in-process and over DDS differ";
+}
+
+TEST(AgentServiceTest, EvaluateWritesSummaryAndTraceWithTheScenario) {
+  const std::string dir = TestDir();
+  const std::string config = WriteConfig(dir);
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "93", "--out",
+                                      dir + "/run"},
+                    dir + "/train.log", &out),
+            0)
+      << out;
+  std::ofstream(dir + "/scenario.yaml")
+      << "disturbances:\n  - {id: kick, kind: joint_torque, values: [0, 0.05, 0], start_step: 10, end_step: 20}\n";
+  for (const bool dds : {false, true}) {
+    const std::string eval = dir + (dds ? "/eval_dds" : "/eval_local");
+    std::vector<std::string> args = {"evaluate", "--policy", dir + "/run/policy.ckpt", "--trajectory", "circle3d",
+                                     "--scenario", dir + "/scenario.yaml", "--domain", "94", "--out", eval};
+    std::unique_ptr<Process> twin;
+    if (dds) {
+      twin = std::make_unique<Process>("twin_service", std::vector<std::string>{"--domain", "94", "--config", config},
+                                       dir + "/twin.log");
+    } else {
+      args.push_back("--in-process");
+    }
+    ASSERT_EQ(RunTool("agent_service", args, dir + "/eval.log", &out), 0) << out;
+    const nlohmann::json summary = nlohmann::json::parse(ReadText(eval + "/summary.json"));
+    // An untrained policy may fling the arm out of even these limits before
+    // the end; the trace has a row for every step it took.
+    const int steps = summary["steps"].get<int>();
+    EXPECT_GT(steps, 20);
+    EXPECT_LE(steps, 1999);
+    EXPECT_GT(summary["position_rmse_m"].get<double>(), 0.0);
+    EXPECT_GE(summary["max_position_error_m"].get<double>(), summary["position_rmse_m"].get<double>());
+    const Eigen::MatrixXd trace = sim::ReadCsvColumns(eval + "/trace.csv", {"step", "position_error_m", "dist2"});
+    ASSERT_EQ(trace.rows(), steps);
+    for (Eigen::Index k = 0; k < trace.rows(); ++k) {
+      // Row k is the state after period k (step k + 1) and its disturbance.
+      const bool in_window = k >= 10 && k < 20;
+      EXPECT_EQ(trace(k, 2), in_window ? 0.05 : 0.0) << (dds ? "dds" : "local") << " row " << k;
+    }
+  }
+  EXPECT_EQ(ReadText(dir + "/eval_local/trace.csv"), ReadText(dir + "/eval_dds/trace.csv"));
+}
+
+TEST(AgentServiceTest, ResumeAfterAnInterruptionEndsWhereAnUninterruptedRunEnds) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 6, points: 400");
+  const std::string config = WriteConfig(dir, text);
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "95", "--out",
+                                      dir + "/straight"},
+                    dir + "/straight.log", &out),
+            0);
+  Process interrupted("agent_service", {"train", "--config", config, "--in-process", "--domain", "95", "--out",
+                                        dir + "/resumed"},
+                      dir + "/interrupted.log");
+  // Let it train an episode or two, then interrupt it.
+  for (int i = 0; i < 400 && !fs::exists(dir + "/resumed/checkpoint.ckpt"); ++i) std::this_thread::sleep_for(10ms);
+  const int code = interrupted.Stop(SIGINT, 30000ms);
+  ASSERT_TRUE(code == 130 || code == 0) << code << interrupted.log();
+  if (code == 130) {
+    EXPECT_NE(interrupted.log().find("resume with --resume"), std::string::npos);
+  }
+  ASSERT_EQ(RunTool("agent_service", {"train", "--resume", "--in-process", "--domain", "95", "--out", dir + "/resumed"},
+                    dir + "/resume.log", &out),
+            0)
+      << out;
+  EXPECT_EQ(ReadText(dir + "/straight/policy.ckpt"), ReadText(dir + "/resumed/policy.ckpt"));
+  EXPECT_EQ(MetricsWithoutTimes(dir + "/straight/metrics.csv"), MetricsWithoutTimes(dir + "/resumed/metrics.csv"));
+}
+
+TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 50, points: 400");
+  const std::string config = WriteConfig(dir, text);
+  auto twin = std::make_unique<Process>("twin_service", std::vector<std::string>{"--domain", "96", "--config", config},
+                                        dir + "/twin.log");
+  Process agent("agent_service", {"train", "--config", config, "--domain", "96", "--timeout", "2", "--out", dir + "/run"},
+                dir + "/agent.log");
+  for (int i = 0; i < 500 && ReadText(dir + "/agent.log").find("stage 1 episode 1 ") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(10ms);
+  }
+  twin->Stop(SIGKILL);
+  ASSERT_TRUE(agent.WaitExit(15000ms)) << agent.log();
+  EXPECT_EQ(agent.exit_code(), 2) << agent.log();
+  EXPECT_NE(agent.log().find("did not answer"), std::string::npos) << agent.log();
+  EXPECT_NE(agent.log().find("nothing was trained on a stale state"), std::string::npos);
+  // And with no twin at all it says so up front.
+  std::string out;
+  EXPECT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "97", "--timeout", "1", "--out",
+                                      dir + "/none"},
+                    dir + "/none.log", &out),
+            2);
+  EXPECT_NE(out.find("no twin 'arm0' answered on DDS domain 97"), std::string::npos) << out;
+}
+
+TEST(AgentServiceTest, BadConfigsAreRejectedWithTheKeyNamed) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("gamma: 0.9"), 10, "gamma: 1.9");
+  const std::string config = WriteConfig(dir, text);
+  std::string out;
+  EXPECT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "98", "--out",
+                                      dir + "/run"},
+                    dir + "/bad.log", &out),
+            1);
+  EXPECT_NE(out.find("pair1.gamma"), std::string::npos) << out;
+  std::ofstream(dir + "/junk.ckpt") << "junk";
+  EXPECT_EQ(RunTool("agent_service", {"evaluate", "--policy", dir + "/junk.ckpt", "--trajectory", "helix3d",
+                                      "--in-process", "--domain", "98", "--out", dir + "/eval"},
+                    dir + "/junk.log", &out),
+            1);
+  EXPECT_NE(out.find("not an armtwin checkpoint"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace armtwin::testing
