@@ -8,18 +8,31 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(ARMTWIN_BUILD_TESTS "Build the GoogleTest suite and the benchmarks" ON)
+# The learner's small matrix products are 4-5x faster with the machine's own
+# vector units (AVX2/AVX-512 and FMA) than with x86-64's baseline SSE2. Turn
+# it off to build binaries for another CPU (a container image to ship).
+option(ARMTWIN_NATIVE "Compile for this machine's CPU (-march=native)" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+if(ARMTWIN_NATIVE)
+  # For every target alike: Eigen's alignment and packet sizes must agree
+  # across translation units.
+  add_compile_options(-march=native)
+endif()
 
 # Warnings for our own targets only (never for generated or system code).
 add_library(armtwin_warnings INTERFACE)
 target_compile_options(armtwin_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
-  -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion)
+  -Wcast-align -Woverloaded-virtual -Wconversion -Wno-sign-conversion
+  # GCC 12 false positives inside Eigen's inlined vector code (its SSE and
+  # AVX-512 loads of small dynamic vectors), reported against system
+  # headers but attributed to whichever of our files inlines them.
+  -Wno-array-bounds -Wno-maybe-uninitialized)
 
 # Dependencies: all from Debian's archive (scripts/install-deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

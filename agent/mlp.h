@@ -9,12 +9,14 @@
 
 #include <vector>
 
-// GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics
-// (_mm512_undefined_ps, GCC PR 105593, fixed in GCC 13) wherever Eigen's
-// AVX-512 kernels are inlined, i.e. with -march=native on this machine.
-// Silence it for the intrinsics headers only, included here before Eigen.
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12 && defined(__AVX512F__)
+// GCC 12 reports a false -W[maybe-]uninitialized inside its own AVX-512
+// intrinsics (the deliberately undefined _mm512_undefined_ps, GCC PR 105593)
+// wherever Eigen's AVX-512 kernels are inlined, i.e. with -march=native on
+// an AVX-512 machine. Silence it for the intrinsics headers only, included
+// here before Eigen; everything else keeps the warning.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12 && defined(__AVX512F__)
 #pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 #pragma GCC diagnostic pop

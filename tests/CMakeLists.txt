@@ -57,3 +57,6 @@ add_test(NAME sim_bench_runs COMMAND sim_bench --benchmark_min_time=0.001)
 add_executable(dds_bench bench/dds_bench.cc)
 target_link_libraries(dds_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
 add_dependencies(dds_bench twin_service)
+
+add_executable(agent_bench bench/agent_bench.cc)
+target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
