@@ -34,7 +34,7 @@ class Writer {
   }
   void PutFloats(const float* data, std::uint64_t n) {
     Put<std::uint64_t>(n);
-    out_.append(reinterpret_cast<const char*>(data), n * sizeof(float));
+    if (n > 0) out_.append(reinterpret_cast<const char*>(data), n * sizeof(float));
   }
   void PutVector(const Vector& v) { PutFloats(v.data(), static_cast<std::uint64_t>(v.size())); }
   // The first `cols` columns of `m`.
@@ -71,7 +71,9 @@ class Reader {
     const auto n = Get<std::uint64_t>();
     Need(n * sizeof(float));
     Vector v(static_cast<Eigen::Index>(n));
-    std::memcpy(v.data(), data_.data() + pos_, n * sizeof(float));
+    // memcpy with a null pointer is undefined even for 0 bytes (an empty
+    // Eigen vector's data() is null).
+    if (n > 0) std::memcpy(v.data(), data_.data() + pos_, n * sizeof(float));
     pos_ += n * sizeof(float);
     return v;
   }
@@ -82,7 +84,9 @@ class Reader {
     if (rows != m->rows() || cols < 0 || cols > m->cols()) Fail(std::string("replay buffer ") + what + " shape differs");
     const Vector flat = GetVector();
     if (flat.size() != rows * cols) Fail(std::string("replay buffer ") + what + " size differs");
-    std::memcpy(m->data(), flat.data(), static_cast<std::size_t>(flat.size()) * sizeof(float));
+    if (flat.size() > 0) {
+      std::memcpy(m->data(), flat.data(), static_cast<std::size_t>(flat.size()) * sizeof(float));
+    }
   }
   [[noreturn]] void Fail(const std::string& why) const {
     throw CheckpointError("checkpoint '" + path_ + "': " + why);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <Eigen/Core>
@@ -32,6 +33,18 @@ template <typename A, typename B>
            << "\nactual:\n" << actual.format(fmt) << "\nexpected:\n" << expected.format(fmt);
   }
   return ::testing::AssertionSuccess();
+}
+
+/// Expects `fn` to throw std::invalid_argument whose message contains
+/// `needle` (the key or value a message must name).
+template <typename Fn>
+void ExpectInvalid(Fn fn, const std::string& needle) {
+  try {
+    fn();
+    ADD_FAILURE() << "no exception; expected one mentioning '" << needle << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
 }
 
 /// Directory of the built executables (build/bin), from ARMTWIN_BIN_DIR.

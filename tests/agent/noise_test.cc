@@ -25,16 +25,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // probability ≈ 1 − 6·10⁻⁵ per check and a wrong one by more than that fails.
 constexpr double kZ = 4.0;
 
-// Expects `fn` to throw std::invalid_argument whose message contains `needle`.
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& needle) {
-  try {
-    fn();
-    FAIL() << "no exception; expected one mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using armtwin::testing::ExpectInvalid;
 
 // Running sums over many scalar samples (double precision).
 struct Moments {

@@ -14,16 +14,7 @@ namespace {
 
 using armtwin::testing::CompareMatrices;
 
-// Expects `fn` to throw std::invalid_argument whose message contains `needle`.
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& needle) {
-  try {
-    fn();
-    FAIL() << "no exception; expected one mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using armtwin::testing::ExpectInvalid;
 
 TEST(ArmModelTest, DefaultsAreTableI) {
   const ArmModel model;

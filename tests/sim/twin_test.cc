@@ -14,15 +14,7 @@ namespace {
 
 using armtwin::testing::CompareMatrices;
 
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& needle) {
-  try {
-    fn();
-    FAIL() << "no exception; expected one mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using armtwin::testing::ExpectInvalid;
 
 TEST(TwinConfigTest, ParsesAndValidates) {
   const TwinConfig config = ParseTwinConfig("twin: {control_period: 0.02, ode_step: 0.001}");
