@@ -10,4 +10,4 @@ task:
 pair1: &pair {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size: 100, buffer_size: 300000, warmup_steps: 500, noise: gaussian, noise_sigma: 0.1, td3: true, policy_delay: 2}
 pair2: *pair
 stage1: {trajectory: circle2d, threshold: 0.01, max_episodes: 400}
-stage2: {trajectory: helix3d, threshold: 0.001, max_episodes: 50}
+stage2: {trajectory: helix3d, threshold: 0.001, max_episodes: 400}
