@@ -1,6 +1,7 @@
 #include "agent/trainer.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 namespace armtwin::agent {
@@ -129,7 +130,8 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     const sim::Vector3 torque(a2(0), a1(0), a1(1));
     state = env_.Step(torque);
     const Rewards r = task.Advance(state);
-    const bool terminal = sim::JointLimitViolation(model_, state).has_value();
+    const std::optional<std::string> violation = sim::JointLimitViolation(model_, state);
+    const bool terminal = violation.has_value();
     const bool end = terminal || task.done();
     if (trace) {
       TraceRow row;
@@ -158,6 +160,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     ++report.steps;
     if (terminal) {
       report.terminated = true;
+      report.termination = "step " + std::to_string(state.step) + ": " + *violation;
       break;
     }
   }

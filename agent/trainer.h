@@ -79,6 +79,8 @@ struct EpisodeReport {
   double return2 = 0.0;
   /// True when the episode ended on a joint limit (terminal).
   bool terminated = false;
+  /// Which limit, when terminated ("joint 3 rate 21.2 rad/s beyond ...").
+  std::string termination;
   /// Wall time of the episode, s.
   double seconds = 0.0;
 };

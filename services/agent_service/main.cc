@@ -122,7 +122,7 @@ int Train(const Options& o) {
                 "at most %s left%s\n",
                 r.stage, r.episode, r.stage_episode, r.position_rmse * 1e3,
                 r.stage == 1 ? r.return1 : r.return1 + r.return2, rate, Duration(elapsed).c_str(),
-                Duration(remaining).c_str(), r.terminated ? " (ended on a joint limit)" : "");
+                Duration(remaining).c_str(), r.terminated ? (" (ended at " + r.termination + ")").c_str() : "");
     std::fflush(stdout);
     csv << r.stage << ',' << r.episode << ',' << r.stage_episode << ',' << r.steps << ',' << r.total_steps << ','
         << sim::FormatDouble(r.position_rmse) << ',' << sim::FormatDouble(r.max_position_error) << ','
