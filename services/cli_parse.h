@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/types.h"
+
 namespace armtwin::services {
 
 /// Parses exactly `count` comma-separated finite numbers; throws
@@ -37,6 +39,16 @@ inline std::vector<double> ParseNumbers(const std::string& text, std::size_t cou
                                 " comma-separated numbers, got '" + text + "'");
   }
   return values;
+}
+
+/// Parses "a,b,c" (3 finite numbers) into a 3-vector, or returns
+/// `fallback` when `text` is empty; throws std::invalid_argument naming
+/// `option` otherwise.
+inline sim::Vector3 ParseVector3(const std::string& text, const std::string& option,
+                                 const sim::Vector3& fallback) {
+  if (text.empty()) return fallback;
+  const std::vector<double> v = ParseNumbers(text, 3, option);
+  return sim::Vector3(v[0], v[1], v[2]);
 }
 
 }  // namespace armtwin::services

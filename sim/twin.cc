@@ -92,7 +92,7 @@ ArmTwin::ArmTwin(const ArmModel& model, const TwinConfig& config)
     : model_(model), config_(config) {
   Validate(model_);
   Validate(config_);
-  state_.q = Vector3(0.0, -M_PI / 2.0, 0.0);
+  state_.q = HangingPose();
 }
 
 ArmTwin::~ArmTwin() = default;

@@ -7,6 +7,7 @@
 /// protection against a diverging integrator); OdeTwin and AnalyticTwin
 /// supply the integration.
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -15,6 +16,10 @@
 #include "sim/types.h"
 
 namespace armtwin::sim {
+
+/// The arm hanging straight down at rest, q = (0, −π/2, 0) rad: where a
+/// twin starts, and the tools' default initial state.
+inline Vector3 HangingPose() { return Vector3(0.0, -M_PI / 2.0, 0.0); }
 
 /// How a twin integrates. One per twin; loaded from the `twin:` section.
 struct TwinConfig {

@@ -22,12 +22,6 @@
 namespace armtwin::services {
 namespace {
 
-// Parses "a,b,c" into a 3-vector; throws naming the option.
-sim::Vector3 ParseTriple(const std::string& text, const std::string& option) {
-  const std::vector<double> v = ParseNumbers(text, 3, option);
-  return sim::Vector3(v[0], v[1], v[2]);
-}
-
 int Run(int argc, char** argv) {
   CLI::App app{"arm_sim: replay a torque sequence open loop on the arm twin"};
   std::string torques_path, out_path, model_name = "ode", q0_text, qd0_text, config_path;
@@ -58,8 +52,8 @@ int Run(int argc, char** argv) {
   if (app.count("--ode-step") > 0) config.ode_step = ode_step;
   sim::Validate(config);
 
-  const sim::Vector3 q0 = q0_text.empty() ? sim::Vector3(0.0, -M_PI / 2.0, 0.0) : ParseTriple(q0_text, "--q0");
-  const sim::Vector3 qd0 = qd0_text.empty() ? sim::Vector3::Zero() : ParseTriple(qd0_text, "--qd0");
+  const sim::Vector3 q0 = ParseVector3(q0_text, "--q0", sim::HangingPose());
+  const sim::Vector3 qd0 = ParseVector3(qd0_text, "--qd0", sim::Vector3::Zero());
   const std::vector<sim::Vector3> torques = sim::ReadTorqueCsv(torques_path);
 
   std::unique_ptr<sim::ArmTwin> twin;

@@ -144,13 +144,8 @@ int SendDisturbance(const Common& c, const msg::Disturbance& d) {
 int Replay(const Common& c, const std::string& torques_path, const std::string& out_path,
            const std::string& q0_text, const std::string& qd0_text, long episode) {
   const std::vector<sim::Vector3> torques = sim::ReadTorqueCsv(torques_path);
-  auto triple = [](const std::string& text, const std::string& option, const sim::Vector3& fallback) {
-    if (text.empty()) return fallback;
-    const auto v = ParseNumbers(text, 3, option);
-    return sim::Vector3(v[0], v[1], v[2]);
-  };
-  const sim::Vector3 q0 = triple(q0_text, "--q0", sim::Vector3(0.0, -M_PI / 2.0, 0.0));
-  const sim::Vector3 qd0 = triple(qd0_text, "--qd0", sim::Vector3::Zero());
+  const sim::Vector3 q0 = ParseVector3(q0_text, "--q0", sim::HangingPose());
+  const sim::Vector3 qd0 = ParseVector3(qd0_text, "--qd0", sim::Vector3::Zero());
   Participant participant(c.domain, "twinctl");
   TwinClient client(participant, c.twin_id, c.Timeout());
   client.WaitForTwin();

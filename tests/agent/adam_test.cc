@@ -23,21 +23,8 @@ Vector RandomVector(Eigen::Index size, Rng& rng) {
   return out;
 }
 
-// The message of the std::invalid_argument that f throws; fails the test
-// and returns "" if f throws nothing.
-std::string InvalidArgumentMessage(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no std::invalid_argument thrown";
-  return "";
-}
-
-bool Contains(const std::string& haystack, const std::string& needle) {
-  return haystack.find(needle) != std::string::npos;
-}
+using armtwin::testing::Contains;
+using armtwin::testing::InvalidArgumentMessage;
 
 TEST(AdamTest, RejectsBadHyperparameters) {
   const float nan = std::numeric_limits<float>::quiet_NaN();

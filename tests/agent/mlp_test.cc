@@ -34,21 +34,8 @@ void RandomizeParams(Mlp* mlp, Rng& rng, double half_width = 0.6) {
   }
 }
 
-// The message of the std::invalid_argument that f throws; fails the test
-// and returns "" if f throws nothing.
-std::string InvalidArgumentMessage(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no std::invalid_argument thrown";
-  return "";
-}
-
-bool Contains(const std::string& haystack, const std::string& needle) {
-  return haystack.find(needle) != std::string::npos;
-}
+using armtwin::testing::Contains;
+using armtwin::testing::InvalidArgumentMessage;
 
 // An independent double-precision evaluation of the network, sample by
 // sample and entry by entry, reading W_l and b_l from `params` by the
