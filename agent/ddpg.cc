@@ -44,6 +44,7 @@ void Validate(const DdpgConfig& c, const std::string& prefix) {
   Require(std::isfinite(c.target_noise) && c.target_noise >= 0.0, key("target_noise"), ">= 0");
   Require(std::isfinite(c.target_noise_clip) && c.target_noise_clip >= 0.0, key("target_noise_clip"), ">= 0");
   Require(c.n_step >= 1 && c.n_step <= 100, key("n_step"), "in [1, 100]");
+  Require(std::isfinite(c.reward_scale) && c.reward_scale > 0.0, key("reward_scale"), "> 0");
 }
 
 DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,

@@ -67,6 +67,12 @@ struct DdpgConfig {
   double target_noise_clip = 0.5;
   /// n-step returns (1: the paper's one-step target).
   int n_step = 1;
+  /// The learner sees reward × reward_scale (the trainer applies it). Adam
+  /// moves a weight by about the learning rate a step, so a critic whose
+  /// targets are in the thousands (r2's unclipped position term and its
+  /// terminal penalty) takes that many more updates to reach them; scaling
+  /// keeps Q of order 1–100. 1: the paper's rewards as they are.
+  double reward_scale = 1.0;
 };
 
 /// Throws std::invalid_argument naming the key (prefix + ".gamma", ...).

@@ -34,6 +34,7 @@ void Validate(const TaskConfig& config) {
   Require(positive(o.rate_scale), "task.observation.rate_scale", "> 0", o.rate_scale);
   Require(positive(o.integral_scale), "task.observation.integral_scale", "> 0", o.integral_scale);
   Require(non_negative(o.integral_limit), "task.observation.integral_limit", ">= 0", o.integral_limit);
+  Require(non_negative(o.clip), "task.observation.clip", ">= 0", o.clip);
 }
 
 Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::Vector3& ed,
@@ -47,6 +48,13 @@ Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::
   // DESIGN.md's reading of (8): the second term clipped like (7)'s.
   r.r2 = -c.f * e_p.lpNorm<1>() + std::max(e2, -20.0 * c.beta) +
          std::max(-c.h * std::abs(integral(0)), -20.0 * c.beta);
+  return r;
+}
+
+Rewards WorstRewards(const RewardConfig& c, double reach) {
+  Rewards r;
+  r.r1 = -40.0 * c.alpha;
+  r.r2 = -c.f * 2.0 * std::sqrt(3.0) * reach - 40.0 * c.beta;
   return r;
 }
 
@@ -102,9 +110,13 @@ double TrackingTask::position_rmse() const {
 
 void TrackingTask::BuildStates() {
   const ObservationConfig& o = config_.observation;
-  const sim::Vector3 e = e_ / o.error_scale;
-  const sim::Vector3 ed = ed_ / o.rate_scale;
-  const sim::Vector3 ie = integral_ / o.integral_scale;
+  const auto scaled = [&o](const sim::Vector3& x, double scale) -> sim::Vector3 {
+    const sim::Vector3 y = x / scale;
+    return o.clip > 0.0 ? sim::Vector3(y.cwiseMax(-o.clip).cwiseMin(o.clip)) : y;
+  };
+  const sim::Vector3 e = scaled(e_, o.error_scale);
+  const sim::Vector3 ed = scaled(ed_, o.rate_scale);
+  const sim::Vector3 ie = scaled(integral_, o.integral_scale);
   s1_(0) = static_cast<float>(e(1));
   s1_(1) = static_cast<float>(e(2));
   s1_(2) = static_cast<float>(ed(1));

@@ -65,6 +65,11 @@ struct ObservationConfig {
   double integral_scale = 1.0;
   /// |∫e| is held within this (rad·s) per joint (anti-windup); 0: no limit.
   double integral_limit = 0.0;
+  /// The scaled errors, rates and integrals are held within ±clip; 0: no
+  /// clip. Far from the reference (a base spun half a turn away is e1 =
+  /// 300 at error_scale 0.01) a network's inputs would otherwise leave
+  /// every range it was trained on.
+  double clip = 0.0;
   /// Append the reference's joint angles (as sin and cos) and rates at
   /// step k + 1 to both states: what the next period's feed-forward needs
   /// (the gravity torque of the pose, the acceleration). Not in the paper.
@@ -144,6 +149,14 @@ class TrackingTask {
   double return1_ = 0.0, return2_ = 0.0;
   Vector s1_, s2_;
 };
+
+/// The lowest per-step rewards (7) and (8) can pay when the tip stays within
+/// `reach` (m) of the shoulder, as does every reference point: r1 ≥ −40α (two
+/// clipped terms) and r2 ≥ −f·2√3·reach − 40β, since ‖e_p‖₁ ≤ √3‖e_p‖₂ ≤
+/// 2√3·reach. The trainer charges a terminal transition this reward for
+/// ever after, so that ending an episode on a limit never pays better than
+/// staying in it.
+Rewards WorstRewards(const RewardConfig& config, double reach);
 
 /// The rewards (7) and (8) for given errors (free function, for tests).
 /// @param e, ed, edd, integral joint errors (dim 3); pair 1 uses joints 2–3,

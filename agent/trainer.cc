@@ -33,6 +33,10 @@ void Validate(const TrainingConfig& c) {
                                   std::to_string(c.action_scale(i)));
     }
   }
+  if (!std::isfinite(c.termination_error) || c.termination_error < 0.0) {
+    throw std::invalid_argument("task.termination_error: must be >= 0 rad, got " +
+                                std::to_string(c.termination_error));
+  }
   Validate(c.pair1, "pair1");
   Validate(c.pair2, "pair2");
   ValidateStage(c.stage1, "stage1");
@@ -67,6 +71,17 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
     stage_ = 2;
     stage_endings_.push_back("skipped (joint mode)");
   }
+}
+
+std::optional<sim::LimitViolation> Trainer::TrackingFailure(const sim::Vector3& joint_error) const {
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(joint_error(i)) > config_.termination_error) {
+      return sim::LimitViolation{i, "joint " + std::to_string(i + 1) + " error " + std::to_string(joint_error(i)) +
+                                        " rad beyond task.termination_error " +
+                                        std::to_string(config_.termination_error)};
+    }
+  }
+  return std::nullopt;
 }
 
 const sim::Trajectory& Trainer::StageTrajectory(int stage) const {
@@ -121,6 +136,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
   pair1_->BeginEpisode();
   pair2_->BeginEpisode();
   EpisodeReport report;
+  const Rewards worst = WorstRewards(config_.task.reward, model_.link_length(1) + model_.link_length(2));
   Vector a2 = Vector::Zero(1);
   while (!task.done()) {
     const Vector s1 = task.state1();
@@ -130,8 +146,15 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     const sim::Vector3 torque(a2(0), a1(0), a1(1));
     state = env_.Step(torque);
     const Rewards r = task.Advance(state);
-    const std::optional<std::string> violation = sim::JointLimitViolation(model_, state);
+    std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model_, state);
+    if (!violation && train && config_.termination_error > 0.0) violation = TrackingFailure(task.joint_error());
     const bool terminal = violation.has_value();
+    // Each pair answers for its own joints: a limit of joint 2 or 3 is
+    // pair 1's terminal state, one of joint 1 pair 2's. For the other pair
+    // the episode is only cut short (bootstrapped like a time limit); charged
+    // for a failure it cannot cause, it learns from noise.
+    const bool terminal1 = terminal && violation->joint != 0;
+    const bool terminal2 = terminal && violation->joint == 0;
     const bool end = terminal || task.done();
     if (trace) {
       TraceRow row;
@@ -146,21 +169,23 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     if (train) {
       // A failed episode must not look better than a long one that keeps
       // paying negative rewards: the terminal transition is charged the
-      // worst per-step reward for ever after, r_min γ / (1 − γ).
-      const RewardConfig& rc = config_.task.reward;
-      const double penalty1 = terminal ? -40.0 * rc.alpha * config_.pair1.gamma / (1.0 - config_.pair1.gamma) : 0.0;
-      const double penalty2 = terminal ? -40.0 * rc.beta * config_.pair2.gamma / (1.0 - config_.pair2.gamma) : 0.0;
-      pair1_->Observe(s1, a1, r.r1 + penalty1, task.state1(), terminal, end);
+      // worst per-step reward for ever after, r_min γ / (1 − γ). (r2's
+      // position term is unclipped, so its r_min includes the largest tip
+      // error the arm's reach allows; without it, pair 2 learns to end bad
+      // episodes early by spinning the base onto its limit.)
+      const double penalty1 = terminal1 ? worst.r1 * config_.pair1.gamma / (1.0 - config_.pair1.gamma) : 0.0;
+      const double penalty2 = terminal2 ? worst.r2 * config_.pair2.gamma / (1.0 - config_.pair2.gamma) : 0.0;
+      pair1_->Observe(s1, a1, config_.pair1.reward_scale * (r.r1 + penalty1), task.state1(), terminal1, end);
       pair1_->Train(rng_);
       if (pair2_acts) {
-        pair2_->Observe(s2, a2, r.r2 + penalty2, task.state2(), terminal, end);
+        pair2_->Observe(s2, a2, config_.pair2.reward_scale * (r.r2 + penalty2), task.state2(), terminal2, end);
         pair2_->Train(rng_);
       }
     }
     ++report.steps;
     if (terminal) {
       report.terminated = true;
-      report.termination = "step " + std::to_string(state.step) + ": " + *violation;
+      report.termination = "step " + std::to_string(state.step) + ": " + violation->message;
       break;
     }
   }

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@
 #include "agent/tracking_task.h"
 #include "sim/arm_model.h"
 #include "sim/trajectory.h"
+#include "sim/twin.h"
 
 namespace armtwin::agent {
 
@@ -50,6 +52,12 @@ struct TrainingConfig {
   TaskConfig task;
   /// Bound of the actors' outputs per joint, N·m (at most the twin's τmax).
   sim::Vector3 action_scale{2.0, 2.0, 2.0};
+  /// Training episodes also end, as the owning pair's terminal state, when a
+  /// joint's tracking error |θd − θ| exceeds this (rad); 0: only the joint
+  /// limits end them. Early termination keeps the replay buffer near the
+  /// reference, where the critic has to be precise, instead of filling it
+  /// with a base that has spun away. Evaluations never stop on it.
+  double termination_error = 0.0;
   /// Pair 1 (joints 2–3) and pair 2 (joint 1).
   DdpgConfig pair1, pair2;
   StageConfig stage1{"circle2d", 0.01, 300, 0};
@@ -133,6 +141,8 @@ class Trainer {
   EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool train, bool pair2_acts,
                            const std::function<void(const TraceRow&)>& trace);
   const sim::Trajectory& StageTrajectory(int stage) const;
+  // The first joint whose error is beyond config_.termination_error.
+  std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
 
   TrainingConfig config_;
   sim::ArmModel model_;

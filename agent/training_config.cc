@@ -29,6 +29,7 @@ void ReadDdpg(const YAML::Node& node, const std::string& path, DdpgConfig* c) {
   s.Read("target_noise", &c->target_noise);
   s.Read("target_noise_clip", &c->target_noise_clip);
   s.Read("n_step", &c->n_step);
+  s.Read("reward_scale", &c->reward_scale);
   s.RejectUnknownKeys();
 }
 
@@ -44,6 +45,7 @@ void ReadStage(const YAML::Node& node, const std::string& path, StageConfig* c) 
 void ReadTask(const YAML::Node& node, TrainingConfig* c) {
   YamlSection task(node, "task");
   task.Read("action_scale", &c->action_scale);
+  task.Read("termination_error", &c->termination_error);
   task.Allow("reward");
   task.Allow("observation");
   task.RejectUnknownKeys();
@@ -65,6 +67,7 @@ void ReadTask(const YAML::Node& node, TrainingConfig* c) {
   obs.Read("rate_scale", &o.rate_scale);
   obs.Read("integral_scale", &o.integral_scale);
   obs.Read("integral_limit", &o.integral_limit);
+  obs.Read("clip", &o.clip);
   obs.Read("desired", &o.desired);
   obs.RejectUnknownKeys();
 }

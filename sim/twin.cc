@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "sim/arm_kinematics.h"
 #include "sim/yaml_fields.h"
@@ -71,21 +72,27 @@ TwinConfig LoadTwinConfig(const std::string& path) {
   }
 }
 
-std::optional<std::string> JointLimitViolation(const ArmModel& model, const TwinState& state) {
+std::optional<LimitViolation> FindJointLimitViolation(const ArmModel& model, const TwinState& state) {
   for (int i = 0; i < kNumJoints; ++i) {
     std::ostringstream msg;
     if (state.q(i) < model.position_min(i) || state.q(i) > model.position_max(i)) {
       msg << "joint " << i + 1 << " angle " << state.q(i) << " rad outside ["
           << model.position_min(i) << ", " << model.position_max(i) << "]";
-      return msg.str();
+      return LimitViolation{i, msg.str()};
     }
     if (std::abs(state.qd(i)) > model.velocity_limit(i)) {
       msg << "joint " << i + 1 << " rate " << state.qd(i) << " rad/s beyond the limit "
           << model.velocity_limit(i);
-      return msg.str();
+      return LimitViolation{i, msg.str()};
     }
   }
   return std::nullopt;
+}
+
+std::optional<std::string> JointLimitViolation(const ArmModel& model, const TwinState& state) {
+  std::optional<LimitViolation> v = FindJointLimitViolation(model, state);
+  if (!v) return std::nullopt;
+  return std::move(v->message);
 }
 
 ArmTwin::ArmTwin(const ArmModel& model, const TwinConfig& config)

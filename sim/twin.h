@@ -83,8 +83,19 @@ struct TwinState {
   Vector3 disturbance_torque = Vector3::Zero();
 };
 
-/// A description of the first joint limit `state` violates (position or
-/// speed), or nothing when it is within the model's limits.
+/// The first joint limit a state violates.
+struct LimitViolation {
+  /// Joint index, 0-based (0 is joint 1, the yaw).
+  int joint = 0;
+  /// "joint 2 angle 3.2 rad outside [-3.14159, 3.14159]".
+  std::string message;
+};
+
+/// The first joint limit `state` violates (position or speed), or nothing
+/// when it is within the model's limits.
+std::optional<LimitViolation> FindJointLimitViolation(const ArmModel& model, const TwinState& state);
+
+/// FindJointLimitViolation's message alone.
 std::optional<std::string> JointLimitViolation(const ArmModel& model, const TwinState& state);
 
 /// Common base of the twins. Not copyable (a twin owns an integrator).

@@ -145,6 +145,10 @@ TEST(DdpgTest, BadConfigNamesTheKey) {
   config = DdpgConfig{};
   config.noise = "pink";
   EXPECT_THROW(Validate(config, "pair2"), std::invalid_argument);
+  config = DdpgConfig{};
+  config.reward_scale = 0.0;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config, "pair2"); }),
+                                "pair2.reward_scale"));
 }
 
 }  // namespace

@@ -38,6 +38,24 @@ TEST(RewardTest, ClipsAtTwentyTimesTheJointCount) {
   EXPECT_DOUBLE_EQ(far.r1, 0.0);
 }
 
+TEST(RewardTest, WorstRewardsBoundEveryReachableError) {
+  RewardConfig c;
+  const double reach = 0.302;
+  const Rewards worst = WorstRewards(c, reach);
+  EXPECT_DOUBLE_EQ(worst.r1, -80.0);
+  EXPECT_NEAR(worst.r2, -1000.0 * 2.0 * std::sqrt(3.0) * reach - 20.0 - 20.0, 1e-9);
+  // The farthest tip error two points within reach can have, along the
+  // diagonal, with every joint term at its clip.
+  const Vector3 big(5.0, 5.0, 5.0);
+  const Vector3 diagonal = Vector3::Ones().normalized() * 2.0 * reach;
+  const Rewards r = ComputeRewards(c, big, big, big, big, diagonal);
+  EXPECT_NEAR(r.r2, worst.r2, 1e-9);
+  EXPECT_GE(r.r1, worst.r1);
+  // Any other error pays no less.
+  const Rewards near = ComputeRewards(c, big, big, big, big, Vector3(0.3, -0.2, 0.1));
+  EXPECT_GT(near.r2, worst.r2);
+}
+
 TEST(TrackingTaskTest, StatesErrorsAndRmse) {
   const sim::ArmModel model;
   sim::TrajectoryOptions options;
@@ -85,6 +103,27 @@ TEST(TrackingTaskTest, DesiredFeaturesDescribeTheNextPoint) {
   EXPECT_NEAR(task.state1()(6), std::sin(next.q(1)), 1e-6);
   EXPECT_NEAR(task.state1()(9), std::cos(next.q(1) + next.q(2)), 1e-6);
   EXPECT_NEAR(task.state2()(3 + 5), next.qd(1), 1e-6);
+}
+
+TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {
+  const sim::ArmModel model;
+  sim::TrajectoryOptions options;
+  options.points = 400;
+  const sim::Trajectory traj = sim::MakeTrajectory(model, "helix3d", options);
+  TaskConfig config;
+  config.observation.error_scale = 0.01;
+  config.observation.clip = 5.0;
+  TrackingTask task(config, traj);
+  sim::TwinState s;
+  s.q = traj.points()[0].q + Vector3(1.0, -0.02, 0.03);  // e = (−1, 0.02, −0.03)
+  task.Begin(s);
+  EXPECT_FLOAT_EQ(task.state2()(0), -5.0f);  // −100 clipped
+  EXPECT_FLOAT_EQ(task.state1()(0), 2.0f);   // within the clip
+  EXPECT_FLOAT_EQ(task.state1()(1), -3.0f);
+  // The rewards still see the true errors.
+  EXPECT_DOUBLE_EQ(task.joint_error()(0), -1.0);
+  config.observation.clip = -1.0;
+  EXPECT_NE(testing::InvalidArgumentMessage([&] { Validate(config); }).find("task.observation.clip"), std::string::npos);
 }
 
 TEST(TrackingTaskTest, BadConfigNamesTheKey) {

@@ -57,6 +57,30 @@ TEST(TrainerTest, EpisodesRunTheWholeTrajectoryUnlessALimitEndsThem) {
   EXPECT_LT(r.steps, 199);
 }
 
+// The pair whose joint left its limits gets the terminal transition and
+// the penalty r_min γ/(1 − γ); the other pair's episode is only cut short.
+TEST(TrainerTest, ALimitIsTheTerminalStateOfThePairThatOwnsTheJoint) {
+  TrainingConfig config = SmallConfig();
+  config.mode = "joint";
+  InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+  Trainer trainer(config, sim::ArmModel{}, env);
+  const EpisodeReport r = trainer.TrainEpisode();
+  ASSERT_TRUE(r.terminated);  // the untrained arm falls out of a joint 2 or 3 limit
+  ASSERT_TRUE(testing::Contains(r.termination, "joint 2") || testing::Contains(r.termination, "joint 3"))
+      << r.termination;
+  const auto last = [](DdpgAgent& pair) {
+    const ReplayBuffer::Storage& st = pair.buffer().storage();
+    return std::make_pair(st.terminals(st.size - 1), st.rewards(st.size - 1));
+  };
+  const auto [terminal1, reward1] = last(trainer.pair1());
+  const auto [terminal2, reward2] = last(trainer.pair2());
+  EXPECT_EQ(terminal1, 1.0f);
+  const double gamma = config.pair1.gamma;
+  EXPECT_LE(reward1, -80.0 * gamma / (1.0 - gamma));
+  EXPECT_EQ(terminal2, 0.0f);
+  EXPECT_GT(reward2, -1000.0);  // no penalty: the step's own reward
+}
+
 TEST(TrainerTest, StagesEndOnThresholdOrLimitAndSayWhich) {
   TrainingConfig config = SmallConfig();
   config.stage1.max_episodes = 2;
