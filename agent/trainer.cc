@@ -14,6 +14,7 @@ void ValidateStage(const StageConfig& s, const std::string& key) {
   if (!std::isfinite(s.threshold) || s.threshold <= 0.0) {
     throw std::invalid_argument(key + ".threshold: must be > 0 m, got " + std::to_string(s.threshold));
   }
+  if (s.evaluate_every < 0) throw std::invalid_argument(key + ".evaluate_every: must be >= 0 (0: judge training episodes)");
   if (s.points < 0) throw std::invalid_argument(key + ".points: must be >= 0 (0: the default)");
   if (s.max_episodes < 1) {
     throw std::invalid_argument(key + ".max_episodes: must be >= 1, got " + std::to_string(s.max_episodes));
@@ -33,9 +34,11 @@ void Validate(const TrainingConfig& c) {
                                   std::to_string(c.action_scale(i)));
     }
   }
-  if (!std::isfinite(c.termination_error) || c.termination_error < 0.0) {
-    throw std::invalid_argument("task.termination_error: must be >= 0 rad, got " +
-                                std::to_string(c.termination_error));
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(c.termination_error(i)) || c.termination_error(i) < 0.0) {
+      throw std::invalid_argument("task.termination_error[" + std::to_string(i) + "]: must be >= 0 rad, got " +
+                                  std::to_string(c.termination_error(i)));
+    }
   }
   Validate(c.pair1, "pair1");
   Validate(c.pair2, "pair2");
@@ -75,10 +78,10 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
 
 std::optional<sim::LimitViolation> Trainer::TrackingFailure(const sim::Vector3& joint_error) const {
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(joint_error(i)) > config_.termination_error) {
+    const double bound = config_.termination_error(i);
+    if (bound > 0.0 && std::abs(joint_error(i)) > bound) {
       return sim::LimitViolation{i, "joint " + std::to_string(i + 1) + " error " + std::to_string(joint_error(i)) +
-                                        " rad beyond task.termination_error " +
-                                        std::to_string(config_.termination_error)};
+                                        " rad beyond task.termination_error " + std::to_string(bound)};
     }
   }
   return std::nullopt;
@@ -107,7 +110,16 @@ EpisodeReport Trainer::TrainEpisode() {
   report.episode = episodes_;
   report.stage_episode = stage_episodes_;
   const StageConfig& sc = stage == 1 ? config_.stage1 : config_.stage2;
-  const bool reached = !report.terminated && report.position_rmse < sc.threshold;
+  bool reached = !report.terminated && report.position_rmse < sc.threshold;
+  if (sc.evaluate_every > 0) {
+    reached = false;
+    if (stage_episodes_ % sc.evaluate_every == 0) {
+      const EpisodeReport check = RunEpisode(StageTrajectory(stage), false, stage == 2, nullptr);
+      report.evaluation_rmse = check.position_rmse;
+      report.evaluation_steps = check.steps;
+      reached = !check.terminated && check.position_rmse < sc.threshold;
+    }
+  }
   if (reached || stage_episodes_ >= sc.max_episodes) {
     stage_endings_.push_back(reached ? "threshold" : "episode limit");
     ++stage_;
@@ -147,7 +159,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     state = env_.Step(torque);
     const Rewards r = task.Advance(state);
     std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model_, state);
-    if (!violation && train && config_.termination_error > 0.0) violation = TrackingFailure(task.joint_error());
+    if (!violation && train) violation = TrackingFailure(task.joint_error());
     const bool terminal = violation.has_value();
     // Each pair answers for its own joints: a limit of joint 2 or 3 is
     // pair 1's terminal state, one of joint 1 pair 2's. For the other pair

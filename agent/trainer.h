@@ -38,6 +38,12 @@ struct StageConfig {
   /// Points of the trajectory; 0 takes its default (1000 for circle2d, 4000
   /// for helix3d). Shorter episodes are for tests and smoke runs.
   int points = 0;
+  /// 0: the threshold judges each training episode, exploration noise and
+  /// all (the paper's reading). N > 0: every N-th episode of the stage is
+  /// followed by one deterministic episode of the policy alone (no noise, no
+  /// learning), and that episode's RMSE is what the threshold judges. Its
+  /// env steps are counted apart (EpisodeReport::evaluation_steps).
+  int evaluate_every = 0;
 };
 
 /// Everything a training run is made of; loaded from YAML
@@ -52,16 +58,17 @@ struct TrainingConfig {
   TaskConfig task;
   /// Bound of the actors' outputs per joint, N·m (at most the twin's τmax).
   sim::Vector3 action_scale{2.0, 2.0, 2.0};
-  /// Training episodes also end, as the owning pair's terminal state, when a
-  /// joint's tracking error |θd − θ| exceeds this (rad); 0: only the joint
-  /// limits end them. Early termination keeps the replay buffer near the
-  /// reference, where the critic has to be precise, instead of filling it
-  /// with a base that has spun away. Evaluations never stop on it.
-  double termination_error = 0.0;
+  /// Training episodes also end, as the owning pair's terminal state, when
+  /// joint i's tracking error |θd − θ| exceeds entry i (rad); 0: that joint
+  /// ends them only at its limits. Early termination keeps the replay buffer
+  /// near the reference, where the critic has to be precise, instead of
+  /// filling it with a base that has spun away. Evaluations never stop on
+  /// it. (dim 3)
+  sim::Vector3 termination_error = sim::Vector3::Zero();
   /// Pair 1 (joints 2–3) and pair 2 (joint 1).
   DdpgConfig pair1, pair2;
-  StageConfig stage1{"circle2d", 0.01, 300, 0};
-  StageConfig stage2{"helix3d", 0.001, 600, 0};
+  StageConfig stage1{"circle2d", 0.01, 300, 0, 0};
+  StageConfig stage2{"helix3d", 0.001, 600, 0, 0};
   /// Checkpoint every this many episodes (and at the end).
   int checkpoint_every = 5;
 };
@@ -85,6 +92,10 @@ struct EpisodeReport {
   /// Sums of r1 and r2.
   double return1 = 0.0;
   double return2 = 0.0;
+  /// The deterministic episode after this one (StageConfig::evaluate_every):
+  /// its RMSE (m; −1 when none ran) and steps.
+  double evaluation_rmse = -1.0;
+  std::int64_t evaluation_steps = 0;
   /// True when the episode ended on a joint limit (terminal).
   bool terminated = false;
   /// Which limit, when terminated ("joint 3 rate 21.2 rad/s beyond ...").

@@ -16,6 +16,7 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
 #include "agent/checkpoint.h"
@@ -40,7 +41,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr char kMetricsHeader[] =
     "stage,episode,stage_episode,steps,total_steps,position_rmse_m,max_position_error_m,return1,return2,"
-    "terminated,episode_seconds,wall_seconds";
+    "terminated,episode_seconds,wall_seconds,evaluation_rmse_m,evaluation_steps";
 
 struct Options {
   std::string config_path, twin_id = "arm0", out, policy, trajectory, trajectory_file, scenario;
@@ -110,7 +111,7 @@ int Train(const Options& o) {
   int last_stage = trainer.stage();
   while (!trainer.finished() && !StopRequested().load()) {
     const agent::EpisodeReport r = trainer.TrainEpisode();
-    steps_since_start += r.steps;
+    steps_since_start += r.steps + r.evaluation_steps;
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     const double rate = static_cast<double>(steps_since_start) / std::max(elapsed, 1e-9);
     // The stage's remaining episodes at the current pace: an upper bound,
@@ -118,16 +119,20 @@ int Train(const Options& o) {
     const agent::StageConfig& sc = r.stage == 1 ? config.stage1 : config.stage2;
     const double remaining = static_cast<double>(sc.max_episodes - r.stage_episode) * r.seconds +
                              (r.stage == 1 ? static_cast<double>(config.stage2.max_episodes) * r.seconds * 4 : 0.0);
-    std::printf("stage %d episode %d (%d in stage): RMSE %.3f mm, return %.1f, %.0f env steps/s, elapsed %s, "
+    const std::string evaluation =
+        r.evaluation_rmse >= 0.0 ? fmt::format(", policy alone {:.3f} mm", r.evaluation_rmse * 1e3) : "";
+    std::printf("stage %d episode %d (%d in stage): RMSE %.3f mm%s, return %.1f, %.0f env steps/s, elapsed %s, "
                 "at most %s left%s\n",
-                r.stage, r.episode, r.stage_episode, r.position_rmse * 1e3,
+                r.stage, r.episode, r.stage_episode, r.position_rmse * 1e3, evaluation.c_str(),
                 r.stage == 1 ? r.return1 : r.return1 + r.return2, rate, Duration(elapsed).c_str(),
                 Duration(remaining).c_str(), r.terminated ? (" (ended at " + r.termination + ")").c_str() : "");
     std::fflush(stdout);
     csv << r.stage << ',' << r.episode << ',' << r.stage_episode << ',' << r.steps << ',' << r.total_steps << ','
         << sim::FormatDouble(r.position_rmse) << ',' << sim::FormatDouble(r.max_position_error) << ','
         << sim::FormatDouble(r.return1) << ',' << sim::FormatDouble(r.return2) << ',' << (r.terminated ? 1 : 0)
-        << ',' << sim::FormatDouble(r.seconds) << ',' << sim::FormatDouble(elapsed) << '\n';
+        << ',' << sim::FormatDouble(r.seconds) << ',' << sim::FormatDouble(elapsed) << ','
+        << (r.evaluation_rmse >= 0.0 ? sim::FormatDouble(r.evaluation_rmse) : std::string()) << ','
+        << r.evaluation_steps << '\n';
     csv.flush();
     msg::EpisodeMetrics m;
     m.twin_id(o.twin_id);

@@ -81,6 +81,35 @@ TEST(TrainerTest, ALimitIsTheTerminalStateOfThePairThatOwnsTheJoint) {
   EXPECT_GT(reward2, -1000.0);  // no penalty: the step's own reward
 }
 
+// With evaluate_every, the threshold judges the policy alone, every N-th
+// episode, and the check's steps are counted apart from training's.
+TEST(TrainerTest, EvaluateEveryJudgesTheThresholdOnTheDeterministicPolicy) {
+  TrainingConfig config = SmallConfig();
+  sim::ArmModel loose;
+  loose.velocity_limit = sim::Vector3::Constant(1e4);
+  loose.position_min = sim::Vector3::Constant(-1e4);
+  loose.position_max = sim::Vector3::Constant(1e4);
+  config.stage1.threshold = 1.0;  // any complete episode is under 1 m
+  config.stage1.evaluate_every = 2;
+  InProcessEnvironment env(loose, sim::TwinConfig{});
+  Trainer trainer(config, loose, env);
+  const EpisodeReport first = trainer.TrainEpisode();
+  EXPECT_EQ(first.evaluation_rmse, -1.0);
+  EXPECT_EQ(first.evaluation_steps, 0);
+  EXPECT_EQ(trainer.stage(), 1);  // under the threshold, but not judged
+  const EpisodeReport second = trainer.TrainEpisode();
+  EXPECT_GE(second.evaluation_rmse, 0.0);
+  EXPECT_EQ(second.evaluation_steps, 199);
+  EXPECT_EQ(second.total_steps, 2 * 199);  // training steps only
+  EXPECT_EQ(trainer.stage(), 2);
+  EXPECT_EQ(trainer.stage_endings()[0], "threshold");
+  // Deterministic: the same run again gives the same check.
+  InProcessEnvironment env2(loose, sim::TwinConfig{});
+  Trainer again(config, loose, env2);
+  again.TrainEpisode();
+  EXPECT_EQ(again.TrainEpisode().evaluation_rmse, second.evaluation_rmse);
+}
+
 TEST(TrainerTest, StagesEndOnThresholdOrLimitAndSayWhich) {
   TrainingConfig config = SmallConfig();
   config.stage1.max_episodes = 2;
