@@ -17,14 +17,14 @@ sim::TwinState InProcessEnvironment::Reset(const EpisodeStart& start) {
   return twin_.state();
 }
 
-sim::TwinState InProcessEnvironment::Step(const sim::Vector3& torque) {
+void InProcessEnvironment::Send(const sim::Vector3& torque) {
   const sim::DisturbanceSum d =
       sim::SumDisturbances(disturbances_, twin_.state().step, twin_.config().control_period);
   sim::TwinInput input;
   input.torque = torque;
   input.joint_disturbance = d.joint_torque;
   input.wrench_WE = d.wrench_WE;
-  return twin_.Step(input);
+  twin_.Step(input);
 }
 
 }  // namespace armtwin::agent

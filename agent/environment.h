@@ -36,8 +36,18 @@ class Environment {
   /// Starts an episode; returns the state at step 0.
   virtual sim::TwinState Reset(const EpisodeStart& start) = 0;
   /// Applies `torque` (N·m, saturated by the twin) for one control period
-  /// and returns the state after it.
-  virtual sim::TwinState Step(const sim::Vector3& torque) = 0;
+  /// and returns the state after it: Send then Receive.
+  sim::TwinState Step(const sim::Vector3& torque) {
+    Send(torque);
+    return Receive();
+  }
+
+  /// The two halves of Step, so that a learner can do work that does not
+  /// need the new state (its gradient updates) while the twin integrates and
+  /// the state travels: over DDS this hides the round trip behind the update.
+  /// Exactly one Receive follows each Send.
+  virtual void Send(const sim::Vector3& torque) = 0;
+  virtual sim::TwinState Receive() = 0;
   /// Seconds per Step().
   virtual double control_period() const = 0;
   /// One line for logs ("in-process ODE twin", "DDS twin 'arm0' on domain 0").
@@ -53,7 +63,9 @@ class InProcessEnvironment final : public Environment {
                        std::vector<sim::NamedDisturbance> disturbances = {});
 
   sim::TwinState Reset(const EpisodeStart& start) override;
-  sim::TwinState Step(const sim::Vector3& torque) override;
+  /// Integrates the period at once; Receive returns its state.
+  void Send(const sim::Vector3& torque) override;
+  sim::TwinState Receive() override { return twin_.state(); }
   double control_period() const override { return twin_.config().control_period; }
   std::string Describe() const override { return "in-process ODE twin"; }
 

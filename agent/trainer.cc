@@ -156,7 +156,16 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     const Vector a1 = pair1_->Act(s1, train, rng_);
     if (pair2_acts) a2 = pair2_->Act(s2, train, rng_);
     const sim::Vector3 torque(a2(0), a1(0), a1(1));
-    state = env_.Step(torque);
+    env_.Send(torque);
+    // The updates need only the replay buffer, not the new state: they run
+    // while the twin integrates the period (and, over DDS, while the state
+    // travels back), so the round trip hides behind them. Each update thus
+    // samples the transitions up to the previous step.
+    if (train) {
+      pair1_->Train(rng_);
+      if (pair2_acts) pair2_->Train(rng_);
+    }
+    state = env_.Receive();
     const Rewards r = task.Advance(state);
     std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model_, state);
     if (!violation && train) violation = TrackingFailure(task.joint_error());
@@ -188,10 +197,8 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
       const double penalty1 = terminal1 ? worst.r1 * config_.pair1.gamma / (1.0 - config_.pair1.gamma) : 0.0;
       const double penalty2 = terminal2 ? worst.r2 * config_.pair2.gamma / (1.0 - config_.pair2.gamma) : 0.0;
       pair1_->Observe(s1, a1, config_.pair1.reward_scale * (r.r1 + penalty1), task.state1(), terminal1, end);
-      pair1_->Train(rng_);
       if (pair2_acts) {
         pair2_->Observe(s2, a2, config_.pair2.reward_scale * (r.r2 + penalty2), task.state2(), terminal2, end);
-        pair2_->Train(rng_);
       }
     }
     ++report.steps;

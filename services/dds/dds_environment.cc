@@ -24,9 +24,9 @@ sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
   return FromStateMessage(s);
 }
 
-sim::TwinState DdsEnvironment::Step(const sim::Vector3& torque) {
-  return FromStateMessage(client_.Step(torque));
-}
+void DdsEnvironment::Send(const sim::Vector3& torque) { client_.Send(torque); }
+
+sim::TwinState DdsEnvironment::Receive() { return FromStateMessage(client_.Receive()); }
 
 std::string DdsEnvironment::Describe() const {
   return "DDS twin '" + client_.twin_id() + "' on domain " + std::to_string(domain_);

@@ -24,7 +24,9 @@ class DdsEnvironment final : public agent::Environment {
                  std::chrono::milliseconds timeout, double control_period = 0.0);
 
   sim::TwinState Reset(const agent::EpisodeStart& start) override;
-  sim::TwinState Step(const sim::Vector3& torque) override;
+  /// Publishes the command; Receive waits for its state.
+  void Send(const sim::Vector3& torque) override;
+  sim::TwinState Receive() override;
   double control_period() const override { return period_; }
   std::string Describe() const override;
 

@@ -1,5 +1,6 @@
 #include "services/dds/twin_client.h"
 
+#include <stdexcept>
 #include <thread>
 
 #include "services/dds/convert.h"
@@ -101,16 +102,29 @@ const msg::JointState& TwinClient::Reset(msg::EpisodeReset reset) {
   reset.twin_id(twin_id_);
   resets_.Write(reset);
   episode_ = reset.episode();
+  awaiting_ = false;
   return AwaitState(episode_, 0, "reset");
 }
 
 const msg::JointState& TwinClient::Step(const sim::Vector3& torque) {
+  Send(torque);
+  return Receive();
+}
+
+void TwinClient::Send(const sim::Vector3& torque) {
+  if (awaiting_) throw std::logic_error("TwinClient::Send: the previous command's state was not received");
   msg::JointCommand command;
   command.twin_id(twin_id_);
   command.episode(episode_);
   command.step(last_state_.step());
   command.torque(ToArray(torque));
   commands_.Write(command);
+  awaiting_ = true;
+}
+
+const msg::JointState& TwinClient::Receive() {
+  if (!awaiting_) throw std::logic_error("TwinClient::Receive: no command was sent");
+  awaiting_ = false;
   return AwaitState(episode_, last_state_.step() + 1, "command");
 }
 

@@ -68,6 +68,12 @@ class TwinClient {
   /// state. @throws TwinUnavailable on timeout, InputRejected when refused.
   const msg::JointState& Step(const sim::Vector3& torque);
 
+  /// Step in two halves: Send publishes the command for the current step,
+  /// Receive waits for the state it produces (and throws as Step does).
+  /// std::logic_error for a Send without its Receive, or the reverse.
+  void Send(const sim::Vector3& torque);
+  const msg::JointState& Receive();
+
   /// Sends a raw command (any episode, step, values) without waiting: for
   /// tests of the twin's input checks.
   void SendRaw(const msg::JointCommand& command);
@@ -102,6 +108,8 @@ class TwinClient {
   msg::ServiceStatus last_status_;
   msg::JointState last_state_;
   std::uint32_t episode_ = 0;
+  // A command was sent and its state not yet received.
+  bool awaiting_ = false;
 };
 
 }  // namespace armtwin::services

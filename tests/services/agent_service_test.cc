@@ -38,13 +38,18 @@ std::string WriteConfig(const std::string& dir, const std::string& text = kConfi
   return dir + "/config.yaml";
 }
 
-// metrics.csv without its two wall-time columns.
+// metrics.csv without its wall-time columns, episode_seconds and
+// wall_seconds (the 11th and 12th).
 std::string MetricsWithoutTimes(const std::string& path) {
   std::istringstream in(ReadText(path));
   std::string line, out;
   while (std::getline(in, line)) {
-    for (int i = 0; i < 2; ++i) line = line.substr(0, line.rfind(','));
-    out += line + "\n";
+    std::istringstream fields(line);
+    std::string field, kept;
+    for (int i = 1; std::getline(fields, field, ','); ++i) {
+      if (i != 11 && i != 12) kept += field + ",";
+    }
+    out += kept + "\n";
   }
   return out;
 }
