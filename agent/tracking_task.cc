@@ -35,6 +35,9 @@ void Validate(const TaskConfig& config) {
   Require(positive(o.integral_scale), "task.observation.integral_scale", "> 0", o.integral_scale);
   Require(non_negative(o.integral_limit), "task.observation.integral_limit", ">= 0", o.integral_limit);
   Require(non_negative(o.clip), "task.observation.clip", ">= 0", o.clip);
+  if (o.transform != "linear" && o.transform != "symlog") {
+    throw std::invalid_argument("task.observation.transform: must be linear or symlog, got '" + o.transform + "'");
+  }
 }
 
 Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::Vector3& ed,
@@ -110,8 +113,10 @@ double TrackingTask::position_rmse() const {
 
 void TrackingTask::BuildStates() {
   const ObservationConfig& o = config_.observation;
-  const auto scaled = [&o](const sim::Vector3& x, double scale) -> sim::Vector3 {
-    const sim::Vector3 y = x / scale;
+  const bool symlog = o.transform == "symlog";
+  const auto scaled = [&o, symlog](const sim::Vector3& x, double scale) -> sim::Vector3 {
+    sim::Vector3 y = x / scale;
+    if (symlog) y = y.unaryExpr([](double v) { return std::copysign(std::log1p(std::abs(v)), v); });
     return o.clip > 0.0 ? sim::Vector3(y.cwiseMax(-o.clip).cwiseMin(o.clip)) : y;
   };
   const sim::Vector3 e = scaled(e_, o.error_scale);

@@ -65,6 +65,12 @@ struct ObservationConfig {
   double integral_scale = 1.0;
   /// |∫e| is held within this (rad·s) per joint (anti-windup); 0: no limit.
   double integral_limit = 0.0;
+  /// "linear": a feature is x / scale. "symlog": sign(x)·ln(1 + |x|/scale)
+  /// (DreamerV3's input squashing): slope 1/scale at zero, so a small scale
+  /// resolves a fraction of a millimetre, yet a fall of a radian is only
+  /// about ln(1/scale), not thousands; one feature serves both the fine
+  /// tracking and the recovery from far away.
+  std::string transform = "linear";
   /// The scaled errors, rates and integrals are held within ±clip; 0: no
   /// clip. Far from the reference (a base spun half a turn away is e1 =
   /// 300 at error_scale 0.01) a network's inputs would otherwise leave

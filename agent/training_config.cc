@@ -69,6 +69,7 @@ void ReadTask(const YAML::Node& node, TrainingConfig* c) {
   obs.Read("integral_scale", &o.integral_scale);
   obs.Read("integral_limit", &o.integral_limit);
   obs.Read("clip", &o.clip);
+  obs.Read("transform", &o.transform);
   obs.Read("desired", &o.desired);
   obs.RejectUnknownKeys();
 }

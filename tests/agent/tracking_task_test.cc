@@ -126,6 +126,26 @@ TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {
   EXPECT_NE(testing::InvalidArgumentMessage([&] { Validate(config); }).find("task.observation.clip"), std::string::npos);
 }
 
+TEST(TrackingTaskTest, SymlogResolvesSmallErrorsAndBoundsLargeOnes) {
+  const sim::ArmModel model;
+  sim::TrajectoryOptions options;
+  options.points = 400;
+  const sim::Trajectory traj = sim::MakeTrajectory(model, "helix3d", options);
+  TaskConfig config;
+  config.observation.error_scale = 0.001;
+  config.observation.transform = "symlog";
+  TrackingTask task(config, traj);
+  sim::TwinState s;
+  s.q = traj.points()[0].q + Vector3(1.0, -0.0001, 0.001);  // e = (−1, 1e-4, −1e-3)
+  task.Begin(s);
+  EXPECT_NEAR(task.state2()(0), -std::log1p(1000.0), 1e-5);  // a radian: about 6.9
+  EXPECT_NEAR(task.state1()(0), std::log1p(0.1), 1e-6);      // 0.1 mrad: about 0.095
+  EXPECT_NEAR(task.state1()(1), -std::log(2.0), 1e-6);       // 1 mrad: ln 2
+  config.observation.transform = "cube";
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config); }),
+                                "task.observation.transform"));
+}
+
 TEST(TrackingTaskTest, BadConfigNamesTheKey) {
   TaskConfig config;
   config.reward.f = -1.0;
