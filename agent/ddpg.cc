@@ -189,8 +189,8 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   // Ascend mean Q: dL/dQ = −1/B, back to the action input, through the
   // 1/scale of the critic's input, into the actor.
   dq_.setConstant(1, b, -1.0f / static_cast<float>(b));
-  critic1_.Backward(ws_critic_actor_, dq_, nullptr, &dx_);
-  d_action_ = inv_scale.asDiagonal() * dx_.bottomRows(action_size_);
+  critic1_.Backward(ws_critic_actor_, dq_, nullptr, &dx_, state_size_);
+  d_action_ = inv_scale.asDiagonal() * dx_;
   actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
   if (config_.grad_clip > 0.0) ClipGradNorm(&grad_, static_cast<float>(config_.grad_clip));
   actor_adam_.Step(&actor_.params(), grad_);

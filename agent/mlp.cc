@@ -30,6 +30,143 @@ void MultiplyInto(const Lhs& lhs, const Rhs& rhs, Dst& dst) {
   }
 }
 
+// ---------------------------------------------------------------------------
+// A register-blocked product for the hidden layers' shapes (64 × 64 times
+// 64 × B and the like). Eigen's general product packs both operands into
+// blocks, zeroes the result and then accumulates into it; at these sizes
+// (everything fits in L1) packing and zeroing cost about half as much again
+// as the multiply-adds themselves. Here the left operand is read in place
+// (its columns are contiguous), the right one is broadcast one coefficient
+// at a time through two strides (so that a transposed right operand needs no
+// copy), the accumulators live in registers for the whole reduction, and
+// bias, ReLU or ReLU mask are applied as the result is stored, so that the
+// result is written once. The reduction runs in order k = 0, 1, … for every
+// entry: deterministic, and no less accurate than Eigen's.
+
+namespace ei = Eigen::internal;
+using Packet = ei::packet_traits<float>::type;
+constexpr Eigen::Index kPacketSize = ei::packet_traits<float>::size;
+// The register tile: kTilePackets packets of rows × kTileCols columns of
+// accumulators, plus kTilePackets registers for the left operand and one
+// for the broadcast. AVX-512 has 32 vector registers (24 + 4 + 1 used),
+// SSE and AVX 16 (12 + 3 + 1).
+#ifdef EIGEN_VECTORIZE_AVX512
+constexpr int kTilePackets = 4;
+constexpr int kTileCols = 6;
+#else
+constexpr int kTilePackets = 3;
+constexpr int kTileCols = 4;
+#endif
+
+// What happens to each entry of the product as it is stored.
+enum class Epilogue {
+  kStore,        // c = Σ
+  kAddBiasRelu,  // c = max(Σ + bias, 0), bias per row
+  kReluMask,     // c = mask > 0 ? Σ : 0, mask of the result's shape
+};
+
+// C = A · B with C (m × n) and A (m × depth) column-major with leading
+// dimensions ldc and lda, and B(k, j) = b[k·b_row_stride + j·b_col_stride].
+// m must be a multiple of kPacketSize (see UsesTiledProduct).
+struct TiledProduct {
+  Eigen::Index m, n, depth;
+  const float* a;
+  Eigen::Index lda;
+  const float* b;
+  Eigen::Index b_row_stride, b_col_stride;
+  float* c;
+  Eigen::Index ldc;
+  const float* bias = nullptr;  // kAddBiasRelu: dim m
+  const float* mask = nullptr;  // kReluMask: m × n, leading dimension ldc
+};
+
+bool UsesTiledProduct(Eigen::Index rows) { return rows % kPacketSize == 0; }
+
+template <Epilogue kEpilogue>
+EIGEN_STRONG_INLINE Packet Finish(const TiledProduct& p, const Packet& sum, Eigen::Index i, Eigen::Index j) {
+  if constexpr (kEpilogue == Epilogue::kAddBiasRelu) {
+    // The same packet operations as Eigen's (z.colwise() + b).cwiseMax(0).
+    return ei::pmax(ei::padd(sum, ei::ploadu<Packet>(p.bias + i)), ei::pzero(sum));
+  } else if constexpr (kEpilogue == Epilogue::kReluMask) {
+    // a_l > 0 exactly where its pre-activation is; NaN compares false.
+    const Packet keep = ei::pcmp_lt(ei::pzero(sum), ei::ploadu<Packet>(p.mask + i + j * p.ldc));
+    return ei::pand(sum, keep);
+  } else {
+    return sum;
+  }
+}
+
+// One tile: rows [i, i + kPackets·kPacketSize) × columns [j, j + kCols).
+template <int kPackets, int kCols, Epilogue kEpilogue>
+void Tile(const TiledProduct& p, Eigen::Index i, Eigen::Index j) {
+  Packet acc[kPackets][kCols];
+#pragma GCC unroll 8
+  for (int c = 0; c < kCols; ++c) {
+#pragma GCC unroll 8
+    for (int r = 0; r < kPackets; ++r) acc[r][c] = ei::pset1<Packet>(0.0f);
+  }
+  const float* a = p.a + i;
+  const float* b = p.b + j * p.b_col_stride;
+  for (Eigen::Index k = 0; k < p.depth; ++k, a += p.lda, b += p.b_row_stride) {
+    Packet a_k[kPackets];
+#pragma GCC unroll 8
+    for (int r = 0; r < kPackets; ++r) a_k[r] = ei::ploadu<Packet>(a + r * kPacketSize);
+#pragma GCC unroll 8
+    for (int c = 0; c < kCols; ++c) {
+      const Packet b_kc = ei::pset1<Packet>(b[c * p.b_col_stride]);
+#pragma GCC unroll 8
+      for (int r = 0; r < kPackets; ++r) acc[r][c] = ei::pmadd(a_k[r], b_kc, acc[r][c]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int c = 0; c < kCols; ++c) {
+#pragma GCC unroll 8
+    for (int r = 0; r < kPackets; ++r) {
+      const Eigen::Index row = i + r * kPacketSize;
+      ei::pstoreu(p.c + row + (j + c) * p.ldc, Finish<kEpilogue>(p, acc[r][c], row, j + c));
+    }
+  }
+}
+
+// The last n − j < kTileCols columns of a band of tiles, in one narrower tile.
+template <int kPackets, int kCols, Epilogue kEpilogue>
+void ColumnTail(const TiledProduct& p, Eigen::Index i, Eigen::Index j) {
+  if constexpr (kCols > 0) {
+    if (p.n - j == kCols) {
+      Tile<kPackets, kCols, kEpilogue>(p, i, j);
+    } else {
+      ColumnTail<kPackets, kCols - 1, kEpilogue>(p, i, j);
+    }
+  }
+}
+
+template <int kPackets, Epilogue kEpilogue>
+void Band(const TiledProduct& p, Eigen::Index i) {
+  Eigen::Index j = 0;
+  for (; j + kTileCols <= p.n; j += kTileCols) Tile<kPackets, kTileCols, kEpilogue>(p, i, j);
+  ColumnTail<kPackets, kTileCols - 1, kEpilogue>(p, i, j);
+}
+
+// The last (m − i) / kPacketSize < kTilePackets packets of rows, in one band.
+template <int kPackets, Epilogue kEpilogue>
+void RowTail(const TiledProduct& p, Eigen::Index i) {
+  if constexpr (kPackets > 0) {
+    if (p.m - i == kPackets * kPacketSize) {
+      Band<kPackets, kEpilogue>(p, i);
+    } else {
+      RowTail<kPackets - 1, kEpilogue>(p, i);
+    }
+  }
+}
+
+template <Epilogue kEpilogue>
+void Multiply(const TiledProduct& p) {
+  constexpr Eigen::Index kBandRows = kTilePackets * kPacketSize;
+  Eigen::Index i = 0;
+  for (; i + kBandRows <= p.m; i += kBandRows) Band<kTilePackets, kEpilogue>(p, i);
+  RowTail<kTilePackets - 1, kEpilogue>(p, i);
+}
+
 std::string SizesString(const std::vector<int>& sizes) {
   std::string out = "{";
   for (std::size_t i = 0; i < sizes.size(); ++i) out += (i > 0 ? ", " : "") + std::to_string(sizes[i]);
@@ -104,9 +241,16 @@ const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& X, MlpWorkspace* ws) 
   a[0] = X;  // resize() inside the assignment keeps the buffer when the shape is unchanged
   for (int l = 0; l + 1 < num_layers; ++l) {
     Matrix& next = a[l + 1];
-    next.resize(sizes_[l + 1], batch);
-    MultiplyInto(Weight(l), a[l], next);
-    next = (next.colwise() + Bias(l)).cwiseMax(0.0f);
+    const Eigen::Index rows = sizes_[l + 1], cols = sizes_[l];
+    next.resize(rows, batch);
+    if (UsesTiledProduct(rows)) {
+      TiledProduct p{rows, batch, cols, Weight(l).data(), rows, a[l].data(), 1, cols, next.data(), rows};
+      p.bias = Bias(l).data();
+      Multiply<Epilogue::kAddBiasRelu>(p);
+    } else {
+      MultiplyInto(Weight(l), a[l], next);
+      next = (next.colwise() + Bias(l)).cwiseMax(0.0f);
+    }
   }
   const int last = num_layers - 1;
   Matrix& y = a[num_layers];
@@ -125,7 +269,8 @@ const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& X, MlpWorkspace* ws) 
   return y;
 }
 
-void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, Vector* grad, Matrix* dX) const {
+void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, Vector* grad, Matrix* dX,
+                   int dx_first_row) const {
   const int num_layers = this->num_layers();
   const std::vector<Matrix>& a = ws.activations;
   if (a.size() != sizes_.size()) {
@@ -149,6 +294,10 @@ void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, V
     throw std::invalid_argument("Mlp::Backward: dY is " + ShapeString(dY.rows(), dY.cols()) + ", expected " +
                                 ShapeString(output_size(), batch) + " (the batch of the last Forward)");
   }
+  if (dx_first_row < 0 || dx_first_row >= input_size()) {
+    throw std::invalid_argument("Mlp::Backward: dx_first_row = " + std::to_string(dx_first_row) +
+                                " must be in [0, " + std::to_string(input_size()) + ")");
+  }
   CheckParamsSize();
   if (grad == nullptr && dX == nullptr) return;
 
@@ -167,21 +316,45 @@ void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, V
 
   for (int l = last; l >= 0; --l) {
     const Matrix& d = delta[l];
+    const Eigen::Index rows = sizes_[l + 1], cols = sizes_[l];
     if (grad != nullptr) {
-      const Eigen::Index rows = sizes_[l + 1], cols = sizes_[l];
-      MutableMatrixMap grad_W(grad->data() + offsets_[l], rows, cols);
-      MultiplyInto(d, a[l].transpose(), grad_W);
-      MutableVectorMap(grad->data() + offsets_[l] + rows * cols, rows).noalias() = d.rowwise().sum();
+      float* grad_W = grad->data() + offsets_[l];
+      float* grad_b = grad_W + rows * cols;
+      if (UsesTiledProduct(rows)) {
+        // ∂L/∂W_l = d · a_lᵀ, reduced over the batch: B(k, j) = a_l(j, k).
+        Multiply<Epilogue::kStore>(TiledProduct{rows, cols, batch, d.data(), rows, a[l].data(), cols, 1, grad_W, rows});
+        // ∂L/∂b_l = d · 1: the same kernel with a stride-0 column of ones.
+        static constexpr float kOne = 1.0f;
+        Multiply<Epilogue::kStore>(TiledProduct{rows, 1, batch, d.data(), rows, &kOne, 0, 0, grad_b, rows});
+      } else {
+        MutableMatrixMap grad_W_map(grad_W, rows, cols);
+        MultiplyInto(d, a[l].transpose(), grad_W_map);
+        MutableVectorMap(grad_b, rows).noalias() = d.rowwise().sum();
+      }
     }
     if (l > 0) {
       Matrix& prev = delta[l - 1];
-      prev.resize(sizes_[l], batch);
-      MultiplyInto(Weight(l).transpose(), d, prev);
-      // ReLU mask: a_l > 0 exactly where its pre-activation is.
-      prev = (a[l].array() > 0.0f).select(prev, 0.0f);
+      prev.resize(cols, batch);
+      if (UsesTiledProduct(cols)) {
+        // The tiled product reads its left operand by columns: W_lᵀ is copied
+        // to column-major order once (rows × cols floats, against the
+        // rows × cols × B multiply-adds that read it).
+        Vector& scratch = ws.transposed_weight;
+        if (scratch.size() < rows * cols) scratch.resize(rows * cols);
+        MutableMatrixMap weight_t(scratch.data(), cols, rows);
+        weight_t.noalias() = Weight(l).transpose();
+        TiledProduct p{cols, batch, rows, weight_t.data(), cols, d.data(), 1, rows, prev.data(), cols};
+        p.mask = a[l].data();  // ReLU mask: a_l > 0 exactly where its pre-activation is.
+        Multiply<Epilogue::kReluMask>(p);
+      } else {
+        MultiplyInto(Weight(l).transpose(), d, prev);
+        // ReLU mask: a_l > 0 exactly where its pre-activation is.
+        prev = (a[l].array() > 0.0f).select(prev, 0.0f);
+      }
     } else if (dX != nullptr) {
-      dX->resize(input_size(), batch);
-      MultiplyInto(Weight(0).transpose(), d, *dX);
+      const Eigen::Index dx_rows = cols - dx_first_row;
+      dX->resize(dx_rows, batch);
+      MultiplyInto(Weight(0).middleCols(dx_first_row, dx_rows).transpose(), d, *dX);
     }
   }
 }

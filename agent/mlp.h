@@ -58,6 +58,9 @@ struct MlpWorkspace {
   /// takes the workspace const (it only reads the forward cache) yet reuses
   /// these buffers instead of allocating.
   mutable std::vector<Matrix> deltas;
+  /// Backward's scratch: W_lᵀ in column-major order for the hidden layers'
+  /// products (grown to the largest layer, then reused).
+  mutable Vector transposed_weight;
 };
 
 /// A fully connected network with layer sizes {n_0, n_1, …, n_L}. Layer l
@@ -121,11 +124,15 @@ class Mlp {
   /// @param grad if not null, receives ∂L/∂params (resized to num_params(),
   ///   layout of params(), overwritten, not accumulated). Null skips the
   ///   weight-gradient products (the actor update needs only ∂Q/∂a).
-  /// @param dX if not null, receives ∂L/∂X (input_size() × B).
+  /// @param dX if not null, receives rows [dx_first_row, input_size()) of
+  ///   ∂L/∂X ((input_size() − dx_first_row) × B).
+  /// @param dx_first_row the first input whose gradient dX receives, in
+  ///   [0, input_size()); the actor update needs only the critic's action
+  ///   inputs, and skipping the state rows saves their products.
   /// @throws std::invalid_argument if dY or ws do not match this network and
-  ///   the batch of the last Forward.
-  void Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, Vector* grad,
-                Matrix* dX) const;
+  ///   the batch of the last Forward, or dx_first_row is out of range.
+  void Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, Vector* grad, Matrix* dX,
+                int dx_first_row = 0) const;
 
   /// Single-sample forward pass (action selection); allocates.
   /// @param x one input (dim input_size()).
