@@ -45,7 +45,7 @@ void MultiplyInto(const Lhs& lhs, const Rhs& rhs, Dst& dst) {
 
 namespace ei = Eigen::internal;
 using Packet = ei::packet_traits<float>::type;
-constexpr Eigen::Index kPacketSize = ei::packet_traits<float>::size;
+constexpr int kPacketSize = ei::packet_traits<float>::size;
 // The register tile: kTilePackets packets of rows × kTileCols columns of
 // accumulators, plus kTilePackets registers for the left operand and one
 // for the broadcast. AVX-512 has 32 vector registers (24 + 4 + 1 used),
@@ -159,6 +159,31 @@ void RowTail(const TiledProduct& p, Eigen::Index i) {
   }
 }
 
+// dst (cols × rows) = srcᵀ, both column-major. Eigen's transposed
+// assignment moves one float at a time (a third of Backward's time at
+// 64 × 64); in square blocks of one packet per column it is a few shuffles
+// per packet.
+void TransposeInto(const float* src, Eigen::Index rows, Eigen::Index cols, float* dst) {
+  if (rows % kPacketSize != 0 || cols % kPacketSize != 0) {
+    Eigen::Map<Matrix>(dst, cols, rows).noalias() = Eigen::Map<const Matrix>(src, rows, cols).transpose();
+    return;
+  }
+  // GCC warns that PacketBlock's template argument (an __m512-like vector
+  // type) loses its alignment attribute; Eigen's own kernels instantiate the
+  // same PacketBlock and the block is only ever a local.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wignored-attributes"
+  ei::PacketBlock<Packet, kPacketSize> block;
+#pragma GCC diagnostic pop
+  for (Eigen::Index j = 0; j < cols; j += kPacketSize) {
+    for (Eigen::Index i = 0; i < rows; i += kPacketSize) {
+      for (int c = 0; c < kPacketSize; ++c) block.packet[c] = ei::ploadu<Packet>(src + i + (j + c) * rows);
+      ei::ptranspose(block);
+      for (int r = 0; r < kPacketSize; ++r) ei::pstoreu(dst + j + (i + r) * cols, block.packet[r]);
+    }
+  }
+}
+
 template <Epilogue kEpilogue>
 void Multiply(const TiledProduct& p) {
   constexpr Eigen::Index kBandRows = kTilePackets * kPacketSize;
@@ -263,7 +288,11 @@ const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& X, MlpWorkspace* ws) 
     Matrix& t = ws->tanh_output;
     t.resize(output_size(), batch);
     MultiplyInto(Weight(last), a[last], t);
-    t = (t.colwise() + Bias(last)).array().tanh().matrix();
+    // Bias and tanh in two passes: over a matrix of output_size() < one
+    // packet of rows the broadcast expression only runs scalar, and Eigen's
+    // tanh is vectorised only over a plain (linear) matrix.
+    t.colwise() += Bias(last);
+    t.array() = t.array().tanh();
     y = output_scale_.asDiagonal() * t;
   }
   return y;
@@ -341,9 +370,8 @@ void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, V
         // rows × cols × B multiply-adds that read it).
         Vector& scratch = ws.transposed_weight;
         if (scratch.size() < rows * cols) scratch.resize(rows * cols);
-        MutableMatrixMap weight_t(scratch.data(), cols, rows);
-        weight_t.noalias() = Weight(l).transpose();
-        TiledProduct p{cols, batch, rows, weight_t.data(), cols, d.data(), 1, rows, prev.data(), cols};
+        TransposeInto(Weight(l).data(), rows, cols, scratch.data());
+        TiledProduct p{cols, batch, rows, scratch.data(), cols, d.data(), 1, rows, prev.data(), cols};
         p.mask = a[l].data();  // ReLU mask: a_l > 0 exactly where its pre-activation is.
         Multiply<Epilogue::kReluMask>(p);
       } else {
