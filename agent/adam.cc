@@ -49,10 +49,41 @@ void Adam::Step(Vector* params, const Vector& grad) {
   const double t = static_cast<double>(t_);
   const float inv_correction1 = static_cast<float>(1.0 / (1.0 - std::pow(static_cast<double>(beta1_), t)));
   const float inv_correction2 = static_cast<float>(1.0 / (1.0 - std::pow(static_cast<double>(beta2_), t)));
-  m_ = beta1_ * m_ + (1.0f - beta1_) * grad;
-  v_ = beta2_ * v_ + (1.0f - beta2_) * grad.cwiseAbs2();
-  params->array() -=
-      learning_rate_ * (m_.array() * inv_correction1) / ((v_.array() * inv_correction2).sqrt() + epsilon_);
+  // One pass over m, v, θ and g instead of three Eigen expressions (each
+  // re-reading the ~5000-entry vectors), with the same operations in the
+  // same order per entry: Eigen's packet operations where it used them
+  // (including its psqrt), plain float ones for the tail it did scalar.
+  //   m ← β₁m + (1 − β₁)g,  v ← β₂v + (1 − β₂)g²,  θ ← θ − α(m c₁) / (√(v c₂) + ε).
+  namespace ei = Eigen::internal;
+  using Packet = ei::packet_traits<float>::type;
+  constexpr Eigen::Index kPacketSize = ei::packet_traits<float>::size;
+  const float one_minus_beta1 = 1.0f - beta1_, one_minus_beta2 = 1.0f - beta2_;
+  float* m = m_.data();
+  float* v = v_.data();
+  float* theta = params->data();
+  const float* g = grad.data();
+  const Eigen::Index n = size(), packet_end = n - n % kPacketSize;
+  const Packet b1 = ei::pset1<Packet>(beta1_), b2 = ei::pset1<Packet>(beta2_);
+  const Packet c_b1 = ei::pset1<Packet>(one_minus_beta1), c_b2 = ei::pset1<Packet>(one_minus_beta2);
+  const Packet lr = ei::pset1<Packet>(learning_rate_), eps = ei::pset1<Packet>(epsilon_);
+  const Packet c1 = ei::pset1<Packet>(inv_correction1), c2 = ei::pset1<Packet>(inv_correction2);
+  for (Eigen::Index i = 0; i < packet_end; i += kPacketSize) {
+    const Packet g_i = ei::ploadu<Packet>(g + i);
+    const Packet m_i = ei::padd(ei::pmul(b1, ei::ploadu<Packet>(m + i)), ei::pmul(c_b1, g_i));
+    const Packet v_i = ei::padd(ei::pmul(b2, ei::ploadu<Packet>(v + i)), ei::pmul(c_b2, ei::pmul(g_i, g_i)));
+    const Packet step = ei::pdiv(ei::pmul(lr, ei::pmul(m_i, c1)), ei::padd(ei::psqrt(ei::pmul(v_i, c2)), eps));
+    ei::pstoreu(m + i, m_i);
+    ei::pstoreu(v + i, v_i);
+    ei::pstoreu(theta + i, ei::psub(ei::ploadu<Packet>(theta + i), step));
+  }
+  // The tail (fewer than a packet) through the original Eigen expressions.
+  const Eigen::Index tail = n - packet_end;
+  auto m_tail = m_.tail(tail), v_tail = v_.tail(tail), theta_tail = params->tail(tail);
+  const auto g_tail = grad.tail(tail);
+  m_tail = beta1_ * m_tail + one_minus_beta1 * g_tail;
+  v_tail = beta2_ * v_tail + one_minus_beta2 * g_tail.cwiseAbs2();
+  theta_tail.array() -=
+      learning_rate_ * (m_tail.array() * inv_correction1) / ((v_tail.array() * inv_correction2).sqrt() + epsilon_);
 }
 
 void Adam::SetState(const Vector& m, const Vector& v, std::int64_t t) {
