@@ -50,6 +50,7 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
                      Rng& rng)
     : config_(config),
       action_scale_(action_scale),
+      inv_action_scale_(action_scale.cwiseInverse()),
       state_size_(state_size),
       action_size_(action_size),
       // Construction order fixes the draw order from rng: actor, critic 1,
@@ -144,7 +145,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   UpdateStats stats;
   const int b = config_.batch_size;
   buffer_.Sample(b, rng, &batch_);
-  const Vector inv_scale = action_scale_.cwiseInverse();
+  const Vector& inv_scale = inv_action_scale_;
 
   // Target: y = r + γⁿ(1 − p) Q′(s′, π′(s′)) (TD3: smoothed, min of two).
   a_next_ = actor_target_.Forward(batch_.s_next, &ws_actor_target_);

@@ -130,6 +130,7 @@ class DdpgAgent {
 
   DdpgConfig config_;
   Vector action_scale_;
+  Vector inv_action_scale_;  // 1 / action_scale_, kept so that Update does not allocate it
   int state_size_, action_size_;
   Mlp actor_, actor_target_, critic1_, critic1_target_, critic2_, critic2_target_;
   Adam actor_adam_, critic1_adam_, critic2_adam_;

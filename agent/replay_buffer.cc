@@ -1,5 +1,6 @@
 #include "agent/replay_buffer.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -114,14 +115,25 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, Batch* batch) const {
   batch->r.resize(batch_size);
   batch->not_terminal_discount.resize(batch_size);
 
+  // The slots are drawn a chunk at a time (in the same order, one draw per
+  // sample) and then gathered: the gathers are random reads from a buffer
+  // far larger than L1, and without the generator's work between them the
+  // CPU overlaps their cache misses.
+  constexpr Eigen::Index kChunk = 64;
+  Eigen::Index slots[kChunk];
   const auto n = static_cast<std::uint64_t>(storage_.size);
-  for (Eigen::Index i = 0; i < batch_size; ++i) {
-    const auto j = static_cast<Eigen::Index>(rng.UniformIndex(n));
-    batch->s.col(i) = storage_.states.col(j);
-    batch->a.col(i) = storage_.actions.col(j);
-    batch->s_next.col(i) = storage_.next_states.col(j);
-    batch->r(i) = storage_.rewards(j);
-    batch->not_terminal_discount(i) = (1.0f - storage_.terminals(j)) * storage_.discounts(j);
+  const Eigen::Index s_rows = state_size_, a_rows = action_size_;
+  for (Eigen::Index begin = 0; begin < batch_size; begin += kChunk) {
+    const Eigen::Index count = std::min<Eigen::Index>(kChunk, batch_size - begin);
+    for (Eigen::Index k = 0; k < count; ++k) slots[k] = static_cast<Eigen::Index>(rng.UniformIndex(n));
+    for (Eigen::Index k = 0; k < count; ++k) {
+      const Eigen::Index i = begin + k, j = slots[k];
+      std::copy_n(storage_.states.data() + j * s_rows, s_rows, batch->s.data() + i * s_rows);
+      std::copy_n(storage_.actions.data() + j * a_rows, a_rows, batch->a.data() + i * a_rows);
+      std::copy_n(storage_.next_states.data() + j * s_rows, s_rows, batch->s_next.data() + i * s_rows);
+      batch->r(i) = storage_.rewards(j);
+      batch->not_terminal_discount(i) = (1.0f - storage_.terminals(j)) * storage_.discounts(j);
+    }
   }
 }
 
