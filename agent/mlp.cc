@@ -192,6 +192,72 @@ void Multiply(const TiledProduct& p) {
   RowTail<kTilePackets - 1, kEpilogue>(p, i);
 }
 
+// A result of at most kMaxRowsForRowProducts rows (an output layer, the
+// action rows of the critic's input gradient): dst = L · R with
+// L(i, k) = l[i·l_row_stride + k·l_col_stride] and R (depth × n) column-major
+// with contiguous columns, as dot products of L's rows with R's columns.
+// Unlike one vector-matrix product per row, every column of R is read once
+// for all rows of L, and four columns at a time keep enough independent
+// accumulators in flight. depth must be a multiple of kPacketSize and at
+// most kMaxThinDepth (see UsesThinProduct).
+constexpr Eigen::Index kMaxThinDepth = 256;
+
+bool UsesThinProduct(Eigen::Index rows, Eigen::Index depth) {
+  return rows <= kMaxRowsForRowProducts && depth % kPacketSize == 0 && depth <= kMaxThinDepth;
+}
+
+template <int kRows, int kCols>
+void ThinTile(const float* l, const float* r, Eigen::Index depth, Eigen::Index j, float* dst, Eigen::Index ldd) {
+  Packet acc[kRows][kCols];
+#pragma GCC unroll 8
+  for (int i = 0; i < kRows; ++i) {
+#pragma GCC unroll 8
+    for (int c = 0; c < kCols; ++c) acc[i][c] = ei::pset1<Packet>(0.0f);
+  }
+  for (Eigen::Index k = 0; k < depth; k += kPacketSize) {
+    Packet r_k[kCols];
+#pragma GCC unroll 8
+    for (int c = 0; c < kCols; ++c) r_k[c] = ei::ploadu<Packet>(r + (j + c) * depth + k);
+#pragma GCC unroll 8
+    for (int i = 0; i < kRows; ++i) {
+      const Packet l_ik = ei::ploadu<Packet>(l + i * depth + k);
+#pragma GCC unroll 8
+      for (int c = 0; c < kCols; ++c) acc[i][c] = ei::pmadd(l_ik, r_k[c], acc[i][c]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int c = 0; c < kCols; ++c) {
+#pragma GCC unroll 8
+    for (int i = 0; i < kRows; ++i) dst[i + (j + c) * ldd] = ei::predux(acc[i][c]);
+  }
+}
+
+template <int kRows>
+void ThinRows(const float* l, const float* r, Eigen::Index depth, Eigen::Index n, float* dst, Eigen::Index ldd) {
+  constexpr int kCols = 4;
+  Eigen::Index j = 0;
+  for (; j + kCols <= n; j += kCols) ThinTile<kRows, kCols>(l, r, depth, j, dst, ldd);
+  for (; j < n; ++j) ThinTile<kRows, 1>(l, r, depth, j, dst, ldd);
+}
+
+// dst (rows × n, leading dimension ldd) = L · R as described above.
+void ThinProduct(Eigen::Index rows, Eigen::Index n, Eigen::Index depth, const float* l, Eigen::Index l_row_stride,
+                 Eigen::Index l_col_stride, const float* r, float* dst, Eigen::Index ldd) {
+  // L's rows, contiguous (they are strided in W_l's column-major storage).
+  alignas(64) float l_rows[kMaxRowsForRowProducts * kMaxThinDepth];
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    for (Eigen::Index k = 0; k < depth; ++k) l_rows[i * depth + k] = l[i * l_row_stride + k * l_col_stride];
+  }
+  switch (rows) {
+    case 1: ThinRows<1>(l_rows, r, depth, n, dst, ldd); break;
+    case 2: ThinRows<2>(l_rows, r, depth, n, dst, ldd); break;
+    case 3: ThinRows<3>(l_rows, r, depth, n, dst, ldd); break;
+    case 4: ThinRows<4>(l_rows, r, depth, n, dst, ldd); break;
+    case 5: ThinRows<5>(l_rows, r, depth, n, dst, ldd); break;
+    default: ThinRows<6>(l_rows, r, depth, n, dst, ldd); break;
+  }
+}
+
 std::string SizesString(const std::vector<int>& sizes) {
   std::string out = "{";
   for (std::size_t i = 0; i < sizes.size(); ++i) out += (i > 0 ? ", " : "") + std::to_string(sizes[i]);
@@ -280,14 +346,23 @@ const Matrix& Mlp::Forward(const Eigen::Ref<const Matrix>& X, MlpWorkspace* ws) 
   const int last = num_layers - 1;
   Matrix& y = a[num_layers];
   y.resize(output_size(), batch);
+  // z = W_{L−1} a_{L−1} (+ b below) into y or, for tanh, into tanh_output.
+  const auto output_product = [&](Matrix& z) {
+    const Eigen::Index rows = output_size(), depth = sizes_[last];
+    if (UsesThinProduct(rows, depth)) {
+      ThinProduct(rows, batch, depth, Weight(last).data(), 1, rows, a[last].data(), z.data(), rows);
+    } else {
+      MultiplyInto(Weight(last), a[last], z);
+    }
+  };
   if (output_ == OutputActivation::kLinear) {
-    MultiplyInto(Weight(last), a[last], y);
+    output_product(y);
     y.colwise() += Bias(last);
     ws->tanh_output.resize(0, 0);
   } else {
     Matrix& t = ws->tanh_output;
     t.resize(output_size(), batch);
-    MultiplyInto(Weight(last), a[last], t);
+    output_product(t);
     // Bias and tanh in two passes: over a matrix of output_size() < one
     // packet of rows the broadcast expression only runs scalar, and Eigen's
     // tanh is vectorised only over a plain (linear) matrix.
@@ -382,7 +457,13 @@ void Mlp::Backward(const MlpWorkspace& ws, const Eigen::Ref<const Matrix>& dY, V
     } else if (dX != nullptr) {
       const Eigen::Index dx_rows = cols - dx_first_row;
       dX->resize(dx_rows, batch);
-      MultiplyInto(Weight(0).middleCols(dx_first_row, dx_rows).transpose(), d, *dX);
+      if (UsesThinProduct(dx_rows, rows)) {
+        // Row i of W_0ᵀ is column dx_first_row + i of W_0.
+        ThinProduct(dx_rows, batch, rows, Weight(0).data() + dx_first_row * rows, rows, 1, d.data(), dX->data(),
+                    dx_rows);
+      } else {
+        MultiplyInto(Weight(0).middleCols(dx_first_row, dx_rows).transpose(), d, *dX);
+      }
     }
   }
 }

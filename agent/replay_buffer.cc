@@ -128,9 +128,19 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, Batch* batch) const {
     for (Eigen::Index k = 0; k < count; ++k) slots[k] = static_cast<Eigen::Index>(rng.UniformIndex(n));
     for (Eigen::Index k = 0; k < count; ++k) {
       const Eigen::Index i = begin + k, j = slots[k];
-      std::copy_n(storage_.states.data() + j * s_rows, s_rows, batch->s.data() + i * s_rows);
-      std::copy_n(storage_.actions.data() + j * a_rows, a_rows, batch->a.data() + i * a_rows);
-      std::copy_n(storage_.next_states.data() + j * s_rows, s_rows, batch->s_next.data() + i * s_rows);
+      // Plain loops: for a handful of floats, std::copy_n's memmove call
+      // costs more than the copy.
+      const float* s_src = storage_.states.data() + j * s_rows;
+      const float* s_next_src = storage_.next_states.data() + j * s_rows;
+      const float* a_src = storage_.actions.data() + j * a_rows;
+      float* s_dst = batch->s.data() + i * s_rows;
+      float* s_next_dst = batch->s_next.data() + i * s_rows;
+      float* a_dst = batch->a.data() + i * a_rows;
+      for (Eigen::Index e = 0; e < s_rows; ++e) {
+        s_dst[e] = s_src[e];
+        s_next_dst[e] = s_next_src[e];
+      }
+      for (Eigen::Index e = 0; e < a_rows; ++e) a_dst[e] = a_src[e];
       batch->r(i) = storage_.rewards(j);
       batch->not_terminal_discount(i) = (1.0f - storage_.terminals(j)) * storage_.discounts(j);
     }
