@@ -353,7 +353,11 @@ INSTANTIATE_TEST_SUITE_P(
                       // row for results of at most 6 rows take the matrix-matrix
                       // path here.
                       GradientCase{{8, 12, 7}, OutputActivation::kLinear},
-                      GradientCase{{8, 12, 7}, OutputActivation::kTanh}),
+                      GradientCase{{8, 12, 7}, OutputActivation::kTanh},
+                      // The DDPG widths: 64 rows fill the tiled product's
+                      // register tile (4 AVX-512 packets), 48 leave a partial
+                      // one, and the thin product takes the 2-row output.
+                      GradientCase{{6, 64, 48, 2}, OutputActivation::kTanh}),
     [](const ::testing::TestParamInfo<GradientCase>& param_info) {
       std::string name;
       for (const int n : param_info.param.sizes) name += std::to_string(n) + "_";
@@ -374,6 +378,28 @@ TEST(MlpTest, BackwardWithoutGradGivesTheSameInputGradient) {
     mlp.Backward(ws, dY, nullptr, &dX_without);
     EXPECT_TRUE(CompareMatrices(dX_without, dX_with, 0.0));  // the same products in the same order
   }
+}
+
+TEST(MlpTest, BackwardGivesTheRequestedRowsOfTheInputGradient) {
+  Rng rng(8);
+  // The critic's shape: the full dX (8 rows) and its action rows (2) take
+  // different product kernels.
+  Mlp critic({8, 64, 64, 1}, OutputActivation::kLinear, Vector(), rng);
+  RandomizeParams(&critic, rng, 0.3);
+  const Matrix X = RandomMatrix(8, 10, rng), dY = RandomMatrix(1, 10, rng);
+  MlpWorkspace ws;
+  critic.Forward(X, &ws);
+  Matrix dX_all, dX_action;
+  critic.Backward(ws, dY, nullptr, &dX_all);
+  critic.Backward(ws, dY, nullptr, &dX_action, 6);
+  ASSERT_EQ(dX_action.rows(), 2);
+  ASSERT_EQ(dX_action.cols(), 10);
+  // Sums of 64 terms in different orders.
+  EXPECT_TRUE(CompareMatrices(dX_action, dX_all.bottomRows(2), 1e-6));
+  EXPECT_TRUE(Contains(InvalidArgumentMessage([&] { critic.Backward(ws, dY, nullptr, &dX_action, 8); }),
+                       "dx_first_row = 8"));
+  EXPECT_TRUE(Contains(InvalidArgumentMessage([&] { critic.Backward(ws, dY, nullptr, &dX_action, -1); }),
+                       "dx_first_row = -1"));
 }
 
 TEST(MlpTest, BackwardOverwritesTheGradient) {
