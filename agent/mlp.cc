@@ -40,8 +40,9 @@ void MultiplyInto(const Lhs& lhs, const Rhs& rhs, Dst& dst) {
 // at a time through two strides (so that a transposed right operand needs no
 // copy), the accumulators live in registers for the whole reduction, and
 // bias, ReLU or ReLU mask are applied as the result is stored, so that the
-// result is written once. The reduction runs in order k = 0, 1, … for every
-// entry: deterministic, and no less accurate than Eigen's.
+// result is written once. Every entry is reduced in the order k = 0, 1, …
+// with one multiply-add per term, independent of the tile it falls in:
+// deterministic run to run.
 
 namespace ei = Eigen::internal;
 using Packet = ei::packet_traits<float>::type;
