@@ -51,6 +51,7 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
                      Rng& rng)
     : config_(config),
       action_scale_(action_scale),
+      inv_action_scale_(action_scale.cwiseInverse()),
       state_size_(state_size),
       action_size_(action_size),
       // Construction order fixes the draw order from rng: actor, critic 1,
@@ -145,7 +146,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   UpdateStats stats;
   const int b = config_.batch_size;
   buffer_.Sample(b, rng, &batch_);
-  const Vector inv_scale = action_scale_.cwiseInverse();
+  const Vector& inv_scale = inv_action_scale_;
 
   // Target: y = r + γⁿ(1 − p) Q′(s′, π′(s′)) (TD3: smoothed, min of two).
   a_next_ = actor_target_.Forward(batch_.s_next, &ws_actor_target_);
@@ -190,8 +191,8 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   // Ascend mean Q: dL/dQ = −1/B, back to the action input, through the
   // 1/scale of the critic's input, into the actor.
   dq_.setConstant(1, b, -1.0f / static_cast<float>(b));
-  critic1_.Backward(ws_critic_actor_, dq_, nullptr, &dx_);
-  d_action_ = inv_scale.asDiagonal() * dx_.bottomRows(action_size_);
+  critic1_.Backward(ws_critic_actor_, dq_, nullptr, &dx_, state_size_);
+  d_action_ = inv_scale.asDiagonal() * dx_;
   actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
   if (config_.grad_clip > 0.0) ClipGradNorm(&grad_, static_cast<float>(config_.grad_clip));
   actor_adam_.Step(&actor_.params(), grad_);
