@@ -35,6 +35,7 @@ void Validate(const DdpgConfig& c, const std::string& prefix) {
   Require(c.batch_size > 0, key("batch_size"), "> 0");
   Require(c.buffer_size >= c.batch_size, key("buffer_size"), ">= batch_size");
   Require(c.warmup_steps >= 0, key("warmup_steps"), ">= 0");
+  Require(c.random_steps >= 0, key("random_steps"), ">= 0");
   Require(c.updates_per_step >= 0, key("updates_per_step"), ">= 0");
   Require(std::isfinite(c.grad_clip) && c.grad_clip >= 0.0, key("grad_clip"), ">= 0");
   Require(c.noise == "ou" || c.noise == "gaussian", key("noise"), "ou or gaussian");
@@ -77,6 +78,13 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
 }
 
 Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
+  if (explore && buffer_.size() < config_.random_steps) {
+    Vector a(action_size_);
+    for (int i = 0; i < action_size_; ++i) {
+      a(i) = static_cast<float>(rng.Uniform(-1.0, 1.0)) * action_scale_(i);
+    }
+    return a;
+  }
   Vector a = actor_.Forward(s);
   if (explore && config_.noise_sigma > 0.0) {
     const Vector& n = config_.noise == "ou" ? ou_.Sample(rng) : gaussian_.Sample(rng);

@@ -47,6 +47,12 @@ struct DdpgConfig {
   int buffer_size = 1000000;
   /// Transitions stored before the first update.
   int warmup_steps = 1000;
+  /// While the buffer holds fewer transitions than this, exploring actions
+  /// are uniform over the whole action box instead of the policy plus noise
+  /// (TD3's start steps): the critic sees what large torques do, e.g. that
+  /// holding the arm up takes most of joint 2's bound, which noise of 10 %
+  /// around an untrained policy near zero never shows it. 0: none.
+  int random_steps = 0;
   /// Gradient updates per environment step.
   int updates_per_step = 1;
   /// Gradient-norm clip (0: none).

@@ -29,6 +29,7 @@ void ReadDdpg(const YAML::Node& node, const std::string& path, DdpgConfig* c) {
   s.Read("target_noise", &c->target_noise);
   s.Read("target_noise_clip", &c->target_noise_clip);
   s.Read("n_step", &c->n_step);
+  s.Read("random_steps", &c->random_steps);
   s.Read("reward_scale", &c->reward_scale);
   s.RejectUnknownKeys();
 }

@@ -105,6 +105,33 @@ TEST(DdpgTest, SameSeedSameTraining) {
   EXPECT_EQ(a, b);
 }
 
+TEST(DdpgTest, RandomStepsSpanTheWholeActionBoxThenThePolicyActs) {
+  DdpgConfig config;
+  config.random_steps = 500;
+  config.noise_sigma = 0.0;  // after the random steps: the policy alone
+  Rng rng(5);
+  const Vector scale = Vector{{0.5f, 2.0f}};
+  DdpgAgent agent(1, 2, scale, config, rng);
+  const Vector s = Vector::Constant(1, 0.3f);
+  Vector lo = scale, hi = -scale;
+  for (int k = 0; k < 500; ++k) {
+    const Vector a = agent.Act(s, true, rng);
+    lo = lo.cwiseMin(a);
+    hi = hi.cwiseMax(a);
+    agent.Observe(s, a, 0.0, s, false, false);
+  }
+  // Uniform over the box: 500 draws come within 2 % of both ends.
+  EXPECT_TRUE((hi.array() <= scale.array()).all() && (lo.array() >= -scale.array()).all());
+  EXPECT_TRUE((hi.array() > 0.96f * scale.array()).all()) << hi.transpose();
+  EXPECT_TRUE((lo.array() < -0.96f * scale.array()).all()) << lo.transpose();
+  // Once the buffer holds random_steps transitions the policy acts (with
+  // σ = 0, exactly the actor's output).
+  EXPECT_EQ(agent.Act(s, true, rng), agent.actor().Forward(s));
+  config.random_steps = -1;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config, "pair1"); }),
+                                "pair1.random_steps"));
+}
+
 TEST(DdpgTest, NStepReturnsAreDiscountedSums) {
   DdpgConfig config;
   config.n_step = 3;
