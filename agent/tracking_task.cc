@@ -69,7 +69,9 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
 }
 
 int TrackingTask::state1_size() const { return 6 + (config_.observation.desired ? kDesiredFeatures : 0); }
-int TrackingTask::state2_size() const { return 3 + (config_.observation.desired ? kDesiredFeatures : 0); }
+int TrackingTask::state2_size() const {
+  return 3 + (config_.observation.desired && config_.observation.desired_pair2 ? kDesiredFeatures : 0);
+}
 
 void TrackingTask::Measure(const sim::TwinState& state) {
   const auto k = static_cast<std::size_t>(std::min<std::int64_t>(
@@ -144,7 +146,7 @@ void TrackingTask::BuildStates() {
       static_cast<float>(ref.qd(2))};
   for (int i = 0; i < kDesiredFeatures; ++i) {
     s1_(6 + i) = features[i];
-    s2_(3 + i) = features[i];
+    if (o.desired_pair2) s2_(3 + i) = features[i];
   }
 }
 

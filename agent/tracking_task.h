@@ -80,6 +80,11 @@ struct ObservationConfig {
   /// step k + 1 to both states: what the next period's feed-forward needs
   /// (the gravity torque of the pose, the acceleration). Not in the paper.
   bool desired = false;
+  /// With `desired`, whether s2 gets the reference features too. The yaw
+  /// carries no gravity and its feed-forward is nearly zero; given the
+  /// pitch joints' features its policy can learn a torque that follows the
+  /// circle's phase instead of its own error.
+  bool desired_pair2 = true;
 };
 
 /// Everything the task needs.

@@ -71,6 +71,7 @@ void ReadTask(const YAML::Node& node, TrainingConfig* c) {
   obs.Read("integral_limit", &o.integral_limit);
   obs.Read("clip", &o.clip);
   obs.Read("transform", &o.transform);
+  obs.Read("desired_pair2", &o.desired_pair2);
   obs.Read("desired", &o.desired);
   obs.RejectUnknownKeys();
 }

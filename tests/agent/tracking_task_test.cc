@@ -103,6 +103,13 @@ TEST(TrackingTaskTest, DesiredFeaturesDescribeTheNextPoint) {
   EXPECT_NEAR(task.state1()(6), std::sin(next.q(1)), 1e-6);
   EXPECT_NEAR(task.state1()(9), std::cos(next.q(1) + next.q(2)), 1e-6);
   EXPECT_NEAR(task.state2()(3 + 5), next.qd(1), 1e-6);
+  config.observation.desired_pair2 = false;  // s2 as the paper has it
+  TrackingTask yaw_plain(config, traj);
+  EXPECT_EQ(yaw_plain.state1_size(), 13);
+  EXPECT_EQ(yaw_plain.state2_size(), 3);
+  yaw_plain.Begin(s);
+  EXPECT_EQ(yaw_plain.state2().size(), 3);
+  EXPECT_EQ(yaw_plain.state1(), task.state1());
 }
 
 TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {
