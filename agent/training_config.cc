@@ -108,4 +108,13 @@ TrainingConfig LoadTrainingConfig(const std::string& path) {
   }
 }
 
+std::string WithSeed(const std::string& yaml_text, std::uint64_t seed) {
+  YAML::Node doc = YAML::Load(yaml_text);
+  if (!doc.IsMap() && !doc.IsNull()) throw std::invalid_argument("a training config must be a YAML mapping");
+  doc["seed"] = seed;
+  YAML::Emitter out;
+  out << doc;
+  return std::string(out.c_str()) + "\n";
+}
+
 }  // namespace armtwin::agent

@@ -19,6 +19,7 @@
 /// every error names its key. Other top-level sections (arm:, twin:) belong
 /// to the twin and are read by sim/.
 
+#include <cstdint>
 #include <string>
 
 #include "agent/trainer.h"
@@ -31,5 +32,9 @@ TrainingConfig ParseTrainingConfig(const std::string& yaml_text);
 
 /// ParseTrainingConfig on a file; errors prefixed with the path.
 TrainingConfig LoadTrainingConfig(const std::string& path);
+
+/// The same document with its top-level `seed` set to `seed` (added when
+/// absent); every other scalar keeps its text. Comments are dropped.
+std::string WithSeed(const std::string& yaml_text, std::uint64_t seed);
 
 }  // namespace armtwin::agent

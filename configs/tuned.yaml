@@ -17,10 +17,12 @@ task:
   # at 0.4, where r1's clip makes every error look alike anyway.
   termination_error: [0.1, 0.4, 0.4]
   # symlog(e / 3 mrad): fine resolution at the sub-millimetre errors that
-  # matter, bounded inputs after a fall; the reference's sin/cos and rates
-  # appended (feed-forward: the gravity torque of the pose), not in the paper.
+  # matter, bounded inputs after a fall; s1 gets the reference's sin/cos and
+  # rates (feed-forward: the gravity torque of the pose), not in the paper.
+  # Pair 2 (the yaw) keeps the paper's s2: with the pitch joints' features
+  # it learned a torque that followed the circle's phase, 2 mm of yaw error.
   observation: {error_scale: 0.003, rate_scale: 0.03, integral_scale: 0.003, integral_limit: 0.05,
-                desired: true, transform: symlog}
+                desired: true, desired_pair2: false, transform: symlog}
 # Both pairs: TD3 (twin critics, delayed actor, target smoothing), 3-step
 # returns, 2000 uniformly random steps before the policy acts, a slow actor
 # (fast ones saturate their tanh and stay there), gamma 0.9 (Table II's 0.6

@@ -5,12 +5,14 @@
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -47,6 +49,7 @@ struct Options {
   std::string config_path, twin_id = "arm0", out, policy, trajectory, trajectory_file, scenario;
   int domain = 0;
   bool in_process = false, resume = false;
+  std::optional<std::uint64_t> seed;
   double timeout = 10.0;
 };
 
@@ -84,8 +87,9 @@ int Train(const Options& o) {
   const std::string policy = (fs::path(o.out) / "policy.ckpt").string();
   const std::string metrics_path = (fs::path(o.out) / "metrics.csv").string();
   // On resume the run's own config wins: it is what the networks were made from.
-  const std::string config_text =
-      o.resume ? agent::ReadCheckpointConfig(checkpoint) : sim::ReadTextFile(o.config_path);
+  std::string config_text = o.resume ? agent::ReadCheckpointConfig(checkpoint) : sim::ReadTextFile(o.config_path);
+  // The run's config.yaml and checkpoints carry the seed it ran with.
+  if (o.seed) config_text = agent::WithSeed(config_text, *o.seed);
   const agent::TrainingConfig config = agent::ParseTrainingConfig(config_text);
   const sim::ArmModel model = sim::ParseArmModel(config_text);
   const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
@@ -255,7 +259,9 @@ int Run(int argc, char** argv) {
   train->add_option("--domain", train_o.domain, "DDS domain id")->capture_default_str();
   train->add_flag("--in-process", train_o.in_process, "train against an in-process twin instead of DDS");
   train->add_option("--out", train_o.out, "run directory (runs/NAME)")->required();
-  train->add_flag("--resume", train_o.resume, "continue from OUT/checkpoint.ckpt");
+  auto* resume = train->add_flag("--resume", train_o.resume, "continue from OUT/checkpoint.ckpt");
+  train->add_option("--seed", train_o.seed, "override the config's seed (the run's config.yaml records it)")
+      ->excludes(resume);
   train->add_option("--timeout", train_o.timeout, "seconds to wait for the twin")->capture_default_str();
   CLI::App* evaluate = app.add_subcommand("evaluate", "run one deterministic episode of a trained policy");
   evaluate->add_option("--policy", eval_o.policy, "policy file (runs/NAME/policy.ckpt)")->required();

@@ -163,6 +163,17 @@ TEST(TrainerTest, EvaluationIsDeterministicAndTraced) {
   EXPECT_EQ(a.stage, 0);
 }
 
+TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
+  const std::string text = "# a comment\nseed: 5\npair1: &p {actor_lr: 3.0e-5, gamma: 0.9}\npair2: *p\n";
+  const TrainingConfig before = ParseTrainingConfig(text);
+  const TrainingConfig after = ParseTrainingConfig(WithSeed(text, 12));
+  EXPECT_EQ(before.seed, 5u);
+  EXPECT_EQ(after.seed, 12u);
+  EXPECT_EQ(after.pair1.actor_lr, 3.0e-5);
+  EXPECT_EQ(after.pair2.gamma, 0.9);
+  EXPECT_EQ(ParseTrainingConfig(WithSeed("mode: joint\n", 3)).seed, 3u);
+}
+
 TEST(TrainingConfigTest, ParsesAndRejectsWithTheKeyNamed) {
   const TrainingConfig c = ParseTrainingConfig(R"(
 seed: 5
