@@ -163,6 +163,26 @@ TEST(TrainerTest, EvaluationIsDeterministicAndTraced) {
   EXPECT_EQ(a.stage, 0);
 }
 
+// The learning signal on the real task: configs/tuned.yaml's stage 1 (seed
+// 1, the in-process ODE twin) takes the untrained arm, which falls within
+// 20 steps, to the 10 mm threshold on circle2d. Seeds 1–3 took 314–381
+// episodes (README, "Training cost"); the budget here is 600.
+TEST(TrainerTest, TunedConfigLearnsStageOneOnTheTwin) {
+  TrainingConfig config = LoadTrainingConfig(std::string(ARMTWIN_SOURCE_DIR) + "/configs/tuned.yaml");
+  config.stage1.max_episodes = 600;
+  InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+  Trainer trainer(config, sim::ArmModel{}, env);
+  const EpisodeReport first = trainer.TrainEpisode();
+  EXPECT_TRUE(first.terminated);
+  EXPECT_GT(first.position_rmse, 0.02);
+  EpisodeReport last = first;
+  while (trainer.stage() == 1) last = trainer.TrainEpisode();
+  ASSERT_EQ(trainer.stage_endings()[0], "threshold") << "after " << last.stage_episode << " episodes";
+  EXPECT_FALSE(last.terminated);
+  EXPECT_LT(last.position_rmse, 0.01);
+  EXPECT_EQ(last.steps, 999);  // the whole circle
+}
+
 TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
   const std::string text = "# a comment\nseed: 5\npair1: &p {actor_lr: 3.0e-5, gamma: 0.9}\npair2: *p\n";
   const TrainingConfig before = ParseTrainingConfig(text);
