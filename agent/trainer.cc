@@ -21,6 +21,35 @@ void ValidateStage(const StageConfig& s, const std::string& key) {
   }
 }
 
+// The episode's reset: the trajectory's first point, at rest or moving as
+// the reference does.
+EpisodeStart StartOf(const sim::Trajectory& trajectory, std::uint32_t episode) {
+  EpisodeStart start;
+  start.episode = episode;
+  start.q0 = trajectory.points().front().q;
+  start.qd0 = trajectory.points().front().qd;
+  return start;
+}
+
+TraceRow MakeTraceRow(const sim::Trajectory& trajectory, const TrackingTask& task, const sim::TwinState& state) {
+  TraceRow row;
+  row.step = state.step;
+  row.p_desired = trajectory.points()[static_cast<std::size_t>(task.step())].p_WE;
+  row.p_actual = state.p_WE;
+  row.joint_error = task.joint_error();
+  row.torque = state.applied_torque;
+  row.disturbance = state.disturbance_torque;
+  return row;
+}
+
+void Summarise(const TrackingTask& task, Clock::time_point start_time, EpisodeReport* report) {
+  report->position_rmse = task.position_rmse();
+  report->max_position_error = task.max_position_error();
+  report->return1 = task.return1();
+  report->return2 = task.return2();
+  report->seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+}
+
 }  // namespace
 
 void Validate(const TrainingConfig& c) {
@@ -105,7 +134,7 @@ EpisodeReport Trainer::TrainEpisode() {
   const int stage = stage_;
   ++episodes_;
   ++stage_episodes_;
-  EpisodeReport report = RunEpisode(StageTrajectory(stage), true, stage == 2, nullptr);
+  EpisodeReport report = RunEpisode(StageTrajectory(stage), stage == 2);
   report.stage = stage;
   report.episode = episodes_;
   report.stage_episode = stage_episodes_;
@@ -114,7 +143,8 @@ EpisodeReport Trainer::TrainEpisode() {
   if (sc.evaluate_every > 0) {
     reached = false;
     if (stage_episodes_ % sc.evaluate_every == 0) {
-      const EpisodeReport check = RunEpisode(StageTrajectory(stage), false, stage == 2, nullptr);
+      const EpisodeReport check = RunEvaluation(env_, model_, config_.task, StageTrajectory(stage),
+                                                EvaluationEpisodeId(), PolicyActor(stage == 2), nullptr);
       report.evaluation_rmse = check.position_rmse;
       report.evaluation_steps = check.steps;
       reached = !check.terminated && check.position_rmse < sc.threshold;
@@ -130,20 +160,46 @@ EpisodeReport Trainer::TrainEpisode() {
 
 EpisodeReport Trainer::Evaluate(const sim::Trajectory& trajectory,
                                 const std::function<void(const TraceRow&)>& trace) {
-  EpisodeReport report = RunEpisode(trajectory, false, true, trace);
-  report.stage = 0;
+  return RunEvaluation(env_, model_, config_.task, trajectory, EvaluationEpisodeId(), PolicyActor(true), trace);
+}
+
+std::uint32_t Trainer::EvaluationEpisodeId() const { return static_cast<std::uint32_t>(episodes_ + 1000000); }
+
+Actor Trainer::PolicyActor(bool pair2_acts) {
+  return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
+    const Vector a1 = pair1_->Act(task.state1(), false, rng_);
+    const float a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_)(0) : 0.0f;
+    return sim::Vector3(a2, a1(0), a1(1));
+  };
+}
+
+EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
+                            const sim::Trajectory& trajectory, std::uint32_t episode, const Actor& act,
+                            const std::function<void(const TraceRow&)>& trace) {
+  const auto start_time = Clock::now();
+  TrackingTask task(task_config, trajectory);
+  sim::TwinState state = env.Reset(StartOf(trajectory, episode));
+  task.Begin(state);
+  EpisodeReport report;
+  while (!task.done()) {
+    state = env.Step(act(task, state));
+    task.Advance(state);
+    if (trace) trace(MakeTraceRow(trajectory, task, state));
+    ++report.steps;
+    if (const std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model, state)) {
+      report.terminated = true;
+      report.termination = "step " + std::to_string(state.step) + ": " + violation->message;
+      break;
+    }
+  }
+  Summarise(task, start_time, &report);
   return report;
 }
 
-EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train, bool pair2_acts,
-                                  const std::function<void(const TraceRow&)>& trace) {
+EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts) {
   const auto start_time = Clock::now();
   TrackingTask task(config_.task, trajectory);
-  EpisodeStart start;
-  start.episode = static_cast<std::uint32_t>(episodes_ + (train ? 0 : 1000000));
-  start.q0 = trajectory.points().front().q;
-  start.qd0 = trajectory.points().front().qd;
-  sim::TwinState state = env_.Reset(start);
+  sim::TwinState state = env_.Reset(StartOf(trajectory, static_cast<std::uint32_t>(episodes_)));
   task.Begin(state);
   pair1_->BeginEpisode();
   pair2_->BeginEpisode();
@@ -153,22 +209,20 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
   while (!task.done()) {
     const Vector s1 = task.state1();
     const Vector s2 = task.state2();
-    const Vector a1 = pair1_->Act(s1, train, rng_);
-    if (pair2_acts) a2 = pair2_->Act(s2, train, rng_);
+    const Vector a1 = pair1_->Act(s1, true, rng_);
+    if (pair2_acts) a2 = pair2_->Act(s2, true, rng_);
     const sim::Vector3 torque(a2(0), a1(0), a1(1));
     env_.Send(torque);
     // The updates need only the replay buffer, not the new state: they run
     // while the twin integrates the period (and, over DDS, while the state
     // travels back), so the round trip hides behind them. Each update thus
     // samples the transitions up to the previous step.
-    if (train) {
-      pair1_->Train(rng_);
-      if (pair2_acts) pair2_->Train(rng_);
-    }
+    pair1_->Train(rng_);
+    if (pair2_acts) pair2_->Train(rng_);
     state = env_.Receive();
     const Rewards r = task.Advance(state);
     std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model_, state);
-    if (!violation && train) violation = TrackingFailure(task.joint_error());
+    if (!violation) violation = TrackingFailure(task.joint_error());
     const bool terminal = violation.has_value();
     // Each pair answers for its own joints: a limit of joint 2 or 3 is
     // pair 1's terminal state, one of joint 1 pair 2's. For the other pair
@@ -177,17 +231,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
     const bool terminal1 = terminal && violation->joint != 0;
     const bool terminal2 = terminal && violation->joint == 0;
     const bool end = terminal || task.done();
-    if (trace) {
-      TraceRow row;
-      row.step = state.step;
-      row.p_desired = trajectory.points()[static_cast<std::size_t>(task.step())].p_WE;
-      row.p_actual = state.p_WE;
-      row.joint_error = task.joint_error();
-      row.torque = state.applied_torque;
-      row.disturbance = state.disturbance_torque;
-      trace(row);
-    }
-    if (train) {
+    {
       // A failed episode must not look better than a long one that keeps
       // paying negative rewards: the terminal transition is charged the
       // worst per-step reward for ever after, r_min γ / (1 − γ). (r2's
@@ -208,13 +252,9 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool train,
       break;
     }
   }
-  if (train) total_steps_ += report.steps;
+  total_steps_ += report.steps;
   report.total_steps = total_steps_;
-  report.position_rmse = task.position_rmse();
-  report.max_position_error = task.max_position_error();
-  report.return1 = task.return1();
-  report.return2 = task.return2();
-  report.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+  Summarise(task, start_time, &report);
   return report;
 }
 

@@ -114,6 +114,20 @@ struct TraceRow {
   sim::Vector3 disturbance = sim::Vector3::Zero();
 };
 
+/// What acts in a deterministic episode: the joint torque (N·m) for the
+/// period starting at `state`, given the task's current errors and states
+/// (`task.step()` is the state's step). A trained policy, or a classical
+/// controller (sim/controllers.h) on the reference point of that step.
+using Actor = std::function<sim::Vector3(const TrackingTask& task, const sim::TwinState& state)>;
+
+/// One deterministic episode on `trajectory` through `env`: no exploration,
+/// no learning; it ends at the trajectory's end or on a joint limit of
+/// `model`. `episode` is the reset's id. `trace` receives every step when
+/// given. The report's stage is 0 and its total_steps 0.
+EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
+                            const sim::Trajectory& trajectory, std::uint32_t episode, const Actor& act,
+                            const std::function<void(const TraceRow&)>& trace = nullptr);
+
 /// The two pairs, the run's generator, and the stage they are in.
 class Trainer {
  public:
@@ -149,8 +163,12 @@ class Trainer {
                        std::vector<std::string> stage_endings);
 
  private:
-  EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool train, bool pair2_acts,
-                           const std::function<void(const TraceRow&)>& trace);
+  // One training episode (exploring, learning); pair 2 acts in stage 2.
+  EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts);
+  // Both pairs' deterministic actions (pair 2's zero unless pair2_acts).
+  Actor PolicyActor(bool pair2_acts);
+  // Reset id of deterministic episodes: apart from the training ones.
+  std::uint32_t EvaluationEpisodeId() const;
   const sim::Trajectory& StageTrajectory(int stage) const;
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;

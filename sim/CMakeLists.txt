@@ -5,6 +5,7 @@ add_library(armtwin_sim
   arm_dynamics.cc
   arm_kinematics.cc
   arm_model.cc
+  controllers.cc
   csv.cc
   disturbance.cc
   ode_twin.cc

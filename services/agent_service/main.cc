@@ -1,7 +1,8 @@
 // agent_service: trains the two actor–critic pairs (Algorithm 1) against a
 // twin over DDS or in-process, and evaluates a trained policy.
 //   agent_service train --config FILE --twin arm0 [--domain N] [--in-process] --out runs/NAME [--resume]
-//   agent_service evaluate --policy runs/NAME/policy.ckpt (--trajectory NAME | --trajectory-file FILE.csv)
+//   agent_service evaluate [--controller policy|pd|ctc] [--policy runs/NAME/policy.ckpt] [--gains FILE.yaml]
+//                          (--trajectory NAME | --trajectory-file FILE.csv) [--twin-config FILE.yaml]
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 
 #include <chrono>
@@ -30,6 +31,7 @@
 #include "services/dds/dds_environment.h"
 #include "services/dds/twin_client.h"
 #include "sim/arm_model.h"
+#include "sim/controllers.h"
 #include "sim/csv.h"
 #include "sim/scenario.h"
 #include "sim/twin.h"
@@ -47,6 +49,7 @@ constexpr char kMetricsHeader[] =
 
 struct Options {
   std::string config_path, twin_id = "arm0", out, policy, trajectory, trajectory_file, scenario;
+  std::string controller = "policy", gains_path, twin_config_path;
   int domain = 0;
   bool in_process = false, resume = false;
   std::optional<std::uint64_t> seed;
@@ -174,10 +177,18 @@ int Train(const Options& o) {
 }
 
 int Evaluate(const Options& o) {
-  const std::string config_text = agent::ReadCheckpointConfig(o.policy);
-  const agent::TrainingConfig config = agent::ParseTrainingConfig(config_text);
-  const sim::ArmModel model = sim::ParseArmModel(config_text);
-  const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
+  const bool learned = o.controller == "policy";
+  if (learned && o.policy.empty()) throw std::invalid_argument("evaluate: --controller policy needs --policy FILE");
+  if (!learned && !o.policy.empty()) {
+    throw std::invalid_argument("evaluate: --policy is for --controller policy, not " + o.controller);
+  }
+  if (learned && !o.gains_path.empty()) throw std::invalid_argument("evaluate: --gains is for --controller pd|ctc");
+  // The twin (in-process) and the trajectory's model: --twin-config, else the
+  // policy's own config, else Table I.
+  const std::string config_text = learned ? agent::ReadCheckpointConfig(o.policy) : std::string();
+  const std::string twin_text = o.twin_config_path.empty() ? config_text : sim::ReadTextFile(o.twin_config_path);
+  const sim::ArmModel model = sim::ParseArmModel(twin_text);
+  const sim::TwinConfig twin_config = sim::ParseTwinConfig(twin_text);
   std::vector<sim::NamedDisturbance> disturbances;
   if (!o.scenario.empty()) disturbances = sim::LoadScenario(o.scenario, model.max_disturbance);
   World world = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
@@ -195,8 +206,6 @@ int Evaluate(const Options& o) {
       dds_env->client().WaitForRejection(~std::uint64_t{0}, std::chrono::milliseconds(50));
     }
   }
-  agent::Trainer trainer(config, model, *world.env);
-  agent::LoadCheckpoint(o.policy, trainer);
   sim::TrajectoryOptions options;
   options.control_period = world.env->control_period();
   const sim::Trajectory trajectory = o.trajectory_file.empty()
@@ -207,7 +216,7 @@ int Evaluate(const Options& o) {
   std::ofstream& t = trace.stream();
   t << "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,tau1,tau2,tau3,dist1,dist2,dist3\n";
   const auto start = Clock::now();
-  const agent::EpisodeReport r = trainer.Evaluate(trajectory, [&](const agent::TraceRow& row) {
+  const auto write_row = [&](const agent::TraceRow& row) {
     t << row.step;
     for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
       for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
@@ -217,7 +226,23 @@ int Evaluate(const Options& o) {
       for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
     }
     t << '\n';
-  });
+  };
+  agent::EpisodeReport r;
+  if (learned) {
+    const agent::TrainingConfig config = agent::ParseTrainingConfig(config_text);
+    agent::Trainer trainer(config, model, *world.env);
+    agent::LoadCheckpoint(o.policy, trainer);
+    r = trainer.Evaluate(trajectory, write_row);
+  } else {
+    // The baselines know the arm as Table I has it, whatever the twin is.
+    const sim::ControllerGains gains =
+        o.gains_path.empty() ? sim::ControllerGains{} : sim::ParseControllerGains(sim::ReadTextFile(o.gains_path));
+    const std::unique_ptr<sim::Controller> controller = sim::MakeController(o.controller, sim::ArmModel{}, gains);
+    const agent::Actor act = [&](const agent::TrackingTask& task, const sim::TwinState& state) {
+      return controller->Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state);
+    };
+    r = agent::RunEvaluation(*world.env, model, agent::TaskConfig{}, trajectory, 1000000, act, write_row);
+  }
   trace.Commit();
   if (disturbance_writer) {
     for (const auto& d : disturbances) {
@@ -237,14 +262,15 @@ int Evaluate(const Options& o) {
       {"trajectory", trajectory.name()},
       {"scenario", o.scenario},
       {"environment", world.env->Describe()},
+      {"controller", o.controller},
       {"policy", o.policy},
       {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
   };
   sim::AtomicFile out((fs::path(o.out) / "summary.json").string());
   out.stream() << summary.dump(2) << "\n";
   out.Commit();
-  std::printf("evaluate %s on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n", trajectory.name().c_str(),
-              world.env->Describe().c_str(), r.position_rmse * 1e3, r.max_position_error * 1e3,
+  std::printf("evaluate %s (%s) on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n",
+              trajectory.name().c_str(), o.controller.c_str(), world.env->Describe().c_str(), r.position_rmse * 1e3, r.max_position_error * 1e3,
               static_cast<long long>(r.steps), o.out.c_str());
   return 0;
 }
@@ -263,8 +289,14 @@ int Run(int argc, char** argv) {
   train->add_option("--seed", train_o.seed, "override the config's seed (the run's config.yaml records it)")
       ->excludes(resume);
   train->add_option("--timeout", train_o.timeout, "seconds to wait for the twin")->capture_default_str();
-  CLI::App* evaluate = app.add_subcommand("evaluate", "run one deterministic episode of a trained policy");
-  evaluate->add_option("--policy", eval_o.policy, "policy file (runs/NAME/policy.ckpt)")->required();
+  CLI::App* evaluate = app.add_subcommand("evaluate", "run one deterministic episode of a policy or a baseline");
+  evaluate->add_option("--controller", eval_o.controller, "policy (a trained one), pd (PD + gravity) or ctc (computed torque)")
+      ->check(CLI::IsMember({"policy", "pd", "ctc"}))
+      ->capture_default_str();
+  evaluate->add_option("--policy", eval_o.policy, "policy file (runs/NAME/policy.ckpt), for --controller policy");
+  evaluate->add_option("--gains", eval_o.gains_path, "YAML with a controller: section (pd/ctc gains; sim/controllers.h)");
+  evaluate->add_option("--twin-config", eval_o.twin_config_path,
+                       "YAML with arm: and twin: sections for the in-process twin and the trajectory (e.g. mass_scale)");
   auto* tr = evaluate->add_option("--trajectory", eval_o.trajectory, "trajectory name (circle2d, helix3d, cycles:N...)");
   auto* tf = evaluate->add_option("--trajectory-file", eval_o.trajectory_file, "CSV of t,x,y,z");
   tr->excludes(tf);

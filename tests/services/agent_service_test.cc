@@ -174,6 +174,54 @@ TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
   EXPECT_NE(out.find("no twin 'arm0' answered on DDS domain 97"), std::string::npos) << out;
 }
 
+// The classical baselines run through the same evaluation as a policy: over
+// DDS against a twin_service exactly as in-process, and on a drifted twin
+// (links 20 % heavier) while they keep Table I's model.
+TEST(AgentServiceTest, BaselinesEvaluateOverDdsExactlyAsInProcess) {
+  const std::string dir = TestDir();
+  std::ofstream(dir + "/heavy.yaml") << "arm:\n  mass_scale: [1.2, 1.2, 1.2]\n";
+  std::string out;
+  for (const std::string controller : {"pd", "ctc"}) {
+    for (const bool heavy : {false, true}) {
+      const std::string name = controller + (heavy ? "_heavy" : "");
+      std::vector<std::string> base = {"evaluate", "--controller", controller, "--trajectory", "circle3d",
+                                       "--domain", "99"};
+      std::vector<std::string> local = base, dds = base;
+      local.insert(local.end(), {"--in-process", "--out", dir + "/" + name + "_local"});
+      if (heavy) local.insert(local.end(), {"--twin-config", dir + "/heavy.yaml"});
+      dds.insert(dds.end(), {"--out", dir + "/" + name + "_dds"});
+      ASSERT_EQ(RunTool("agent_service", local, dir + "/local.log", &out), 0) << out;
+      {
+        std::vector<std::string> twin_args = {"--domain", "99"};
+        if (heavy) twin_args.insert(twin_args.end(), {"--config", dir + "/heavy.yaml"});
+        Process twin("twin_service", twin_args, dir + "/twin.log");
+        ASSERT_EQ(RunTool("agent_service", dds, dir + "/dds.log", &out), 0) << out;
+      }
+      EXPECT_EQ(ReadText(dir + "/" + name + "_local/trace.csv"), ReadText(dir + "/" + name + "_dds/trace.csv"))
+          << name;
+      const nlohmann::json summary = nlohmann::json::parse(ReadText(dir + "/" + name + "_local/summary.json"));
+      EXPECT_EQ(summary["controller"], controller);
+      EXPECT_EQ(summary["steps"].get<int>(), 1999);
+      // Nominal: well under a millimetre; drifted: over one.
+      if (heavy) {
+        EXPECT_GT(summary["position_rmse_m"].get<double>(), 1e-3) << name;
+      } else {
+        EXPECT_LT(summary["position_rmse_m"].get<double>(), 0.5e-3) << name;
+      }
+    }
+  }
+  EXPECT_EQ(RunTool("agent_service", {"evaluate", "--controller", "pd", "--policy", dir + "/x.ckpt", "--trajectory",
+                                      "helix3d", "--in-process", "--out", dir + "/x"},
+                    dir + "/bad.log", &out),
+            1);
+  EXPECT_NE(out.find("--policy is for --controller policy"), std::string::npos) << out;
+  EXPECT_NE(RunTool("agent_service", {"evaluate", "--controller", "lqr", "--trajectory", "helix3d", "--in-process",
+                                      "--out", dir + "/x"},
+                    dir + "/bad.log", &out),
+            0);
+  EXPECT_NE(out.find("lqr"), std::string::npos) << out;
+}
+
 TEST(AgentServiceTest, BadConfigsAreRejectedWithTheKeyNamed) {
   const std::string dir = TestDir();
   std::string text = kConfig;
