@@ -49,7 +49,10 @@ constexpr char kMetricsHeader[] =
 
 struct Options {
   std::string config_path, twin_id = "arm0", out, policy, trajectory, trajectory_file, scenario;
-  std::string controller = "policy", gains_path, twin_config_path;
+  std::string controller = "policy", gains_path, twin_config_path, suite;
+  // Set by the suite: the twin's links are this much heavier (a drifted
+  // twin; over DDS the resets ask the twin_service for it).
+  std::optional<sim::Vector3> mass_scale;
   int domain = 0;
   bool in_process = false, resume = false;
   std::optional<std::uint64_t> seed;
@@ -176,7 +179,8 @@ int Train(const Options& o) {
   return 0;
 }
 
-int Evaluate(const Options& o) {
+// One evaluation: writes OUT/summary.json and OUT/trace.csv.
+agent::EpisodeReport EvaluateOnce(const Options& o) {
   const bool learned = o.controller == "policy";
   if (learned && o.policy.empty()) throw std::invalid_argument("evaluate: --controller policy needs --policy FILE");
   if (!learned && !o.policy.empty()) {
@@ -187,11 +191,15 @@ int Evaluate(const Options& o) {
   // policy's own config, else Table I.
   const std::string config_text = learned ? agent::ReadCheckpointConfig(o.policy) : std::string();
   const std::string twin_text = o.twin_config_path.empty() ? config_text : sim::ReadTextFile(o.twin_config_path);
-  const sim::ArmModel model = sim::ParseArmModel(twin_text);
+  sim::ArmModel model = sim::ParseArmModel(twin_text);
+  if (o.mass_scale) model.mass_scale = *o.mass_scale;
   const sim::TwinConfig twin_config = sim::ParseTwinConfig(twin_text);
   std::vector<sim::NamedDisturbance> disturbances;
   if (!o.scenario.empty()) disturbances = sim::LoadScenario(o.scenario, model.max_disturbance);
   World world = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
+  if (!o.in_process && o.mass_scale) {
+    static_cast<DdsEnvironment*>(world.env.get())->SetModelDrift(std::make_pair(model.mass_scale, model.viscous_friction));
+  }
   // Over DDS the scenario is published to the twin (and withdrawn after).
   std::unique_ptr<DisturbanceWriter> disturbance_writer;
   if (!o.in_process && !disturbances.empty()) {
@@ -264,6 +272,7 @@ int Evaluate(const Options& o) {
       {"environment", world.env->Describe()},
       {"controller", o.controller},
       {"policy", o.policy},
+      {"mass_scale", {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)}},
       {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
   };
   sim::AtomicFile out((fs::path(o.out) / "summary.json").string());
@@ -272,6 +281,114 @@ int Evaluate(const Options& o) {
   std::printf("evaluate %s (%s) on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n",
               trajectory.name().c_str(), o.controller.c_str(), world.env->Describe().c_str(), r.position_rmse * 1e3, r.max_position_error * 1e3,
               static_cast<long long>(r.steps), o.out.c_str());
+  std::fflush(stdout);
+  return r;
+}
+
+int Evaluate(const Options& o) {
+  EvaluateOnce(o);
+  return 0;
+}
+
+// The suite's disturbances: the same as scenarios/fig7_impulse.yaml and
+// scenarios/fig8_constant.yaml (a test checks), kept here so that the suite
+// needs no file from the source tree.
+constexpr char kImpulseScenario[] =
+    "disturbances:\n"
+    "  - {id: fig7_impulse, kind: ee_wrench, shape: impulse, values: [0, 0, 0, 0, 1.0, 0], start_step: 500, "
+    "end_step: 550}\n";
+constexpr char kConstantScenario[] =
+    "disturbances:\n"
+    "  - {id: fig8_constant, kind: ee_wrench, shape: constant, values: [0, 0, 0, 0, 0.5, 0], start_step: 0}\n";
+constexpr int kImpulseEnd = 550;
+constexpr int kMaxCycles = 20;
+
+// Points after the impulse's end until the tip is back under 1 mm (-1: never).
+int RecoveryPoints(const std::string& trace_path) {
+  const Eigen::MatrixXd rows = sim::ReadCsvColumns(trace_path, {"step", "position_error_m"});
+  for (Eigen::Index k = 0; k < rows.rows(); ++k) {
+    if (rows(k, 0) >= kImpulseEnd && rows(k, 1) < 1e-3) return static_cast<int>(rows(k, 0)) - kImpulseEnd;
+  }
+  return -1;
+}
+
+// agent_service evaluate --suite paper: every case for the policy (when
+// given) and both baselines, each in OUT/cases/CASE/CONTROLLER/, and the
+// numbers in OUT/suite.json.
+int Suite(const Options& o) {
+  if (o.suite != "paper") throw std::invalid_argument("--suite: the only suite is 'paper', got '" + o.suite + "'");
+  struct Case {
+    std::string name, group, trajectory, scenario;
+    std::optional<sim::Vector3> mass_scale;
+  };
+  std::vector<Case> cases = {
+      {"circle2d", "tracking", "circle2d", "", std::nullopt},
+      {"helix3d", "tracking", "helix3d", "", std::nullopt},
+      {"circle3d", "shapes", "circle3d", "", std::nullopt},
+      {"curve3d", "shapes", "curve3d", "", std::nullopt},
+      {"curve2d", "shapes", "curve2d", "", std::nullopt},
+      {"impulse", "disturbance", "helix3d", kImpulseScenario, std::nullopt},
+      {"constant", "disturbance", "helix3d", kConstantScenario, std::nullopt},
+      {"mismatch", "mismatch", "helix3d", "", sim::Vector3::Constant(1.2)},
+  };
+  for (int n = 1; n <= kMaxCycles; ++n) {
+    cases.push_back({"cycles_" + std::to_string(n), "frequency", "cycles:" + std::to_string(n), "", std::nullopt});
+  }
+  std::vector<std::string> controllers = {"pd", "ctc"};
+  if (!o.policy.empty()) controllers.insert(controllers.begin(), "policy");
+  fs::create_directories(fs::path(o.out) / "scenarios");
+  const auto start = Clock::now();
+  nlohmann::json results = nlohmann::json::array();
+  nlohmann::json largest_n = nlohmann::json::object();
+  for (const std::string& controller : controllers) largest_n[controller] = 0;
+  for (const Case& c : cases) {
+    nlohmann::json entry = {{"name", c.name}, {"group", c.group}, {"trajectory", c.trajectory}};
+    Options run = o;
+    run.trajectory = c.trajectory;
+    run.trajectory_file.clear();
+    run.mass_scale = c.mass_scale;
+    if (!c.scenario.empty()) {
+      run.scenario = (fs::path(o.out) / "scenarios" / (c.name + ".yaml")).string();
+      sim::AtomicFile file(run.scenario);
+      file.stream() << c.scenario;
+      file.Commit();
+      entry["scenario"] = run.scenario;
+    }
+    if (c.mass_scale) entry["mass_scale"] = {(*c.mass_scale)(0), (*c.mass_scale)(1), (*c.mass_scale)(2)};
+    for (const std::string& controller : controllers) {
+      run.controller = controller;
+      run.policy = controller == "policy" ? o.policy : std::string();
+      run.gains_path = controller == "policy" ? std::string() : o.gains_path;
+      run.out = (fs::path(o.out) / "cases" / c.name / controller).string();
+      const agent::EpisodeReport r = EvaluateOnce(run);
+      nlohmann::json one = {{"position_rmse_m", r.position_rmse},
+                            {"max_position_error_m", r.max_position_error},
+                            {"steps", r.steps},
+                            {"terminated", r.terminated},
+                            {"dir", run.out}};
+      if (c.name == "impulse") one["recovery_points"] = RecoveryPoints(run.out + "/trace.csv");
+      if (c.group == "frequency" && !r.terminated && r.position_rmse < 1e-3) {
+        largest_n[controller] = std::max(largest_n[controller].get<int>(), std::stoi(c.trajectory.substr(7)));
+      }
+      entry["results"][controller] = one;
+    }
+    results.push_back(entry);
+  }
+  const nlohmann::json suite = {
+      {"suite", o.suite},
+      {"policy", o.policy},
+      {"environment", o.in_process ? "in-process ODE twin" : "DDS twin '" + o.twin_id + "' on domain " +
+                                                                 std::to_string(o.domain)},
+      {"controllers", controllers},
+      {"cases", results},
+      {"largest_cycles_under_1mm", largest_n},
+      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
+  };
+  sim::AtomicFile out((fs::path(o.out) / "suite.json").string());
+  out.stream() << suite.dump(2) << "\n";
+  out.Commit();
+  std::printf("suite %s: %zu cases x %zu controllers -> %s/suite.json\n", o.suite.c_str(), cases.size(),
+              controllers.size(), o.out.c_str());
   return 0;
 }
 
@@ -297,7 +414,10 @@ int Run(int argc, char** argv) {
   evaluate->add_option("--gains", eval_o.gains_path, "YAML with a controller: section (pd/ctc gains; sim/controllers.h)");
   evaluate->add_option("--twin-config", eval_o.twin_config_path,
                        "YAML with arm: and twin: sections for the in-process twin and the trajectory (e.g. mass_scale)");
+  auto* suite = evaluate->add_option("--suite", eval_o.suite,
+                                     "run the named suite (paper): every case for the policy (if given) and both baselines");
   auto* tr = evaluate->add_option("--trajectory", eval_o.trajectory, "trajectory name (circle2d, helix3d, cycles:N...)");
+  tr->excludes(suite);
   auto* tf = evaluate->add_option("--trajectory-file", eval_o.trajectory_file, "CSV of t,x,y,z");
   tr->excludes(tf);
   evaluate->add_option("--scenario", eval_o.scenario, "disturbance scenario YAML");
@@ -312,6 +432,13 @@ int Run(int argc, char** argv) {
     if (train_o.config_path.empty() && !train_o.resume) throw std::invalid_argument("train: --config is required");
     if (!train_o.in_process) CheckId(train_o.twin_id, "--twin");
     return Train(train_o);
+  }
+  if (!eval_o.suite.empty()) {
+    if (!eval_o.trajectory_file.empty() || !eval_o.scenario.empty()) {
+      throw std::invalid_argument("evaluate --suite: the suite sets the trajectories and scenarios itself");
+    }
+    if (!eval_o.in_process) CheckId(eval_o.twin_id, "--twin");
+    return Suite(eval_o);
   }
   if (eval_o.trajectory.empty() == eval_o.trajectory_file.empty()) {
     throw std::invalid_argument("evaluate: give one of --trajectory or --trajectory-file");

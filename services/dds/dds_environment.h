@@ -6,7 +6,9 @@
 /// error (TwinUnavailable): the learner never trains on a stale state.
 
 #include <chrono>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "agent/environment.h"
 #include "services/dds/dds.h"
@@ -32,11 +34,19 @@ class DdsEnvironment final : public agent::Environment {
 
   TwinClient& client() { return client_; }
 
+  /// Every later reset asks the twin to run with these link mass scales and
+  /// viscous friction instead of its configured ones (a drifted twin, as
+  /// EpisodeReset.use_model_options has it); nullopt: the twin's own model.
+  void SetModelDrift(std::optional<std::pair<sim::Vector3, sim::Vector3>> mass_scale_and_friction) {
+    drift_ = std::move(mass_scale_and_friction);
+  }
+
  private:
   TwinClient client_;
   double requested_period_;
   double period_;
   int domain_;
+  std::optional<std::pair<sim::Vector3, sim::Vector3>> drift_;
 };
 
 }  // namespace armtwin::services

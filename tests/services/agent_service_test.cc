@@ -11,6 +11,7 @@
 
 #include "process.h"
 #include "sim/csv.h"
+#include "sim/scenario.h"
 #include "test_util.h"
 
 namespace armtwin::testing {
@@ -220,6 +221,62 @@ TEST(AgentServiceTest, BaselinesEvaluateOverDdsExactlyAsInProcess) {
                     dir + "/bad.log", &out),
             0);
   EXPECT_NE(out.find("lqr"), std::string::npos) << out;
+}
+
+// The paper suite with the two baselines (no policy given), in-process:
+// every case and controller present, the disturbances where the paper puts
+// them, the drifted twin drifted, and the frequency sweep's summary.
+TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
+  const std::string dir = TestDir();
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"evaluate", "--suite", "paper", "--in-process", "--domain", "90", "--out",
+                                      dir + "/suite"},
+                    dir + "/suite.log", &out),
+            0)
+      << out;
+  const nlohmann::json suite = nlohmann::json::parse(ReadText(dir + "/suite/suite.json"));
+  ASSERT_EQ(suite["cases"].size(), 8u + 20u);
+  for (const auto& c : suite["cases"]) {
+    for (const char* controller : {"pd", "ctc"}) {
+      ASSERT_TRUE(c["results"].contains(controller)) << c["name"];
+      EXPECT_GT(c["results"][controller]["steps"].get<int>(), 0) << c["name"];
+    }
+    EXPECT_FALSE(c["results"].contains("policy"));
+  }
+  // The suite's scenarios are the repository's Fig. 7 and Fig. 8 files.
+  for (const auto& [name, file] : {std::pair<std::string, std::string>{"impulse", "fig7_impulse.yaml"},
+                                   {"constant", "fig8_constant.yaml"}}) {
+    const auto mine = sim::LoadScenario(dir + "/suite/scenarios/" + name + ".yaml", 50.0);
+    const auto repo = sim::LoadScenario(std::string(ARMTWIN_SOURCE_DIR) + "/scenarios/" + file, 50.0);
+    ASSERT_EQ(mine.size(), 1u);
+    ASSERT_EQ(repo.size(), 1u);
+    EXPECT_EQ(mine[0].id, repo[0].id);
+    EXPECT_EQ(mine[0].profile.values, repo[0].profile.values);
+    EXPECT_EQ(mine[0].profile.start_step, repo[0].profile.start_step);
+    EXPECT_EQ(mine[0].profile.end_step, repo[0].profile.end_step);
+    EXPECT_EQ(mine[0].profile.shape, repo[0].profile.shape);
+  }
+  // The impulse acts on points 500-549 exactly: the trace's disturbance
+  // columns are non-zero on those rows (row k is period k) and zero before.
+  const Eigen::MatrixXd trace =
+      sim::ReadCsvColumns(dir + "/suite/cases/impulse/ctc/trace.csv", {"step", "dist1", "dist2", "dist3"});
+  for (Eigen::Index k = 0; k < trace.rows(); ++k) {
+    const bool on = k >= 500 && k < 550;
+    EXPECT_EQ(trace.row(k).tail<3>().norm() > 0.0, on) << "row " << k;
+  }
+  // The drifted twin is drifted, and costs the baselines accuracy.
+  const nlohmann::json drifted =
+      nlohmann::json::parse(ReadText(dir + "/suite/cases/mismatch/pd/summary.json"));
+  EXPECT_EQ(drifted["mass_scale"], nlohmann::json::array({1.2, 1.2, 1.2}));
+  const auto rmse = [&](const std::string& name, const char* controller) {
+    for (const auto& c : suite["cases"]) {
+      if (c["name"] == name) return c["results"][controller]["position_rmse_m"].get<double>();
+    }
+    return -1.0;
+  };
+  EXPECT_LT(rmse("helix3d", "pd"), 0.2e-3);
+  EXPECT_GT(rmse("mismatch", "pd"), 10.0 * rmse("helix3d", "pd"));
+  EXPECT_EQ(suite["largest_cycles_under_1mm"]["ctc"], 20);
 }
 
 TEST(AgentServiceTest, BadConfigsAreRejectedWithTheKeyNamed) {
