@@ -1,6 +1,8 @@
 // agent_service as a separate process: in-process and over DDS (against a
 // real twin_service), each test on its own DDS domain.
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -277,6 +279,31 @@ TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
   EXPECT_LT(rmse("helix3d", "pd"), 0.2e-3);
   EXPECT_GT(rmse("mismatch", "pd"), 10.0 * rmse("helix3d", "pd"));
   EXPECT_EQ(suite["largest_cycles_under_1mm"]["ctc"], 20);
+
+  // The report from it: every section, every figure it references a real
+  // PNG, and its table's numbers those of suite.json.
+  const std::string script = std::string(ARMTWIN_SOURCE_DIR) + "/scripts/report.py";
+  ASSERT_EQ(std::system((script + " " + dir + "/suite --note 'a test run' > " + dir + "/report.log 2>&1").c_str()), 0)
+      << ReadText(dir + "/report.log");
+  const std::string report = ReadText(dir + "/suite/report.md");
+  for (const char* section : {"# armtwin: the paper suite", "**a test run**", "- machine:", "- commit:",
+                              "## Results", "## Goals (the policy)", "## Figures"}) {
+    EXPECT_TRUE(Contains(report, section)) << section;
+  }
+  std::size_t figures = 0;
+  for (std::size_t at = report.find("](figures/"); at != std::string::npos; at = report.find("](figures/", at + 1)) {
+    const std::string name = report.substr(at + 2, report.find(')', at) - at - 2);
+    const std::string png = ReadText(dir + "/suite/" + name);
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << name;
+    ++figures;
+  }
+  EXPECT_EQ(figures, 5u + 2u + 2u + 1u);  // paths of 5 tracking cases and the mismatch; 3 error plots; sweep
+  // The helix row: PD+g's RMSE as suite.json has it, to the micrometre.
+  char helix_pd[32];
+  std::snprintf(helix_pd, sizeof(helix_pd), "%.3f", rmse("helix3d", "pd") * 1e3);
+  const std::size_t row = report.find("| helix3d |");
+  ASSERT_NE(row, std::string::npos);
+  EXPECT_TRUE(Contains(report.substr(row, report.find('\n', row) - row), helix_pd)) << helix_pd;
 }
 
 TEST(AgentServiceTest, BadConfigsAreRejectedWithTheKeyNamed) {

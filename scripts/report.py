@@ -1,0 +1,303 @@
+#!/usr/bin/python3
+"""Writes SUITE_DIR/report.md and its figures (PNG, matplotlib) from what the
+C++ wrote: SUITE_DIR/suite.json and the cases' trace.csv files
+(`agent_service evaluate --suite paper`), and the training runs' metrics.csv.
+
+    scripts/report.py SUITE_DIR [--training RUN_DIR] [--joint RUN_DIR] [--note TEXT]
+
+--training: the sequential run whose policy the suite evaluated (its
+metrics.csv and config.yaml); --joint: a non-sequential run to draw beside it
+(Fig. 5); --note: a line for the report's header (e.g. "quick run").
+Exits non-zero, naming the file, when an input is missing or malformed.
+"""
+import argparse
+import csv
+import json
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+CONTROLLERS = [("policy", "policy"), ("pd", "PD+g"), ("ctc", "CTC")]
+# The paper's claims, where it gives one.
+PAPER = {
+    "helix3d": "< 1 mm",
+    "circle2d": "< 10 mm (stage 1)",
+    "constant": "≈ 1.1 mm",
+}
+# Issue 5's goals for the policy.
+GOAL_HELIX_MM = 0.5
+GOAL_CONSTANT_MM = 0.8
+GOAL_RECOVERY_POINTS = 100
+GOAL_CYCLES = 16
+
+
+def fail(message):
+    sys.exit(f"report.py: {message}")
+
+
+def read_csv(path, columns):
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    if not rows:
+        fail(f"{path}: no rows")
+    out = {c: [] for c in columns}
+    for i, row in enumerate(rows, start=2):
+        for c in columns:
+            if c not in row:
+                fail(f"{path}: no column '{c}'")
+            try:
+                out[c].append(float(row[c]) if row[c] != "" else float("nan"))
+            except ValueError:
+                fail(f"{path}:{i}: column '{c}' is not a number: {row[c]!r}")
+    return out
+
+
+def mm(x):
+    return f"{x * 1e3:.3f}"
+
+
+def cell(result):
+    text = f"{mm(result['position_rmse_m'])} / {mm(result['max_position_error_m'])}"
+    if result.get("terminated"):
+        text += f" (left its limits at step {result['steps']})"
+    if "recovery_points" in result:
+        rec = result["recovery_points"]
+        text += f", back under 1 mm after {rec} points" if rec >= 0 else ", not back under 1 mm"
+    return text
+
+
+def plot_paths(case, suite_dir, figures):
+    fig = plt.figure(figsize=(11, 4.5))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+    drawn_desired = False
+    for key, label in CONTROLLERS:
+        if key not in case["results"]:
+            continue
+        t = read_csv(Path(case["results"][key]["dir"]) / "trace.csv", ["xd", "yd", "zd", "x", "y", "z"])
+        if not drawn_desired:
+            ax3.plot(t["xd"], t["yd"], t["zd"], "k--", lw=1, label="desired")
+            ax2.plot([(x * x + y * y) ** 0.5 for x, y in zip(t["xd"], t["yd"])], t["zd"], "k--", lw=1,
+                     label="desired")
+            drawn_desired = True
+        ax3.plot(t["x"], t["y"], t["z"], lw=0.8, label=label)
+        ax2.plot([(x * x + y * y) ** 0.5 for x, y in zip(t["x"], t["y"])], t["z"], lw=0.8, label=label)
+    ax3.set_xlabel("x (m)")
+    ax3.set_ylabel("y (m)")
+    ax3.set_zlabel("z (m)")
+    ax2.set_xlabel("distance from the base axis (m)")
+    ax2.set_ylabel("z (m)")
+    ax2.set_aspect("equal", adjustable="datalim")
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{case['name']}: desired and actual tip paths")
+    name = f"path_{case['name']}.png"
+    fig.savefig(figures / name, dpi=90)
+    plt.close(fig)
+    return name
+
+
+def plot_errors(case, suite_dir, figures):
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for key, label in CONTROLLERS:
+        if key not in case["results"]:
+            continue
+        t = read_csv(Path(case["results"][key]["dir"]) / "trace.csv", ["step", "position_error_m"])
+        ax.plot(t["step"], [e * 1e3 for e in t["position_error_m"]], lw=0.8, label=label)
+    ax.axhline(1.0, color="grey", lw=0.5, ls=":")
+    ax.set_yscale("log")
+    ax.set_xlabel("point")
+    ax.set_ylabel("tip error (mm)")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{case['name']}: error against point")
+    name = f"error_{case['name']}.png"
+    fig.savefig(figures / name, dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return name
+
+
+def plot_frequency(cases, figures):
+    sweep = sorted((c for c in cases if c["group"] == "frequency"), key=lambda c: int(c["trajectory"][7:]))
+    if not sweep:
+        return None
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for key, label in CONTROLLERS:
+        if key not in sweep[0]["results"]:
+            continue
+        n = [int(c["trajectory"][7:]) for c in sweep]
+        ax.plot(n, [c["results"][key]["position_rmse_m"] * 1e3 for c in sweep], "o-", ms=3, label=label)
+    ax.axhline(1.0, color="grey", lw=0.5, ls=":")
+    ax.set_yscale("log")
+    ax.set_xlabel("cycles per rotation N (cycles:N)")
+    ax.set_ylabel("RMSE (mm)")
+    ax.legend(fontsize=8)
+    ax.set_title("frequency sweep (Figs. 9-10)")
+    fig.savefig(figures / "frequency.png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return "frequency.png"
+
+
+def plot_training(runs, figures):
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    for label, run in runs:
+        m = read_csv(Path(run) / "metrics.csv", ["stage", "episode", "position_rmse_m", "return1", "return2"])
+        for stage in (1, 2):
+            idx = [i for i, s in enumerate(m["stage"]) if s == stage]
+            if not idx:
+                continue
+            ep = [m["episode"][i] for i in idx]
+            ax1.plot(ep, [m["position_rmse_m"][i] * 1e3 for i in idx], lw=0.7, label=f"{label}, stage {stage}")
+            ax2.plot(ep, [m["return1"][i] + (m["return2"][i] if stage == 2 else 0.0) for i in idx], lw=0.7,
+                     label=f"{label}, stage {stage}")
+    ax1.set_yscale("log")
+    ax1.set_xlabel("episode")
+    ax1.set_ylabel("training-episode RMSE (mm)")
+    ax2.set_yscale("symlog")
+    ax2.set_xlabel("episode")
+    ax2.set_ylabel("return")
+    ax1.legend(fontsize=7)
+    fig.suptitle("training curves (Figs. 3b, 3c, 4b; Fig. 5 beside)")
+    fig.savefig(figures / "training.png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return "training.png"
+
+
+def machine():
+    cpu = "unknown CPU"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{platform.system()} {platform.release()}, {os.cpu_count()} cores, {cpu}"
+
+
+def commit():
+    try:
+        return subprocess.run(["git", "-C", str(Path(__file__).resolve().parent.parent), "rev-parse", "--short",
+                               "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown (not a git checkout)"
+
+
+def goals(by_name, largest):
+    lines = []
+
+    def policy(name):
+        return by_name.get(name, {}).get("results", {}).get("policy")
+
+    def judge(text, ok, detail):
+        lines.append(f"- {text}: **{'met' if ok else 'not met'}** ({detail})")
+
+    helix = policy("helix3d")
+    if helix is None:
+        lines.append("- no policy was evaluated: the goals are the policy's")
+        return lines
+    h = helix["position_rmse_m"] * 1e3
+    judge(f"helix3d RMSE ≤ {GOAL_HELIX_MM} mm", h <= GOAL_HELIX_MM, f"{h:.3f} mm")
+    const = policy("constant")
+    if const is not None:
+        c = const["position_rmse_m"] * 1e3
+        ok = c <= GOAL_CONSTANT_MM and not const["terminated"]
+        extra = ", left its limits" if const["terminated"] else ""
+        judge(f"constant 0.5 N·m: RMSE ≤ {GOAL_CONSTANT_MM} mm", ok, f"{c:.3f} mm{extra}")
+    imp = policy("impulse")
+    if imp is not None:
+        rec = imp.get("recovery_points", -1)
+        judge(f"impulse: back under 1 mm within {GOAL_RECOVERY_POINTS} points", 0 <= rec <= GOAL_RECOVERY_POINTS,
+              f"{rec} points" if rec >= 0 else "never back under 1 mm")
+    n = largest.get("policy", 0)
+    judge(f"under 1 mm up to at least {GOAL_CYCLES} cycles", n >= GOAL_CYCLES, f"up to {n}")
+    for name in ("impulse", "constant", "mismatch"):
+        case = by_name.get(name)
+        if case is None or "pd" not in case["results"]:
+            continue
+        p, b = case["results"]["policy"], case["results"]["pd"]
+        if p["terminated"] and b["terminated"]:
+            lines.append(f"- {name}: no worse than PD+g: **not judged**: both left the twin's limits (policy at "
+                         f"step {p['steps']}, PD+g at step {b['steps']}), so their RMSEs cover different spans")
+            continue
+        ok = p["position_rmse_m"] <= b["position_rmse_m"] and (not p["terminated"] or b["terminated"])
+        judge(f"{name}: no worse than PD+g", ok, f"policy {mm(p['position_rmse_m'])} mm, PD+g "
+              f"{mm(b['position_rmse_m'])} mm")
+        if "ctc" in case["results"] and case["results"]["ctc"]["position_rmse_m"] < p["position_rmse_m"]:
+            lines.append(f"  - CTC is better here: {mm(case['results']['ctc']['position_rmse_m'])} mm")
+    return lines
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("suite_dir")
+    ap.add_argument("--training")
+    ap.add_argument("--joint")
+    ap.add_argument("--note", default="")
+    a = ap.parse_args()
+    suite_dir = Path(a.suite_dir)
+    try:
+        suite = json.load(open(suite_dir / "suite.json"))
+    except (OSError, json.JSONDecodeError) as e:
+        fail(f"{suite_dir / 'suite.json'}: {e}")
+    figures = suite_dir / "figures"
+    figures.mkdir(exist_ok=True)
+    cases = suite["cases"]
+    by_name = {c["name"]: c for c in cases}
+    out = [f"# armtwin: the paper suite", ""]
+    if a.note:
+        out += [f"**{a.note}**", ""]
+    out += [f"- machine: {machine()}", f"- commit: {commit()}", f"- environment: {suite['environment']}",
+            f"- policy: {suite['policy'] or '(none: the baselines only)'}",
+            f"- suite wall time: {suite['wall_seconds']:.1f} s"]
+    if a.training:
+        cfg = Path(a.training) / "config.yaml"
+        m = read_csv(Path(a.training) / "metrics.csv", ["stage", "steps", "wall_seconds"])
+        seed = next((l.split(":", 1)[1].strip() for l in open(cfg) if l.startswith("seed:")), "?")
+        episodes = {s: sum(1 for x in m["stage"] if x == s) for s in (1, 2)}
+        out += [f"- training: `{a.training}` (config `{cfg}`, seed {seed}): stage 1 {episodes[1]} episodes, "
+                f"stage 2 {episodes[2]} episodes (the paper: 158 and 458), {int(sum(m['steps'])):,} env steps, "
+                f"{m['wall_seconds'][-1]:.0f} s"]
+    out += ["", "## Results", "",
+            "Position RMSE / max error in mm over each case, the same twin, trajectory and disturbance for every "
+            "controller.", "",
+            "| case | " + " | ".join(label for _, label in CONTROLLERS) + " | the paper |",
+            "|---|---|---|---|---|"]
+    for c in cases:
+        if c["group"] == "frequency":
+            continue
+        cells = [cell(c["results"][k]) if k in c["results"] else "—" for k, _ in CONTROLLERS]
+        out.append(f"| {c['name']} | " + " | ".join(cells) + f" | {PAPER.get(c['name'], '')} |")
+    largest = suite["largest_cycles_under_1mm"]
+    out.append("| frequency: largest cycles:N under 1 mm | " +
+               " | ".join(str(largest[k]) if k in largest else "—" for k, _ in CONTROLLERS) + " | 16 |")
+    out += ["", "## Goals (the policy)", ""] + goals(by_name, largest)
+    out += ["", "## Figures", ""]
+    for c in cases:
+        if c["group"] in ("tracking", "shapes", "mismatch"):
+            out.append(f"![{c['name']} paths](figures/{plot_paths(c, suite_dir, figures)})")
+        if c["group"] in ("disturbance", "mismatch"):
+            out.append(f"![{c['name']} error](figures/{plot_errors(c, suite_dir, figures)})")
+    freq = plot_frequency(cases, figures)
+    if freq:
+        out.append(f"![frequency sweep](figures/{freq})")
+    runs = [(label, r) for label, r in (("sequential", a.training), ("non-sequential", a.joint)) if r]
+    if runs:
+        out.append(f"![training curves](figures/{plot_training(runs, figures)})")
+    text = "\n".join(out) + "\n"
+    tmp = suite_dir / "report.md.tmp"
+    tmp.write_text(text)
+    tmp.replace(suite_dir / "report.md")
+    print(f"report: {suite_dir / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()
