@@ -179,8 +179,16 @@ int Train(const Options& o) {
   return 0;
 }
 
-// One evaluation: writes OUT/summary.json and OUT/trace.csv.
-agent::EpisodeReport EvaluateOnce(const Options& o) {
+// What a run of evaluations over DDS shares: one participant, one twin
+// client, one disturbance writer (discovery once, not per case).
+struct DdsSession {
+  World world;
+  std::unique_ptr<DisturbanceWriter> disturbances;
+};
+
+// One evaluation: writes OUT/summary.json and OUT/trace.csv. Over DDS it
+// uses `session` when given (the suite), else a participant of its own.
+agent::EpisodeReport EvaluateOnce(const Options& o, DdsSession* session = nullptr) {
   const bool learned = o.controller == "policy";
   if (learned && o.policy.empty()) throw std::invalid_argument("evaluate: --controller policy needs --policy FILE");
   if (!learned && !o.policy.empty()) {
@@ -196,14 +204,36 @@ agent::EpisodeReport EvaluateOnce(const Options& o) {
   const sim::TwinConfig twin_config = sim::ParseTwinConfig(twin_text);
   std::vector<sim::NamedDisturbance> disturbances;
   if (!o.scenario.empty()) disturbances = sim::LoadScenario(o.scenario, model.max_disturbance);
-  World world = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
-  if (!o.in_process && o.mass_scale) {
-    static_cast<DdsEnvironment*>(world.env.get())->SetModelDrift(std::make_pair(model.mass_scale, model.viscous_friction));
+  const bool shared = !o.in_process && session != nullptr;
+  World own;
+  if (!shared) {
+    own = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
+  } else if (!session->world.env) {
+    session->world = MakeWorld(o, model, twin_config, {});
+  }
+  World& world = shared ? session->world : own;
+  if (!o.in_process) {
+    auto* dds_env = static_cast<DdsEnvironment*>(world.env.get());
+    if (o.mass_scale) {
+      dds_env->SetModelDrift(std::make_pair(model.mass_scale, model.viscous_friction));
+    } else {
+      dds_env->SetModelDrift(std::nullopt);
+    }
   }
   // Over DDS the scenario is published to the twin (and withdrawn after).
-  std::unique_ptr<DisturbanceWriter> disturbance_writer;
+  std::unique_ptr<DisturbanceWriter> own_writer;
+  DisturbanceWriter* disturbance_writer = nullptr;
   if (!o.in_process && !disturbances.empty()) {
-    disturbance_writer = std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
+    if (session != nullptr) {
+      if (!session->disturbances) {
+        session->disturbances =
+            std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
+      }
+      disturbance_writer = session->disturbances.get();
+    } else {
+      own_writer = std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
+      disturbance_writer = own_writer.get();
+    }
     auto* dds_env = static_cast<DdsEnvironment*>(world.env.get());
     const std::uint64_t accepted = dds_env->client().last_status().disturbances_accepted();
     for (const auto& d : disturbances) disturbance_writer->Write(ToDisturbanceMessage(o.twin_id, d.id, d.profile));
@@ -336,6 +366,7 @@ int Suite(const Options& o) {
   }
   std::vector<std::string> controllers = {"pd", "ctc"};
   if (!o.policy.empty()) controllers.insert(controllers.begin(), "policy");
+  DdsSession session;
   fs::create_directories(fs::path(o.out) / "scenarios");
   const auto start = Clock::now();
   nlohmann::json results = nlohmann::json::array();
@@ -360,7 +391,7 @@ int Suite(const Options& o) {
       run.policy = controller == "policy" ? o.policy : std::string();
       run.gains_path = controller == "policy" ? std::string() : o.gains_path;
       run.out = (fs::path(o.out) / "cases" / c.name / controller).string();
-      const agent::EpisodeReport r = EvaluateOnce(run);
+      const agent::EpisodeReport r = EvaluateOnce(run, &session);
       nlohmann::json one = {{"position_rmse_m", r.position_rmse},
                             {"max_position_error_m", r.max_position_error},
                             {"steps", r.steps},
