@@ -231,19 +231,17 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_
     const bool terminal1 = terminal && violation->joint != 0;
     const bool terminal2 = terminal && violation->joint == 0;
     const bool end = terminal || task.done();
-    {
-      // A failed episode must not look better than a long one that keeps
-      // paying negative rewards: the terminal transition is charged the
-      // worst per-step reward for ever after, r_min γ / (1 − γ). (r2's
-      // position term is unclipped, so its r_min includes the largest tip
-      // error the arm's reach allows; without it, pair 2 learns to end bad
-      // episodes early by spinning the base onto its limit.)
-      const double penalty1 = terminal1 ? worst.r1 * config_.pair1.gamma / (1.0 - config_.pair1.gamma) : 0.0;
-      const double penalty2 = terminal2 ? worst.r2 * config_.pair2.gamma / (1.0 - config_.pair2.gamma) : 0.0;
-      pair1_->Observe(s1, a1, config_.pair1.reward_scale * (r.r1 + penalty1), task.state1(), terminal1, end);
-      if (pair2_acts) {
-        pair2_->Observe(s2, a2, config_.pair2.reward_scale * (r.r2 + penalty2), task.state2(), terminal2, end);
-      }
+    // A failed episode must not look better than a long one that keeps
+    // paying negative rewards: the terminal transition is charged the
+    // worst per-step reward for ever after, r_min γ / (1 − γ). (r2's
+    // position term is unclipped, so its r_min includes the largest tip
+    // error the arm's reach allows; without it, pair 2 learns to end bad
+    // episodes early by spinning the base onto its limit.)
+    const double penalty1 = terminal1 ? worst.r1 * config_.pair1.gamma / (1.0 - config_.pair1.gamma) : 0.0;
+    const double penalty2 = terminal2 ? worst.r2 * config_.pair2.gamma / (1.0 - config_.pair2.gamma) : 0.0;
+    pair1_->Observe(s1, a1, config_.pair1.reward_scale * (r.r1 + penalty1), task.state1(), terminal1, end);
+    if (pair2_acts) {
+      pair2_->Observe(s2, a2, config_.pair2.reward_scale * (r.r2 + penalty2), task.state2(), terminal2, end);
     }
     ++report.steps;
     if (terminal) {

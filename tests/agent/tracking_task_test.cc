@@ -13,6 +13,13 @@ namespace {
 
 using sim::Vector3;
 
+// A named trajectory cut to `points` points.
+sim::Trajectory ShortTrajectory(const sim::ArmModel& model, const std::string& name, int points) {
+  sim::TrajectoryOptions options;
+  options.points = points;
+  return sim::MakeTrajectory(model, name, options);
+}
+
 TEST(RewardTest, HandComputedValues) {
   RewardConfig c;  // a=100, b=10, c=0.01, d=100, f=1000, h=100, α=2, β=1
   const Vector3 e(0.001, -0.002, 0.003), ed(0.01, 0.02, -0.03), edd(1.0, -2.0, 3.0);
@@ -58,9 +65,7 @@ TEST(RewardTest, WorstRewardsBoundEveryReachableError) {
 
 TEST(TrackingTaskTest, StatesErrorsAndRmse) {
   const sim::ArmModel model;
-  sim::TrajectoryOptions options;
-  options.points = 400;
-  const sim::Trajectory traj = sim::MakeTrajectory(model, "helix3d", options);
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
   config.observation.error_scale = 0.01;
   TrackingTask task(config, traj);
@@ -88,9 +93,7 @@ TEST(TrackingTaskTest, StatesErrorsAndRmse) {
 
 TEST(TrackingTaskTest, DesiredFeaturesDescribeTheNextPoint) {
   const sim::ArmModel model;
-  sim::TrajectoryOptions options;
-  options.points = 20;
-  const sim::Trajectory traj = sim::MakeTrajectory(model, "circle2d", options);
+  const sim::Trajectory traj = ShortTrajectory(model, "circle2d", 20);
   TaskConfig config;
   config.observation.desired = true;
   TrackingTask task(config, traj);
@@ -114,9 +117,7 @@ TEST(TrackingTaskTest, DesiredFeaturesDescribeTheNextPoint) {
 
 TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {
   const sim::ArmModel model;
-  sim::TrajectoryOptions options;
-  options.points = 400;
-  const sim::Trajectory traj = sim::MakeTrajectory(model, "helix3d", options);
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
   config.observation.error_scale = 0.01;
   config.observation.clip = 5.0;
@@ -135,9 +136,7 @@ TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {
 
 TEST(TrackingTaskTest, SymlogResolvesSmallErrorsAndBoundsLargeOnes) {
   const sim::ArmModel model;
-  sim::TrajectoryOptions options;
-  options.points = 400;
-  const sim::Trajectory traj = sim::MakeTrajectory(model, "helix3d", options);
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
   config.observation.error_scale = 0.001;
   config.observation.transform = "symlog";
