@@ -14,12 +14,13 @@ InProcessEnvironment::InProcessEnvironment(const sim::ArmModel& model, const sim
 
 sim::TwinState InProcessEnvironment::Reset(const EpisodeStart& start) {
   twin_.Reset(start.q0, start.qd0);
+  episode_ = start.episode;
   return twin_.state();
 }
 
 void InProcessEnvironment::Send(const sim::Vector3& torque) {
   const sim::DisturbanceSum d =
-      sim::SumDisturbances(disturbances_, twin_.state().step, twin_.config().control_period);
+      sim::SumDisturbances(disturbances_, twin_.state().step, twin_.config().control_period, episode_);
   sim::TwinInput input;
   input.torque = torque;
   input.joint_disturbance = d.joint_torque;

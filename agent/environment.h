@@ -72,6 +72,7 @@ class InProcessEnvironment final : public Environment {
  private:
   sim::OdeTwin twin_;
   std::vector<sim::DisturbanceProfile> disturbances_;
+  std::uint32_t episode_ = 0;  // for random_hold disturbances, as the DDS twin has it
 };
 
 }  // namespace armtwin::agent

@@ -64,6 +64,13 @@ void Validate(const TrainingConfig& c) {
     }
   }
   for (int i = 0; i < 3; ++i) {
+    const double k = c.action_linear_fraction(i);
+    if (!std::isfinite(k) || k <= 0.0 || k > 1.0) {
+      throw std::invalid_argument("task.action_linear_fraction[" + std::to_string(i) + "]: must be in (0, 1], got " +
+                                  std::to_string(k));
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
     if (!std::isfinite(c.termination_error(i)) || c.termination_error(i) < 0.0) {
       throw std::invalid_argument("task.termination_error[" + std::to_string(i) + "]: must be >= 0 rad, got " +
                                   std::to_string(c.termination_error(i)));
@@ -169,8 +176,24 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
     const Vector a1 = pair1_->Act(task.state1(), false, rng_);
     const float a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_)(0) : 0.0f;
-    return sim::Vector3(a2, a1(0), a1(1));
+    return Torque(a2, a1(0), a1(1));
   };
+}
+
+sim::Vector3 Trainer::Torque(float a1, float a2, float a3) const {
+  return ShapedTorque(config_, sim::Vector3(a1, a2, a3));
+}
+
+sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output) {
+  sim::Vector3 torque = actor_output;
+  for (int i = 0; i < 3; ++i) {
+    const double k = config.action_linear_fraction(i);
+    if (k == 1.0) continue;  // linear: the actor's output as it is, bit for bit
+    const double s = config.action_scale(i);
+    const double u = torque(i) / s;
+    torque(i) = s * u * (k + (1.0 - k) * u * u);
+  }
+  return torque;
 }
 
 EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
@@ -211,8 +234,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_
     const Vector s2 = task.state2();
     const Vector a1 = pair1_->Act(s1, true, rng_);
     if (pair2_acts) a2 = pair2_->Act(s2, true, rng_);
-    const sim::Vector3 torque(a2(0), a1(0), a1(1));
-    env_.Send(torque);
+    env_.Send(Torque(a2(0), a1(0), a1(1)));
     // The updates need only the replay buffer, not the new state: they run
     // while the twin integrates the period (and, over DDS, while the state
     // travels back), so the round trip hides behind them. Each update thus

@@ -58,6 +58,13 @@ struct TrainingConfig {
   TaskConfig task;
   /// Bound of the actors' outputs per joint, N·m (at most the twin's τmax).
   sim::Vector3 action_scale{2.0, 2.0, 2.0};
+  /// Joint i's torque is S·(κu + (1−κ)u³) for the actor's output u·S, with
+  /// S = action_scale(i) and κ this entry, in (0, 1]: slope κS at zero, S at
+  /// the bound. κ < 1 gives a policy the torque to hold a large disturbance
+  /// without coarsening the small torques that tracking needs (the cubic is
+  /// monotone, so every torque in [−S, S] stays reachable). 1: linear, the
+  /// paper's actor. (dim 3)
+  sim::Vector3 action_linear_fraction{1.0, 1.0, 1.0};
   /// Training episodes also end, as the owning pair's terminal state, when
   /// joint i's tracking error |θd − θ| exceeds entry i (rad); 0: that joint
   /// ends them only at its limits. Early termination keeps the replay buffer
@@ -129,6 +136,11 @@ EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const 
                             const std::function<void(const TraceRow&)>& trace = nullptr);
 
 /// The two pairs, the run's generator, and the stage they are in.
+/// The torque (N·m) for the actors' outputs (joint order, each within
+/// ±action_scale): config.action_linear_fraction's cubic map, or the outputs
+/// unchanged where it is 1.
+sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output);
+
 class Trainer {
  public:
   /// @param model the arm (for the reference trajectories' inverse
@@ -170,6 +182,9 @@ class Trainer {
   // Reset id of deterministic episodes: apart from the training ones.
   std::uint32_t EvaluationEpisodeId() const;
   const sim::Trajectory& StageTrajectory(int stage) const;
+  // The torque for the actors' outputs a_i (joint i), shaped by
+  // config_.task.action_linear_fraction.
+  sim::Vector3 Torque(float a1, float a2, float a3) const;
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
 

@@ -8,6 +8,7 @@
 ///   checkpoint_every: 5
 ///   task:
 ///     action_scale: [2.0, 2.0, 2.0]   # N*m per joint
+///     action_linear_fraction: [1, 1, 1]   # < 1: cubic torque map (trainer.h)
 ///     reward: {a: 100, b: 10, c: 0.01, d: 100, f: 1000, h: 100, alpha: 2, beta: 1}
 ///     observation: {error_scale: 1, rate_scale: 1, integral_scale: 1, integral_limit: 0, desired: false}
 ///   pair1: {hidden: [64, 64], gamma: 0.6, actor_lr: 1e-6, critic_lr: 1e-4, rho: 0.01, ...}   # DdpgConfig
@@ -36,5 +37,12 @@ TrainingConfig LoadTrainingConfig(const std::string& path);
 /// The same document with its top-level `seed` set to `seed` (added when
 /// absent); every other scalar keeps its text. Comments are dropped.
 std::string WithSeed(const std::string& yaml_text, std::uint64_t seed);
+
+/// The same document with one value set: `assignment` is KEY=VALUE, KEY a
+/// dotted path (stage1.max_episodes, pair1.actor_lr; missing mappings are
+/// made), VALUE any YAML (50, 3.0e-5, [0.02, 1.5, 1.5]). Whether the key is
+/// a real one is for ParseTrainingConfig to say. Comments are dropped.
+/// @throws std::invalid_argument without '=' or with a value that is not YAML.
+std::string WithValue(const std::string& yaml_text, const std::string& assignment);
 
 }  // namespace armtwin::agent

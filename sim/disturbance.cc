@@ -1,5 +1,6 @@
 #include "sim/disturbance.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -40,7 +41,7 @@ bool DisturbanceProfile::ActiveAt(std::int64_t step) const {
   return step >= start_step && (end_step == kOpenEnded || step < end_step);
 }
 
-Vector6 DisturbanceProfile::ValueAt(std::int64_t step, double control_period) const {
+Vector6 DisturbanceProfile::ValueAt(std::int64_t step, double control_period, std::uint64_t episode) const {
   if (!ActiveAt(step)) return Vector6::Zero();
   switch (shape) {
     case DisturbanceShape::kConstant:
@@ -55,6 +56,14 @@ Vector6 DisturbanceProfile::ValueAt(std::int64_t step, double control_period) co
       for (int i = 0; i < 6; ++i) out(i) = values(i) * UniformSymmetric(seed, step, i);
       return out;
     }
+    case DisturbanceShape::kRandomHold: {
+      // A stream of its own per episode, then one draw per block.
+      const std::uint64_t stream = SplitMix64(SplitMix64(seed) ^ episode);
+      const std::int64_t block = (step - start_step) / std::max<std::int64_t>(hold_steps, 1);
+      Vector6 out;
+      for (int i = 0; i < 6; ++i) out(i) = values(i) * UniformSymmetric(stream, block, i);
+      return out;
+    }
   }
   return Vector6::Zero();  // unreachable for a valid shape
 }
@@ -66,16 +75,18 @@ void Validate(const DisturbanceProfile& profile) {
             ") is not joint_torque or ee_wrench");
   }
   if (profile.shape != DisturbanceShape::kConstant && profile.shape != DisturbanceShape::kImpulse &&
-      profile.shape != DisturbanceShape::kSine && profile.shape != DisturbanceShape::kRandom) {
+      profile.shape != DisturbanceShape::kSine && profile.shape != DisturbanceShape::kRandom &&
+      profile.shape != DisturbanceShape::kRandomHold) {
     Invalid("shape (" + std::to_string(static_cast<int>(profile.shape)) +
-            ") is not constant, impulse, sine or random");
+            ") is not constant, impulse, sine, random or random_hold");
   }
+  const bool random = profile.shape == DisturbanceShape::kRandom || profile.shape == DisturbanceShape::kRandomHold;
   for (int i = 0; i < 6; ++i) {
     const double v = profile.values(i);
     std::ostringstream field;
     field << "values[" << i << "] (" << v << ")";
     if (!std::isfinite(v)) Invalid(field.str() + " must be finite");
-    if (profile.shape == DisturbanceShape::kRandom && v < 0.0) {
+    if (random && v < 0.0) {
       Invalid(field.str() + " must be >= 0: it is the bound of a random disturbance");
     }
     if (profile.target == DisturbanceTarget::kJointTorque && i >= kNumJoints && v != 0.0) {
@@ -102,6 +113,12 @@ void Validate(const DisturbanceProfile& profile) {
   if (profile.shape == DisturbanceShape::kImpulse && profile.end_step == kOpenEnded) {
     Invalid("end_step must be set (not open-ended) for an impulse");
   }
+  if (profile.shape == DisturbanceShape::kRandomHold && profile.hold_steps < 1) {
+    Invalid("hold_steps (" + std::to_string(profile.hold_steps) + ") must be >= 1 for random_hold");
+  }
+  if (profile.shape != DisturbanceShape::kRandomHold && profile.hold_steps != 0) {
+    Invalid("hold_steps (" + std::to_string(profile.hold_steps) + ") is only for random_hold");
+  }
   if (profile.shape == DisturbanceShape::kSine && !(profile.frequency > 0.0)) {
     std::ostringstream msg;
     msg << "frequency (" << profile.frequency << " Hz) must be > 0 for a sine";
@@ -111,11 +128,12 @@ void Validate(const DisturbanceProfile& profile) {
 
 DisturbanceShape ParseDisturbanceShape(const std::string& name) {
   for (DisturbanceShape shape : {DisturbanceShape::kConstant, DisturbanceShape::kImpulse,
-                                 DisturbanceShape::kSine, DisturbanceShape::kRandom}) {
+                                 DisturbanceShape::kSine, DisturbanceShape::kRandom,
+                                 DisturbanceShape::kRandomHold}) {
     if (name == ToString(shape)) return shape;
   }
   throw std::invalid_argument("unknown disturbance shape '" + name +
-                              "' (expected constant, impulse, sine or random)");
+                              "' (expected constant, impulse, sine, random or random_hold)");
 }
 
 DisturbanceTarget ParseDisturbanceTarget(const std::string& name) {
@@ -137,6 +155,8 @@ std::string ToString(DisturbanceShape shape) {
       return "sine";
     case DisturbanceShape::kRandom:
       return "random";
+    case DisturbanceShape::kRandomHold:
+      return "random_hold";
   }
   throw std::invalid_argument("unknown DisturbanceShape " +
                               std::to_string(static_cast<int>(shape)));
@@ -154,11 +174,11 @@ std::string ToString(DisturbanceTarget target) {
 }
 
 DisturbanceSum SumDisturbances(const std::vector<DisturbanceProfile>& profiles,
-                               std::int64_t step, double control_period) {
+                               std::int64_t step, double control_period, std::uint64_t episode) {
   DisturbanceSum sum;
   for (const DisturbanceProfile& profile : profiles) {
     if (!profile.ActiveAt(step)) continue;
-    const Vector6 value = profile.ValueAt(step, control_period);
+    const Vector6 value = profile.ValueAt(step, control_period, episode);
     if (profile.target == DisturbanceTarget::kJointTorque) {
       sum.joint_torque += value.head<kNumJoints>();
     } else {

@@ -36,6 +36,13 @@ enum class DisturbanceShape {
   /// step from (seed, step): the same seed gives the same sequence, in any
   /// order of evaluation.
   kRandom,
+  /// Piecewise constant and random: the window is cut into blocks of
+  /// `hold_steps` steps from start_step, and each block holds each
+  /// component at a value uniform in [−values_i, values_i], drawn from
+  /// (seed, episode, block). Every episode sees a fresh sequence of steps
+  /// and pulses, the same for the same seed: training disturbances for a
+  /// policy that must hold a sustained or sudden load, not white noise.
+  kRandomHold,
 };
 
 /// Sentinel end_step: the window is open to the end of the episode.
@@ -61,21 +68,25 @@ struct DisturbanceProfile {
   /// Generator seed (kRandom only); two random profiles with the same seed
   /// draw the same sequence, so give each its own.
   std::uint64_t seed = 0;
+  /// Block length in control steps (kRandomHold only, >= 1).
+  std::int64_t hold_steps = 0;
 
   /// True when `step` lies in [start_step, end_step).
   bool ActiveAt(std::int64_t step) const;
   /// The disturbance at `step` (zero outside the window). (dim 6)
   /// @param control_period seconds per step, for the sine's time.
-  Vector6 ValueAt(std::int64_t step, double control_period) const;
+  /// @param episode the episode the step belongs to (kRandomHold only).
+  Vector6 ValueAt(std::int64_t step, double control_period, std::uint64_t episode = 0) const;
 };
 
 /// Throws std::invalid_argument naming the field when `profile` is invalid:
 /// a non-finite value or parameter, a negative start_step, end_step not
 /// after start_step, an impulse without end_step, a sine with frequency
-/// ≤ 0, a random bound < 0, or nonzero values 3–5 on a joint torque.
+/// ≤ 0, a random bound < 0, a random_hold without hold_steps >= 1, or
+/// nonzero values 3–5 on a joint torque.
 void Validate(const DisturbanceProfile& profile);
 
-/// Parses "constant", "impulse", "sine", "random"; throws
+/// Parses "constant", "impulse", "sine", "random", "random_hold"; throws
 /// std::invalid_argument listing them otherwise.
 DisturbanceShape ParseDisturbanceShape(const std::string& name);
 /// Parses "joint_torque", "ee_wrench"; throws std::invalid_argument otherwise.
@@ -92,8 +103,8 @@ struct DisturbanceSum {
   Vector6 wrench_WE = Vector6::Zero();
 };
 
-/// Sums the disturbances active at `step`.
+/// Sums the disturbances active at `step` of `episode`.
 DisturbanceSum SumDisturbances(const std::vector<DisturbanceProfile>& profiles,
-                               std::int64_t step, double control_period);
+                               std::int64_t step, double control_period, std::uint64_t episode = 0);
 
 }  // namespace armtwin::sim

@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -54,8 +55,12 @@ struct Options {
   // twin; over DDS the resets ask the twin_service for it).
   std::optional<sim::Vector3> mass_scale;
   int domain = 0;
+  // train: wait until the twin holds at least this many disturbances (from
+  // disturbance_service) before the first episode.
+  int wait_disturbances = 0;
   bool in_process = false, resume = false;
   std::optional<std::uint64_t> seed;
+  std::vector<std::string> set;  // train --set KEY=VALUE
   double timeout = 10.0;
 };
 
@@ -87,6 +92,49 @@ std::string Duration(double seconds) {
   return text;
 }
 
+// Publishes `disturbances` to the DDS twin and waits until it holds them all.
+void PublishScenario(DdsEnvironment& env, DisturbanceWriter& writer, const std::string& twin_id,
+                     const std::vector<sim::NamedDisturbance>& disturbances) {
+  const std::uint64_t accepted = env.client().last_status().disturbances_accepted();
+  for (const auto& d : disturbances) writer.Write(ToDisturbanceMessage(twin_id, d.id, d.profile));
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (env.client().last_status().disturbances_accepted() < accepted + disturbances.size()) {
+    if (Clock::now() > deadline) throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
+    env.client().WaitForRejection(~std::uint64_t{0}, std::chrono::milliseconds(50));
+  }
+}
+
+// Withdraws what PublishScenario published.
+void WithdrawScenario(DisturbanceWriter& writer, const std::string& twin_id,
+                      const std::vector<sim::NamedDisturbance>& disturbances) {
+  for (const auto& d : disturbances) {
+    msg::Disturbance cancel;
+    cancel.twin_id(twin_id);
+    cancel.disturbance_id(d.id);
+    cancel.cancel(true);
+    writer.Write(cancel);
+  }
+}
+
+// Waits until the DDS twin's status says it holds `count` disturbances, or
+// at least `count` when `at_least` (TwinUnavailable naming both otherwise).
+void WaitForActiveDisturbances(DdsEnvironment& env, std::uint32_t count, bool at_least, double timeout_s,
+                               const std::string& why) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  auto done = [&] {
+    const std::uint32_t active = env.client().last_status().active_disturbances();
+    return at_least ? active >= count : active == count;
+  };
+  while (!done()) {
+    if (Clock::now() > deadline) {
+      throw TwinUnavailable(fmt::format("{}: the twin holds {} disturbance(s) after {} s, expected {}{}", why,
+                                        env.client().last_status().active_disturbances(), timeout_s,
+                                        at_least ? "at least " : "", count));
+    }
+    env.client().WaitForRejection(~std::uint64_t{0}, std::chrono::milliseconds(50));
+  }
+}
+
 int Train(const Options& o) {
   fs::create_directories(o.out);
   const std::string checkpoint = (fs::path(o.out) / "checkpoint.ckpt").string();
@@ -96,6 +144,7 @@ int Train(const Options& o) {
   std::string config_text = o.resume ? agent::ReadCheckpointConfig(checkpoint) : sim::ReadTextFile(o.config_path);
   // The run's config.yaml and checkpoints carry the seed it ran with.
   if (o.seed) config_text = agent::WithSeed(config_text, *o.seed);
+  for (const std::string& assignment : o.set) config_text = agent::WithValue(config_text, assignment);
   const agent::TrainingConfig config = agent::ParseTrainingConfig(config_text);
   const sim::ArmModel model = sim::ParseArmModel(config_text);
   const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
@@ -105,7 +154,33 @@ int Train(const Options& o) {
     header.stream() << kMetricsHeader << "\n";
     header.Commit();
   }
-  World world = MakeWorld(o, model, twin_config, {});
+  // The training disturbances: --scenario (kept in the run as scenario.yaml,
+  // which a resumed run reads again), and over DDS whatever else the twin
+  // holds, e.g. disturbance_service's (--wait-disturbances).
+  const std::string run_scenario = (fs::path(o.out) / "scenario.yaml").string();
+  std::string scenario_path = o.scenario;
+  if (scenario_path.empty() && o.resume && fs::exists(run_scenario)) scenario_path = run_scenario;
+  std::vector<sim::NamedDisturbance> disturbances;
+  if (!scenario_path.empty()) {
+    disturbances = sim::LoadScenario(scenario_path, model.max_disturbance);
+    if (scenario_path != run_scenario) fs::copy_file(scenario_path, run_scenario, fs::copy_options::overwrite_existing);
+  }
+  World world = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
+  std::unique_ptr<DisturbanceWriter> disturbance_writer;
+  if (!o.in_process) {
+    auto& dds_env = static_cast<DdsEnvironment&>(*world.env);
+    if (!disturbances.empty()) {
+      disturbance_writer = std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
+      PublishScenario(dds_env, *disturbance_writer, o.twin_id, disturbances);
+    }
+    if (o.wait_disturbances > 0) {
+      WaitForActiveDisturbances(dds_env, static_cast<std::uint32_t>(o.wait_disturbances), true, o.timeout,
+                                "--wait-disturbances");
+    }
+    spdlog::info("the twin holds {} disturbance(s)", dds_env.client().last_status().active_disturbances());
+  } else if (o.wait_disturbances > 0) {
+    throw std::invalid_argument("train: --wait-disturbances is for a DDS twin, not --in-process");
+  }
   MetricsWriter metrics(*world.participant, kMetricsTopic, "metrics_writer");
   agent::Trainer trainer(config, model, *world.env);
   if (o.resume) {
@@ -171,6 +246,7 @@ int Train(const Options& o) {
   }
   agent::SaveCheckpoint(checkpoint, trainer, config_text, agent::CheckpointKind::kFull);
   agent::SaveCheckpoint(policy, trainer, config_text, agent::CheckpointKind::kPolicy);
+  if (disturbance_writer) WithdrawScenario(*disturbance_writer, o.twin_id, disturbances);
   if (StopRequested().load()) {
     spdlog::info("stopped by signal after episode {}; resume with --resume", trainer.episodes());
     return 130;
@@ -210,6 +286,9 @@ agent::EpisodeReport EvaluateOnce(const Options& o, DdsSession* session = nullpt
     own = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
   } else if (!session->world.env) {
     session->world = MakeWorld(o, model, twin_config, {});
+    // Every case sets its own disturbances: the twin must start without any.
+    WaitForActiveDisturbances(static_cast<DdsEnvironment&>(*session->world.env), 0, false, o.timeout,
+                              "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
   }
   World& world = shared ? session->world : own;
   if (!o.in_process) {
@@ -223,6 +302,7 @@ agent::EpisodeReport EvaluateOnce(const Options& o, DdsSession* session = nullpt
   // Over DDS the scenario is published to the twin (and withdrawn after).
   std::unique_ptr<DisturbanceWriter> own_writer;
   DisturbanceWriter* disturbance_writer = nullptr;
+  std::uint32_t held_before = 0;
   if (!o.in_process && !disturbances.empty()) {
     if (session != nullptr) {
       if (!session->disturbances) {
@@ -234,15 +314,9 @@ agent::EpisodeReport EvaluateOnce(const Options& o, DdsSession* session = nullpt
       own_writer = std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
       disturbance_writer = own_writer.get();
     }
-    auto* dds_env = static_cast<DdsEnvironment*>(world.env.get());
-    const std::uint64_t accepted = dds_env->client().last_status().disturbances_accepted();
-    for (const auto& d : disturbances) disturbance_writer->Write(ToDisturbanceMessage(o.twin_id, d.id, d.profile));
-    // Wait for the twin to hold them all before the episode starts.
-    const auto deadline = Clock::now() + std::chrono::seconds(10);
-    while (dds_env->client().last_status().disturbances_accepted() < accepted + disturbances.size()) {
-      if (Clock::now() > deadline) throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
-      dds_env->client().WaitForRejection(~std::uint64_t{0}, std::chrono::milliseconds(50));
-    }
+    auto& dds_env = static_cast<DdsEnvironment&>(*world.env);
+    held_before = dds_env.client().last_status().active_disturbances();
+    PublishScenario(dds_env, *disturbance_writer, o.twin_id, disturbances);
   }
   sim::TrajectoryOptions options;
   options.control_period = world.env->control_period();
@@ -283,14 +357,10 @@ agent::EpisodeReport EvaluateOnce(const Options& o, DdsSession* session = nullpt
   }
   trace.Commit();
   if (disturbance_writer) {
-    for (const auto& d : disturbances) {
-      msg::Disturbance cancel;
-      cancel.twin_id(o.twin_id);
-      cancel.disturbance_id(d.id);
-      cancel.cancel(true);
-      disturbance_writer->Write(cancel);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    WithdrawScenario(*disturbance_writer, o.twin_id, disturbances);
+    // The next evaluation must start on a twin without them.
+    WaitForActiveDisturbances(static_cast<DdsEnvironment&>(*world.env), held_before, false, o.timeout,
+                              "withdrawing the scenario");
   }
   nlohmann::json summary = {
       {"position_rmse_m", r.position_rmse},
@@ -436,7 +506,15 @@ int Run(int argc, char** argv) {
   auto* resume = train->add_flag("--resume", train_o.resume, "continue from OUT/checkpoint.ckpt");
   train->add_option("--seed", train_o.seed, "override the config's seed (the run's config.yaml records it)")
       ->excludes(resume);
+  train->add_option("--set", train_o.set,
+                    "KEY=VALUE: change the config (stage1.max_episodes=50; repeatable; the run's config.yaml has it)")
+      ->excludes(resume);
   train->add_option("--timeout", train_o.timeout, "seconds to wait for the twin")->capture_default_str();
+  train->add_option("--scenario", train_o.scenario,
+                    "disturbance scenario YAML to train under (in-process: applied; DDS: published to the twin)");
+  train->add_option("--wait-disturbances", train_o.wait_disturbances,
+                    "DDS: start only once the twin holds at least N disturbances (e.g. disturbance_service's)")
+      ->check(CLI::NonNegativeNumber);
   CLI::App* evaluate = app.add_subcommand("evaluate", "run one deterministic episode of a policy or a baseline");
   evaluate->add_option("--controller", eval_o.controller, "policy (a trained one), pd (PD + gravity) or ctc (computed torque)")
       ->check(CLI::IsMember({"policy", "pd", "ctc"}))

@@ -72,6 +72,7 @@ sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t curren
     case msg::DISTURBANCE_IMPULSE: p.shape = sim::DisturbanceShape::kImpulse; break;
     case msg::DISTURBANCE_SINE: p.shape = sim::DisturbanceShape::kSine; break;
     case msg::DISTURBANCE_RANDOM: p.shape = sim::DisturbanceShape::kRandom; break;
+    case msg::DISTURBANCE_RANDOM_HOLD: p.shape = sim::DisturbanceShape::kRandomHold; break;
     default: fail("unknown shape " + std::to_string(static_cast<int>(m.shape())));
   }
   for (int i = 0; i < 6; ++i) {
@@ -106,6 +107,10 @@ sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t curren
   p.frequency = m.frequency();
   p.phase = m.phase();
   p.seed = m.seed();
+  if (static_cast<double>(m.hold_steps()) > kMaxWindowStep) {
+    fail("hold_steps " + std::to_string(m.hold_steps()) + " must be in [1, 1e9]");
+  }
+  p.hold_steps = static_cast<std::int64_t>(m.hold_steps());
   try {
     sim::Validate(p);
   } catch (const std::invalid_argument& e) {
@@ -126,6 +131,7 @@ msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::str
     case sim::DisturbanceShape::kImpulse: m.shape(msg::DISTURBANCE_IMPULSE); break;
     case sim::DisturbanceShape::kSine: m.shape(msg::DISTURBANCE_SINE); break;
     case sim::DisturbanceShape::kRandom: m.shape(msg::DISTURBANCE_RANDOM); break;
+    case sim::DisturbanceShape::kRandomHold: m.shape(msg::DISTURBANCE_RANDOM_HOLD); break;
   }
   std::array<double, 6> values{};
   for (int i = 0; i < 6; ++i) values[static_cast<std::size_t>(i)] = p.values(i);
@@ -137,6 +143,7 @@ msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::str
   m.frequency(p.frequency);
   m.phase(p.phase);
   m.seed(p.seed);
+  m.hold_steps(static_cast<std::uint64_t>(p.hold_steps));
   m.cancel(false);
   return m;
 }

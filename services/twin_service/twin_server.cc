@@ -337,7 +337,7 @@ bool TwinServer::Step(const sim::Vector3& torque) {
   for (const auto& [id, held] : held_) {
     if (!held.episode.has_value() || *held.episode == episode_) profiles.push_back(held.profile);
   }
-  const sim::DisturbanceSum d = sim::SumDisturbances(profiles, step, episode_config_.control_period);
+  const sim::DisturbanceSum d = sim::SumDisturbances(profiles, step, episode_config_.control_period, episode_);
   sim::TwinInput input;
   input.torque = torque;
   input.joint_disturbance = d.joint_torque;

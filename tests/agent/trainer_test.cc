@@ -183,6 +183,30 @@ TEST(TrainerTest, TunedConfigLearnsStageOneOnTheTwin) {
   EXPECT_EQ(last.steps, 999);  // the whole circle
 }
 
+TEST(TrainerTest, ShapedTorqueKeepsTheBoundsAndFinesTheSmallTorques) {
+  TrainingConfig c;
+  c.action_scale = sim::Vector3(0.2, 1.5, 1.5);
+  c.action_linear_fraction = sim::Vector3(1.0, 0.4, 0.1);
+  // Linear where the fraction is 1, bit for bit.
+  EXPECT_EQ(ShapedTorque(c, sim::Vector3(0.0123456789, 0, 0))(0), 0.0123456789);
+  // The bounds map onto themselves, zero onto zero, odd in between.
+  const sim::Vector3 top = ShapedTorque(c, c.action_scale);
+  EXPECT_TRUE(testing::CompareMatrices(top, c.action_scale, 1e-12));
+  EXPECT_TRUE(testing::CompareMatrices(ShapedTorque(c, -c.action_scale), -c.action_scale, 1e-12));
+  EXPECT_TRUE(testing::CompareMatrices(ShapedTorque(c, sim::Vector3::Zero()), sim::Vector3::Zero(), 0.0));
+  // Slope κ at zero: a small output gives κ times the torque.
+  const sim::Vector3 small = ShapedTorque(c, sim::Vector3(0, 1e-4, 1e-4));
+  EXPECT_NEAR(small(1), 0.4e-4, 1e-10);
+  EXPECT_NEAR(small(2), 0.1e-4, 1e-10);
+  // Monotone over the whole range.
+  double last = -10.0;
+  for (int k = -100; k <= 100; ++k) {
+    const double t = ShapedTorque(c, sim::Vector3(0, 0, 1.5 * k / 100.0))(2);
+    EXPECT_GT(t, last) << k;
+    last = t;
+  }
+}
+
 TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
   const std::string text = "# a comment\nseed: 5\npair1: &p {actor_lr: 3.0e-5, gamma: 0.9}\npair2: *p\n";
   const TrainingConfig before = ParseTrainingConfig(text);
@@ -192,6 +216,29 @@ TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
   EXPECT_EQ(after.pair1.actor_lr, 3.0e-5);
   EXPECT_EQ(after.pair2.gamma, 0.9);
   EXPECT_EQ(ParseTrainingConfig(WithSeed("mode: joint\n", 3)).seed, 3u);
+}
+
+TEST(TrainingConfigTest, WithValueSetsADottedKey) {
+  const std::string text = "seed: 5\nstage1: {trajectory: circle2d, max_episodes: 2000}\n";
+  std::string changed = WithValue(text, "stage1.max_episodes=40");
+  changed = WithValue(changed, "stage2.max_episodes=3");
+  changed = WithValue(changed, "task.action_scale=[0.02, 1.5, 1.5]");
+  const TrainingConfig c = ParseTrainingConfig(changed);
+  EXPECT_EQ(c.stage1.max_episodes, 40);
+  EXPECT_EQ(c.stage1.trajectory, "circle2d");
+  EXPECT_EQ(c.stage2.max_episodes, 3);
+  EXPECT_EQ(c.action_scale(1), 1.5);
+  EXPECT_EQ(c.seed, 5u);
+  for (const std::string bad : {"stage1.max_episodes", "=4", "stage1..x=3", "seed.x=1", "a=[1,"}) {
+    EXPECT_THROW(WithValue(text, bad), std::invalid_argument) << bad;
+  }
+  // An unknown key passes here and is named by the parser.
+  try {
+    ParseTrainingConfig(WithValue(text, "stage1.max_episode=4"));
+    ADD_FAILURE() << "accepted stage1.max_episode";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("stage1.max_episode"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TrainingConfigTest, ParsesAndRejectsWithTheKeyNamed) {
@@ -231,6 +278,8 @@ arm: {mass_scale: [1, 1, 1]}
   expect_key("task: {reward: {a: -1}}\n", "task.reward.a");
   expect_key("task: {observation: {desired: maybe}}\n", "task.observation.desired");
   expect_key("task: {action_scale: [1, 0, 1]}\n", "task.action_scale[1]");
+  expect_key("task: {action_linear_fraction: [1, 1, 0]}\n", "task.action_linear_fraction[2]");
+  expect_key("task: {action_linear_fraction: [1.5, 1, 1]}\n", "task.action_linear_fraction[0]");
   expect_key("stage1: {threshold: 0}\n", "stage1.threshold");
   expect_key("mode: parallel\n", "mode");
   expect_key("seeds: 3\n", "config.seeds");

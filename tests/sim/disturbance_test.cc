@@ -277,6 +277,51 @@ TEST(DisturbanceTest, ValidateRejectsEachBadField) {
   }
 }
 
+TEST(DisturbanceTest, RandomHoldIsPiecewiseConstantAndFreshEachEpisode) {
+  DisturbanceProfile d;
+  d.target = DisturbanceTarget::kEndEffectorWrench;
+  d.shape = DisturbanceShape::kRandomHold;
+  d.values = Values(0.0, 0.0, 0.0, 0.8, 0.5, 0.0);
+  d.start_step = 10;
+  d.hold_steps = 25;
+  d.seed = 3;
+  ASSERT_NO_THROW(Validate(d));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(9, kDt, 4), Vector6::Zero(), 0.0)) << "before the window";
+  int changes = 0;
+  for (std::uint64_t episode : {0u, 1u, 2u}) {
+    for (std::int64_t k = 10; k < 510; ++k) {
+      const Vector6 v = d.ValueAt(k, kDt, episode);
+      for (int i = 0; i < 6; ++i) ASSERT_LE(std::abs(v(i)), d.values(i)) << "step " << k << " component " << i;
+      EXPECT_EQ(v(0), 0.0);
+      if (k > 10 && (k - 10) % 25 != 0) {
+        // Held within a block.
+        ASSERT_TRUE(CompareMatrices(v, d.ValueAt(k - 1, kDt, episode), 0.0)) << "step " << k;
+      } else if (k > 10 && !CompareMatrices(v, d.ValueAt(k - 1, kDt, episode), 0.0)) {
+        ++changes;
+      }
+    }
+  }
+  // 19 block boundaries per episode, and every one draws afresh.
+  EXPECT_EQ(changes, 3 * 19);
+  // Each episode has its own sequence; the same episode, the same one.
+  EXPECT_NE(d.ValueAt(10, kDt, 0)(3), d.ValueAt(10, kDt, 1)(3));
+  EXPECT_TRUE(CompareMatrices(d.ValueAt(123, kDt, 7), d.ValueAt(123, kDt, 7), 0.0));
+  DisturbanceProfile other = d;
+  other.seed = 4;
+  EXPECT_NE(d.ValueAt(10, kDt, 0)(3), other.ValueAt(10, kDt, 0)(3));
+}
+
+TEST(DisturbanceTest, RandomHoldNeedsItsBlockLength) {
+  DisturbanceProfile d;
+  d.shape = DisturbanceShape::kRandomHold;
+  ExpectRejected(d, "disturbance.hold_steps");
+  d.hold_steps = -2;
+  ExpectRejected(d, "disturbance.hold_steps");
+  DisturbanceProfile constant;
+  constant.hold_steps = 5;
+  ExpectRejected(constant, "disturbance.hold_steps");
+}
+
 TEST(DisturbanceTest, ValidateAcceptsGoodProfiles) {
   DisturbanceProfile sine;
   sine.shape = DisturbanceShape::kSine;
@@ -292,7 +337,8 @@ TEST(DisturbanceTest, ValidateAcceptsGoodProfiles) {
 
 TEST(DisturbanceTest, NamesRoundTrip) {
   for (DisturbanceShape shape : {DisturbanceShape::kConstant, DisturbanceShape::kImpulse,
-                                 DisturbanceShape::kSine, DisturbanceShape::kRandom}) {
+                                 DisturbanceShape::kSine, DisturbanceShape::kRandom,
+                                 DisturbanceShape::kRandomHold}) {
     EXPECT_EQ(ParseDisturbanceShape(ToString(shape)), shape) << ToString(shape);
   }
   for (DisturbanceTarget target :

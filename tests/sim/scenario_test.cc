@@ -45,8 +45,11 @@ TEST(ScenarioTest, DefaultsAndShapes) {
   - {kind: joint_torque, values: [0, 0.1, 0]}
   - {id: wobble, kind: ee_wrench, shape: sine, values: [0.1, 0, 0, 0, 0, 0], frequency: 2.0, phase: 0.5}
   - {id: noise, kind: joint_torque, shape: random, values: [0.01, 0.01, 0.01], seed: 42}
+  - {id: loads, kind: ee_wrench, shape: random_hold, values: [0, 0, 0, 0.8, 0.8, 0], hold_steps: 100, seed: 7}
 )");
-  ASSERT_EQ(s.size(), 4u);
+  ASSERT_EQ(s.size(), 5u);
+  EXPECT_EQ(s[4].profile.shape, DisturbanceShape::kRandomHold);
+  EXPECT_EQ(s[4].profile.hold_steps, 100);
   EXPECT_EQ(s[0].id, "d0");
   EXPECT_EQ(s[0].profile.shape, DisturbanceShape::kImpulse);
   EXPECT_EQ(s[1].profile.shape, DisturbanceShape::kConstant);
@@ -68,6 +71,10 @@ TEST(ScenarioTest, ErrorsNameTheEntryAndKey) {
                 "disturbances[1].id");
   ExpectInvalid("disturbances:\n  - {id: 'a b', kind: joint_torque, values: [0, 0, 0]}\n", "disturbances[0].id");
   ExpectInvalid("disturbances:\n  - {kind: joint_torque, values: [0, 51, 0]}\n", "disturbances[0].values[1]");
+  ExpectInvalid("disturbances:\n  - {kind: joint_torque, shape: random_hold, values: [0, 0, 0]}\n",
+                "disturbances[0]: disturbance.hold_steps");
+  ExpectInvalid("disturbances:\n  - {kind: joint_torque, shape: random_hold, values: [0, 0, 0], hold_steps: 2.5}\n",
+                "disturbances[0].hold_steps");
   ExpectInvalid("disturbances: 3\n", "disturbances");
   ExpectInvalid("other: 1\n", "disturbances");
 }

@@ -1,0 +1,202 @@
+#!/usr/bin/env bash
+# The main job: train the controller over DDS, run the paper suite against
+# the baselines, write the report.
+#
+#   scripts/run.sh                      # install, build, train, evaluate, report
+#   scripts/run.sh --quick              # a short training: a smoke run (the report says so)
+#   scripts/run.sh --policy models/robust-s1.ckpt   # no training: the suite and the report
+#
+# It starts twin_service, disturbance_service and agent_service as separate
+# processes on one DDS domain:
+#   1. twin_service (lockstep) is the arm;
+#   2. disturbance_service publishes the training loads (--train-scenario)
+#      to the twin, and agent_service trains sequentially (--config) once
+#      the twin holds them; then the loads are cancelled (twinctl cancel --all);
+#   3. agent_service runs `evaluate --suite paper` against the same twin;
+#   4. scripts/report.py writes OUT/suite/report.md and its figures.
+# Every process it started is stopped on exit, failure or Ctrl-C; it exits
+# non-zero on any failure, and prints where the report is.
+#
+# Options:
+#   --quick                 short training (stage 1 and 2 episode limits cut), marked in the report
+#   --policy FILE           skip training; evaluate this policy
+#   --config FILE           training config (default configs/robust.yaml)
+#   --train-scenario FILE   disturbances to train under (default scenarios/training_loads.yaml;
+#                           "none" trains without)
+#   --seed N                training seed (default: the config's)
+#   --domain N              DDS domain id (default 42, or $ARMTWIN_DOMAIN)
+#   --out DIR               output directory (default runs/run-YYYYmmdd-HHMMSS)
+#   --build-dir DIR         build directory (default build)
+#   --no-install            do not run scripts/install-deps.sh (packages already there)
+#   --no-build              do not configure and build (binaries already in BUILD/bin)
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+
+quick=0
+policy=""
+config=configs/robust.yaml
+train_scenario=scenarios/training_loads.yaml
+seed=""
+domain=${ARMTWIN_DOMAIN:-42}
+out=""
+build_dir=build
+install=1
+build=1
+twin=arm0
+
+die() { echo "run.sh: $*" >&2; exit 1; }
+need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --policy) need_value "$@"; policy=$2; shift ;;
+    --config) need_value "$@"; config=$2; shift ;;
+    --train-scenario) need_value "$@"; train_scenario=$2; shift ;;
+    --seed) need_value "$@"; seed=$2; shift ;;
+    --domain) need_value "$@"; domain=$2; shift ;;
+    --out) need_value "$@"; out=$2; shift ;;
+    --build-dir) need_value "$@"; build_dir=$2; shift ;;
+    --no-install) install=0 ;;
+    --no-build) build=0 ;;
+    -h|--help) sed -n '2,31p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+  shift
+done
+
+[[ "$domain" =~ ^[0-9]+$ && "$domain" -le 232 ]] || die "--domain must be a DDS domain id 0-232, got '$domain'"
+[[ -z "$seed" || "$seed" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$seed'"
+if [[ -n "$policy" ]]; then
+  [[ -f "$policy" ]] || die "--policy: no file '$policy'"
+  [[ $quick -eq 0 ]] || die "--quick shortens training; with --policy there is none"
+else
+  [[ -f "$config" ]] || die "--config: no file '$config'"
+  [[ "$train_scenario" == none || -f "$train_scenario" ]] || die "--train-scenario: no file '$train_scenario'"
+fi
+[[ -n "$out" ]] || out=runs/run-$(date +%Y%m%d-%H%M%S)
+[[ ! -e "$out/suite/suite.json" ]] || die "--out: '$out' already holds a run; choose another directory"
+mkdir -p "$out/logs"
+out=$(cd "$out" && pwd)
+logs=$out/logs
+bin=$build_dir/bin
+
+# --- processes: every one started is stopped, whatever happens ----------
+pids=()      # long-running services
+child=""     # the foreground step, run in the background so a signal interrupts the wait
+stop_pid() {
+  local pid=$1
+  kill -0 "$pid" 2>/dev/null || return 0
+  kill -TERM "$pid" 2>/dev/null || true
+  for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || return 0; sleep 0.1; done
+  kill -KILL "$pid" 2>/dev/null || true
+}
+cleanup() {
+  local rc=$?
+  trap - EXIT INT TERM
+  [[ -z "$child" ]] || stop_pid "$child"
+  for pid in "${pids[@]}"; do stop_pid "$pid"; done
+  wait 2>/dev/null || true
+  if [[ $rc -ne 0 ]]; then
+    echo "run.sh: FAILED (exit $rc); logs in $logs" >&2
+  fi
+  exit "$rc"
+}
+trap cleanup EXIT
+trap 'echo "run.sh: interrupted" >&2; exit 130' INT TERM
+
+# Runs a step in the foreground (its output to the terminal and its log).
+step() {
+  local name=$1; shift
+  echo "run.sh: $name: $*"
+  "$@" > >(tee -a "$logs/$name.log") 2>&1 &
+  child=$!
+  local rc=0
+  wait "$child" || rc=$?
+  child=""
+  [[ $rc -eq 0 ]] || die "$name failed (exit $rc); see $logs/$name.log"
+}
+
+# Starts a long-running service in the background, logging to its file.
+service() {
+  local name=$1; shift
+  echo "run.sh: starting $name: $*"
+  "$@" >"$logs/$name.log" 2>&1 &
+  pids+=($!)
+  echo "$!" >>"$out/pids"
+}
+
+# Waits until a service's log has `pattern`, or fails if it exits first.
+wait_for_log() {
+  local name=$1 pattern=$2 pid=${pids[-1]}
+  for _ in $(seq 300); do
+    grep -q -- "$pattern" "$logs/$name.log" 2>/dev/null && return 0
+    kill -0 "$pid" 2>/dev/null || die "$name exited early; see $logs/$name.log"
+    sleep 0.1
+  done
+  die "$name did not report '$pattern' within 30 s; see $logs/$name.log"
+}
+
+start=$(date +%s)
+# --- 1. install and build -------------------------------------------------
+if [[ $install -eq 1 ]]; then step install scripts/install-deps.sh; fi
+if [[ $build -eq 1 ]]; then
+  step configure cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release
+  step build cmake --build "$build_dir" -j"${JOBS:-2}" --target twin_service disturbance_service agent_service twinctl
+fi
+for exe in twin_service disturbance_service agent_service twinctl; do
+  [[ -x "$bin/$exe" ]] || die "no $bin/$exe: build first (or drop --no-build)"
+done
+built=$(date +%s)
+
+# --- 2. the twin -----------------------------------------------------------
+service twin_service "$bin/twin_service" --twin "$twin" --domain "$domain" --mode lockstep
+wait_for_log twin_service "control period"
+
+# --- 3. training over DDS, under disturbance_service's loads ---------------
+train_dir=$out/train
+if [[ -z "$policy" ]]; then
+  train_args=(train --config "$config" --twin "$twin" --domain "$domain" --out "$train_dir")
+  [[ -z "$seed" ]] || train_args+=(--seed "$seed")
+  if [[ $quick -eq 1 ]]; then
+    # A smoke run: the whole pipeline, not a trained policy.
+    train_args+=(--set stage1.max_episodes=40 --set stage2.max_episodes=2 --set stage2.evaluate_every=1)
+  fi
+  if [[ "$train_scenario" != none ]]; then
+    service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twin "$twin" \
+      --domain "$domain"
+    wait_for_log disturbance_service "matched"
+    train_args+=(--wait-disturbances 1)
+  fi
+  step train "$bin/agent_service" "${train_args[@]}"
+  policy=$train_dir/policy.ckpt
+  if [[ "$train_scenario" != none ]]; then
+    # The suite sets its own disturbances: stop the service, clear the twin.
+    stop_pid "${pids[-1]}"
+    step cancel "$bin/twinctl" cancel --twin "$twin" --all --domain "$domain"
+  fi
+fi
+trained=$(date +%s)
+
+# --- 4. the suite, over DDS ------------------------------------------------
+step suite "$bin/agent_service" evaluate --suite paper --policy "$policy" --twin "$twin" --domain "$domain" \
+  --out "$out/suite"
+evaluated=$(date +%s)
+
+# --- 5. the report -------------------------------------------------------
+report_args=("$out/suite")
+note="run.sh on domain $domain: build $((built - start)) s"
+if [[ -d "$train_dir" ]]; then
+  report_args+=(--training "$train_dir")
+  note+=", training $((trained - built)) s over DDS"
+  [[ "$train_scenario" == none ]] || note+=" under $train_scenario (disturbance_service)"
+else
+  note+=", no training (--policy $policy)"
+fi
+note+=", suite $((evaluated - trained)) s"
+[[ $quick -eq 0 ]] || note="QUICK RUN (--quick: training cut to 40 + 2 episodes; the policy is not trained, its figures mean nothing). $note"
+step report /usr/bin/python3 scripts/report.py "${report_args[@]}" --note "$note"
+
+echo "run.sh: done in $(( $(date +%s) - start )) s"
+echo "run.sh: report: $out/suite/report.md"
