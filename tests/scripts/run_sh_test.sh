@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# Integration test of scripts/run.sh, the main job, with real processes:
+#   quick      `run.sh --quick` installs (a check), builds (up to date),
+#              trains over DDS under disturbance_service's loads, runs the
+#              suite and writes the report; every process it started is gone.
+#   failure    a training config run.sh cannot use: non-zero exit, the
+#              services it had started are stopped.
+#   interrupt  SIGINT (Ctrl-C) during training: exit 130, everything stopped.
+#   usage      bad options are refused before anything starts.
+# Usage: run_sh_test.sh BUILD_DIR CASE...   (each case on its own DDS domain)
+set -uo pipefail
+
+build_dir=$(cd "$1" && pwd); shift
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+work=$(mktemp -d "${TMPDIR:-/tmp}/run_sh_test.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+
+# Every pid run.sh recorded is gone, and nothing is left on the domain.
+expect_all_stopped() {
+  local out=$1 domain=$2
+  [[ -s "$out/pids" ]] || { fail "$out/pids: run.sh recorded no service"; return; }
+  local pid
+  for pid in $(cat "$out/pids"); do
+    if kill -0 "$pid" 2>/dev/null; then
+      fail "pid $pid ($(tr '\0' ' ' </proc/"$pid"/cmdline 2>/dev/null)) still running"
+      kill -KILL "$pid" 2>/dev/null
+    fi
+  done
+  local left
+  left=$(pgrep -f -- "--domain $domain( |$)" || true)
+  [[ -z "$left" ]] || { fail "processes left on domain $domain: $left"; pkill -KILL -f -- "--domain $domain( |$)"; }
+}
+
+# A valid PNG starts with its 8-byte signature.
+is_png() { [[ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" == "89504e470d0a1a0a" ]]; }
+
+case_quick() {
+  local out=$work/quick domain=111 log=$work/quick.log rc=0
+  "$root/scripts/run.sh" --quick --build-dir "$build_dir" --domain $domain --out "$out" >"$log" 2>&1 || rc=$?
+  [[ $rc -eq 0 ]] || { fail "run.sh --quick exited $rc"; tail -n 30 "$log" >&2; }
+  grep -q "^run.sh: report: $out/suite/report.md$" "$log" || fail "run.sh did not print where the report is"
+  local report=$out/suite/report.md
+  [[ -s "$report" ]] || { fail "no $report"; return; }
+  grep -q "QUICK RUN" "$report" || fail "the report does not say it is a quick run"
+  local section
+  for section in "## Results" "## Goals (the policy)" "## Figures"; do
+    grep -qF "$section" "$report" || fail "report.md lacks '$section'"
+  done
+  # Every referenced figure exists and is a PNG; the training curves are among them.
+  local figures
+  figures=$(grep -o '](figures/[^)]*)' "$report" | sed 's/^](//; s/)$//')
+  [[ -n "$figures" ]] || fail "report.md references no figure"
+  local f
+  for f in $figures; do
+    is_png "$out/suite/$f" || fail "$f is not a PNG"
+  done
+  grep -q "training curves" "$report" || fail "report.md has no training curves"
+  # Training ran over DDS, under the loads disturbance_service published,
+  # and the loads were cleared before the suite.
+  [[ $(wc -l <"$out/train/metrics.csv") -gt 40 ]] || fail "train/metrics.csv has too few episodes"
+  grep -q "the twin holds 1 disturbance" "$out/logs/train.log" || fail "training did not wait for the loads"
+  grep -q "disturbance 'training_loads'" "$out/logs/twin_service.log" || fail "the twin never got the loads"
+  grep -q "cancelled every disturbance" "$out/logs/twin_service.log" || fail "the loads were not cancelled"
+  grep -q '"environment": "DDS twin' "$out/suite/suite.json" || fail "the suite did not run over DDS"
+  expect_all_stopped "$out" $domain
+}
+
+case_failure() {
+  local out=$work/failure domain=112 log=$work/failure.log rc=0
+  printf 'stage1: {max_episodez: 3}\n' >"$work/bad.yaml"
+  "$root/scripts/run.sh" --no-install --no-build --build-dir "$build_dir" --config "$work/bad.yaml" \
+    --domain $domain --out "$out" >"$log" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] || fail "run.sh with a bad config exited 0"
+  grep -q "stage1.max_episodez" "$log" || fail "the error does not name the bad key"
+  grep -q "run.sh: train failed" "$log" || fail "run.sh did not say which step failed"
+  [[ ! -e "$out/suite" ]] || fail "the suite ran after training failed"
+  expect_all_stopped "$out" $domain
+}
+
+case_interrupt() {
+  local out=$work/interrupt domain=113 log=$work/interrupt.log rc=0
+  # Job control, so that the background run.sh does not start with SIGINT
+  # ignored (as a non-interactive shell's background jobs do).
+  set -m
+  "$root/scripts/run.sh" --no-install --no-build --build-dir "$build_dir" --domain $domain --out "$out" \
+    >"$log" 2>&1 &
+  local pid=$!
+  set +m
+  # Interrupt once training is under way.
+  local i
+  for i in $(seq 300); do
+    grep -q "^stage 1 episode" "$out/logs/train.log" 2>/dev/null && break
+    sleep 0.1
+  done
+  grep -q "^stage 1 episode" "$out/logs/train.log" 2>/dev/null || fail "training never started"
+  kill -INT "$pid"
+  wait "$pid" || rc=$?
+  [[ $rc -eq 130 ]] || fail "run.sh exited $rc after SIGINT, expected 130"
+  grep -q "run.sh: interrupted" "$log" || fail "run.sh did not say it was interrupted"
+  expect_all_stopped "$out" $domain
+}
+
+case_usage() {
+  local rc=0 log=$work/usage.log
+  "$root/scripts/run.sh" --policy "$work/none.ckpt" --no-install --no-build --out "$work/usage" >"$log" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] && grep -q "no file '$work/none.ckpt'" "$log" || fail "a missing --policy was not refused by name"
+  rc=0
+  "$root/scripts/run.sh" --domain 999 >"$log" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] && grep -q "domain" "$log" || fail "--domain 999 was not refused"
+  rc=0
+  "$root/scripts/run.sh" --frobnicate >"$log" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] && grep -q "unknown option '--frobnicate'" "$log" || fail "an unknown option was not refused"
+}
+
+for c in "$@"; do
+  echo "--- $c"
+  "case_$c"
+done
+[[ $failures -eq 0 ]] || { echo "$failures failure(s)" >&2; exit 1; }
+echo "all passed"
