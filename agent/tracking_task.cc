@@ -10,6 +10,8 @@ namespace {
 // Number of reference features appended when ObservationConfig::desired:
 // sin and cos of θd2 and θd2 + θd3, and the three desired rates.
 constexpr int kDesiredFeatures = 7;
+// ObservationConfig::load: τ2, τ3 applied and q̈2, q̈3.
+constexpr int kLoadFeatures = 4;
 
 void Require(bool ok, const std::string& key, const std::string& rule, double value) {
   if (!ok) throw std::invalid_argument(key + ": must be " + rule + ", got " + std::to_string(value));
@@ -35,6 +37,8 @@ void Validate(const TaskConfig& config) {
   Require(positive(o.integral_scale), "task.observation.integral_scale", "> 0", o.integral_scale);
   Require(non_negative(o.integral_limit), "task.observation.integral_limit", ">= 0", o.integral_limit);
   Require(non_negative(o.clip), "task.observation.clip", ">= 0", o.clip);
+  Require(positive(o.torque_scale), "task.observation.torque_scale", "> 0", o.torque_scale);
+  Require(positive(o.acceleration_scale), "task.observation.acceleration_scale", "> 0", o.acceleration_scale);
   if (o.transform != "linear" && o.transform != "symlog") {
     throw std::invalid_argument("task.observation.transform: must be linear or symlog, got '" + o.transform + "'");
   }
@@ -68,7 +72,9 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
   s2_.resize(state2_size());
 }
 
-int TrackingTask::state1_size() const { return 6 + (config_.observation.desired ? kDesiredFeatures : 0); }
+int TrackingTask::state1_size() const {
+  return 6 + (config_.observation.desired ? kDesiredFeatures : 0) + (config_.observation.load ? kLoadFeatures : 0);
+}
 int TrackingTask::state2_size() const {
   return 3 + (config_.observation.desired && config_.observation.desired_pair2 ? kDesiredFeatures : 0);
 }
@@ -81,6 +87,8 @@ void TrackingTask::Measure(const sim::TwinState& state) {
   ed_ = ref.qd - state.qd;
   edd_ = ref.qdd - state.qdd;
   e_p_ = ref.p_WE - state.p_WE;
+  qdd_ = state.qdd;
+  torque_ = state.applied_torque;
   step_ = state.step;
 }
 
@@ -133,6 +141,17 @@ void TrackingTask::BuildStates() {
   s2_(0) = static_cast<float>(e(0));
   s2_(1) = static_cast<float>(ed(0));
   s2_(2) = static_cast<float>(ie(0));
+  int next_feature = 6;
+  if (o.load) {
+    // After the reference features when both are on.
+    next_feature += o.desired ? kDesiredFeatures : 0;
+    const sim::Vector3 tau = scaled(torque_, o.torque_scale);
+    const sim::Vector3 acc = scaled(qdd_, o.acceleration_scale);
+    s1_(next_feature + 0) = static_cast<float>(tau(1));
+    s1_(next_feature + 1) = static_cast<float>(tau(2));
+    s1_(next_feature + 2) = static_cast<float>(acc(1));
+    s1_(next_feature + 3) = static_cast<float>(acc(2));
+  }
   if (!o.desired) return;
   // The reference for the period about to be commanded (point k + 1).
   const auto next = static_cast<std::size_t>(std::min<std::int64_t>(

@@ -85,6 +85,17 @@ struct ObservationConfig {
   /// pitch joints' features its policy can learn a torque that follows the
   /// circle's phase instead of its own error.
   bool desired_pair2 = true;
+  /// Append to s1 what the last period did at joints 2 and 3: the torque
+  /// applied (after saturation) and the joint accelerations it produced,
+  /// each scaled (and squashed, with `transform`) like the errors. With the
+  /// pose (`desired`) this is what a disturbance observer uses, M·q̈ + g − τ:
+  /// a sustained load becomes visible in one step instead of only through
+  /// the slow growth of ∫e. Not in the paper.
+  bool load = false;
+  /// Scale of the applied torques in the `load` features, N·m.
+  double torque_scale = 0.1;
+  /// Scale of the accelerations in the `load` features, rad/s².
+  double acceleration_scale = 10.0;
 };
 
 /// Everything the task needs.
@@ -154,6 +165,7 @@ class TrackingTask {
   std::int64_t step_ = 0;
   sim::Vector3 e_ = sim::Vector3::Zero(), ed_ = sim::Vector3::Zero(), edd_ = sim::Vector3::Zero();
   sim::Vector3 integral_ = sim::Vector3::Zero();
+  sim::Vector3 qdd_ = sim::Vector3::Zero(), torque_ = sim::Vector3::Zero();  // the last period's
   sim::Vector3 e_p_ = sim::Vector3::Zero();
   double sum_sq_ = 0.0, max_error_ = 0.0;
   std::int64_t counted_ = 0;

@@ -73,6 +73,9 @@ void ReadTask(const YAML::Node& node, TrainingConfig* c) {
   obs.Read("clip", &o.clip);
   obs.Read("transform", &o.transform);
   obs.Read("desired_pair2", &o.desired_pair2);
+  obs.Read("load", &o.load);
+  obs.Read("torque_scale", &o.torque_scale);
+  obs.Read("acceleration_scale", &o.acceleration_scale);
   obs.Read("desired", &o.desired);
   obs.RejectUnknownKeys();
 }

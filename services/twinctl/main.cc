@@ -1,6 +1,6 @@
 // twinctl: the command-line DDS client of armtwin's twins.
 //   twinctl disturb --twin arm0 (--joint-torque a,b,c | --ee-wrench fx,fy,fz,tx,ty,tz)
-//                   (--steps FROM:TO | --now --duration S) [--id NAME] [--shape ...]
+//                   (--steps FROM:TO | --now --duration S) [--id NAME] [--shape ...] [--hold-steps N]
 //   twinctl cancel  --twin arm0 (--id NAME | --all)
 //   twinctl replay  --twin arm0 --torques IN.csv --out OUT.csv [--q0 a,b,c] [--qd0 a,b,c]
 //   twinctl watch   [--twin arm0] [--count N] [--timeout S]
@@ -235,7 +235,7 @@ int Run(int argc, char** argv) {
   std::string joint_torque, ee_wrench, steps, id, shape;
   bool now = false;
   double duration = 0.0, frequency = 0.0, phase = 0.0;
-  std::uint64_t seed = 0;
+  std::uint64_t seed = 0, hold_steps = 0;
   CLI::App* disturb = app.add_subcommand("disturb", "apply a disturbance to a twin");
   AddCommon(disturb, &disturb_common);
   auto* jt = disturb->add_option("--joint-torque", joint_torque, "joint torques a,b,c in N*m");
@@ -246,11 +246,13 @@ int Run(int argc, char** argv) {
   disturb->add_option("--duration", duration, "with --now: seconds the disturbance lasts");
   st->excludes(nw);
   disturb->add_option("--id", id, "disturbance id (default twinctl-<pid>), to cancel or replace it");
-  disturb->add_option("--shape", shape, "constant, impulse, sine or random (default: impulse for a bounded window)")
-      ->check(CLI::IsMember({"constant", "impulse", "sine", "random"}));
+  disturb->add_option("--shape", shape,
+                      "constant, impulse, sine, random or random_hold (default: impulse for a bounded window)")
+      ->check(CLI::IsMember({"constant", "impulse", "sine", "random", "random_hold"}));
   disturb->add_option("--frequency", frequency, "sine frequency in Hz");
   disturb->add_option("--phase", phase, "sine phase in rad");
   disturb->add_option("--seed", seed, "random generator seed");
+  disturb->add_option("--hold-steps", hold_steps, "random_hold: control steps each random value is held");
 
   Common cancel_common;
   std::string cancel_id;
@@ -341,6 +343,7 @@ int Run(int argc, char** argv) {
     d.frequency(frequency);
     d.phase(phase);
     d.seed(seed);
+    d.hold_steps(hold_steps);
     return SendDisturbance(disturb_common, d);
   }
   if (*cancel) {

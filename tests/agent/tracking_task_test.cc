@@ -115,6 +115,43 @@ TEST(TrackingTaskTest, DesiredFeaturesDescribeTheNextPoint) {
   EXPECT_EQ(yaw_plain.state1(), task.state1());
 }
 
+TEST(TrackingTaskTest, LoadFeaturesAreTheLastPeriodsTorqueAndAcceleration) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "circle2d", 20);
+  TaskConfig config;
+  config.observation.desired = true;
+  config.observation.load = true;
+  config.observation.torque_scale = 0.5;
+  config.observation.acceleration_scale = 4.0;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 17);
+  EXPECT_EQ(task.state2_size(), 10);  // the yaw feels no pitch load
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  task.Begin(s);
+  for (int i = 13; i < 17; ++i) EXPECT_EQ(task.state1()(i), 0.0f) << i;  // nothing applied yet
+  s.step = 1;
+  s.q = traj.points()[1].q;
+  s.applied_torque = Vector3(0.01, 0.3, -0.1);
+  s.qdd = Vector3(5.0, -2.0, 8.0);
+  task.Advance(s);
+  EXPECT_FLOAT_EQ(task.state1()(13), 0.6f);
+  EXPECT_FLOAT_EQ(task.state1()(14), -0.2f);
+  EXPECT_FLOAT_EQ(task.state1()(15), -0.5f);
+  EXPECT_FLOAT_EQ(task.state1()(16), 2.0f);
+  // The reference features keep their places.
+  EXPECT_NEAR(task.state1()(6), std::sin(traj.points()[2].q(1)), 1e-6);
+  // Without the reference features the load ones follow the six of the paper.
+  config.observation.desired = false;
+  TrackingTask plain(config, traj);
+  EXPECT_EQ(plain.state1_size(), 10);
+  plain.Begin(s);
+  EXPECT_FLOAT_EQ(plain.state1()(6), 0.6f);
+  config.observation.torque_scale = 0.0;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config); }),
+                                "task.observation.torque_scale"));
+}
+
 TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {
   const sim::ArmModel model;
   const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);

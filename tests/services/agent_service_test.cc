@@ -81,6 +81,48 @@ TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
       << "the policies trained in-process and over DDS differ";
 }
 
+// Training under random_hold loads: in-process with --scenario, and over DDS
+// with the loads published by a separate disturbance_service and training
+// held back until the twin has them. The same loads every episode in both
+// (drawn from seed, episode and block), so the same training bit for bit.
+TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
+  const std::string dir = TestDir();
+  const std::string config = WriteConfig(dir);
+  std::ofstream(dir + "/loads.yaml") << "disturbances:\n  - {id: loads, kind: ee_wrench, shape: random_hold, "
+                                        "values: [0, 0, 0, 0.05, 0.05, 0], hold_steps: 30, seed: 9}\n";
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--scenario", dir + "/loads.yaml",
+                                      "--in-process", "--domain", "88", "--out", dir + "/local"},
+                    dir + "/local.log", &out),
+            0)
+      << out;
+  EXPECT_EQ(ReadText(dir + "/local/scenario.yaml"), ReadText(dir + "/loads.yaml")) << "the run keeps its scenario";
+  // Without the loads the same seed trains differently: they do act.
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "88", "--out",
+                                      dir + "/calm"},
+                    dir + "/calm.log", &out),
+            0);
+  EXPECT_NE(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/calm/metrics.csv"));
+
+  Process twin("twin_service", {"--domain", "89", "--config", config}, dir + "/twin.log");
+  Process loads("disturbance_service", {"--domain", "89", "--scenario", dir + "/loads.yaml"}, dir + "/loads.log");
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "89", "--wait-disturbances", "1",
+                                      "--out", dir + "/dds"},
+                    dir + "/dds.log", &out),
+            0)
+      << out << twin.log();
+  EXPECT_NE(out.find("the twin holds 1 disturbance(s)"), std::string::npos) << out;
+  EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
+  EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"));
+
+  // --wait-disturbances gives up, by name, when the twin never gets them.
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "89", "--wait-disturbances", "2",
+                                      "--timeout", "1", "--out", dir + "/short"},
+                    dir + "/short.log", &out),
+            2);
+  EXPECT_NE(out.find("--wait-disturbances: the twin holds 1 disturbance(s)"), std::string::npos) << out;
+}
+
 TEST(AgentServiceTest, EvaluateWritesSummaryAndTraceWithTheScenario) {
   const std::string dir = TestDir();
   const std::string config = WriteConfig(dir);
