@@ -6,14 +6,17 @@
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -189,6 +192,26 @@ int Train(const Options& o) {
   }
   spdlog::info("training on the {} ({} mode, seed {}), output in {}", world.env->Describe(), config.mode,
                config.seed, o.out);
+  // OUT/best.ckpt: the policy of the last stage's best check of the policy
+  // alone (evaluate_every), should training end on its episode limit past
+  // it. On resume the best so far comes back from metrics.csv.
+  const std::string best_path = (fs::path(o.out) / "best.ckpt").string();
+  const int last_stage_of_run = 2;
+  double best_rmse = std::numeric_limits<double>::infinity();
+  if (o.resume && fs::exists(best_path)) {
+    // evaluation_rmse_m is empty on episodes without a check: by hand.
+    std::ifstream in(metrics_path);
+    std::string line;
+    std::getline(in, line);  // the header, kMetricsHeader
+    while (std::getline(in, line)) {
+      std::vector<std::string> fields;
+      std::stringstream row(line);
+      for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+      if (fields.size() >= 13 && fields[0] == std::to_string(last_stage_of_run) && !fields[12].empty()) {
+        best_rmse = std::min(best_rmse, std::stod(fields[12]));
+      }
+    }
+  }
   std::ofstream csv(metrics_path, std::ios::app);
   InstallStopSignals();
   const auto start = Clock::now();
@@ -238,6 +261,10 @@ int Train(const Options& o) {
                      last_stage, sc.max_episodes, sc.threshold * 1e3, r.position_rmse * 1e3);
       }
       last_stage = trainer.stage();
+    }
+    if (r.stage == last_stage_of_run && r.evaluation_rmse >= 0.0 && r.evaluation_rmse < best_rmse) {
+      best_rmse = r.evaluation_rmse;
+      agent::SaveCheckpoint(best_path, trainer, config_text, agent::CheckpointKind::kPolicy);
     }
     if (r.episode % config.checkpoint_every == 0 || trainer.finished()) {
       agent::SaveCheckpoint(checkpoint, trainer, config_text, agent::CheckpointKind::kFull);

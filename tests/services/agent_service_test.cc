@@ -123,6 +123,53 @@ TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
   EXPECT_NE(out.find("--wait-disturbances: the twin holds 1 disturbance(s)"), std::string::npos) << out;
 }
 
+// OUT/best.ckpt is the policy of the last stage's best check: the same
+// policy a run stopped right after that check ends with.
+TEST(AgentServiceTest, BestCheckpointIsThePolicyOfTheBestCheck) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 3, points: 400, evaluate_every: 1");
+  const std::string config = WriteConfig(dir, text);
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "87", "--out",
+                                      dir + "/full"},
+                    dir + "/full.log", &out),
+            0)
+      << out;
+  ASSERT_TRUE(fs::exists(dir + "/full/best.ckpt"));
+  // The stage-2 episode of the best check.
+  std::istringstream metrics(ReadText(dir + "/full/metrics.csv"));
+  std::string line;
+  std::getline(metrics, line);
+  int best_episode = 0;
+  double best = 1e9;
+  while (std::getline(metrics, line)) {
+    std::vector<std::string> f;
+    std::istringstream row(line);
+    for (std::string x; std::getline(row, x, ',');) f.push_back(x);
+    ASSERT_GE(f.size(), 13u) << line;
+    if (f[0] == "2" && !f[12].empty() && std::stod(f[12]) < best) best = std::stod(f[12]), best_episode = std::stoi(f[2]);
+  }
+  ASSERT_GT(best_episode, 0);
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "87", "--set",
+                                      "stage2.max_episodes=" + std::to_string(best_episode), "--out", dir + "/cut"},
+                    dir + "/cut.log", &out),
+            0)
+      << out;
+  for (const std::string& policy : {dir + "/full/best.ckpt", dir + "/cut/policy.ckpt"}) {
+    const std::string eval = dir + (policy.find("best") != std::string::npos ? "/eval_best" : "/eval_cut");
+    ASSERT_EQ(RunTool("agent_service", {"evaluate", "--policy", policy, "--trajectory", "circle3d", "--in-process",
+                                        "--domain", "87", "--out", eval},
+                      dir + "/eval.log", &out),
+              0)
+        << out;
+  }
+  EXPECT_EQ(ReadText(dir + "/eval_best/trace.csv"), ReadText(dir + "/eval_cut/trace.csv"))
+      << "best.ckpt is not the policy of stage-2 episode " << best_episode;
+  EXPECT_NE(ReadText(dir + "/cut/config.yaml").find("max_episodes: " + std::to_string(best_episode)), std::string::npos)
+      << "--set is not in the run's config.yaml";
+}
+
 TEST(AgentServiceTest, EvaluateWritesSummaryAndTraceWithTheScenario) {
   const std::string dir = TestDir();
   const std::string config = WriteConfig(dir);
