@@ -15,12 +15,14 @@ InProcessEnvironment::InProcessEnvironment(const sim::ArmModel& model, const sim
 sim::TwinState InProcessEnvironment::Reset(const EpisodeStart& start) {
   twin_.Reset(start.q0, start.qd0);
   episode_ = start.episode;
+  undisturbed_ = start.undisturbed;
   return twin_.state();
 }
 
 void InProcessEnvironment::Send(const sim::Vector3& torque) {
-  const sim::DisturbanceSum d =
-      sim::SumDisturbances(disturbances_, twin_.state().step, twin_.config().control_period, episode_);
+  static const std::vector<sim::DisturbanceProfile> kNone;
+  const sim::DisturbanceSum d = sim::SumDisturbances(undisturbed_ ? kNone : disturbances_, twin_.state().step,
+                                                     twin_.config().control_period, episode_);
   sim::TwinInput input;
   input.torque = torque;
   input.joint_disturbance = d.joint_torque;

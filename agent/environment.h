@@ -27,6 +27,9 @@ struct EpisodeStart {
   /// Initial joint angles (rad) and rates (rad/s). (dim 3)
   sim::Vector3 q0 = sim::Vector3::Zero();
   sim::Vector3 qd0 = sim::Vector3::Zero();
+  /// No disturbance acts in this episode (the environment keeps its
+  /// scenario for the next ones).
+  bool undisturbed = false;
 };
 
 /// An arm to act on, one control period at a time.
@@ -73,6 +76,7 @@ class InProcessEnvironment final : public Environment {
   sim::OdeTwin twin_;
   std::vector<sim::DisturbanceProfile> disturbances_;
   std::uint32_t episode_ = 0;  // for random_hold disturbances, as the DDS twin has it
+  bool undisturbed_ = false;
 };
 
 }  // namespace armtwin::agent

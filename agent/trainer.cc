@@ -151,7 +151,8 @@ EpisodeReport Trainer::TrainEpisode() {
     reached = false;
     if (stage_episodes_ % sc.evaluate_every == 0) {
       const EpisodeReport check = RunEvaluation(env_, model_, config_.task, StageTrajectory(stage),
-                                                EvaluationEpisodeId(), PolicyActor(stage == 2), nullptr);
+                                                EvaluationEpisodeId(), PolicyActor(stage == 2), nullptr,
+                                                sc.evaluate_undisturbed);
       report.evaluation_rmse = check.position_rmse;
       report.evaluation_steps = check.steps;
       reached = !check.terminated && check.position_rmse < sc.threshold;
@@ -198,10 +199,12 @@ sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& acto
 
 EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
                             const sim::Trajectory& trajectory, std::uint32_t episode, const Actor& act,
-                            const std::function<void(const TraceRow&)>& trace) {
+                            const std::function<void(const TraceRow&)>& trace, bool undisturbed) {
   const auto start_time = Clock::now();
   TrackingTask task(task_config, trajectory);
-  sim::TwinState state = env.Reset(StartOf(trajectory, episode));
+  EpisodeStart start = StartOf(trajectory, episode);
+  start.undisturbed = undisturbed;
+  sim::TwinState state = env.Reset(start);
   task.Begin(state);
   EpisodeReport report;
   while (!task.done()) {

@@ -44,6 +44,12 @@ struct StageConfig {
   /// learning), and that episode's RMSE is what the threshold judges. Its
   /// env steps are counted apart (EpisodeReport::evaluation_steps).
   int evaluate_every = 0;
+  /// With evaluate_every: the check runs on the calm arm, without the
+  /// disturbances the training episodes feel (EpisodeStart::undisturbed;
+  /// over DDS the reset asks the twin). Training under random loads is
+  /// then judged on tracking, the stage's criterion, not on the loads of
+  /// one draw. false: the check feels what training feels.
+  bool evaluate_undisturbed = false;
 };
 
 /// Everything a training run is made of; loaded from YAML
@@ -131,9 +137,10 @@ using Actor = std::function<sim::Vector3(const TrackingTask& task, const sim::Tw
 /// no learning; it ends at the trajectory's end or on a joint limit of
 /// `model`. `episode` is the reset's id. `trace` receives every step when
 /// given. The report's stage is 0 and its total_steps 0.
+/// `undisturbed`: the episode runs without the environment's disturbances.
 EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
                             const sim::Trajectory& trajectory, std::uint32_t episode, const Actor& act,
-                            const std::function<void(const TraceRow&)>& trace = nullptr);
+                            const std::function<void(const TraceRow&)>& trace = nullptr, bool undisturbed = false);
 
 /// The two pairs, the run's generator, and the stage they are in.
 /// The torque (N·m) for the actors' outputs (joint order, each within

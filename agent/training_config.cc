@@ -41,6 +41,7 @@ void ReadStage(const YAML::Node& node, const std::string& path, StageConfig* c) 
   s.Read("max_episodes", &c->max_episodes);
   s.Read("points", &c->points);
   s.Read("evaluate_every", &c->evaluate_every);
+  s.Read("evaluate_undisturbed", &c->evaluate_undisturbed);
   s.RejectUnknownKeys();
 }
 

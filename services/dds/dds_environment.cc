@@ -20,6 +20,7 @@ sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
   reset.qd0(ToArray(start.qd0));
   reset.mode(msg::TWIN_MODE_LOCKSTEP);
   reset.control_period(requested_period_);
+  reset.undisturbed(start.undisturbed);
   if (drift_) {
     reset.use_model_options(true);
     reset.mass_scale(ToArray(drift_->first));

@@ -258,6 +258,7 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset) {
   twin_->Reset(start.q, start.qd);
   mode_ = reset.mode();
   episode_ = reset.episode();
+  undisturbed_ = reset.undisturbed();
   has_episode_ = true;
   held_torque_.setZero();
   // `now` disturbances belonged to the previous episode.
@@ -335,6 +336,7 @@ bool TwinServer::Step(const sim::Vector3& torque) {
   // In id order (the map's), as the in-process environment sums them.
   std::vector<sim::DisturbanceProfile> profiles;
   for (const auto& [id, held] : held_) {
+    if (undisturbed_) break;
     if (!held.episode.has_value() || *held.episode == episode_) profiles.push_back(held.profile);
   }
   const sim::DisturbanceSum d = sim::SumDisturbances(profiles, step, episode_config_.control_period, episode_);

@@ -87,6 +87,7 @@ class TwinServer {
   msg::TwinMode mode_;
   bool has_episode_ = false;
   std::uint32_t episode_ = 0;
+  bool undisturbed_ = false;  // this episode ignores the held disturbances
   sim::Vector3 held_torque_ = sim::Vector3::Zero();
   std::map<std::string, HeldDisturbance> held_;
   std::int64_t cancel_all_before_ns_ = 0;

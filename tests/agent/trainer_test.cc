@@ -183,6 +183,31 @@ TEST(TrainerTest, TunedConfigLearnsStageOneOnTheTwin) {
   EXPECT_EQ(last.steps, 999);  // the whole circle
 }
 
+TEST(TrainerTest, AnUndisturbedEpisodeFeelsNoneOfTheScenario) {
+  const sim::ArmModel model;
+  sim::NamedDisturbance push;
+  push.id = "push";
+  push.profile.values(1) = 0.05;  // joint 2, the whole episode
+  InProcessEnvironment calm(model, sim::TwinConfig{});
+  InProcessEnvironment pushed(model, sim::TwinConfig{}, {push});
+  EpisodeStart start;
+  start.q0 = sim::Vector3(0.0, 0.3, -0.6);
+  auto run = [&](Environment& env, bool undisturbed) {
+    start.undisturbed = undisturbed;
+    env.Reset(start);
+    sim::TwinState s;
+    for (int k = 0; k < 20; ++k) s = env.Step(sim::Vector3(0.0, 0.3, 0.06));
+    return s;
+  };
+  const sim::TwinState reference = run(calm, false);
+  EXPECT_TRUE(testing::CompareMatrices(run(pushed, true).q, reference.q, 0.0));
+  // The scenario is still there for the next episode.
+  EXPECT_GT((run(pushed, false).q - reference.q).norm(), 1e-3);
+  // The trainer's checks ask for it with stage N's evaluate_undisturbed
+  // (agent_service_test checks it over DDS).
+  EXPECT_TRUE(ParseTrainingConfig("stage2: {evaluate_undisturbed: true}\n").stage2.evaluate_undisturbed);
+}
+
 TEST(TrainerTest, ShapedTorqueKeepsTheBoundsAndFinesTheSmallTorques) {
   TrainingConfig c;
   c.action_scale = sim::Vector3(0.2, 1.5, 1.5);

@@ -87,7 +87,11 @@ TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
 // (drawn from seed, episode and block), so the same training bit for bit.
 TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
   const std::string dir = TestDir();
-  const std::string config = WriteConfig(dir);
+  // Stage 2's checks on the calm arm: over DDS the resets ask the twin.
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28,
+               "max_episodes: 2, points: 400, evaluate_every: 1, evaluate_undisturbed: true");
+  const std::string config = WriteConfig(dir, text);
   std::ofstream(dir + "/loads.yaml") << "disturbances:\n  - {id: loads, kind: ee_wrench, shape: random_hold, "
                                         "values: [0, 0, 0, 0.05, 0.05, 0], hold_steps: 30, seed: 9}\n";
   std::string out;
