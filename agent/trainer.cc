@@ -155,6 +155,7 @@ EpisodeReport Trainer::TrainEpisode() {
                                                 sc.evaluate_undisturbed);
       report.evaluation_rmse = check.position_rmse;
       report.evaluation_steps = check.steps;
+      report.evaluation_terminated = check.terminated;
       reached = !check.terminated && check.position_rmse < sc.threshold;
     }
   }

@@ -109,6 +109,8 @@ struct EpisodeReport {
   /// its RMSE (m; −1 when none ran) and steps.
   double evaluation_rmse = -1.0;
   std::int64_t evaluation_steps = 0;
+  /// Whether that check ended on a limit before the trajectory's end.
+  bool evaluation_terminated = false;
   /// True when the episode ended on a joint limit (terminal).
   bool terminated = false;
   /// Which limit, when terminated ("joint 3 rate 21.2 rad/s beyond ...").

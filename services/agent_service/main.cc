@@ -16,7 +16,6 @@
 #include <limits>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -194,23 +193,14 @@ int Train(const Options& o) {
                config.seed, o.out);
   // OUT/best.ckpt: the policy of the last stage's best check of the policy
   // alone (evaluate_every), should training end on its episode limit past
-  // it. On resume the best so far comes back from metrics.csv.
+  // it; OUT/best.json says which check. On resume the best so far comes
+  // back from best.json.
   const std::string best_path = (fs::path(o.out) / "best.ckpt").string();
   const int last_stage_of_run = 2;
   double best_rmse = std::numeric_limits<double>::infinity();
-  if (o.resume && fs::exists(best_path)) {
-    // evaluation_rmse_m is empty on episodes without a check: by hand.
-    std::ifstream in(metrics_path);
-    std::string line;
-    std::getline(in, line);  // the header, kMetricsHeader
-    while (std::getline(in, line)) {
-      std::vector<std::string> fields;
-      std::stringstream row(line);
-      for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
-      if (fields.size() >= 13 && fields[0] == std::to_string(last_stage_of_run) && !fields[12].empty()) {
-        best_rmse = std::min(best_rmse, std::stod(fields[12]));
-      }
-    }
+  const std::string best_json = (fs::path(o.out) / "best.json").string();
+  if (o.resume && fs::exists(best_path) && fs::exists(best_json)) {
+    best_rmse = nlohmann::json::parse(sim::ReadTextFile(best_json)).at("evaluation_rmse_m").get<double>();
   }
   std::ofstream csv(metrics_path, std::ios::app);
   InstallStopSignals();
@@ -262,9 +252,17 @@ int Train(const Options& o) {
       }
       last_stage = trainer.stage();
     }
-    if (r.stage == last_stage_of_run && r.evaluation_rmse >= 0.0 && r.evaluation_rmse < best_rmse) {
+    // A check that ended on a limit is no candidate, however small its error.
+    if (r.stage == last_stage_of_run && r.evaluation_rmse >= 0.0 && !r.evaluation_terminated &&
+        r.evaluation_rmse < best_rmse) {
       best_rmse = r.evaluation_rmse;
       agent::SaveCheckpoint(best_path, trainer, config_text, agent::CheckpointKind::kPolicy);
+      sim::AtomicFile best(best_json);
+      best.stream() << nlohmann::json{{"evaluation_rmse_m", best_rmse}, {"episode", r.episode},
+                                      {"stage_episode", r.stage_episode}}
+                           .dump(2)
+                    << "\n";
+      best.Commit();
     }
     if (r.episode % config.checkpoint_every == 0 || trainer.finished()) {
       agent::SaveCheckpoint(checkpoint, trainer, config_text, agent::CheckpointKind::kFull);

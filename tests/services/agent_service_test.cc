@@ -132,7 +132,7 @@ TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
 TEST(AgentServiceTest, BestCheckpointIsThePolicyOfTheBestCheck) {
   const std::string dir = TestDir();
   std::string text = kConfig;
-  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 3, points: 400, evaluate_every: 1");
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 3, points: 120, evaluate_every: 1");
   const std::string config = WriteConfig(dir, text);
   std::string out;
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "87", "--out",
@@ -152,7 +152,11 @@ TEST(AgentServiceTest, BestCheckpointIsThePolicyOfTheBestCheck) {
     std::istringstream row(line);
     for (std::string x; std::getline(row, x, ',');) f.push_back(x);
     ASSERT_GE(f.size(), 13u) << line;
-    if (f[0] == "2" && !f[12].empty() && std::stod(f[12]) < best) best = std::stod(f[12]), best_episode = std::stoi(f[2]);
+    // Only checks that ran the whole 120 points (119 steps) are candidates.
+    if (f[0] == "2" && !f[12].empty() && f[13] == "119" && std::stod(f[12]) < best) {
+      best = std::stod(f[12]);
+      best_episode = std::stoi(f[2]);
+    }
   }
   ASSERT_GT(best_episode, 0);
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "87", "--set",
@@ -168,6 +172,9 @@ TEST(AgentServiceTest, BestCheckpointIsThePolicyOfTheBestCheck) {
               0)
         << out;
   }
+  const nlohmann::json best_json = nlohmann::json::parse(ReadText(dir + "/full/best.json"));
+  EXPECT_EQ(best_json["stage_episode"].get<int>(), best_episode);
+  EXPECT_EQ(best_json["evaluation_rmse_m"].get<double>(), best);
   EXPECT_EQ(ReadText(dir + "/eval_best/trace.csv"), ReadText(dir + "/eval_cut/trace.csv"))
       << "best.ckpt is not the policy of stage-2 episode " << best_episode;
   EXPECT_NE(ReadText(dir + "/cut/config.yaml").find("max_episodes: " + std::to_string(best_episode)), std::string::npos)
