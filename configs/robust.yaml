@@ -1,8 +1,10 @@
-# The robust agent (issue 5): configs/tuned.yaml with the torque to hold an
-# end-effector load, trained under scenarios/training_loads.yaml:
+# The robust agent (issue 5): configs/tuned.yaml trained under random tip
+# loads (scenarios/training_loads.yaml), with the torque to hold them, what
+# the last period did in its observation, and stage 2's threshold judged on
+# the calm arm. Measured in the README ("Training under loads"):
 #   build/bin/agent_service train --config configs/robust.yaml --scenario scenarios/training_loads.yaml \
 #       --in-process --out runs/robust
-#   (scripts/run.sh: over DDS, the loads published by disturbance_service)
+# scripts/run.sh trains it over DDS, the loads published by disturbance_service.
 seed: 1
 mode: sequential
 checkpoint_every: 50
@@ -11,10 +13,10 @@ task:
   # takes about 0.37 and 0.065 N*m at joints 2 and 3; the yaw needs only
   # thousandths (base inertia a few 1e-3 kg*m^2): at the twin's 2 N*m,
   # exploration alone spins the base away.
-  # A 1 N*m tip torque loads joints 2 and 3 alike: both get 1.5 N*m, on a
-  # cubic map whose slope at zero is tuned.yaml's 0.6 and 0.12 N*m.
-  action_scale: [0.02, 1.5, 1.5]
-  action_linear_fraction: [1.0, 0.4, 0.08]
+  # A tip torque loads joints 2 and 3 alike (0.3 N*m in training, 0.5-0.7
+  # in the suite's cases): their bounds leave that much over gravity's
+  # 0.37 and 0.065 N*m. tuned.yaml's 0.6 and 0.12 cannot hold it.
+  action_scale: [0.02, 1.0, 0.8]
   # Training episodes end as the owning pair's terminal state once a joint
   # is this far from the reference, rad: the yaw at 0.1, the pitch joints
   # at 0.4, where r1's clip makes every error look alike anyway.
@@ -25,7 +27,11 @@ task:
   # Pair 2 (the yaw) keeps the paper's s2: with the pitch joints' features
   # it learned a torque that followed the circle's phase, 2 mm of yaw error.
   observation: {error_scale: 0.003, rate_scale: 0.03, integral_scale: 0.003, integral_limit: 0.05,
-                desired: true, desired_pair2: false, transform: symlog}
+                desired: true, desired_pair2: false, transform: symlog,
+                # The last period's torque and acceleration at joints 2-3: with
+                # the pose, M*qdd + g - tau shows a load within a step, where
+                # the integral takes a second.
+                load: true, torque_scale: 0.1, acceleration_scale: 10}
 # Both pairs: TD3 (twin critics, delayed actor, target smoothing), 3-step
 # returns, 2000 uniformly random steps before the policy acts, a slow actor
 # (fast ones saturate their tanh and stay there), gamma 0.9 (Table II's 0.6
@@ -40,5 +46,6 @@ pair2: {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size:
         random_steps: 2000, reward_scale: 0.01}
 stage1: {trajectory: circle2d, threshold: 0.01, max_episodes: 2000}
 # Stage 2's threshold judges the policy alone (no exploration noise), every
-# 10th episode.
-stage2: {trajectory: helix3d, threshold: 0.001, max_episodes: 500, evaluate_every: 10}
+# 10th episode, on the calm arm: the loads are for training, the threshold
+# is about tracking (under 0.3 N*m of random load no policy holds 1 mm).
+stage2: {trajectory: helix3d, threshold: 0.001, max_episodes: 500, evaluate_every: 10, evaluate_undisturbed: true}

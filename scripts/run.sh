@@ -170,7 +170,10 @@ if [[ -z "$policy" ]]; then
     train_args+=(--wait-disturbances 1)
   fi
   step train "$bin/agent_service" "${train_args[@]}"
+  # The policy of the best check of stage 2 (the same as the final one when
+  # the stage reached its threshold); the final one if no check ran.
   policy=$train_dir/policy.ckpt
+  [[ ! -f "$train_dir/best.ckpt" ]] || policy=$train_dir/best.ckpt
   if [[ "$train_scenario" != none ]]; then
     # The suite sets its own disturbances: stop the service, clear the twin.
     stop_pid "${pids[-1]}"
