@@ -149,7 +149,8 @@ def plot_frequency(cases, figures):
 def plot_training(runs, figures):
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
     for label, run in runs:
-        m = read_csv(Path(run) / "metrics.csv", ["stage", "episode", "position_rmse_m", "return1", "return2"])
+        m = read_csv(Path(run) / "metrics.csv",
+                     ["stage", "episode", "position_rmse_m", "return1", "return2", "evaluation_rmse_m"])
         for stage in (1, 2):
             idx = [i for i, s in enumerate(m["stage"]) if s == stage]
             if not idx:
@@ -158,6 +159,11 @@ def plot_training(runs, figures):
             ax1.plot(ep, [m["position_rmse_m"][i] * 1e3 for i in idx], lw=0.7, label=f"{label}, stage {stage}")
             ax2.plot(ep, [m["return1"][i] + (m["return2"][i] if stage == 2 else 0.0) for i in idx], lw=0.7,
                      label=f"{label}, stage {stage}")
+            # The checks of the policy alone (evaluate_every), which the threshold judges.
+            checks = [i for i in idx if m["evaluation_rmse_m"][i] == m["evaluation_rmse_m"][i]]
+            if checks:
+                ax1.plot([m["episode"][i] for i in checks], [m["evaluation_rmse_m"][i] * 1e3 for i in checks], "k.",
+                         ms=3, label=f"{label}, stage {stage}: policy alone")
     ax1.set_yscale("log")
     ax1.set_xlabel("episode")
     ax1.set_ylabel("training-episode RMSE (mm)")
