@@ -151,6 +151,10 @@ int Train(const Options& o) {
   const sim::ArmModel model = sim::ParseArmModel(config_text);
   const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
   if (!o.resume) {
+    // A fresh run in a used directory: nothing of the old run may pass for this one's.
+    // (scenario.yaml is replaced below when --scenario is given, perhaps by itself.)
+    for (const char* stale : {"best.ckpt", "best.json"}) fs::remove(fs::path(o.out) / stale);
+    if (o.scenario.empty()) fs::remove(fs::path(o.out) / "scenario.yaml");
     std::ofstream(fs::path(o.out) / "config.yaml") << config_text;
     sim::AtomicFile header(metrics_path);
     header.stream() << kMetricsHeader << "\n";
@@ -165,7 +169,9 @@ int Train(const Options& o) {
   std::vector<sim::NamedDisturbance> disturbances;
   if (!scenario_path.empty()) {
     disturbances = sim::LoadScenario(scenario_path, model.max_disturbance);
-    if (scenario_path != run_scenario) fs::copy_file(scenario_path, run_scenario, fs::copy_options::overwrite_existing);
+    if (!fs::exists(run_scenario) || !fs::equivalent(scenario_path, run_scenario)) {
+      fs::copy_file(scenario_path, run_scenario, fs::copy_options::overwrite_existing);
+    }
   }
   World world = MakeWorld(o, model, twin_config, o.in_process ? disturbances : std::vector<sim::NamedDisturbance>{});
   std::unique_ptr<DisturbanceWriter> disturbance_writer;
