@@ -178,12 +178,8 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
     const Vector a1 = pair1_->Act(task.state1(), false, rng_);
     const float a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_)(0) : 0.0f;
-    return Torque(a2, a1(0), a1(1));
+    return ShapedTorque(config_, sim::Vector3(a2, a1(0), a1(1)));
   };
-}
-
-sim::Vector3 Trainer::Torque(float a1, float a2, float a3) const {
-  return ShapedTorque(config_, sim::Vector3(a1, a2, a3));
 }
 
 sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output) {
@@ -238,7 +234,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_
     const Vector s2 = task.state2();
     const Vector a1 = pair1_->Act(s1, true, rng_);
     if (pair2_acts) a2 = pair2_->Act(s2, true, rng_);
-    env_.Send(Torque(a2(0), a1(0), a1(1)));
+    env_.Send(ShapedTorque(config_, sim::Vector3(a2(0), a1(0), a1(1))));
     // The updates need only the replay buffer, not the new state: they run
     // while the twin integrates the period (and, over DDS, while the state
     // travels back), so the round trip hides behind them. Each update thus

@@ -191,9 +191,6 @@ class Trainer {
   // Reset id of deterministic episodes: apart from the training ones.
   std::uint32_t EvaluationEpisodeId() const;
   const sim::Trajectory& StageTrajectory(int stage) const;
-  // The torque for the actors' outputs a_i (joint i), shaped by
-  // config_.task.action_linear_fraction.
-  sim::Vector3 Torque(float a1, float a2, float a3) const;
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
 

@@ -6,7 +6,6 @@
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 
 #include <chrono>
-#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -94,12 +93,13 @@ std::string Duration(double seconds) {
   return text;
 }
 
-// Publishes `disturbances` to the DDS twin and waits until it holds them all.
+// Publishes `disturbances` to the DDS twin and waits (up to `timeout_s`)
+// until it holds them all.
 void PublishScenario(DdsEnvironment& env, DisturbanceWriter& writer, const std::string& twin_id,
-                     const std::vector<sim::NamedDisturbance>& disturbances) {
+                     const std::vector<sim::NamedDisturbance>& disturbances, double timeout_s) {
   const std::uint64_t accepted = env.client().last_status().disturbances_accepted();
   for (const auto& d : disturbances) writer.Write(ToDisturbanceMessage(twin_id, d.id, d.profile));
-  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
   while (env.client().last_status().disturbances_accepted() < accepted + disturbances.size()) {
     if (Clock::now() > deadline) throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
     env.client().WaitForRejection(~std::uint64_t{0}, std::chrono::milliseconds(50));
@@ -179,7 +179,7 @@ int Train(const Options& o) {
     auto& dds_env = static_cast<DdsEnvironment&>(*world.env);
     if (!disturbances.empty()) {
       disturbance_writer = std::make_unique<DisturbanceWriter>(*world.participant, kDisturbanceTopic, "disturbance_writer");
-      PublishScenario(dds_env, *disturbance_writer, o.twin_id, disturbances);
+      PublishScenario(dds_env, *disturbance_writer, o.twin_id, disturbances, o.timeout);
     }
     if (o.wait_disturbances > 0) {
       WaitForActiveDisturbances(dds_env, static_cast<std::uint32_t>(o.wait_disturbances), true, o.timeout,
@@ -347,7 +347,7 @@ agent::EpisodeReport EvaluateOnce(const Options& o, DdsSession* session = nullpt
     }
     auto& dds_env = static_cast<DdsEnvironment&>(*world.env);
     held_before = dds_env.client().last_status().active_disturbances();
-    PublishScenario(dds_env, *disturbance_writer, o.twin_id, disturbances);
+    PublishScenario(dds_env, *disturbance_writer, o.twin_id, disturbances, o.timeout);
   }
   sim::TrajectoryOptions options;
   options.control_period = world.env->control_period();
