@@ -9,6 +9,8 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
 namespace armtwin::services {
@@ -73,6 +75,25 @@ std::string LoadQosProfiles() {
   return in_use;
 }
 
+Transport TransportFromEnvironment() {
+  const char* env = std::getenv(kTransportVariable);
+  const std::string value = env == nullptr ? "" : env;
+  if (value.empty() || value == "default") return Transport::kDefault;
+  if (value == "udp") return Transport::kUdp;
+  if (value == "shm") return Transport::kShm;
+  throw std::invalid_argument(std::string(kTransportVariable) + "='" + value +
+                              "': expected default, udp or shm");
+}
+
+std::string ToString(Transport transport) {
+  switch (transport) {
+    case Transport::kDefault: return "default (UDPv4 and shared memory)";
+    case Transport::kUdp: return "udp (UDPv4 only)";
+    case Transport::kShm: return "shm (shared memory only)";
+  }
+  return "?";
+}
+
 Participant::Participant(int domain, const std::string& name) : domain_(domain) {
   if (domain < 0 || domain > 232) {
     throw std::invalid_argument("--domain " + std::to_string(domain) + ": a DDS domain id is 0 to 232");
@@ -82,6 +103,18 @@ Participant::Participant(int domain, const std::string& name) : domain_(domain) 
   dds::DomainParticipantQos qos = factory->get_default_participant_qos();
   factory->get_participant_qos_from_profile("armtwin_participant", qos);
   qos.name(name);
+  const Transport transport = TransportFromEnvironment();
+  if (transport != Transport::kDefault) {
+    namespace rtps = eprosima::fastdds::rtps;
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.clear();
+    if (transport == Transport::kUdp) {
+      qos.transport().user_transports.push_back(std::make_shared<rtps::UDPv4TransportDescriptor>());
+    } else {
+      qos.transport().user_transports.push_back(std::make_shared<rtps::SharedMemTransportDescriptor>());
+    }
+    spdlog::info("DDS transport: {} ({})", ToString(transport), kTransportVariable);
+  }
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos);
   if (participant_ == nullptr) {
     throw std::runtime_error("cannot create a DDS participant on domain " + std::to_string(domain));

@@ -49,12 +49,26 @@ void CheckId(const std::string& id, const std::string& what, bool allow_wildcard
 /// Throws std::runtime_error if none can be loaded.
 std::string LoadQosProfiles();
 
+/// The transports a participant uses, from the environment variable
+/// ARMTWIN_TRANSPORT (kTransportVariable):
+///   unset, "" or "default": Fast DDS's built-ins, UDPv4 and shared memory
+///     (shared memory between processes of one host and IPC namespace);
+///   "udp": UDPv4 only, for peers in separate containers or hosts;
+///   "shm": shared memory only (one host; containers need --ipc host).
+/// Throws std::invalid_argument naming the variable and its value otherwise.
+enum class Transport { kDefault, kUdp, kShm };
+inline constexpr const char* kTransportVariable = "ARMTWIN_TRANSPORT";
+Transport TransportFromEnvironment();
+std::string ToString(Transport transport);
+
 /// A DDS domain participant that owns its publisher, subscriber, topics,
 /// writers and readers; all are deleted with it.
 class Participant {
  public:
-  /// Joins `domain` (0–232) as `name`. Throws std::runtime_error when the
-  /// participant cannot be created, std::invalid_argument for a bad domain.
+  /// Joins `domain` (0–232) as `name`, on the transports
+  /// TransportFromEnvironment() names. Throws std::runtime_error when the
+  /// participant cannot be created, std::invalid_argument for a bad domain
+  /// or ARMTWIN_TRANSPORT value.
   Participant(int domain, const std::string& name);
   ~Participant();
   Participant(const Participant&) = delete;

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -32,10 +33,12 @@ inline std::string ReadText(const std::string& path) {
 }
 
 /// A child process running build/bin/<name> with `args`, stdout and stderr
-/// to `log_path`. Stopped (SIGTERM, then SIGKILL) when destroyed.
+/// to `log_path`, and `env` ("NAME=VALUE" each) added to its environment.
+/// Stopped (SIGTERM, then SIGKILL) when destroyed.
 class Process {
  public:
-  Process(const std::string& name, const std::vector<std::string>& args, std::string log_path)
+  Process(const std::string& name, const std::vector<std::string>& args, std::string log_path,
+          const std::vector<std::string>& env = {})
       : log_path_(std::move(log_path)) {
     std::vector<std::string> argv_text = {BinDir() + "/" + name};
     argv_text.insert(argv_text.end(), args.begin(), args.end());
@@ -46,6 +49,10 @@ class Process {
       if (fd >= 0) {
         ::dup2(fd, 1);
         ::dup2(fd, 2);
+      }
+      for (const auto& entry : env) {
+        const auto eq = entry.find('=');
+        if (eq != std::string::npos) ::setenv(entry.substr(0, eq).c_str(), entry.substr(eq + 1).c_str(), 1);
       }
       std::vector<char*> argv;
       for (auto& a : argv_text) argv.push_back(a.data());
@@ -104,8 +111,9 @@ class Process {
 /// `output` with what it printed.
 inline int RunTool(const std::string& name, const std::vector<std::string>& args, const std::string& log_path,
                    std::string* output = nullptr,
-                   std::chrono::milliseconds timeout = std::chrono::milliseconds(60000)) {
-  Process p(name, args, log_path);
+                   std::chrono::milliseconds timeout = std::chrono::milliseconds(60000),
+                   const std::vector<std::string>& env = {}) {
+  Process p(name, args, log_path, env);
   if (!p.WaitExit(timeout)) p.Stop(SIGKILL);
   if (output != nullptr) *output = p.log();
   return p.exit_code();

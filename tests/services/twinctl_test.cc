@@ -107,5 +107,68 @@ TEST(TwinctlTest, SaysPlainlyWhenNoTwinAnswers) {
   EXPECT_NE(out.find("nothing heard"), std::string::npos) << out;
 }
 
+// ARMTWIN_TRANSPORT picks the participant's transports: a replay over UDP
+// only, or over shared memory only, is the same as in-process; a twin on one
+// and a client on the other cannot hear each other, which shows the setting
+// really leaves the other transport out.
+struct TransportCase {
+  std::string transport;
+  std::string domain;
+};
+void PrintTo(const TransportCase& c, std::ostream* os) { *os << c.transport << " on domain " << c.domain; }
+
+class TransportTest : public ::testing::TestWithParam<TransportCase> {};
+
+TEST_P(TransportTest, ReplayIsBitIdenticalToArmSim) {
+  const std::string dir = TestDir();
+  const auto& c = GetParam();
+  const std::vector<std::string> env = {"ARMTWIN_TRANSPORT=" + c.transport};
+  std::ofstream(dir + "/in.csv") << TorqueCsv(100);
+  Process twin("twin_service", {"--domain", c.domain}, dir + "/twin.log", env);
+  std::string out;
+  ASSERT_EQ(RunTool("twinctl", {"replay", "--domain", c.domain, "--torques", dir + "/in.csv", "--out", dir + "/dds.csv"},
+                    dir + "/replay.log", &out, 60000ms, env),
+            0)
+      << out;
+  ASSERT_EQ(RunTool("arm_sim", {"--torques", dir + "/in.csv", "--out", dir + "/sim.csv"}, dir + "/sim.log", &out), 0)
+      << out;
+  EXPECT_EQ(ReadText(dir + "/dds.csv"), ReadText(dir + "/sim.csv"));
+  EXPECT_NE(twin.log().find("DDS transport: " + c.transport), std::string::npos) << twin.log();
+}
+
+INSTANTIATE_TEST_SUITE_P(Transports, TransportTest,
+                         ::testing::Values(TransportCase{"udp", "114"}, TransportCase{"shm", "115"}),
+                         [](const auto& param_info) { return param_info.param.transport; });
+
+TEST(TwinctlTest, UdpOnlyAndShmOnlyParticipantsDoNotMeet) {
+  const std::string dir = TestDir();
+  Process twin("twin_service", {"--domain", "116"}, dir + "/twin.log", {"ARMTWIN_TRANSPORT=shm"});
+  std::string out;
+  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "116", "--timeout", "3"}, dir + "/udp.log", &out, 60000ms,
+                    {"ARMTWIN_TRANSPORT=udp"}),
+            2)
+      << out;
+  EXPECT_NE(out.find("no twins found on DDS domain 116"), std::string::npos) << out;
+  // The same twin answers a client on its own transport.
+  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "116", "--timeout", "3"}, dir + "/shm.log", &out, 60000ms,
+                    {"ARMTWIN_TRANSPORT=shm"}),
+            0)
+      << out;
+  EXPECT_NE(out.find("arm0"), std::string::npos) << out;
+}
+
+TEST(TwinctlTest, RefusesAnUnknownTransportByName) {
+  const std::string dir = TestDir();
+  std::string out;
+  EXPECT_NE(RunTool("twinctl", {"list", "--domain", "117", "--timeout", "1"}, dir + "/list.log", &out, 60000ms,
+                    {"ARMTWIN_TRANSPORT=tcp"}),
+            0);
+  EXPECT_NE(out.find("ARMTWIN_TRANSPORT='tcp': expected default, udp or shm"), std::string::npos) << out;
+  Process twin("twin_service", {"--domain", "117"}, dir + "/twin.log", {"ARMTWIN_TRANSPORT=tcp"});
+  ASSERT_TRUE(twin.WaitExit(10000ms)) << "twin_service kept running with a bad ARMTWIN_TRANSPORT";
+  EXPECT_NE(twin.exit_code(), 0);
+  EXPECT_NE(twin.log().find("ARMTWIN_TRANSPORT='tcp'"), std::string::npos) << twin.log();
+}
+
 }  // namespace
 }  // namespace armtwin::testing
