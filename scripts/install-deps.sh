@@ -1,13 +1,24 @@
 #!/usr/bin/env bash
-# Installs every Debian package armtwin needs to build, test and run.
-# Non-interactive and idempotent: when everything is present it only checks
-# (a second or so) and installs nothing. Must run as root (or with sudo).
+# Installs the Debian packages armtwin needs. Non-interactive and idempotent:
+# when everything is present it only checks (a second or so) and installs
+# nothing. Must run as root (or with sudo).
+#
+#   scripts/install-deps.sh                # build, test and run (the default)
+#   scripts/install-deps.sh --runtime      # only what the built services and the
+#                                          # report need to run (the slim image)
+#   scripts/install-deps.sh --containers   # the default set, and a container engine
+#                                          # for docker/test-in-container.sh
+#
+# --containers adds podman, runc, podman-compose and debootstrap, unless a
+# Docker engine answers `docker info` (test-in-container.sh then uses it).
+#
+# Keep these lists the single source of truth; docker/Dockerfile installs
+# through this script too.
 set -euo pipefail
 
 # Build toolchain, libraries (with the CMake names used in CMakeLists.txt),
-# and the tools the scripts call. Keep this list the single source of truth;
-# docker/Dockerfile installs through this script too.
-packages=(
+# and the tools the scripts and tests call.
+build_packages=(
   # toolchain
   ca-certificates g++ make cmake pkg-config
   # physics and linear algebra: Eigen3::Eigen, pkg-config ode (double)
@@ -16,11 +27,41 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastdds-tools fastddsgen default-jre-headless
   # CLI, config, logging, JSON
   libcli11-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks (pgrep and ps for the process tests)
+  libgtest-dev libgmock-dev libbenchmark-dev procps
   # report figures
   python3 python3-matplotlib
 )
+# What the executables link (Debian 12's names) and what scripts/run.sh and
+# scripts/report.py call.
+runtime_packages=(
+  libfastrtps2.9 libfastcdr1 libode8 libspdlog1.10 libyaml-cpp0.7
+  python3 python3-matplotlib procps
+)
+# A container engine where no Docker engine runs: rootful podman, with runc
+# (see docker/podman/containers.conf), podman-compose, and debootstrap to make
+# the debian:bookworm base image where no registry is reachable.
+container_packages=(podman runc podman-compose debootstrap containernetworking-plugins iptables)
+
+mode=build
+containers=0
+for arg in "$@"; do
+  case "$arg" in
+    --runtime) mode=runtime ;;
+    --containers) containers=1 ;;
+    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "install-deps: unknown option '$arg' (see --help)" >&2; exit 2 ;;
+  esac
+done
+
+if [[ $mode == runtime ]]; then packages=("${runtime_packages[@]}"); else packages=("${build_packages[@]}"); fi
+if [[ $containers -eq 1 ]]; then
+  if command -v docker >/dev/null && docker info >/dev/null 2>&1; then
+    echo "install-deps: a Docker engine answers; no podman needed"
+  else
+    packages+=("${container_packages[@]}")
+  fi
+fi
 
 missing=()
 for p in "${packages[@]}"; do

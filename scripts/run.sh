@@ -17,6 +17,12 @@
 # Every process it started is stopped on exit, failure or Ctrl-C; it exits
 # non-zero on any failure, and prints where the report is.
 #
+# With --external-services it starts no service: twin_service (and, unless
+# --train-scenario none, a disturbance_service publishing that scenario) run
+# elsewhere on --domain, e.g. each in its own container (docker/compose.yaml).
+# It waits for the twin (and its loads), trains, clears the loads with
+# twinctl cancel --all, and runs the suite against the same twin.
+#
 # Options:
 #   --quick                 short training (stage 1 and 2 episode limits cut), marked in the report
 #   --policy FILE           skip training; evaluate this policy
@@ -29,6 +35,8 @@
 #   --build-dir DIR         build directory (default build)
 #   --no-install            do not run scripts/install-deps.sh (packages already there)
 #   --no-build              do not configure and build (binaries already in BUILD/bin)
+#   --external-services     use a twin (and loads) already on --domain; start none
+#   --wait S                with --external-services: seconds to wait for them (default 60)
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -44,6 +52,8 @@ out=""
 build_dir=build
 install=1
 build=1
+external=0
+wait_s=60
 twin=arm0
 
 die() { echo "run.sh: $*" >&2; exit 1; }
@@ -60,7 +70,9 @@ while [[ $# -gt 0 ]]; do
     --build-dir) need_value "$@"; build_dir=$2; shift ;;
     --no-install) install=0 ;;
     --no-build) build=0 ;;
-    -h|--help) sed -n '2,31p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --external-services) external=1 ;;
+    --wait) need_value "$@"; wait_s=$2; shift ;;
+    -h|--help) sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
@@ -68,13 +80,14 @@ done
 
 [[ "$domain" =~ ^[0-9]+$ && "$domain" -le 232 ]] || die "--domain must be a DDS domain id 0-232, got '$domain'"
 [[ -z "$seed" || "$seed" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$seed'"
+[[ "$wait_s" =~ ^[0-9]+$ && "$wait_s" -ge 1 ]] || die "--wait must be a whole number of seconds >= 1, got '$wait_s'"
 if [[ -n "$policy" ]]; then
   [[ -f "$policy" ]] || die "--policy: no file '$policy'"
   [[ $quick -eq 0 ]] || die "--quick shortens training; with --policy there is none"
 else
   [[ -f "$config" ]] || die "--config: no file '$config'"
-  [[ "$train_scenario" == none || -f "$train_scenario" ]] || die "--train-scenario: no file '$train_scenario'"
 fi
+[[ "$train_scenario" == none || -f "$train_scenario" ]] || die "--train-scenario: no file '$train_scenario'"
 [[ -n "$out" ]] || out=runs/run-$(date +%Y%m%d-%H%M%S)
 [[ ! -e "$out/suite/suite.json" ]] || die "--out: '$out' already holds a run; choose another directory"
 mkdir -p "$out/logs"
@@ -150,9 +163,31 @@ for exe in twin_service disturbance_service agent_service twinctl; do
 done
 built=$(date +%s)
 
+# Waits until twinctl lists the twin with at least `min_active` disturbances
+# (services started elsewhere), or fails after --wait seconds.
+wait_for_twin() {
+  local min_active=$1 deadline=$(( $(date +%s) + wait_s )) row=""
+  echo "run.sh: waiting up to $wait_s s for twin '$twin' on domain $domain with >= $min_active disturbance(s)"
+  while [[ $(date +%s) -lt $deadline ]]; do
+    row=$("$bin/twinctl" list --domain "$domain" --timeout 1 2>>"$logs/wait.log" | awk -v t="$twin" '$1 == t' || true)
+    if [[ -n "$row" && $(awk '{print $NF}' <<<"$row") -ge $min_active ]]; then
+      echo "run.sh: twin: $row" | tee -a "$logs/wait.log"
+      return 0
+    fi
+  done
+  [[ -n "$row" ]] || die "no twin '$twin' answered on domain $domain within $wait_s s (--external-services: is twin_service running there?)"
+  die "twin '$twin' holds fewer than $min_active disturbance(s) after $wait_s s (is disturbance_service publishing $train_scenario on domain $domain?)"
+}
+
 # --- 2. the twin -----------------------------------------------------------
-service twin_service "$bin/twin_service" --twin "$twin" --domain "$domain" --mode lockstep
-wait_for_log twin_service "control period"
+if [[ $external -eq 1 ]]; then
+  loads=1
+  [[ "$train_scenario" != none ]] || loads=0
+  wait_for_twin $loads
+else
+  service twin_service "$bin/twin_service" --twin "$twin" --domain "$domain" --mode lockstep
+  wait_for_log twin_service "control period"
+fi
 
 # --- 3. training over DDS, under disturbance_service's loads ---------------
 train_dir=$out/train
@@ -164,9 +199,11 @@ if [[ -z "$policy" ]]; then
     train_args+=(--set stage1.max_episodes=40 --set stage2.max_episodes=2 --set stage2.evaluate_every=1)
   fi
   if [[ "$train_scenario" != none ]]; then
-    service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twin "$twin" \
-      --domain "$domain"
-    wait_for_log disturbance_service "matched"
+    if [[ $external -eq 0 ]]; then
+      service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twin "$twin" \
+        --domain "$domain"
+      wait_for_log disturbance_service "matched"
+    fi
     train_args+=(--wait-disturbances 1)
   fi
   step train "$bin/agent_service" "${train_args[@]}"
@@ -174,11 +211,11 @@ if [[ -z "$policy" ]]; then
   # the stage reached its threshold); the final one if no check ran.
   policy=$train_dir/policy.ckpt
   [[ ! -f "$train_dir/best.ckpt" ]] || policy=$train_dir/best.ckpt
-  if [[ "$train_scenario" != none ]]; then
-    # The suite sets its own disturbances: stop the service, clear the twin.
-    stop_pid "${pids[-1]}"
-    step cancel "$bin/twinctl" cancel --twin "$twin" --all --domain "$domain"
-  fi
+fi
+if [[ "$train_scenario" != none && ( -d "$train_dir" || $external -eq 1 ) ]]; then
+  # The suite sets its own disturbances: stop the service (ours), clear the twin.
+  [[ $external -eq 1 ]] || stop_pid "${pids[-1]}"
+  step cancel "$bin/twinctl" cancel --twin "$twin" --all --domain "$domain"
 fi
 trained=$(date +%s)
 
@@ -190,6 +227,7 @@ evaluated=$(date +%s)
 # --- 5. the report -------------------------------------------------------
 report_args=("$out/suite")
 note="run.sh on domain $domain: build $((built - start)) s"
+[[ $external -eq 0 ]] || note="run.sh on domain $domain, services started elsewhere (--external-services, DDS transport ${ARMTWIN_TRANSPORT:-default}): build $((built - start)) s"
 if [[ -d "$train_dir" ]]; then
   report_args+=(--training "$train_dir")
   note+=", training $((trained - built)) s over DDS"

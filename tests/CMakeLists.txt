@@ -63,8 +63,9 @@ add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
 
 # scripts/run.sh, the main job, end to end with real processes (domains
-# 111-113): a quick run, a failing one, an interrupted one, bad options.
-foreach(case quick failure interrupt usage)
+# 111-113, 118): a quick run, a failing one, an interrupted one, bad options,
+# --external-services with no twin.
+foreach(case quick failure interrupt usage external)
   add_test(NAME run_sh_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_sh_test.sh ${CMAKE_BINARY_DIR} ${case})
   set_tests_properties(run_sh_${case} PROPERTIES TIMEOUT 900)
 endforeach()

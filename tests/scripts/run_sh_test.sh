@@ -7,6 +7,8 @@
 #              services it had started are stopped.
 #   interrupt  SIGINT (Ctrl-C) during training: exit 130, everything stopped.
 #   usage      bad options are refused before anything starts.
+#   external   --external-services with no twin on the domain: a clear error
+#              within --wait seconds, nothing started.
 # Usage: run_sh_test.sh BUILD_DIR CASE...   (each case on its own DDS domain)
 set -uo pipefail
 
@@ -112,6 +114,21 @@ case_usage() {
   rc=0
   "$root/scripts/run.sh" --frobnicate >"$log" 2>&1 || rc=$?
   [[ $rc -ne 0 ]] && grep -q "unknown option '--frobnicate'" "$log" || fail "an unknown option was not refused"
+}
+
+case_external() {
+  local out=$work/external domain=118 log=$work/external.log rc=0 t0
+  t0=$(date +%s)
+  "$root/scripts/run.sh" --no-install --no-build --build-dir "$build_dir" --external-services --wait 3 \
+    --domain $domain --out "$out" >"$log" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] || fail "run.sh --external-services with no twin exited 0"
+  grep -q "no twin 'arm0' answered on domain $domain within 3 s" "$log" || { fail "no clear error for a missing twin"; tail -n 5 "$log" >&2; }
+  [[ $(( $(date +%s) - t0 )) -lt 20 ]] || fail "run.sh took more than 20 s to give up with --wait 3"
+  [[ ! -e "$out/pids" ]] || fail "run.sh started services with --external-services"
+  [[ ! -e "$out/train" ]] || fail "training started without a twin"
+  rc=0
+  "$root/scripts/run.sh" --external-services --wait 0 --out "$work/ext0" >"$log" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] && grep -q "\-\-wait must be" "$log" || fail "--wait 0 was not refused"
 }
 
 for c in "$@"; do

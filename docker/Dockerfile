@@ -1,0 +1,50 @@
+# armtwin's images, from the repository root:
+#   docker build -f docker/Dockerfile --target test    -t armtwin:test .
+#   docker build -f docker/Dockerfile --target runtime -t armtwin:runtime .
+# (podman here: podman build --isolation chroot --network host ...; see
+# docker/test-in-container.sh). Stages:
+#   deps     Debian 12 and the packages of scripts/install-deps.sh: changes
+#            only when that script does, so a code change reinstalls nothing;
+#   build    the project in Release with its tests (portable code by default:
+#            ARMTWIN_NATIVE=OFF, the image may run on another CPU);
+#   test     runs the whole ctest suite (its default command);
+#   runtime  slim: the service binaries, the QoS profiles, configs,
+#            scenarios, models and the run/report scripts, and only the
+#            shared libraries and Python packages they need.
+
+ARG BASE=debian:bookworm
+
+FROM ${BASE} AS deps
+ENV DEBIAN_FRONTEND=noninteractive
+COPY scripts/install-deps.sh /tmp/install-deps.sh
+RUN /tmp/install-deps.sh && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
+
+FROM deps AS build
+ARG ARMTWIN_NATIVE=OFF
+ARG JOBS=2
+WORKDIR /src/armtwin
+COPY . .
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DARMTWIN_BUILD_TESTS=ON -DARMTWIN_NATIVE=${ARMTWIN_NATIVE} \
+ && cmake --build build -j${JOBS}
+
+FROM build AS test
+ENV JOBS=2
+# The suite's DDS tests use shared memory: run with --shm-size 256m or more.
+CMD ["sh", "-c", "ctest --test-dir build -j${JOBS} --output-on-failure"]
+
+FROM ${BASE} AS runtime
+ENV DEBIAN_FRONTEND=noninteractive
+COPY scripts/install-deps.sh /tmp/install-deps.sh
+RUN /tmp/install-deps.sh --runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
+WORKDIR /opt/armtwin
+COPY --from=build /src/armtwin/build/bin/twin_service /src/armtwin/build/bin/disturbance_service \
+     /src/armtwin/build/bin/agent_service /src/armtwin/build/bin/twinctl /src/armtwin/build/bin/arm_sim bin/
+COPY --from=build /src/armtwin/build/share/armtwin/armtwin_qos.xml share/armtwin/
+COPY config config/
+COPY configs configs/
+COPY scenarios scenarios/
+COPY models models/
+COPY scripts/run.sh scripts/report.py scripts/training-cost.py scripts/
+ENV PATH=/opt/armtwin/bin:/opt/armtwin/scripts:${PATH}
+# Every service is its own container; the default is the twin.
+CMD ["twin_service", "--mode", "lockstep"]
