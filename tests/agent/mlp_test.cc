@@ -336,11 +336,18 @@ TEST_P(MlpGradientTest, MatchesFiniteDifferences) {
     const double floor = 1e-2 * fd.cwiseAbs().maxCoeff();
     return ((analytic - fd).array().abs() / fd.array().abs().max(floor)).maxCoeff();
   };
-  // Observed worst relative errors over the six cases: 9.8e-6 (parameters)
-  // and 1.2e-5 (inputs), both in {8, 12, 7} with tanh; 1.5e-5 and 2.1e-5
-  // without -march=native.
-  EXPECT_LT(worst_relative_error(grad.cast<double>(), grad_fd), 1e-4);
-  EXPECT_LT(worst_relative_error(dX.cast<double>(), dX_fd), 1e-4);
+  // A tanh output near saturation is worse conditioned in float: its
+  // derivative 1 − t² carries t's relative rounding amplified by
+  // 2t²/(1 − t²), and {6, 64, 48, 2}'s outputs reach |t| = 0.998, 0.9967 and
+  // 0.999999 short of float's 1 (observed). Hence a wider bound for tanh,
+  // still far below the O(1) of a wrong formula. Observed worst relative errors: linear outputs
+  // 2.2e-6 (parameters) and 1.9e-6 (inputs); tanh 9.8e-5 / 6.9e-5 with
+  // -march=native and 7.7e-4 / 1.3e-4 in the portable build
+  // (ARMTWIN_NATIVE=OFF, as in the container images), both in
+  // {6, 64, 48, 2}.
+  const double bound = c.output == OutputActivation::kTanh ? 3e-3 : 1e-4;
+  EXPECT_LT(worst_relative_error(grad.cast<double>(), grad_fd), bound);
+  EXPECT_LT(worst_relative_error(dX.cast<double>(), dX_fd), bound);
 }
 
 INSTANTIATE_TEST_SUITE_P(
