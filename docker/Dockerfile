@@ -46,5 +46,9 @@ COPY scenarios scenarios/
 COPY models models/
 COPY scripts/run.sh scripts/report.py scripts/training-cost.py scripts/
 ENV PATH=/opt/armtwin/bin:/opt/armtwin/scripts:${PATH}
+# The commit the image was built from, for the report (there is no .git in
+# the image); last, so that a new commit rebuilds nothing else.
+ARG ARMTWIN_COMMIT=unknown
+ENV ARMTWIN_COMMIT=${ARMTWIN_COMMIT}
 # Every service is its own container; the default is the twin.
 CMD ["twin_service", "--mode", "lockstep"]

@@ -183,10 +183,24 @@ EOF
   say "made $base_image from $mirror"
 }
 
+# The checkout's commit, "-dirty" with uncommitted changes; "unknown" outside git.
+source_commit() {
+  local c
+  c=$(git -C "$root" rev-parse --short HEAD 2>/dev/null) || { echo unknown; return; }
+  git -C "$root" diff --quiet HEAD 2>/dev/null || c+=-dirty
+  echo "$c"
+}
+# Builds docker/Dockerfile's $1 stage as armtwin:$1, and removes the image
+# that tag named before, if it changed (old images would pile up otherwise).
 build_target() {
-  local target=$1
+  local target=$1 old new
+  old=$("$engine" image inspect -f '{{.Id}}' "armtwin:$target" 2>/dev/null || true)
   "$engine" build "${build_flags[@]}" -f docker/Dockerfile --target "$target" \
-    --build-arg "JOBS=${JOBS:-2}" --build-arg "ARMTWIN_NATIVE=${ARMTWIN_NATIVE:-OFF}" -t "armtwin:$target" .
+    --build-arg "JOBS=${JOBS:-2}" --build-arg "ARMTWIN_NATIVE=${ARMTWIN_NATIVE:-OFF}" \
+    --build-arg "ARMTWIN_COMMIT=$(source_commit)" -t "armtwin:$target" .
+  new=$("$engine" image inspect -f '{{.Id}}' "armtwin:$target")
+  if [[ -n "$old" && "$old" != "$new" ]]; then "$engine" rmi "$old" >/dev/null 2>&1 || true; fi
+  say "armtwin:$target is $("$engine" image inspect -f '{{.Size}}' "armtwin:$target" | awk '{printf "%.0f MB", $1 / 1e6}')"
 }
 
 # --- 2. the suite in a container ----------------------------------------------
@@ -266,7 +280,8 @@ composed_run_twin_dies() {
   projects+=("$p")  # compose_up runs in a subshell: record it here for the cleanup
   compose_up "$p" $((domain + 1)) "$run" &
   local up=$! agent="" twin="" i
-  # Kill the twin once the agent is training over DDS.
+  # Kill the twin once the agent has started training over DDS (a quick
+  # training is short: the twin may die in training or in the suite).
   for i in $(seq 600); do
     [[ -n "$agent" ]] || agent=$(container_of "$p" agent)
     if [[ -n "$agent" ]] && "$engine" logs "$agent" 2>&1 | grep -q "^stage 1 episode"; then break; fi
@@ -275,7 +290,7 @@ composed_run_twin_dies() {
   [[ -n "$agent" ]] && "$engine" logs "$agent" 2>&1 | grep -q "^stage 1 episode" \
     || { wait "$up" || true; die "fault run: the agent never started training"; }
   twin=$(container_of "$p" twin)
-  say "fault run: killing $twin during training"
+  say "fault run: killing $twin, the agent having started training"
   "$engine" kill "$twin" >/dev/null
   local t0 rc=0
   t0=$(date +%s)
@@ -306,7 +321,7 @@ shm_between_containers() {
   "$engine" run -d --name "$twin" --network host --ipc host -e ARMTWIN_TRANSPORT=shm armtwin:runtime \
     twin_service --domain "$d" --mode lockstep >/dev/null
   out=$("$engine" run --name "$client" --network host --ipc host -e ARMTWIN_TRANSPORT=shm armtwin:runtime \
-    agent_service evaluate --controller pd --domain "$d" --out /tmp/pd 2>&1) || rc=$?
+    agent_service evaluate --controller pd --trajectory circle2d --domain "$d" --out /tmp/pd 2>&1) || rc=$?
   [[ $rc -eq 0 ]] || { echo "$out" | tail -n 10 >&2; "$engine" logs "$twin" | tail -n 10 >&2;
     die "shm: a PD evaluation over shared memory between two containers failed"; }
   grep -q "DDS transport: shm" <<<"$out" || die "shm: the client did not use shared memory only"

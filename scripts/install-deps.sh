@@ -33,10 +33,12 @@ build_packages=(
   python3 python3-matplotlib
 )
 # What the executables link (Debian 12's names) and what scripts/run.sh and
-# scripts/report.py call.
+# scripts/report.py call. python3-munkres answers python3-fonttools's
+# "python3-scipy | python3-munkres", which would otherwise pull SciPy and,
+# through pythran, g++ (172 packages instead of 110).
 runtime_packages=(
   libfastrtps2.9 libfastcdr1 libode8 libspdlog1.10 libyaml-cpp0.7
-  python3 python3-matplotlib procps
+  python3 python3-matplotlib python3-munkres procps
 )
 # A container engine where no Docker engine runs: rootful podman, with runc
 # (see docker/podman/containers.conf), podman-compose, and debootstrap to make

@@ -190,10 +190,14 @@ def machine():
 
 
 def commit():
+    """The checkout's commit; in an image (no .git), the one it was built from (ARMTWIN_COMMIT)."""
     try:
         return subprocess.run(["git", "-C", str(Path(__file__).resolve().parent.parent), "rev-parse", "--short",
                                "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
+        built_from = os.environ.get("ARMTWIN_COMMIT", "")
+        if built_from and built_from != "unknown":
+            return f"{built_from} (the image's build)"
         return "unknown (not a git checkout)"
 
 
