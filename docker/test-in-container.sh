@@ -144,8 +144,8 @@ timed() {
 # The first Debian mirror this machine's apt uses, else deb.debian.org.
 debian_mirror() {
   local uri
-  uri=$(cat /etc/apt/sources.list.d/*.sources 2>/dev/null | awk '/^URIs:/ {print $2}' | grep -v security | head -n 1)
-  [[ -n "$uri" ]] || uri=$(awk '$1 == "deb" && $2 !~ /security/ {print $2; exit}' /etc/apt/sources.list 2>/dev/null)
+  uri=$(cat /etc/apt/sources.list.d/*.sources 2>/dev/null | awk '$1 == "URIs:" && $2 !~ /security/ {print $2; exit}' || true)
+  [[ -n "$uri" ]] || uri=$(awk '$1 == "deb" && $2 !~ /security/ {print $2; exit}' /etc/apt/sources.list 2>/dev/null || true)
   echo "${uri:-http://deb.debian.org/debian}"
 }
 make_base_image() {
@@ -279,16 +279,20 @@ composed_run_twin_dies() {
   local p=armtwin-fault-$$ run=fault-$(date +%Y%m%d-%H%M%S)
   projects+=("$p")  # compose_up runs in a subshell: record it here for the cleanup
   compose_up "$p" $((domain + 1)) "$run" &
-  local up=$! agent="" twin="" i
+  local up=$! agent="" twin="" i started=0
   # Kill the twin once the agent has started training over DDS (a quick
-  # training is short: the twin may die in training or in the suite).
+  # training is short: the twin may die in training or in the suite). The
+  # log is read whole, not piped into grep -q, whose early exit would fail
+  # the pipe under pipefail.
   for i in $(seq 600); do
     [[ -n "$agent" ]] || agent=$(container_of "$p" agent)
-    if [[ -n "$agent" ]] && "$engine" logs "$agent" 2>&1 | grep -q "^stage 1 episode"; then break; fi
+    if [[ -n "$agent" ]] && grep -q "^stage 1 episode" <<<"$("$engine" logs "$agent" 2>&1)"; then
+      started=1
+      break
+    fi
     sleep 0.2
   done
-  [[ -n "$agent" ]] && "$engine" logs "$agent" 2>&1 | grep -q "^stage 1 episode" \
-    || { wait "$up" || true; die "fault run: the agent never started training"; }
+  [[ $started -eq 1 ]] || { wait "$up" || true; die "fault run: the agent never started training"; }
   twin=$(container_of "$p" twin)
   say "fault run: killing $twin, the agent having started training"
   "$engine" kill "$twin" >/dev/null
