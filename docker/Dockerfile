@@ -20,6 +20,9 @@ COPY scripts/install-deps.sh /tmp/install-deps.sh
 RUN /tmp/install-deps.sh && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
 
 FROM deps AS build
+# Marks this stage's images, so that test-in-container.sh can prune the
+# stale ones (untagged, no longer under a test image) and nothing else.
+LABEL org.armtwin.stage=build
 ARG ARMTWIN_NATIVE=OFF
 ARG JOBS=2
 WORKDIR /src/armtwin

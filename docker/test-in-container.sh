@@ -314,7 +314,7 @@ composed_run_twin_dies() {
   fi
   grep -q "run.sh: FAILED" <<<"$agent_log" || die "fault run: the agent did not say it failed"
   say "fault run passed: compose up exited $rc ${took_up} s after the twin died; agent exited $agent_rc:"
-  grep -E "error|failed|FAILED" <<<"$agent_log" | tail -n 3 | sed 's/^/    /'
+  grep -E "\[error\]|^run.sh: .*(failed|FAILED)" <<<"$agent_log" | tail -n 3 | sed "s/^/    /"
   compose_down "$p"
 }
 
@@ -353,6 +353,8 @@ if [[ $run_compose -eq 1 ]]; then
   timed fault_run composed_run_twin_dies
   timed shm_run shm_between_containers
 fi
+# Stale build stages (untagged, under no image) would pile up, ~2 GB each.
+"$engine" image prune -f --filter label=org.armtwin.stage=build >/dev/null 2>&1 || true
 summary=""
 for k in base_image build_test_image suite_in_container build_runtime_image composed_run fault_run shm_run; do
   [[ -z "${took[$k]:-}" ]] || summary+=" $k ${took[$k]} s,"

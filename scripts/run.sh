@@ -72,7 +72,7 @@ while [[ $# -gt 0 ]]; do
     --no-build) build=0 ;;
     --external-services) external=1 ;;
     --wait) need_value "$@"; wait_s=$2; shift ;;
-    -h|--help) sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
