@@ -5,7 +5,10 @@
 #                under those loads, twinctl cancel, the paper suite, the report,
 #                written to ${ARMTWIN_RUNS}/${ARMTWIN_RUN} on the host;
 #   tests        the whole ctest suite in the test image (profile "tests":
-#                `docker compose run --rm tests`).
+#                `docker compose run --rm tests`). podman-compose 1.0.3's `run`
+#                starts every other service too unless given --no-deps, and
+#                always exits 0, so test-in-container.sh runs the same image
+#                and command with plain `podman run`.
 #
 # From the repository root (images built first, see docker/test-in-container.sh
 # or the README):
