@@ -7,7 +7,7 @@
 #   tests        the whole ctest suite in the test image (profile "tests":
 #                `docker compose run --rm tests`). podman-compose 1.0.3's `run`
 #                starts every other service too unless given --no-deps, and
-#                always exits 0, so test-in-container.sh runs the same image
+#                does not pass the exit code on, so test-in-container.sh runs the same image
 #                and command with plain `podman run`.
 #
 # From the repository root (images built first, see docker/test-in-container.sh
