@@ -111,7 +111,14 @@ trap cleanup EXIT
 trap 'echo "test-in-container: interrupted" >&2; exit 130' INT TERM
 
 compose_in() { local p=$1; shift; "${compose[@]}" -p "$p" -f "$root/docker/compose.yaml" "$@"; }
-compose_down() { compose_in "$1" down -t 5 >/dev/null 2>&1 || true; }
+# Down, and the project's network too (podman-compose 1.0.3's down leaves it).
+compose_down() {
+  compose_in "$1" down -t 5 >/dev/null 2>&1 || true
+  local net
+  for net in $("$engine" network ls -q --filter "label=com.docker.compose.project=$1" 2>/dev/null); do
+    "$engine" network rm "$net" >/dev/null 2>&1 || true
+  done
+}
 # The container of compose project $1's service $2 (both engines label them).
 container_of() {
   "$engine" ps -a --filter "label=com.docker.compose.project=$1" --filter "label=com.docker.compose.service=$2" \
