@@ -7,15 +7,24 @@ add_library(armtwin_agent
   checkpoint.cc
   ddpg.cc
   environment.cc
+  episode.cc
+  evaluation.cc
   mlp.cc
   noise.cc
   replay_buffer.cc
+  run_directory.cc
+  suite.cc
   tracking_task.cc
   trainer.cc
   training_config.cc
+  training_run.cc
 )
 add_library(armtwin::agent ALIAS armtwin_agent)
 target_include_directories(armtwin_agent PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(armtwin_agent
   PUBLIC Eigen3::Eigen armtwin_sim
-  PRIVATE yaml-cpp armtwin_warnings)
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json armtwin_warnings)
+# The paper suite reads its scenario files from here unless installed ones
+# are found next to the executables.
+target_compile_definitions(armtwin_agent PRIVATE
+  ARMTWIN_SCENARIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}/scenarios")

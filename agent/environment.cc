@@ -1,33 +1,24 @@
 #include "agent/environment.h"
 
-#include <algorithm>
+#include <stdexcept>
 
 namespace armtwin::agent {
 
 InProcessEnvironment::InProcessEnvironment(const sim::ArmModel& model, const sim::TwinConfig& config,
-                                           std::vector<sim::NamedDisturbance> disturbances)
-    : twin_(model, config) {
-  std::sort(disturbances.begin(), disturbances.end(),
-            [](const sim::NamedDisturbance& a, const sim::NamedDisturbance& b) { return a.id < b.id; });
-  for (const auto& d : disturbances) disturbances_.push_back(d.profile);
+                                           const std::vector<sim::NamedDisturbance>& disturbances)
+    : session_(model, config) {
+  session_.HoldScenario(disturbances);
 }
 
-sim::TwinState InProcessEnvironment::Reset(const EpisodeStart& start) {
-  twin_.Reset(start.q0, start.qd0);
-  episode_ = start.episode;
-  undisturbed_ = start.undisturbed;
-  return twin_.state();
+void InProcessEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
+  for (const sim::NamedDisturbance& d : scenario) session_.Cancel(d.id);
 }
 
-void InProcessEnvironment::Send(const sim::Vector3& torque) {
-  static const std::vector<sim::DisturbanceProfile> kNone;
-  const sim::DisturbanceSum d = sim::SumDisturbances(undisturbed_ ? kNone : disturbances_, twin_.state().step,
-                                                     twin_.config().control_period, episode_);
-  sim::TwinInput input;
-  input.torque = torque;
-  input.joint_disturbance = d.joint_torque;
-  input.wrench_WE = d.wrench_WE;
-  twin_.Step(input);
+void InProcessEnvironment::AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) {
+  const std::size_t held = session_.held_disturbances();
+  if (at_least ? held >= count : held == count) return;
+  throw std::runtime_error(why + ": the twin holds " + std::to_string(held) + " disturbance(s), expected " +
+                           (at_least ? "at least " : "") + std::to_string(count));
 }
 
 }  // namespace armtwin::agent

@@ -5,7 +5,7 @@
 /// control period, read the state. Two implementations: the in-process
 /// twin (here) and the DDS twin client (services/dds/dds_environment.h).
 /// The same seed and inputs give the same states through either, bit for
-/// bit, because both end in the same OdeTwin code.
+/// bit, because both end in the same sim::TwinSession.
 
 #include <cstdint>
 #include <memory>
@@ -13,24 +13,16 @@
 #include <vector>
 
 #include "sim/arm_model.h"
-#include "sim/ode_twin.h"
 #include "sim/scenario.h"
 #include "sim/twin.h"
+#include "sim/twin_session.h"
 #include "sim/types.h"
 
 namespace armtwin::agent {
 
-/// What an episode starts with.
-struct EpisodeStart {
-  /// Episode number (the DDS twin checks commands against it).
-  std::uint32_t episode = 0;
-  /// Initial joint angles (rad) and rates (rad/s). (dim 3)
-  sim::Vector3 q0 = sim::Vector3::Zero();
-  sim::Vector3 qd0 = sim::Vector3::Zero();
-  /// No disturbance acts in this episode (the environment keeps its
-  /// scenario for the next ones).
-  bool undisturbed = false;
-};
+/// What an episode starts with (sim/twin_session.h): its id, the initial
+/// state, the undisturbed flag, and the model options of a drifted twin.
+using EpisodeStart = sim::EpisodeStart;
 
 /// An arm to act on, one control period at a time.
 class Environment {
@@ -55,28 +47,47 @@ class Environment {
   virtual double control_period() const = 0;
   /// One line for logs ("in-process ODE twin", "DDS twin 'arm0' on domain 0").
   virtual std::string Describe() const = 0;
+
+  /// Makes the twin hold `scenario`'s disturbances from the next step on,
+  /// in every episode until released. Over DDS they are published, and
+  /// this returns once the twin has acknowledged them all.
+  virtual void HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) = 0;
+  /// Withdraws what HoldDisturbances held; returns once the twin holds
+  /// what it held before.
+  virtual void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) = 0;
+  /// Returns once the twin holds `count` disturbances (at least `count` when
+  /// `at_least`), whoever published them; throws naming `why` and both
+  /// numbers when it does not within the environment's timeout.
+  virtual void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) = 0;
+  /// How many disturbances the twin holds now.
+  virtual std::size_t held_disturbances() = 0;
 };
 
-/// The ODE twin in this process, with the disturbances of a scenario.
+/// A twin session in this process (the same code twin_service runs).
 class InProcessEnvironment final : public Environment {
  public:
-  /// Disturbances are applied in id order (as twin_service does), so sums
-  /// round the same way in both.
+  /// The twin holds `disturbances` from the start (HoldDisturbances).
   InProcessEnvironment(const sim::ArmModel& model, const sim::TwinConfig& config,
-                       std::vector<sim::NamedDisturbance> disturbances = {});
+                       const std::vector<sim::NamedDisturbance>& disturbances = {});
 
-  sim::TwinState Reset(const EpisodeStart& start) override;
+  sim::TwinState Reset(const EpisodeStart& start) override { return session_.Reset(start); }
   /// Integrates the period at once; Receive returns its state.
-  void Send(const sim::Vector3& torque) override;
-  sim::TwinState Receive() override { return twin_.state(); }
-  double control_period() const override { return twin_.config().control_period; }
+  void Send(const sim::Vector3& torque) override { session_.Step(torque); }
+  sim::TwinState Receive() override { return session_.state(); }
+  double control_period() const override { return session_.config().control_period; }
   std::string Describe() const override { return "in-process ODE twin"; }
+  void HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override {
+    session_.HoldScenario(scenario);
+  }
+  void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
+  void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
+  std::size_t held_disturbances() override { return session_.held_disturbances(); }
+
+  /// The session, for programs that hold or cancel disturbances mid-episode.
+  sim::TwinSession& session() { return session_; }
 
  private:
-  sim::OdeTwin twin_;
-  std::vector<sim::DisturbanceProfile> disturbances_;
-  std::uint32_t episode_ = 0;  // for random_hold disturbances, as the DDS twin has it
-  bool undisturbed_ = false;
+  sim::TwinSession session_;
 };
 
 }  // namespace armtwin::agent

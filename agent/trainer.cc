@@ -21,35 +21,6 @@ void ValidateStage(const StageConfig& s, const std::string& key) {
   }
 }
 
-// The episode's reset: the trajectory's first point, at rest or moving as
-// the reference does.
-EpisodeStart StartOf(const sim::Trajectory& trajectory, std::uint32_t episode) {
-  EpisodeStart start;
-  start.episode = episode;
-  start.q0 = trajectory.points().front().q;
-  start.qd0 = trajectory.points().front().qd;
-  return start;
-}
-
-TraceRow MakeTraceRow(const sim::Trajectory& trajectory, const TrackingTask& task, const sim::TwinState& state) {
-  TraceRow row;
-  row.step = state.step;
-  row.p_desired = trajectory.points()[static_cast<std::size_t>(task.step())].p_WE;
-  row.p_actual = state.p_WE;
-  row.joint_error = task.joint_error();
-  row.torque = state.applied_torque;
-  row.disturbance = state.disturbance_torque;
-  return row;
-}
-
-void Summarise(const TrackingTask& task, Clock::time_point start_time, EpisodeReport* report) {
-  report->position_rmse = task.position_rmse();
-  report->max_position_error = task.max_position_error();
-  report->return1 = task.return1();
-  report->return2 = task.return2();
-  report->seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
-}
-
 }  // namespace
 
 void Validate(const TrainingConfig& c) {
@@ -150,9 +121,11 @@ EpisodeReport Trainer::TrainEpisode() {
   if (sc.evaluate_every > 0) {
     reached = false;
     if (stage_episodes_ % sc.evaluate_every == 0) {
-      const EpisodeReport check = RunEvaluation(env_, model_, config_.task, StageTrajectory(stage),
-                                                EvaluationEpisodeId(), PolicyActor(stage == 2), nullptr,
-                                                sc.evaluate_undisturbed);
+      EpisodeStart start;
+      start.episode = EvaluationEpisodeId();
+      start.undisturbed = sc.evaluate_undisturbed;
+      const EpisodeReport check =
+          RunEvaluation(env_, model_, config_.task, StageTrajectory(stage), start, PolicyActor(stage == 2));
       report.evaluation_rmse = check.position_rmse;
       report.evaluation_steps = check.steps;
       report.evaluation_terminated = check.terminated;
@@ -168,11 +141,14 @@ EpisodeReport Trainer::TrainEpisode() {
 }
 
 EpisodeReport Trainer::Evaluate(const sim::Trajectory& trajectory,
-                                const std::function<void(const TraceRow&)>& trace) {
-  return RunEvaluation(env_, model_, config_.task, trajectory, EvaluationEpisodeId(), PolicyActor(true), trace);
+                                const std::function<void(const TraceRow&)>& trace, EpisodeStart start) {
+  start.episode = EvaluationEpisodeId();
+  return RunEvaluation(env_, model_, config_.task, trajectory, start, PolicyActor(true), trace);
 }
 
-std::uint32_t Trainer::EvaluationEpisodeId() const { return static_cast<std::uint32_t>(episodes_ + 1000000); }
+std::uint32_t Trainer::EvaluationEpisodeId() const {
+  return sim::kEvaluationEpisodeBase + static_cast<std::uint32_t>(episodes_);
+}
 
 Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
@@ -194,35 +170,12 @@ sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& acto
   return torque;
 }
 
-EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
-                            const sim::Trajectory& trajectory, std::uint32_t episode, const Actor& act,
-                            const std::function<void(const TraceRow&)>& trace, bool undisturbed) {
-  const auto start_time = Clock::now();
-  TrackingTask task(task_config, trajectory);
-  EpisodeStart start = StartOf(trajectory, episode);
-  start.undisturbed = undisturbed;
-  sim::TwinState state = env.Reset(start);
-  task.Begin(state);
-  EpisodeReport report;
-  while (!task.done()) {
-    state = env.Step(act(task, state));
-    task.Advance(state);
-    if (trace) trace(MakeTraceRow(trajectory, task, state));
-    ++report.steps;
-    if (const std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model, state)) {
-      report.terminated = true;
-      report.termination = "step " + std::to_string(state.step) + ": " + violation->message;
-      break;
-    }
-  }
-  Summarise(task, start_time, &report);
-  return report;
-}
-
 EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts) {
   const auto start_time = Clock::now();
   TrackingTask task(config_.task, trajectory);
-  sim::TwinState state = env_.Reset(StartOf(trajectory, static_cast<std::uint32_t>(episodes_)));
+  EpisodeStart start;
+  start.episode = static_cast<std::uint32_t>(episodes_);
+  sim::TwinState state = env_.Reset(StartOf(trajectory, start));
   task.Begin(state);
   pair1_->BeginEpisode();
   pair2_->BeginEpisode();

@@ -19,6 +19,7 @@
 
 #include "agent/ddpg.h"
 #include "agent/environment.h"
+#include "agent/episode.h"
 #include "agent/rng.h"
 #include "agent/tracking_task.h"
 #include "sim/arm_model.h"
@@ -89,61 +90,6 @@ struct TrainingConfig {
 /// Throws std::invalid_argument naming the key for an invalid config.
 void Validate(const TrainingConfig& config);
 
-/// What one episode did.
-struct EpisodeReport {
-  /// 1 or 2 (training stages), 0 for an evaluation.
-  int stage = 0;
-  /// Episodes trained so far in the run (1-based), and within the stage.
-  int episode = 0;
-  int stage_episode = 0;
-  /// Steps of this episode, and of the run so far.
-  std::int64_t steps = 0;
-  std::int64_t total_steps = 0;
-  /// Position RMSE and largest error over the episode, m.
-  double position_rmse = 0.0;
-  double max_position_error = 0.0;
-  /// Sums of r1 and r2.
-  double return1 = 0.0;
-  double return2 = 0.0;
-  /// The deterministic episode after this one (StageConfig::evaluate_every):
-  /// its RMSE (m; −1 when none ran) and steps.
-  double evaluation_rmse = -1.0;
-  std::int64_t evaluation_steps = 0;
-  /// Whether that check ended on a limit before the trajectory's end.
-  bool evaluation_terminated = false;
-  /// True when the episode ended on a joint limit (terminal).
-  bool terminated = false;
-  /// Which limit, when terminated ("joint 3 rate 21.2 rad/s beyond ...").
-  std::string termination;
-  /// Wall time of the episode, s.
-  double seconds = 0.0;
-};
-
-/// One step of an evaluation, for traces.
-struct TraceRow {
-  std::int64_t step = 0;
-  sim::Vector3 p_desired = sim::Vector3::Zero();
-  sim::Vector3 p_actual = sim::Vector3::Zero();
-  sim::Vector3 joint_error = sim::Vector3::Zero();
-  sim::Vector3 torque = sim::Vector3::Zero();
-  sim::Vector3 disturbance = sim::Vector3::Zero();
-};
-
-/// What acts in a deterministic episode: the joint torque (N·m) for the
-/// period starting at `state`, given the task's current errors and states
-/// (`task.step()` is the state's step). A trained policy, or a classical
-/// controller (sim/controllers.h) on the reference point of that step.
-using Actor = std::function<sim::Vector3(const TrackingTask& task, const sim::TwinState& state)>;
-
-/// One deterministic episode on `trajectory` through `env`: no exploration,
-/// no learning; it ends at the trajectory's end or on a joint limit of
-/// `model`. `episode` is the reset's id. `trace` receives every step when
-/// given. The report's stage is 0 and its total_steps 0.
-/// `undisturbed`: the episode runs without the environment's disturbances.
-EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
-                            const sim::Trajectory& trajectory, std::uint32_t episode, const Actor& act,
-                            const std::function<void(const TraceRow&)>& trace = nullptr, bool undisturbed = false);
-
 /// The two pairs, the run's generator, and the stage they are in.
 /// The torque (N·m) for the actors' outputs (joint order, each within
 /// ±action_scale): config.action_linear_fraction's cubic map, or the outputs
@@ -169,8 +115,18 @@ class Trainer {
 
   /// One deterministic episode (no exploration, no learning) on `trajectory`,
   /// with both pairs acting. `trace` receives every step when given.
+  /// `start` gives the flag and model options (its id and initial state are
+  /// the trainer's: EvaluationEpisodeId() and the trajectory's first point).
   EpisodeReport Evaluate(const sim::Trajectory& trajectory,
-                         const std::function<void(const TraceRow&)>& trace = nullptr);
+                         const std::function<void(const TraceRow&)>& trace = nullptr,
+                         EpisodeStart start = {});
+
+  /// Both pairs' deterministic actions (pair 2's zero unless pair2_acts),
+  /// for RunEvaluation.
+  Actor PolicyActor(bool pair2_acts);
+  /// Reset id of deterministic episodes: apart from the training ones
+  /// (sim::kEvaluationEpisodeBase + episodes so far).
+  std::uint32_t EvaluationEpisodeId() const;
 
   DdpgAgent& pair1() { return *pair1_; }
   DdpgAgent& pair2() { return *pair2_; }
@@ -186,10 +142,6 @@ class Trainer {
  private:
   // One training episode (exploring, learning); pair 2 acts in stage 2.
   EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts);
-  // Both pairs' deterministic actions (pair 2's zero unless pair2_acts).
-  Actor PolicyActor(bool pair2_acts);
-  // Reset id of deterministic episodes: apart from the training ones.
-  std::uint32_t EvaluationEpisodeId() const;
   const sim::Trajectory& StageTrajectory(int stage) const;
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;

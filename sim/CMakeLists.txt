@@ -8,11 +8,13 @@ add_library(armtwin_sim
   controllers.cc
   csv.cc
   disturbance.cc
+  id.cc
   ode_twin.cc
   replay.cc
   scenario.cc
   trajectory.cc
   twin.cc
+  twin_session.cc
   yaml_fields.cc
 )
 add_library(armtwin::sim ALIAS armtwin_sim)

@@ -54,7 +54,7 @@ PdGravityController::PdGravityController(const ArmModel& model, const PdGains& g
   RequireGains(gains_.kd, "controller.pd.kd");
 }
 
-Vector3 PdGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) const {
+Vector3 PdGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
   const Vector3 e = ref.q - state.q;
   const Vector3 ed = ref.qd - state.qd;
   return gains_.kp.cwiseProduct(e) + gains_.kd.cwiseProduct(ed) + GravityTorque(model_, state.q);
@@ -67,7 +67,7 @@ ComputedTorqueController::ComputedTorqueController(const ArmModel& model, const 
   RequireGains(gains_.kd, "controller.ctc.kd");
 }
 
-Vector3 ComputedTorqueController::Torque(const TrajectoryPoint& ref, const TwinState& state) const {
+Vector3 ComputedTorqueController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
   const Vector3 e = ref.q - state.q;
   const Vector3 ed = ref.qd - state.qd;
   const Vector3 qdd = ref.qdd + gains_.kd.cwiseProduct(ed) + gains_.kp.cwiseProduct(e);
@@ -80,5 +80,7 @@ std::unique_ptr<Controller> MakeController(const std::string& name, const ArmMod
   if (name == "ctc") return std::make_unique<ComputedTorqueController>(model, gains.ctc);
   throw std::invalid_argument("unknown controller '" + name + "' (known: pd, ctc)");
 }
+
+std::vector<std::string> ControllerNames() { return {"pd", "ctc"}; }
 
 }  // namespace armtwin::sim

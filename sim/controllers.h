@@ -14,6 +14,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "sim/arm_model.h"
 #include "sim/trajectory.h"
@@ -57,15 +58,21 @@ struct ControllerGains {
 };
 ControllerGains ParseControllerGains(const std::string& yaml_text);
 
-/// A feedback law evaluated once a control period.
+/// A feedback law evaluated once a control period. A law may keep state
+/// between periods (an integral, an observer's estimate): Reset() clears
+/// it, and every episode begins with one. A law of one's own derives from
+/// this and runs through the same evaluation (agent/evaluation.h).
 class Controller {
  public:
   virtual ~Controller() = default;
+  /// Forgets what earlier periods left (called at each episode's start).
+  /// Stateless laws have nothing to forget.
+  virtual void Reset() {}
   /// Joint torque (N·m, before the twin's saturation) for the period
   /// starting at `state`, tracking `ref` (the reference point of
-  /// state.step).
-  virtual Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) const = 0;
-  /// "pd" or "ctc".
+  /// state.step); called once a period, in order, after Reset().
+  virtual Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) = 0;
+  /// Its name in summaries ("pd", "ctc").
   virtual std::string name() const = 0;
 };
 
@@ -73,7 +80,7 @@ class PdGravityController final : public Controller {
  public:
   /// @param model the controller's model of the arm (nominal, usually).
   PdGravityController(const ArmModel& model, const PdGains& gains);
-  Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) const override;
+  Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
   std::string name() const override { return "pd"; }
 
  private:
@@ -84,7 +91,7 @@ class PdGravityController final : public Controller {
 class ComputedTorqueController final : public Controller {
  public:
   ComputedTorqueController(const ArmModel& model, const CtcGains& gains);
-  Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) const override;
+  Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
   std::string name() const override { return "ctc"; }
 
  private:
@@ -92,9 +99,12 @@ class ComputedTorqueController final : public Controller {
   CtcGains gains_;
 };
 
-/// "pd" or "ctc" with the given model and gains; std::invalid_argument
-/// naming the known ones otherwise.
+/// The built-in laws by name (ControllerNames()) with the given model and
+/// gains; std::invalid_argument naming the known ones otherwise.
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& model,
                                            const ControllerGains& gains);
+
+/// The names MakeController knows: "pd", "ctc".
+std::vector<std::string> ControllerNames();
 
 }  // namespace armtwin::sim

@@ -5,20 +5,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/id.h"
 #include "sim/yaml_fields.h"
 
 namespace armtwin::sim {
 namespace {
-
-bool ValidId(const std::string& id) {
-  if (id.empty() || id.size() > 64) return false;
-  for (char c : id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.' || c == ':';
-    if (!ok) return false;
-  }
-  return true;
-}
 
 // Reads one entry of the list; `where` is "disturbances[i]".
 NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, std::size_t index,
@@ -46,7 +37,7 @@ NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, st
   entry.Allow("values");
   entry.RejectUnknownKeys();
 
-  if (!ValidId(d.id)) throw key_error("id", "'" + d.id + "' must be 1 to 64 of [A-Za-z0-9_.:-]");
+  if (!IsValidId(d.id)) throw key_error("id", "'" + d.id + "' must be 1 to 64 of [A-Za-z0-9_.:-]");
   if (kind.empty()) throw key_error("kind", "required: joint_torque or ee_wrench");
   try {
     d.profile.target = ParseDisturbanceTarget(kind);

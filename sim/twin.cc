@@ -114,7 +114,7 @@ void ArmTwin::Reset(const Vector3& q, const Vector3& qd) {
   state_ = fresh;
 }
 
-const TwinState& ArmTwin::Step(const TwinInput& input) {
+TwinState ArmTwin::Step(const TwinInput& input) {
   RequireFinite(input.torque, "commanded torque");
   RequireFinite(input.joint_disturbance, "joint disturbance");
   if (!AllFinite(input.wrench_WE)) {

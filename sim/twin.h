@@ -61,6 +61,11 @@ struct TwinInput {
 };
 
 /// The twin's state after a Step() (or a Reset()).
+///
+/// What is measured: step, t, q, qd and p_WE always. qdd, applied_torque
+/// and disturbance_torque describe the last control period, so right after
+/// a reset (step 0) there is none: they are zero and HasLastPeriod() is
+/// false. A controller or observer that uses them must check it.
 struct TwinState {
   /// Control steps since the last reset.
   std::int64_t step = 0;
@@ -81,6 +86,10 @@ struct TwinState {
   /// The last period's external disturbance expressed as joint torque,
   /// τ_d + Jᵀ(q) w at the period's start, in N·m. (dim 3)
   Vector3 disturbance_torque = Vector3::Zero();
+
+  /// True when qdd, applied_torque and disturbance_torque describe a period
+  /// (every state but the one a reset gives).
+  bool HasLastPeriod() const { return step > 0; }
 };
 
 /// The first joint limit a state violates.
@@ -116,7 +125,8 @@ class ArmTwin {
   ///   component beyond ArmModel::max_disturbance (the integrator is not
   ///   touched); std::runtime_error if the integration produced a
   ///   non-finite state, after restoring the state before the call.
-  const TwinState& Step(const TwinInput& input);
+  /// @return the new state, a copy (state() is the twin's own).
+  TwinState Step(const TwinInput& input);
 
   /// The current state.
   const TwinState& state() const { return state_; }

@@ -35,21 +35,6 @@ std::string ShippedQosFile() {
 
 }  // namespace
 
-void CheckId(const std::string& id, const std::string& what, bool allow_wildcard) {
-  if (id.empty() || id.size() > kMaxIdLength) {
-    throw std::invalid_argument(what + " '" + id + "' must have 1 to " + std::to_string(kMaxIdLength) +
-                                " characters");
-  }
-  if (allow_wildcard && id == "*") return;
-  for (char c : id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.' || c == ':';
-    if (!ok) {
-      throw std::invalid_argument(what + " '" + id + "' may only hold letters, digits and _ - . :");
-    }
-  }
-}
-
 std::string LoadQosProfiles() {
   static std::once_flag once;
   static std::string in_use;

@@ -34,14 +34,6 @@ inline constexpr char kDisturbanceTopic[] = "armtwin/disturbance";
 inline constexpr char kStatusTopic[] = "armtwin/status";
 inline constexpr char kMetricsTopic[] = "armtwin/metrics";
 
-/// Longest twin id or disturbance id the IDL carries (string<64>).
-inline constexpr std::size_t kMaxIdLength = 64;
-
-/// Throws std::invalid_argument naming `what` when `id` is empty, longer
-/// than kMaxIdLength, or holds characters other than [A-Za-z0-9_.:-] (and
-/// '*' when `allow_wildcard`).
-void CheckId(const std::string& id, const std::string& what, bool allow_wildcard = false);
-
 /// Makes sure the QoS profiles are loaded and returns the file in use:
 /// FASTRTPS_DEFAULT_PROFILES_FILE if set (Fast DDS loads it itself), else
 /// the file shipped with armtwin (build/share/armtwin/armtwin_qos.xml next

@@ -1,15 +1,18 @@
 #include "services/dds/dds_environment.h"
 
+#include <spdlog/fmt/fmt.h>
+
 #include "services/dds/convert.h"
 
 namespace armtwin::services {
 
 DdsEnvironment::DdsEnvironment(Participant& participant, const std::string& twin_id,
                                std::chrono::milliseconds timeout, double control_period)
-    : client_(participant, twin_id, timeout),
+    : participant_(participant),
+      client_(participant, twin_id, timeout),
+      timeout_(timeout),
       requested_period_(control_period),
-      period_(control_period > 0.0 ? control_period : sim::TwinConfig{}.control_period),
-      domain_(participant.domain()) {
+      period_(control_period > 0.0 ? control_period : sim::TwinConfig{}.control_period) {
   client_.WaitForTwin();
 }
 
@@ -19,15 +22,14 @@ sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
   reset.q0(ToArray(start.q0));
   reset.qd0(ToArray(start.qd0));
   reset.mode(msg::TWIN_MODE_LOCKSTEP);
-  reset.control_period(requested_period_);
+  reset.control_period(start.control_period > 0.0 ? start.control_period : requested_period_);
   reset.undisturbed(start.undisturbed);
-  if (drift_) {
+  if (start.model_options) {
     reset.use_model_options(true);
-    reset.mass_scale(ToArray(drift_->first));
-    reset.viscous_friction(ToArray(drift_->second));
+    reset.mass_scale(ToArray(start.model_options->mass_scale));
+    reset.viscous_friction(ToArray(start.model_options->viscous_friction));
   }
-  const msg::JointState& s = client_.Reset(reset);
-  return FromStateMessage(s);
+  return FromStateMessage(client_.Reset(reset));
 }
 
 void DdsEnvironment::Send(const sim::Vector3& torque) { client_.Send(torque); }
@@ -35,7 +37,51 @@ void DdsEnvironment::Send(const sim::Vector3& torque) { client_.Send(torque); }
 sim::TwinState DdsEnvironment::Receive() { return FromStateMessage(client_.Receive()); }
 
 std::string DdsEnvironment::Describe() const {
-  return "DDS twin '" + client_.twin_id() + "' on domain " + std::to_string(domain_);
+  return "DDS twin '" + client_.twin_id() + "' on domain " + std::to_string(participant_.domain());
 }
+
+DisturbanceWriter& DdsEnvironment::disturbance_writer() {
+  if (!disturbances_) {
+    disturbances_ = std::make_unique<DisturbanceWriter>(participant_, kDisturbanceTopic, "disturbance_writer");
+  }
+  return *disturbances_;
+}
+
+void DdsEnvironment::HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
+  held_before_ = held_disturbances();
+  if (scenario.empty()) return;
+  const std::uint64_t accepted = client_.last_status().disturbances_accepted();
+  for (const auto& d : scenario) disturbance_writer().Write(ToDisturbanceMessage(client_.twin_id(), d.id, d.profile));
+  const std::uint64_t expected = accepted + scenario.size();
+  if (!client_.WaitForStatus([expected](const msg::ServiceStatus& s) { return s.disturbances_accepted() >= expected; },
+                             timeout_)) {
+    throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
+  }
+}
+
+void DdsEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
+  if (scenario.empty()) return;
+  for (const auto& d : scenario) {
+    msg::Disturbance cancel;
+    cancel.twin_id(client_.twin_id());
+    cancel.disturbance_id(d.id);
+    cancel.cancel(true);
+    disturbance_writer().Write(cancel);
+  }
+  AwaitHeldDisturbances(held_before_, false, "withdrawing the scenario");
+}
+
+void DdsEnvironment::AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) {
+  const auto done = [count, at_least](const msg::ServiceStatus& s) {
+    return at_least ? s.active_disturbances() >= count : s.active_disturbances() == count;
+  };
+  if (client_.WaitForStatus(done, timeout_)) return;
+  throw TwinUnavailable(fmt::format("{}: the twin holds {} disturbance(s) after {} s, expected {}{}", why,
+                                    client_.last_status().active_disturbances(),
+                                    std::chrono::duration<double>(timeout_).count(), at_least ? "at least " : "",
+                                    count));
+}
+
+std::size_t DdsEnvironment::held_disturbances() { return client_.last_status().active_disturbances(); }
 
 }  // namespace armtwin::services

@@ -6,9 +6,9 @@
 /// error (TwinUnavailable): the learner never trains on a stale state.
 
 #include <chrono>
-#include <optional>
+#include <memory>
 #include <string>
-#include <utility>
+#include <vector>
 
 #include "agent/environment.h"
 #include "services/dds/dds.h"
@@ -19,34 +19,45 @@ namespace armtwin::services {
 /// A lockstep twin on DDS as an agent::Environment.
 class DdsEnvironment final : public agent::Environment {
  public:
-  /// Waits for the twin (TwinUnavailable after `timeout`).
+  /// Waits for the twin (TwinUnavailable after `timeout`, which also bounds
+  /// every later wait for a state or an acknowledgement).
   /// @param control_period the twin's period, s (0: ask for none in resets,
   ///   the twin keeps its own; then `control_period()` reports 0.01).
   DdsEnvironment(Participant& participant, const std::string& twin_id,
                  std::chrono::milliseconds timeout, double control_period = 0.0);
 
+  /// The reset carries the start's model options (EpisodeReset's
+  /// use_model_options) and its period, else this environment's.
   sim::TwinState Reset(const agent::EpisodeStart& start) override;
   /// Publishes the command; Receive waits for its state.
   void Send(const sim::Vector3& torque) override;
   sim::TwinState Receive() override;
   double control_period() const override { return period_; }
   std::string Describe() const override;
+  /// Publishes each disturbance (armtwin/disturbance) and waits until the
+  /// twin has accepted them all.
+  void HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
+  /// Publishes a cancel for each, and waits until the twin holds as many as
+  /// it did before they were held.
+  void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
+  /// Waits on the twin's status (TwinUnavailable at the timeout).
+  void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
+  std::size_t held_disturbances() override;
 
   TwinClient& client() { return client_; }
 
-  /// Every later reset asks the twin to run with these link mass scales and
-  /// viscous friction instead of its configured ones (a drifted twin, as
-  /// EpisodeReset.use_model_options has it); nullopt: the twin's own model.
-  void SetModelDrift(std::optional<std::pair<sim::Vector3, sim::Vector3>> mass_scale_and_friction) {
-    drift_ = std::move(mass_scale_and_friction);
-  }
-
  private:
+  DisturbanceWriter& disturbance_writer();
+
+  Participant& participant_;
   TwinClient client_;
+  std::chrono::milliseconds timeout_;
   double requested_period_;
   double period_;
-  int domain_;
-  std::optional<std::pair<sim::Vector3, sim::Vector3>> drift_;
+  // Created on first use: an agent that never disturbs publishes nothing.
+  std::unique_ptr<DisturbanceWriter> disturbances_;
+  // What the twin held before the last HoldDisturbances.
+  std::size_t held_before_ = 0;
 };
 
 }  // namespace armtwin::services

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "services/dds/convert.h"
+#include "sim/id.h"
 
 namespace armtwin::services {
 namespace {
@@ -25,7 +26,7 @@ TwinClient::TwinClient(Participant& participant, std::string twin_id, std::chron
       resets_(participant, kResetTopic, "reset_writer"),
       states_(participant, kStateTopic, "state_reader"),
       statuses_(participant, kStatusTopic, "status_reader") {
-  CheckId(twin_id_, "twin id");
+  sim::CheckId(twin_id_, "twin id");
   waitset_.attach_condition(states_.condition());
   waitset_.attach_condition(statuses_.condition());
 }
@@ -133,18 +134,27 @@ void TwinClient::SendRaw(const msg::EpisodeReset& reset) { resets_.Write(reset);
 
 std::optional<msg::ServiceStatus> TwinClient::WaitForRejection(std::uint64_t rejections,
                                                                std::chrono::milliseconds timeout) {
+  if (WaitForStatus([rejections](const msg::ServiceStatus& s) { return s.rejections() > rejections; }, timeout)) {
+    return last_status_;
+  }
+  return std::nullopt;
+}
+
+bool TwinClient::WaitForStatus(const std::function<bool(const msg::ServiceStatus&)>& done,
+                               std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   dds::ConditionSeq active;
-  std::uint64_t seen = rejections;
-  while (Clock::now() < deadline) {
-    if (DrainStatus(&seen)) return last_status_;
+  std::uint64_t seen = last_status_.rejections();
+  while (true) {
+    DrainStatus(&seen);
+    if (done(last_status_)) return true;
+    if (Clock::now() >= deadline) return false;
     // States are not awaited here; drop them so the condition clears.
     msg::JointState state;
     while (states_.Take(&state)) {
     }
     waitset_.wait(active, ToDuration(std::chrono::milliseconds(20)));
   }
-  return std::nullopt;
 }
 
 }  // namespace armtwin::services

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -83,6 +84,11 @@ class TwinClient {
   /// exceeds `rejections`; the status, or nothing on timeout.
   std::optional<msg::ServiceStatus> WaitForRejection(std::uint64_t rejections,
                                                      std::chrono::milliseconds timeout);
+
+  /// Waits up to `timeout` until a status of the twin satisfies `done` (the
+  /// latest status seen counts too); true when one did.
+  bool WaitForStatus(const std::function<bool(const msg::ServiceStatus&)>& done,
+                     std::chrono::milliseconds timeout);
 
   /// The latest status seen from the twin (after WaitForTwin).
   const msg::ServiceStatus& last_status() const { return last_status_; }

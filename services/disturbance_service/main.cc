@@ -14,6 +14,7 @@
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
+#include "sim/id.h"
 #include "sim/arm_model.h"
 #include "sim/scenario.h"
 
@@ -29,7 +30,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [disturbance_service] [%l] %v");
   try {
-    services::CheckId(twin_id, "--twin");
+    sim::CheckId(twin_id, "--twin");
     const sim::ArmModel model = config_path.empty() ? sim::ArmModel{} : sim::LoadArmModel(config_path);
     const auto scenario = sim::LoadScenario(scenario_path, model.max_disturbance);
     services::InstallStopSignals();

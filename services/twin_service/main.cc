@@ -10,6 +10,7 @@
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/twin_service/twin_server.h"
+#include "sim/id.h"
 #include "sim/arm_model.h"
 #include "sim/twin.h"
 
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
       options.config = sim::LoadTwinConfig(config_path);
     }
     options.mode = mode == "realtime" ? msg::TWIN_MODE_REALTIME : msg::TWIN_MODE_LOCKSTEP;
-    services::CheckId(options.twin_id, "--twin");
+    sim::CheckId(options.twin_id, "--twin");
     services::InstallStopSignals();
     services::TwinServer server(options);
     spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}",

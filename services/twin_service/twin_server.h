@@ -1,13 +1,14 @@
 #pragma once
 
 /// @file
-/// twin_service's core: one ODE twin on DDS, in lockstep or realtime mode,
-/// with every input checked before it touches the integrator.
+/// twin_service's core: one sim::TwinSession on DDS, in lockstep or
+/// realtime mode. The session holds the episode, the disturbances and the
+/// checks; this class is the I/O around it: samples in, session calls,
+/// samples and status out.
 
 #include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -16,9 +17,8 @@
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
 #include "sim/arm_model.h"
-#include "sim/disturbance.h"
-#include "sim/ode_twin.h"
 #include "sim/twin.h"
+#include "sim/twin_session.h"
 
 namespace armtwin::services {
 
@@ -46,29 +46,24 @@ class TwinServer {
   void Run(const std::atomic<bool>& stop);
 
  private:
-  struct HeldDisturbance {
-    sim::DisturbanceProfile profile;
-    // A `now` disturbance belongs to the episode it arrived in.
-    std::optional<std::uint32_t> episode;
-    std::int64_t source_time_ns = 0;
-  };
-
   void ServeLockstepOnce();
   void ServeRealtimeTick();
   void DrainDisturbances();
   // Returns true when a reset was applied.
   bool DrainResets();
-  void DrainLockstepCommands();
-  void DrainRealtimeCommands();
+  // Lockstep: each accepted command advances the twin one period and
+  // publishes the state. Realtime: the latest accepted command is held.
+  void DrainCommands();
   void ApplyReset(const msg::EpisodeReset& reset);
-  std::optional<std::string> CheckCommand(const msg::JointCommand& command, bool check_step) const;
   // Integrates one period under `torque` and the held disturbances; false
   // (and a rejection on the status) when the twin refused.
   bool Step(const sim::Vector3& torque);
   // Realtime: takes the latest command and integrates the next period.
   bool AdvanceRealtime();
   void PublishState();
-  void Reject(const std::string& what, const std::string& why, std::uint64_t* counter);
+  // Counts a rejected input in `counter` and in the total, says why on the
+  // status (published) and in the log.
+  void Reject(const std::string& what, const std::string& why, std::uint64_t& counter);
   void PublishStatus();
   void MaybePublishStatus();
 
@@ -81,16 +76,10 @@ class TwinServer {
   StatusWriter statuses_;
   eprosima::fastdds::dds::WaitSet waitset_;
 
-  std::unique_ptr<sim::OdeTwin> twin_;
-  sim::ArmModel episode_model_;
-  sim::TwinConfig episode_config_;
+  sim::TwinSession session_;
   msg::TwinMode mode_;
-  bool has_episode_ = false;
-  std::uint32_t episode_ = 0;
-  bool undisturbed_ = false;  // this episode ignores the held disturbances
+  // Realtime: the torque held until the next command (zero-order hold).
   sim::Vector3 held_torque_ = sim::Vector3::Zero();
-  std::map<std::string, HeldDisturbance> held_;
-  std::int64_t cancel_all_before_ns_ = 0;
 
   msg::ServiceStatus status_;
   std::chrono::steady_clock::time_point last_status_time_;

@@ -30,7 +30,9 @@
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
 #include "sim/disturbance.h"
+#include "sim/id.h"
 #include "sim/replay.h"
+#include "sim/twin_session.h"
 
 namespace armtwin::services {
 namespace {
@@ -150,7 +152,9 @@ int Replay(const Common& c, const std::string& torques_path, const std::string& 
   TwinClient client(participant, c.twin_id, c.Timeout());
   client.WaitForTwin();
   msg::EpisodeReset reset;
-  reset.episode(static_cast<std::uint32_t>(episode >= 0 ? episode : (::getpid() % 1000000) + 1000000));
+  // Without --episode: an id of the tools' range, apart from training's.
+  const std::uint32_t own = sim::kEvaluationEpisodeBase + static_cast<std::uint32_t>(::getpid()) % sim::kEvaluationEpisodeBase;
+  reset.episode(episode >= 0 ? static_cast<std::uint32_t>(episode) : own);
   reset.q0(ToArray(q0));
   reset.qd0(ToArray(qd0));
   reset.mode(msg::TWIN_MODE_LOCKSTEP);
@@ -294,11 +298,11 @@ int Run(int argc, char** argv) {
       throw std::invalid_argument("disturb: give one of --joint-torque or --ee-wrench");
     }
     if (steps.empty() == !now) throw std::invalid_argument("disturb: give one of --steps FROM:TO or --now");
-    CheckId(disturb_common.twin_id, "--twin");
+    sim::CheckId(disturb_common.twin_id, "--twin");
     msg::Disturbance d;
     d.twin_id(disturb_common.twin_id);
     d.disturbance_id(id.empty() ? "twinctl-" + std::to_string(::getpid()) : id);
-    CheckId(d.disturbance_id().to_string(), "--id");
+    sim::CheckId(d.disturbance_id().to_string(), "--id");
     std::array<double, 6> values{};
     if (!joint_torque.empty()) {
       const auto v = ParseNumbers(joint_torque, 3, "--joint-torque");
@@ -348,16 +352,16 @@ int Run(int argc, char** argv) {
   }
   if (*cancel) {
     if (cancel_id.empty() && !cancel_all) throw std::invalid_argument("cancel: give --id NAME or --all");
-    CheckId(cancel_common.twin_id, "--twin");
+    sim::CheckId(cancel_common.twin_id, "--twin");
     msg::Disturbance d;
     d.twin_id(cancel_common.twin_id);
     d.disturbance_id(cancel_all ? "*" : cancel_id);
-    CheckId(d.disturbance_id().to_string(), "--id", true);
+    sim::CheckId(d.disturbance_id().to_string(), "--id", true);
     d.cancel(true);
     return SendDisturbance(cancel_common, d);
   }
   if (*replay) {
-    CheckId(replay_common.twin_id, "--twin");
+    sim::CheckId(replay_common.twin_id, "--twin");
     return Replay(replay_common, torques_path, out_path, q0, qd0, episode);
   }
   if (*watch) {

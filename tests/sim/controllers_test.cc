@@ -13,7 +13,7 @@ namespace {
 
 // Tracks `name` with `controller` on an ODE twin of `twin_model` from the
 // reference's first point; returns the tip's RMSE over points 1..N−1, m.
-double TrackingRmse(const Controller& controller, const ArmModel& twin_model, const std::string& name) {
+double TrackingRmse(Controller& controller, const ArmModel& twin_model, const std::string& name) {
   const Trajectory traj = MakeTrajectory(ArmModel{}, name, TrajectoryOptions{});
   OdeTwin twin(twin_model);
   twin.Reset(traj.points()[0].q, traj.points()[0].qd);

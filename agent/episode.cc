@@ -1,0 +1,60 @@
+#include "agent/episode.h"
+
+#include <optional>
+
+namespace armtwin::agent {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+TraceRow MakeTraceRow(const sim::Trajectory& trajectory, const TrackingTask& task, const sim::TwinState& state) {
+  TraceRow row;
+  row.step = state.step;
+  row.p_desired = trajectory.points()[static_cast<std::size_t>(task.step())].p_WE;
+  row.p_actual = state.p_WE;
+  row.joint_error = task.joint_error();
+  row.torque = state.applied_torque;
+  row.disturbance = state.disturbance_torque;
+  return row;
+}
+
+}  // namespace
+
+EpisodeStart StartOf(const sim::Trajectory& trajectory, EpisodeStart start) {
+  start.q0 = trajectory.points().front().q;
+  start.qd0 = trajectory.points().front().qd;
+  return start;
+}
+
+void Summarise(const TrackingTask& task, Clock::time_point start_time, EpisodeReport* report) {
+  report->position_rmse = task.position_rmse();
+  report->max_position_error = task.max_position_error();
+  report->return1 = task.return1();
+  report->return2 = task.return2();
+  report->seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+}
+
+EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
+                            const sim::Trajectory& trajectory, const EpisodeStart& start, const Actor& act,
+                            const std::function<void(const TraceRow&)>& trace) {
+  const auto start_time = Clock::now();
+  TrackingTask task(task_config, trajectory);
+  sim::TwinState state = env.Reset(StartOf(trajectory, start));
+  task.Begin(state);
+  EpisodeReport report;
+  while (!task.done()) {
+    state = env.Step(act(task, state));
+    task.Advance(state);
+    if (trace) trace(MakeTraceRow(trajectory, task, state));
+    ++report.steps;
+    if (const std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model, state)) {
+      report.terminated = true;
+      report.termination = "step " + std::to_string(state.step) + ": " + violation->message;
+      break;
+    }
+  }
+  Summarise(task, start_time, &report);
+  return report;
+}
+
+}  // namespace armtwin::agent

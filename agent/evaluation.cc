@@ -1,0 +1,148 @@
+#include "agent/evaluation.h"
+
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "agent/checkpoint.h"
+#include "agent/trainer.h"
+#include "agent/training_config.h"
+#include "sim/csv.h"
+#include "sim/scenario.h"
+#include "sim/trajectory.h"
+#include "sim/twin_session.h"
+#include "sim/yaml_fields.h"
+
+namespace armtwin::agent {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr char kTraceHeader[] = "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,tau1,tau2,tau3,dist1,dist2,dist3";
+
+void WriteTraceRow(std::ostream& t, const TraceRow& row) {
+  t << row.step;
+  for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
+    for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
+  }
+  t << ',' << sim::FormatDouble((row.p_desired - row.p_actual).norm());
+  for (const sim::Vector3* v : {&row.joint_error, &row.torque, &row.disturbance}) {
+    for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
+  }
+  t << '\n';
+}
+
+void CheckOptions(const EvaluationSpec& spec) {
+  const bool learned = spec.controller == "policy";
+  if (learned && spec.policy.empty()) throw std::invalid_argument("evaluate: --controller policy needs --policy FILE");
+  if (!learned && !spec.policy.empty()) {
+    throw std::invalid_argument("evaluate: --policy is for --controller policy, not " + spec.controller);
+  }
+  if (learned && !spec.gains_path.empty()) throw std::invalid_argument("evaluate: --gains is for --controller pd|ctc");
+  if (spec.trajectory.empty() == spec.trajectory_file.empty()) {
+    throw std::invalid_argument("evaluate: give one of --trajectory or --trajectory-file");
+  }
+}
+
+}  // namespace
+
+Environment& InProcessProvider::Get(const sim::ArmModel& model, const sim::TwinConfig& config) {
+  env_.reset();
+  env_ = std::make_unique<InProcessEnvironment>(model, config);
+  return *env_;
+}
+
+EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, const sim::Trajectory& trajectory,
+                                 sim::Controller& controller, const EpisodeStart& start,
+                                 const std::function<void(const TraceRow&)>& trace) {
+  controller.Reset();
+  const Actor act = [&](const TrackingTask& task, const sim::TwinState& state) {
+    return controller.Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state);
+  };
+  return RunEvaluation(env, model, TaskConfig{}, trajectory, start, act, trace);
+}
+
+EvaluationTwin TwinOf(const EvaluationSpec& spec) {
+  const std::string twin_text = !spec.twin_config_path.empty() ? sim::ReadTextFile(spec.twin_config_path)
+                                : spec.controller == "policy"  ? ReadCheckpointConfig(spec.policy)
+                                                               : std::string();
+  return {sim::ParseArmModel(twin_text), sim::ParseTwinConfig(twin_text)};
+}
+
+EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& environments,
+                          const std::function<void(const TraceRow&)>& observe) {
+  CheckOptions(spec);
+  const bool learned = spec.controller == "policy";
+  const EvaluationTwin twin = TwinOf(spec);
+  sim::ArmModel model = twin.model;
+  EpisodeStart start;
+  if (spec.mass_scale) {
+    model.mass_scale = *spec.mass_scale;
+    start.model_options = sim::ModelOptions{model.mass_scale, model.viscous_friction};
+  }
+  std::vector<sim::NamedDisturbance> disturbances;
+  if (!spec.scenario.empty()) disturbances = sim::LoadScenario(spec.scenario, model.max_disturbance);
+  // A baseline is built (and its gains read) before the twin is touched.
+  std::unique_ptr<sim::Controller> controller;
+  if (!learned) {
+    // The baselines know the arm as Table I has it, whatever the twin is.
+    const sim::ControllerGains gains = spec.gains_path.empty()
+                                           ? sim::ControllerGains{}
+                                           : sim::ParseControllerGains(sim::ReadTextFile(spec.gains_path));
+    controller = sim::MakeController(spec.controller, sim::ArmModel{}, gains);
+  }
+
+  Environment& env = environments.Get(twin.model, twin.config);
+  env.HoldDisturbances(disturbances);
+  sim::TrajectoryOptions options;
+  options.control_period = env.control_period();
+  const sim::Trajectory trajectory = spec.trajectory_file.empty()
+                                         ? sim::MakeTrajectory(model, spec.trajectory, options)
+                                         : sim::LoadTrajectoryCsv(model, spec.trajectory_file, options);
+  fs::create_directories(spec.out);
+  sim::AtomicFile trace((fs::path(spec.out) / "trace.csv").string());
+  trace.stream() << kTraceHeader << "\n";
+  const auto start_time = Clock::now();
+  const auto write_row = [&](const TraceRow& row) {
+    WriteTraceRow(trace.stream(), row);
+    if (observe) observe(row);
+  };
+  EvaluationResult result;
+  if (learned) {
+    Trainer trainer(ParseTrainingConfig(ReadCheckpointConfig(spec.policy)), model, env);
+    LoadCheckpoint(spec.policy, trainer);
+    result.report = trainer.Evaluate(trajectory, write_row, start);
+  } else {
+    start.episode = sim::kEvaluationEpisodeBase;
+    result.report = EvaluateController(env, model, trajectory, *controller, start, write_row);
+  }
+  trace.Commit();
+  // The next evaluation must start on a twin without them.
+  env.ReleaseDisturbances(disturbances);
+  result.trajectory = trajectory.name();
+  result.environment = env.Describe();
+  const EpisodeReport& r = result.report;
+  const nlohmann::json summary = {
+      {"position_rmse_m", r.position_rmse},
+      {"max_position_error_m", r.max_position_error},
+      {"steps", r.steps},
+      {"terminated", r.terminated},
+      {"trajectory", result.trajectory},
+      {"scenario", spec.scenario},
+      {"environment", result.environment},
+      {"controller", spec.controller},
+      {"policy", spec.policy},
+      {"mass_scale", {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)}},
+      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start_time).count()},
+  };
+  sim::AtomicFile out((fs::path(spec.out) / "summary.json").string());
+  out.stream() << summary.dump(2) << "\n";
+  out.Commit();
+  return result;
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,111 @@
+#pragma once
+
+/// @file
+/// Evaluation: one deterministic episode of a trained policy or of a
+/// classical controller on a reference trajectory, optionally under a
+/// disturbance scenario and on a drifted twin, written to a directory:
+///
+///   OUT/trace.csv     every step: step, desired and actual tip position
+///                     (m), position_error_m, joint errors e1..e3 (rad),
+///                     applied torques tau1..tau3 (N·m), the disturbance as
+///                     joint torques dist1..dist3 (N·m)
+///   OUT/summary.json  position_rmse_m, max_position_error_m, steps,
+///                     terminated, trajectory, scenario, environment,
+///                     controller, policy, mass_scale, wall_seconds
+///
+/// The environment is asked for through an EnvironmentProvider, so the same
+/// code evaluates in-process and against a twin over DDS.
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "agent/environment.h"
+#include "agent/episode.h"
+#include "sim/controllers.h"
+#include "sim/types.h"
+
+namespace armtwin::agent {
+
+/// Gives the environment a run uses for an arm and its integration. An
+/// in-process provider builds a twin of exactly that; a provider of a
+/// remote twin has one twin, configured on its own side, and returns it
+/// whatever it is asked (the requested control period aside).
+class EnvironmentProvider {
+ public:
+  virtual ~EnvironmentProvider() = default;
+  /// The environment for `model` and `config`; valid until the next Get.
+  virtual Environment& Get(const sim::ArmModel& model, const sim::TwinConfig& config) = 0;
+};
+
+/// A fresh InProcessEnvironment at every Get.
+class InProcessProvider final : public EnvironmentProvider {
+ public:
+  Environment& Get(const sim::ArmModel& model, const sim::TwinConfig& config) override;
+
+ private:
+  std::unique_ptr<InProcessEnvironment> env_;
+};
+
+/// What to evaluate (agent_service evaluate's options).
+struct EvaluationSpec {
+  /// "policy" (a trained one, from `policy`) or a built-in controller
+  /// (sim::ControllerNames()).
+  std::string controller = "policy";
+  /// Checkpoint of the policy, for "policy" only.
+  std::string policy;
+  /// YAML with a `controller:` section (sim::ParseControllerGains), for
+  /// the built-in controllers only; empty: their defaults.
+  std::string gains_path;
+  /// A trajectory name (sim::MakeTrajectory), or a CSV of t,x,y,z.
+  std::string trajectory;
+  std::string trajectory_file;
+  /// YAML with arm: and twin: sections for the in-process twin and the
+  /// trajectory; empty: the policy's own config, else Table I's arm.
+  std::string twin_config_path;
+  /// Disturbance scenario YAML (sim/scenario.h); empty: none.
+  std::string scenario;
+  /// Links this much heavier than the arm's (a drifted twin), applied at
+  /// the episode's reset (EpisodeStart::model_options).
+  std::optional<sim::Vector3> mass_scale;
+  /// Output directory.
+  std::string out;
+};
+
+/// The arm and integration an evaluation asks its environment for, and
+/// evaluates against (trajectory, limits): --twin-config's, else the
+/// policy's own config's, else Table I's (mass_scale not applied: the
+/// reset asks for it).
+struct EvaluationTwin {
+  sim::ArmModel model;
+  sim::TwinConfig config;
+};
+EvaluationTwin TwinOf(const EvaluationSpec& spec);
+
+/// What an evaluation did.
+struct EvaluationResult {
+  EpisodeReport report;
+  /// The trajectory's name, and the environment's Describe().
+  std::string trajectory;
+  std::string environment;
+};
+
+/// Runs `spec`: holds the scenario's disturbances for the episode and
+/// releases them after, writes OUT/trace.csv and OUT/summary.json (each
+/// complete or not at all). `observe`, when given, sees every step as the
+/// trace does.
+/// @throws std::invalid_argument for inconsistent options (a policy for a
+///   baseline, gains for a policy, an unknown controller), and whatever the
+///   environment throws.
+EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& environments,
+                          const std::function<void(const TraceRow&)>& observe = nullptr);
+
+/// One deterministic episode of `controller` (Reset() first) on `trajectory`
+/// in `env`, through RunEvaluation: for a law of one's own. `start` gives
+/// the episode's id, flag and model options.
+EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, const sim::Trajectory& trajectory,
+                                 sim::Controller& controller, const EpisodeStart& start,
+                                 const std::function<void(const TraceRow&)>& trace = nullptr);
+
+}  // namespace armtwin::agent

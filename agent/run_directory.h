@@ -1,0 +1,82 @@
+#pragma once
+
+/// @file
+/// A training run's directory, and what each file in it means:
+///
+///   config.yaml      the config the run was made from (seed and --set
+///                    values applied); a resumed run reads its
+///                    checkpoint's copy instead
+///   metrics.csv      one row per training episode (kMetricsHeader)
+///   checkpoint.ckpt  everything to resume (every checkpoint_every episodes
+///                    and at the end)
+///   policy.ckpt      the networks alone, written with checkpoint.ckpt
+///   best.ckpt        the policy of the last stage's best check of the
+///                    policy alone (StageConfig::evaluate_every), should
+///                    training end on its episode limit past it
+///   best.json        which check that was: evaluation_rmse_m, episode,
+///                    stage_episode
+///   scenario.yaml    the disturbances it trains under (--scenario), read
+///                    again on resume
+///
+/// Every file is written whole or not at all (sim::AtomicFile); metrics.csv
+/// is appended a flushed row at a time.
+
+#include <fstream>
+#include <string>
+
+#include "agent/episode.h"
+#include "agent/trainer.h"
+
+namespace armtwin::agent {
+
+/// metrics.csv's header: its columns, in order.
+inline constexpr char kMetricsHeader[] =
+    "stage,episode,stage_episode,steps,total_steps,position_rmse_m,max_position_error_m,return1,return2,"
+    "terminated,episode_seconds,wall_seconds,evaluation_rmse_m,evaluation_steps";
+
+/// The files of one run.
+class RunDirectory {
+ public:
+  /// Creates `dir` when it does not exist.
+  explicit RunDirectory(std::string dir);
+
+  const std::string& dir() const { return dir_; }
+  /// DIR/name.
+  std::string File(const std::string& name) const;
+  std::string checkpoint() const { return File("checkpoint.ckpt"); }
+  std::string policy() const { return File("policy.ckpt"); }
+  std::string best() const { return File("best.ckpt"); }
+  std::string best_json() const { return File("best.json"); }
+  std::string metrics() const { return File("metrics.csv"); }
+  std::string scenario() const { return File("scenario.yaml"); }
+
+  /// A fresh run in a possibly used directory: nothing of an old run may
+  /// pass for this one's. Drops best.ckpt, best.json and (unless the run
+  /// has a scenario of its own) scenario.yaml, writes config.yaml and the
+  /// metrics header.
+  void StartFresh(const std::string& config_text, bool has_scenario);
+
+  /// The scenario file the run trains under: `given`, copied into the run as
+  /// scenario.yaml; else, on resume, the run's own scenario.yaml if there is
+  /// one; else "" (none).
+  std::string AdoptScenario(const std::string& given, bool resume);
+
+  /// The best check so far on resume (best.json, when best.ckpt is there
+  /// too); +inf otherwise.
+  double BestRmse(bool resume) const;
+
+  /// Appends one metrics row; `wall_seconds` since the run (re)started.
+  void AppendMetrics(const EpisodeReport& report, double wall_seconds);
+
+  /// Writes best.ckpt and best.json for the check of `report`.
+  void SaveBest(Trainer& trainer, const std::string& config_text, const EpisodeReport& report);
+
+  /// Writes checkpoint.ckpt and policy.ckpt.
+  void SaveCheckpoints(Trainer& trainer, const std::string& config_text);
+
+ private:
+  std::string dir_;
+  std::ofstream metrics_;
+};
+
+}  // namespace armtwin::agent

@@ -1,0 +1,155 @@
+#include "agent/suite.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/csv.h"
+#include "sim/scenario.h"
+#include "sim/yaml_fields.h"
+
+namespace armtwin::agent {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// The frequency sweep's largest N (Figs. 9-10 go to 16).
+constexpr int kMaxCycles = 20;
+// An error under this is "tracking" (the paper's 3D goal), m.
+constexpr double kGoal = 1e-3;
+
+// The end of the scenario's last finite window (−1 when none).
+std::int64_t LastWindowEnd(const std::string& scenario_path) {
+  std::int64_t end = -1;
+  for (const sim::NamedDisturbance& d : sim::LoadScenario(scenario_path)) {
+    end = std::max(end, d.profile.end_step);
+  }
+  return end;
+}
+
+nlohmann::json Triple(const sim::Vector3& v) { return {v(0), v(1), v(2)}; }
+
+}  // namespace
+
+std::vector<SuiteCase> PaperSuite() {
+  std::vector<SuiteCase> cases = {
+      {"circle2d", "tracking", "circle2d", "", std::nullopt, 0, false},
+      {"helix3d", "tracking", "helix3d", "", std::nullopt, 0, false},
+      {"circle3d", "shapes", "circle3d", "", std::nullopt, 0, false},
+      {"curve3d", "shapes", "curve3d", "", std::nullopt, 0, false},
+      {"curve2d", "shapes", "curve2d", "", std::nullopt, 0, false},
+      {"impulse", "disturbance", "helix3d", "fig7_impulse.yaml", std::nullopt, 0, true},
+      {"constant", "disturbance", "helix3d", "fig8_constant.yaml", std::nullopt, 0, false},
+      {"mismatch", "mismatch", "helix3d", "", sim::Vector3::Constant(1.2), 0, false},
+  };
+  for (int n = 1; n <= kMaxCycles; ++n) {
+    cases.push_back({"cycles_" + std::to_string(n), "frequency", "cycles:" + std::to_string(n), "", std::nullopt, n,
+                     false});
+  }
+  return cases;
+}
+
+std::vector<SuiteCase> SuiteByName(const std::string& name) {
+  if (name == "paper") return PaperSuite();
+  throw std::invalid_argument("--suite: the only suite is 'paper', got '" + name + "'");
+}
+
+std::string DefaultScenariosDir() {
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    for (const char* relative : {"../share/armtwin/scenarios", "../scenarios"}) {
+      const fs::path dir = exe.parent_path() / relative;
+      if (fs::is_directory(dir)) return fs::weakly_canonical(dir).string();
+    }
+  }
+  return ARMTWIN_SCENARIOS_SOURCE_DIR;
+}
+
+void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
+              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
+  const std::vector<SuiteCase> cases = SuiteByName(spec.suite);
+  const std::string scenarios_dir = spec.scenarios_dir.empty() ? DefaultScenariosDir() : spec.scenarios_dir;
+  std::vector<std::string> controllers = {"pd", "ctc"};
+  if (!spec.policy.empty()) controllers.insert(controllers.begin(), "policy");
+  fs::create_directories(fs::path(spec.out) / "scenarios");
+  const auto start = Clock::now();
+  nlohmann::json results = nlohmann::json::array();
+  nlohmann::json largest_n = nlohmann::json::object();
+  for (const std::string& controller : controllers) largest_n[controller] = 0;
+  std::string environment;
+  bool checked_calm = false;
+  for (const SuiteCase& c : cases) {
+    nlohmann::json entry = {{"name", c.name}, {"group", c.group}, {"trajectory", c.trajectory}};
+    EvaluationSpec run;
+    run.trajectory = c.trajectory;
+    run.mass_scale = c.mass_scale;
+    std::int64_t window_end = -1;
+    if (!c.scenario_file.empty()) {
+      // The file as it ran, beside the results.
+      run.scenario = (fs::path(spec.out) / "scenarios" / (c.name + ".yaml")).string();
+      sim::AtomicFile copy(run.scenario);
+      copy.stream() << sim::ReadTextFile((fs::path(scenarios_dir) / c.scenario_file).string());
+      copy.Commit();
+      entry["scenario"] = run.scenario;
+      if (c.measure_recovery) window_end = LastWindowEnd(run.scenario);
+    }
+    if (c.mass_scale) entry["mass_scale"] = Triple(*c.mass_scale);
+    for (const std::string& controller : controllers) {
+      run.controller = controller;
+      run.policy = controller == "policy" ? spec.policy : std::string();
+      run.gains_path = controller == "policy" ? std::string() : spec.gains_path;
+      run.out = (fs::path(spec.out) / "cases" / c.name / controller).string();
+      if (!checked_calm) {
+        // Every case sets its own disturbances: the twin must start without any.
+        const EvaluationTwin twin = TwinOf(run);
+        environments.Get(twin.model, twin.config)
+            .AwaitHeldDisturbances(0, false,
+                                   "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
+        checked_calm = true;
+      }
+      int recovery = -1;
+      const auto observe = [&](const TraceRow& row) {
+        if (recovery < 0 && window_end >= 0 && row.step >= window_end &&
+            (row.p_desired - row.p_actual).norm() < kGoal) {
+          recovery = static_cast<int>(row.step - window_end);
+        }
+      };
+      const EvaluationResult result = Evaluate(run, environments, observe);
+      const EpisodeReport& r = result.report;
+      environment = result.environment;
+      nlohmann::json one = {{"position_rmse_m", r.position_rmse},
+                            {"max_position_error_m", r.max_position_error},
+                            {"steps", r.steps},
+                            {"terminated", r.terminated},
+                            {"dir", run.out}};
+      if (c.measure_recovery) one["recovery_points"] = recovery;
+      if (c.cycles > 0 && !r.terminated && r.position_rmse < kGoal) {
+        largest_n[controller] = std::max(largest_n[controller].get<int>(), c.cycles);
+      }
+      entry["results"][controller] = one;
+      if (progress) progress(run, result);
+    }
+    results.push_back(entry);
+  }
+  const nlohmann::json suite = {
+      {"suite", spec.suite},
+      {"policy", spec.policy},
+      {"environment", environment},
+      {"controllers", controllers},
+      {"cases", results},
+      {"largest_cycles_under_1mm", largest_n},
+      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
+  };
+  sim::AtomicFile out((fs::path(spec.out) / "suite.json").string());
+  out.stream() << suite.dump(2) << "\n";
+  out.Commit();
+}
+
+}  // namespace armtwin::agent

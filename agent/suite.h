@@ -1,0 +1,84 @@
+#pragma once
+
+/// @file
+/// The paper suite: every case of the paper's evaluation (tracking on the
+/// training paths, the Fig. 6 shapes, the Fig. 7 impulse and Fig. 8
+/// constant disturbances, a drifted twin, and the Figs. 9–10 frequency
+/// sweep) for a policy, when given, and the classical baselines, each case
+/// an Evaluate() into OUT/cases/CASE/CONTROLLER/, and the figures in
+/// OUT/suite.json:
+///
+///   suite, policy, environment, controllers, cases[] (name, group,
+///   trajectory, scenario, mass_scale, results.CONTROLLER.{position_rmse_m,
+///   max_position_error_m, steps, terminated, dir, recovery_points}),
+///   largest_cycles_under_1mm.CONTROLLER, wall_seconds
+///
+/// A case's disturbances come from a scenario file of the scenarios
+/// directory (scenarios/ in the source tree, share/armtwin/scenarios when
+/// installed), copied into OUT/scenarios/CASE.yaml as it ran.
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent/evaluation.h"
+#include "sim/types.h"
+
+namespace armtwin::agent {
+
+/// One case of a suite.
+struct SuiteCase {
+  /// Unique within the suite: the directory OUT/cases/NAME.
+  std::string name;
+  /// "tracking", "shapes", "disturbance", "mismatch" or "frequency".
+  std::string group;
+  /// The reference (sim::MakeTrajectory name).
+  std::string trajectory;
+  /// Scenario file name in the scenarios directory; empty: undisturbed.
+  std::string scenario_file;
+  /// A drifted twin: links this much heavier.
+  std::optional<sim::Vector3> mass_scale;
+  /// Frequency cases: the trajectory's cycles per rotation (0 otherwise).
+  int cycles = 0;
+  /// Report the points after the scenario's last finite window until the
+  /// tip is back under 1 mm (recovery_points; −1 when it never is).
+  bool measure_recovery = false;
+};
+
+/// The paper suite's cases, in order: circle2d, helix3d, circle3d,
+/// curve3d, curve2d, impulse (fig7_impulse.yaml on helix3d), constant
+/// (fig8_constant.yaml on helix3d), mismatch (helix3d, links × 1.2), and
+/// cycles_1 … cycles_20.
+std::vector<SuiteCase> PaperSuite();
+
+/// The suite's names: "paper".
+std::vector<SuiteCase> SuiteByName(const std::string& name);
+
+/// The scenarios directory next to the executables when installed
+/// (BIN/../share/armtwin/scenarios or BIN/../scenarios), else the source
+/// tree's.
+std::string DefaultScenariosDir();
+
+/// What to run.
+struct SuiteSpec {
+  /// The suite's name (SuiteByName).
+  std::string suite = "paper";
+  /// A trained policy to evaluate beside the baselines; empty: baselines only.
+  std::string policy;
+  /// Gains of the baselines (EvaluationSpec::gains_path).
+  std::string gains_path;
+  /// Where the cases' scenario files are; empty: DefaultScenariosDir().
+  std::string scenarios_dir;
+  /// Output directory.
+  std::string out;
+};
+
+/// Runs every case for the policy (when given) and the baselines pd and
+/// ctc, and writes OUT/suite.json. The environment must hold no
+/// disturbance at the start (each case sets its own). `progress` is told
+/// of every evaluation as it ends.
+void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
+              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress = nullptr);
+
+}  // namespace armtwin::agent

@@ -1,0 +1,133 @@
+#include "agent/training_run.h"
+
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+#include "agent/checkpoint.h"
+#include "agent/run_directory.h"
+#include "agent/trainer.h"
+#include "agent/training_config.h"
+#include "sim/csv.h"
+#include "sim/scenario.h"
+#include "sim/yaml_fields.h"
+
+namespace armtwin::agent {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The stage whose best check is kept as best.ckpt.
+constexpr int kLastStage = 2;
+
+std::string Duration(double seconds) {
+  char text[32];
+  const int s = static_cast<int>(seconds);
+  std::snprintf(text, sizeof(text), "%dm%02ds", s / 60, s % 60);
+  return text;
+}
+
+std::string Millimetres(double metres) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3f mm", metres * 1e3);
+  return text;
+}
+
+void Say(const std::function<void(const std::string&)>& hook, const std::string& text) {
+  if (hook) hook(text);
+}
+
+}  // namespace
+
+std::string ProgressLine(const EpisodeReport& r, const TrainingProgress& p) {
+  const std::string evaluation = r.evaluation_rmse >= 0.0 ? ", policy alone " + Millimetres(r.evaluation_rmse) : "";
+  const std::string ending = r.terminated ? " (ended at " + r.termination + ")" : "";
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "stage %d episode %d (%d in stage): RMSE %.3f mm%s, return %.1f, %.0f env steps/s, elapsed %s, "
+                "at most %s left",
+                r.stage, r.episode, r.stage_episode, r.position_rmse * 1e3, evaluation.c_str(),
+                r.stage == 1 ? r.return1 : r.return1 + r.return2, p.steps_per_second,
+                Duration(p.elapsed_seconds).c_str(), Duration(p.remaining_seconds).c_str());
+  return line + ending;
+}
+
+TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& environments,
+                            const TrainingHooks& hooks, const std::atomic<bool>& stop) {
+  RunDirectory run(spec.out);
+  // On resume the run's own config wins: it is what the networks were made from.
+  std::string config_text = spec.resume ? ReadCheckpointConfig(run.checkpoint()) : sim::ReadTextFile(spec.config_path);
+  // The run's config.yaml and checkpoints carry the seed it ran with.
+  if (spec.seed) config_text = WithSeed(config_text, *spec.seed);
+  for (const std::string& assignment : spec.set) config_text = WithValue(config_text, assignment);
+  const TrainingConfig config = ParseTrainingConfig(config_text);
+  const sim::ArmModel model = sim::ParseArmModel(config_text);
+  const sim::TwinConfig twin_config = sim::ParseTwinConfig(config_text);
+  if (!spec.resume) run.StartFresh(config_text, !spec.scenario.empty());
+  // The training disturbances: --scenario (kept in the run, which a resumed
+  // run reads again), and whatever else the twin holds (--wait-disturbances).
+  const std::string scenario_path = run.AdoptScenario(spec.scenario, spec.resume);
+  std::vector<sim::NamedDisturbance> disturbances;
+  if (!scenario_path.empty()) disturbances = sim::LoadScenario(scenario_path, model.max_disturbance);
+  Environment& env = environments.Get(model, twin_config);
+  env.HoldDisturbances(disturbances);
+  if (spec.wait_disturbances > 0) {
+    env.AwaitHeldDisturbances(static_cast<std::size_t>(spec.wait_disturbances), true, "--wait-disturbances");
+  }
+  Say(hooks.info, "the twin holds " + std::to_string(env.held_disturbances()) + " disturbance(s)");
+  Trainer trainer(config, model, env);
+  if (spec.resume) {
+    LoadCheckpoint(run.checkpoint(), trainer);
+    Say(hooks.info, "resumed from " + run.checkpoint() + " at stage " + std::to_string(trainer.stage()) +
+                        ", episode " + std::to_string(trainer.episodes()));
+  }
+  Say(hooks.info, "training on the " + env.Describe() + " (" + config.mode + " mode, seed " +
+                      std::to_string(config.seed) + "), output in " + spec.out);
+  double best_rmse = run.BestRmse(spec.resume);
+  const auto start = Clock::now();
+  std::int64_t steps_since_start = 0;
+  int last_stage = trainer.stage();
+  while (!trainer.finished() && !stop.load()) {
+    const EpisodeReport r = trainer.TrainEpisode();
+    steps_since_start += r.steps + r.evaluation_steps;
+    TrainingProgress progress;
+    progress.elapsed_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    progress.steps_per_second = static_cast<double>(steps_since_start) / std::max(progress.elapsed_seconds, 1e-9);
+    const StageConfig& sc = r.stage == 1 ? config.stage1 : config.stage2;
+    progress.remaining_seconds =
+        static_cast<double>(sc.max_episodes - r.stage_episode) * r.seconds +
+        (r.stage == 1 ? static_cast<double>(config.stage2.max_episodes) * r.seconds * 4 : 0.0);
+    run.AppendMetrics(r, progress.elapsed_seconds);
+    if (hooks.episode) hooks.episode(r, progress);
+    if (trainer.stage() != last_stage) {
+      if (trainer.stage_endings().back() == "threshold") {
+        Say(hooks.info, "stage " + std::to_string(last_stage) + " reached its threshold (" +
+                            sim::FormatDouble(sc.threshold * 1e3) + " mm) after " + std::to_string(r.stage_episode) + " episodes");
+      } else {
+        Say(hooks.warn, "stage " + std::to_string(last_stage) + " stopped on its episode limit (" +
+                            std::to_string(sc.max_episodes) + ") without reaching " + sim::FormatDouble(sc.threshold * 1e3) + " mm" +
+                            " (last RMSE " + Millimetres(r.position_rmse) + ")");
+      }
+      last_stage = trainer.stage();
+    }
+    // A check that ended on a limit is no candidate, however small its error.
+    if (r.stage == kLastStage && r.evaluation_rmse >= 0.0 && !r.evaluation_terminated &&
+        r.evaluation_rmse < best_rmse) {
+      best_rmse = r.evaluation_rmse;
+      run.SaveBest(trainer, config_text, r);
+    }
+    if (r.episode % config.checkpoint_every == 0 || trainer.finished()) run.SaveCheckpoints(trainer, config_text);
+  }
+  run.SaveCheckpoints(trainer, config_text);
+  env.ReleaseDisturbances(disturbances);
+  if (stop.load()) {
+    Say(hooks.info, "stopped by signal after episode " + std::to_string(trainer.episodes()) +
+                        "; resume with --resume");
+    return TrainingOutcome::kStopped;
+  }
+  Say(hooks.info, "finished: " + std::to_string(trainer.episodes()) + " episodes, " +
+                      std::to_string(trainer.total_steps()) + " env steps; policy in " + run.policy());
+  return TrainingOutcome::kFinished;
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,162 @@
+#include "sim/twin_session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "sim/id.h"
+
+namespace armtwin::sim {
+namespace {
+
+std::string Triple(const Vector3& v) {
+  std::ostringstream out;
+  out << "(" << v(0) << ", " << v(1) << ", " << v(2) << ")";
+  return out.str();
+}
+
+bool SameModel(const ArmModel& a, const ArmModel& b) {
+  return a.link_length == b.link_length && a.link_mass == b.link_mass && a.link_radius == b.link_radius &&
+         a.gravity == b.gravity && a.torque_limit == b.torque_limit && a.position_min == b.position_min &&
+         a.position_max == b.position_max && a.velocity_limit == b.velocity_limit &&
+         a.max_disturbance == b.max_disturbance && a.viscous_friction == b.viscous_friction &&
+         a.mass_scale == b.mass_scale;
+}
+
+}  // namespace
+
+TwinSession::TwinSession(const ArmModel& model, const TwinConfig& config)
+    : base_model_(model), base_config_(config), twin_(std::make_unique<OdeTwin>(model, config)) {}
+
+TwinState TwinSession::Reset(const EpisodeStart& start) {
+  if (!AllFinite(start.q0) || !AllFinite(start.qd0)) {
+    throw std::invalid_argument("q0 " + Triple(start.q0) + " or qd0 " + Triple(start.qd0) + " not finite");
+  }
+  TwinConfig config = base_config_;
+  if (!std::isfinite(start.control_period) || start.control_period < 0.0) {
+    throw std::invalid_argument("control_period " + std::to_string(start.control_period) +
+                                " must be >= 0 (0: keep)");
+  }
+  if (start.control_period > 0.0) {
+    config.control_period = start.control_period;
+    config.ode_step = std::min(config.ode_step, config.control_period);
+  }
+  ArmModel model = base_model_;
+  if (start.model_options) {
+    model.mass_scale = start.model_options->mass_scale;
+    model.viscous_friction = start.model_options->viscous_friction;
+  }
+  Validate(config);
+  Validate(model);
+  TwinState initial;
+  initial.q = start.q0;
+  initial.qd = start.qd0;
+  if (const auto violation = JointLimitViolation(model, initial)) {
+    throw std::invalid_argument("initial state outside the joint limits: " + *violation);
+  }
+  if (!SameModel(model, twin_->model()) || config.control_period != twin_->config().control_period ||
+      config.ode_step != twin_->config().ode_step) {
+    twin_ = std::make_unique<OdeTwin>(model, config);
+  }
+  twin_->Reset(start.q0, start.qd0);
+  episode_ = start.episode;
+  undisturbed_ = start.undisturbed;
+  has_episode_ = true;
+  for (auto it = held_.begin(); it != held_.end();) {
+    it = it->second.this_episode_only ? held_.erase(it) : std::next(it);
+  }
+  HeldChanged();
+  return twin_->state();
+}
+
+void TwinSession::CheckTorque(const Vector3& torque) const {
+  if (!has_episode_) throw std::invalid_argument("no episode yet: send a reset first");
+  if (!AllFinite(torque)) throw std::invalid_argument("torque " + Triple(torque) + " not finite");
+  const Vector3 bound = kAbsurdTorqueFactor * model().torque_limit;
+  if ((torque.cwiseAbs().array() > bound.array()).any()) {
+    std::ostringstream msg;
+    msg << "torque " << Triple(torque) << " beyond " << kAbsurdTorqueFactor << " x tau_max";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+void TwinSession::CheckLockstepOrder(std::uint32_t episode, std::int64_t step) const {
+  if (episode != episode_) {
+    throw std::invalid_argument("command for episode " + std::to_string(episode) + ", the current one is " +
+                                std::to_string(episode_));
+  }
+  const std::int64_t expected = state().step;
+  if (step < expected) {
+    throw std::invalid_argument("duplicate or stale command for step " + std::to_string(step) + " (expected " +
+                                std::to_string(expected) + ")");
+  }
+  if (step > expected) {
+    throw std::invalid_argument("command for step " + std::to_string(step) + " skips ahead (expected " +
+                                std::to_string(expected) + ")");
+  }
+}
+
+DisturbanceSum TwinSession::DisturbanceAt(std::int64_t step) const {
+  static const std::vector<DisturbanceProfile> kNone;
+  return SumDisturbances(undisturbed_ ? kNone : in_id_order_, step, config().control_period, episode_);
+}
+
+void TwinSession::HeldChanged() {
+  in_id_order_.clear();
+  for (const auto& [id, held] : held_) in_id_order_.push_back(held.profile);
+}
+
+TwinState TwinSession::Step(const Vector3& torque) {
+  CheckTorque(torque);
+  const DisturbanceSum d = DisturbanceAt(state().step);
+  TwinInput input;
+  input.torque = torque;
+  input.joint_disturbance = d.joint_torque;
+  input.wrench_WE = d.wrench_WE;
+  return twin_->Step(input);
+}
+
+void TwinSession::CheckDisturbance(const std::string& id, const DisturbanceProfile& profile) const {
+  CheckId(id, "disturbance id");
+  Validate(profile);
+  if (profile.values.cwiseAbs().maxCoeff() > model().max_disturbance) {
+    std::ostringstream msg;
+    msg << "disturbance '" << id << "': values beyond arm.max_disturbance = " << model().max_disturbance;
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+bool TwinSession::Hold(const std::string& id, const DisturbanceProfile& profile, bool this_episode_only,
+                       std::int64_t source_time_ns) {
+  CheckDisturbance(id, profile);
+  if (CancelledBefore(source_time_ns)) return false;
+  held_[id] = Held{profile, this_episode_only, source_time_ns};
+  HeldChanged();
+  return true;
+}
+
+void TwinSession::HoldScenario(const std::vector<NamedDisturbance>& scenario) {
+  for (const NamedDisturbance& d : scenario) CheckDisturbance(d.id, d.profile);
+  for (const NamedDisturbance& d : scenario) Hold(d.id, d.profile);
+}
+
+bool TwinSession::Cancel(const std::string& id) {
+  const bool held = held_.erase(id) > 0;
+  HeldChanged();
+  return held;
+}
+
+void TwinSession::CancelAllBefore(std::int64_t source_time_ns) {
+  cancel_all_before_ns_ = std::max(cancel_all_before_ns_.value_or(source_time_ns), source_time_ns);
+  for (auto it = held_.begin(); it != held_.end();) {
+    it = it->second.source_time_ns <= source_time_ns ? held_.erase(it) : std::next(it);
+  }
+  HeldChanged();
+}
+
+bool TwinSession::CancelledBefore(std::int64_t source_time_ns) const {
+  return cancel_all_before_ns_.has_value() && source_time_ns <= *cancel_all_before_ns_;
+}
+
+}  // namespace armtwin::sim
