@@ -18,10 +18,18 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
+# Installed headers keep their folder: #include "sim/twin_session.h".
+set(ARMTWIN_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/armtwin)
+
+# armtwin_arch: the instruction set. Eigen's alignment and packet sizes must
+# agree across translation units, so every target here is compiled alike,
+# and a program built against the installed libraries gets the same flag
+# through armtwin::sim.
+add_library(armtwin_arch INTERFACE)
 if(ARMTWIN_NATIVE)
-  # For every target alike: Eigen's alignment and packet sizes must agree
-  # across translation units.
   add_compile_options(-march=native)
+  target_compile_options(armtwin_arch INTERFACE -march=native)
 endif()
 
 # Warnings for our own targets only (never for generated or system code).
@@ -49,6 +57,11 @@ add_subdirectory(idl)
 add_subdirectory(sim)
 add_subdirectory(agent)
 add_subdirectory(services)
+
+# cmake --install: the executables, the QoS profiles and scenarios they
+# read, the sim and agent libraries with their headers, and a CMake package:
+# find_package(armtwin) gives armtwin::sim and armtwin::agent.
+include(cmake/install.cmake)
 
 if(ARMTWIN_BUILD_TESTS)
   enable_testing()

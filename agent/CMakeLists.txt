@@ -20,11 +20,13 @@ add_library(armtwin_agent
   training_run.cc
 )
 add_library(armtwin::agent ALIAS armtwin_agent)
-target_include_directories(armtwin_agent PUBLIC ${PROJECT_SOURCE_DIR})
+set_target_properties(armtwin_agent PROPERTIES EXPORT_NAME agent)
+target_include_directories(armtwin_agent PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${ARMTWIN_INSTALL_INCLUDEDIR}>)
 target_link_libraries(armtwin_agent
   PUBLIC Eigen3::Eigen armtwin_sim
-  PRIVATE yaml-cpp nlohmann_json::nlohmann_json armtwin_warnings)
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json $<BUILD_INTERFACE:armtwin_warnings>)
 # The paper suite reads its scenario files from here unless installed ones
-# are found next to the executables.
+# are found next to the executables (share/armtwin/scenarios).
 target_compile_definitions(armtwin_agent PRIVATE
   ARMTWIN_SCENARIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}/scenarios")

@@ -1,7 +1,8 @@
-# Thin executables around sim/ (and, in later issues, agent/) on Fast DDS,
-# and armtwin_dds, the small layer they share: QoS profiles, RAII
-# participant, typed readers/writers, message conversions, the lockstep
-# client.
+# Thin executables around sim/ and agent/ on Fast DDS, and armtwin_dds,
+# the small layer they share: QoS profiles, RAII participant, typed
+# readers/writers, message conversions, the lockstep client. Only
+# agent_service links the agent library (through armtwin_dds_environment,
+# the learner's environment over DDS).
 
 # The QoS profiles ship next to the binaries: build/share/armtwin/.
 configure_file(qos/armtwin_qos.xml ${CMAKE_BINARY_DIR}/share/armtwin/armtwin_qos.xml COPYONLY)
@@ -9,7 +10,6 @@ configure_file(qos/armtwin_qos.xml ${CMAKE_BINARY_DIR}/share/armtwin/armtwin_qos
 add_library(armtwin_dds
   dds/convert.cc
   dds/dds.cc
-  dds/dds_environment.cc
   dds/twin_client.cc
 )
 add_library(armtwin::dds ALIAS armtwin_dds)
@@ -17,7 +17,12 @@ target_include_directories(armtwin_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(armtwin_dds PRIVATE
   ARMTWIN_QOS_SOURCE_FILE="${CMAKE_CURRENT_SOURCE_DIR}/qos/armtwin_qos.xml")
 target_link_libraries(armtwin_dds
-  PUBLIC armtwin_idl armtwin_sim armtwin_agent fastrtps
+  PUBLIC armtwin_idl armtwin_sim fastrtps
+  PRIVATE spdlog::spdlog armtwin_warnings)
+
+add_library(armtwin_dds_environment dds/dds_environment.cc)
+target_link_libraries(armtwin_dds_environment
+  PUBLIC armtwin_dds armtwin_agent
   PRIVATE spdlog::spdlog armtwin_warnings)
 
 add_executable(arm_sim arm_sim/main.cc)
@@ -34,5 +39,4 @@ add_executable(twinctl twinctl/main.cc)
 target_link_libraries(twinctl PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
 
 add_executable(agent_service agent_service/main.cc)
-target_link_libraries(agent_service PRIVATE armtwin_dds armtwin_agent nlohmann_json::nlohmann_json CLI11::CLI11
-  spdlog::spdlog armtwin_warnings)
+target_link_libraries(agent_service PRIVATE armtwin_dds_environment CLI11::CLI11 spdlog::spdlog armtwin_warnings)

@@ -70,3 +70,9 @@ foreach(case quick failure interrupt usage external)
   add_test(NAME run_sh_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_sh_test.sh ${CMAKE_BINARY_DIR} ${case})
   set_tests_properties(run_sh_${case} PROPERTIES TIMEOUT 900)
 endforeach()
+
+# cmake --install, then examples/custom_controller built against the
+# installed package alone (find_package(armtwin)) and run.
+add_test(NAME example_custom_controller
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/example_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(example_custom_controller PROPERTIES TIMEOUT 300)
