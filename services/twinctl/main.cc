@@ -5,13 +5,20 @@
 //   twinctl replay  --twin arm0 --torques IN.csv --out OUT.csv [--q0 a,b,c] [--qd0 a,b,c]
 //   twinctl watch   [--twin arm0] [--count N] [--timeout S]
 //   twinctl list    [--timeout S]
+//   twinctl wait    --twin arm0 [--disturbances N] [--timeout S]
 // Every subcommand takes --domain N and --timeout S, waits for its peers up
 // to the timeout, and says plainly when no twin answers.
+//
+// Exit codes: 0 done; 1 bad input, or the twin rejected it; 2 no twin
+// answered (or it did not acknowledge); 3 (wait) the twin answered but did
+// not reach what was awaited within the timeout.
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdint>
 #include <exception>
 #include <iostream>
 #include <map>
@@ -79,6 +86,9 @@ std::string Describe(const msg::ServiceStatus& s) {
       << " resets " << s.resets_accepted() << "/" << s.resets_rejected() << " disturbances "
       << s.active_disturbances() << " active (" << s.disturbances_accepted() << " accepted, "
       << s.disturbances_rejected() << " rejected) missed " << s.missed_deadlines();
+  if (!s.last_disturbance_id().to_string().empty()) {
+    out << " last disturbance '" << s.last_disturbance_id().to_string() << "'";
+  }
   if (!s.last_rejection().to_string().empty()) out << " | last rejection: " << s.last_rejection().to_string();
   return out.str();
 }
@@ -99,46 +109,107 @@ std::string Describe(const msg::EpisodeMetrics& m) {
   return out.str();
 }
 
+// The statuses of one twin (its twin_service's) as they arrive.
+class TwinStatuses {
+ public:
+  TwinStatuses(Participant& participant, std::string twin_id)
+      : reader_(participant, kStatusTopic, "status_reader"), twin_id_(std::move(twin_id)) {
+    waitset_.attach_condition(reader_.condition());
+  }
+
+  /// Takes the twin's statuses until `done` holds for one, and returns true,
+  /// or until `deadline`, and returns false. `done` is asked of each status
+  /// as it arrives and, when none does, of the latest again every 20 ms (it
+  /// may look at more than the status, e.g. matched readers).
+  template <typename Done>
+  bool Await(Clock::time_point deadline, Done done) {
+    dds::ConditionSeq active;
+    while (true) {
+      msg::ServiceStatus s;
+      bool arrived = false;
+      while (reader_.Take(&s)) {
+        if (s.twin_id().to_string() != twin_id_ || s.service().to_string() != kTwinServiceName) continue;
+        last_ = s;
+        arrived = true;
+        if (done(s)) return true;
+      }
+      if (!arrived && last_ && done(*last_)) return true;
+      const auto now = Clock::now();
+      if (now >= deadline) return false;
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now);
+      waitset_.wait(active, ToDuration(std::min(left + std::chrono::milliseconds(1), std::chrono::milliseconds(20))));
+    }
+  }
+
+  /// The latest status of the twin seen; none if it never answered.
+  const std::optional<msg::ServiceStatus>& last() const { return last_; }
+
+ private:
+  StatusReader reader_;
+  std::string twin_id_;
+  dds::WaitSet waitset_;
+  std::optional<msg::ServiceStatus> last_;
+};
+
+// The plain message for a twin that never answered; returns exit code 2.
+int NoTwin(const Common& c) {
+  std::cerr << "twinctl: no twin '" << c.twin_id << "' answered on DDS domain " << c.domain << " within "
+            << c.timeout << " s\n";
+  return 2;
+}
+
 // Publishes one disturbance (or cancellation) and waits for the twin to
 // acknowledge it in its status. Returns the exit code.
 int SendDisturbance(const Common& c, const msg::Disturbance& d) {
   Participant participant(c.domain, "twinctl");
   DisturbanceWriter writer(participant, kDisturbanceTopic, "disturbance_writer");
-  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  TwinStatuses twin(participant, c.twin_id);
   const std::string id = d.disturbance_id().to_string();
   const auto deadline = Clock::now() + c.Timeout();
-  std::optional<msg::ServiceStatus> before;
-  msg::ServiceStatus s;
-  while (Clock::now() < deadline && !(before && writer.MatchedReaders() > 0)) {
-    while (statuses.Take(&s)) {
-      if (s.twin_id().to_string() == c.twin_id && s.service().to_string() == kTwinServiceName) before = s;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  if (!before) {
-    std::cerr << "twinctl: no twin '" << c.twin_id << "' answered on DDS domain " << c.domain << " within "
-              << c.timeout << " s\n";
+  if (!twin.Await(deadline, [&](const msg::ServiceStatus&) { return writer.MatchedReaders() > 0; })) {
+    if (!twin.last()) return NoTwin(c);
+    std::cerr << "twinctl: twin '" << c.twin_id << "' on DDS domain " << c.domain
+              << " answered, but its disturbance reader did not match within " << c.timeout << " s\n";
     return 2;
   }
+  const msg::ServiceStatus before = *twin.last();
   writer.Write(d);
-  const auto accepted0 = before->disturbances_accepted(), rejected0 = before->disturbances_rejected();
-  while (Clock::now() < deadline + c.Timeout()) {
-    while (statuses.Take(&s)) {
-      if (s.twin_id().to_string() != c.twin_id || s.service().to_string() != kTwinServiceName) continue;
-      if (s.disturbances_rejected() > rejected0 && s.last_disturbance_id().to_string() == id) {
-        std::cerr << "twinctl: twin '" << c.twin_id << "' rejected it: " << s.last_rejection().to_string() << "\n";
-        return 1;
-      }
-      if (s.disturbances_accepted() > accepted0 && s.last_disturbance_id().to_string() == id) {
-        std::cout << (d.cancel() ? "cancelled '" : "twin '" + c.twin_id + "' accepted disturbance '") << id
-                  << "' (" << s.active_disturbances() << " active)\n";
-        return 0;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const auto acknowledged = [&](const msg::ServiceStatus& s) {
+    return s.last_disturbance_id().to_string() == id &&
+           (s.disturbances_rejected() > before.disturbances_rejected() ||
+            s.disturbances_accepted() > before.disturbances_accepted());
+  };
+  if (!twin.Await(deadline + c.Timeout(), acknowledged)) {
+    std::cerr << "twinctl: twin '" << c.twin_id << "' did not acknowledge '" << id << "'\n";
+    return 2;
   }
-  std::cerr << "twinctl: twin '" << c.twin_id << "' did not acknowledge '" << id << "'\n";
-  return 2;
+  const msg::ServiceStatus& s = *twin.last();
+  if (s.disturbances_rejected() > before.disturbances_rejected()) {
+    std::cerr << "twinctl: twin '" << c.twin_id << "' rejected it: " << s.last_rejection().to_string() << "\n";
+    return 1;
+  }
+  std::cout << (d.cancel() ? "cancelled '" : "twin '" + c.twin_id + "' accepted disturbance '") << id << "' ("
+            << s.active_disturbances() << " active)\n";
+  return 0;
+}
+
+// Waits until the twin answers and holds at least `disturbances`
+// disturbances; prints its status then. Returns the exit code.
+int Wait(const Common& c, std::uint32_t disturbances) {
+  Participant participant(c.domain, "twinctl");
+  TwinStatuses twin(participant, c.twin_id);
+  const bool held = twin.Await(Clock::now() + c.Timeout(), [&](const msg::ServiceStatus& s) {
+    return s.active_disturbances() >= disturbances;
+  });
+  if (held) {
+    std::cout << Describe(*twin.last()) << "\n";
+    return 0;
+  }
+  if (!twin.last()) return NoTwin(c);
+  std::cerr << "twinctl: twin '" << c.twin_id << "' on DDS domain " << c.domain << " holds "
+            << twin.last()->active_disturbances() << " disturbance(s), not the " << disturbances
+            << " awaited, after " << c.timeout << " s\n";
+  return 3;
 }
 
 int Replay(const Common& c, const std::string& torques_path, const std::string& out_path,
@@ -286,6 +357,13 @@ int Run(int argc, char** argv) {
   list->add_option("--domain", list_common.domain, "DDS domain id")->capture_default_str();
   list->add_option("--timeout", list_common.timeout, "seconds to listen")->capture_default_str();
 
+  Common wait_common;
+  std::uint32_t wait_disturbances = 0;
+  CLI::App* wait = app.add_subcommand(
+      "wait", "wait until a twin answers (and holds at least N disturbances); print its status");
+  AddCommon(wait, &wait_common);
+  wait->add_option("--disturbances", wait_disturbances, "disturbances the twin must hold")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
 
@@ -359,6 +437,10 @@ int Run(int argc, char** argv) {
   if (*replay) {
     CheckId(replay_common.twin_id, "--twin");
     return Replay(replay_common, torques_path, out_path, q0, qd0, episode);
+  }
+  if (*wait) {
+    CheckId(wait_common.twin_id, "--twin");
+    return Wait(wait_common, wait_disturbances);
   }
   if (*watch) {
     const bool all = watch->count("--twin") == 0;
