@@ -39,15 +39,16 @@ armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
 
 # DDS integration tests: real service processes, each test on its own
-# domain id (61–99), driven by twinctl or by the test as a DDS client.
+# domain id (61–99), driven by twinctl or by the test as a DDS client, and
+# waiting for a twin through its status (twinctl wait).
 armtwin_test(services/twin_service_test armtwin_dds)
 armtwin_test(services/disturbance_service_test armtwin_dds)
 armtwin_test(services/twinctl_test)
 add_dependencies(twin_service_test twin_service)
-add_dependencies(disturbance_service_test twin_service disturbance_service)
+add_dependencies(disturbance_service_test twin_service disturbance_service twinctl)
 add_dependencies(twinctl_test twin_service twinctl arm_sim)
 armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
-add_dependencies(agent_service_test twin_service agent_service)
+add_dependencies(agent_service_test twin_service agent_service twinctl disturbance_service)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)

@@ -3,8 +3,10 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -57,6 +59,23 @@ std::string MetricsWithoutTimes(const std::string& path) {
   return out;
 }
 
+// The episodes metrics.csv holds (its rows but the header; 0 when absent).
+int Episodes(const std::string& metrics_path) {
+  const std::string text = ReadText(metrics_path);
+  const auto lines = std::count(text.begin(), text.end(), '\n');
+  return lines > 0 ? static_cast<int>(lines) - 1 : 0;
+}
+
+// The last line of a text file.
+std::string LastLine(const std::string& path) {
+  std::istringstream in(ReadText(path));
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
 TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
   const std::string dir = TestDir();
   const std::string config = WriteConfig(dir);
@@ -67,15 +86,24 @@ TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
             0)
       << out;
   Process twin("twin_service", {"--domain", "92", "--config", config}, dir + "/twin.log");
+  ASSERT_EQ(WaitForTwin(dir, 92), 0) << twin.log();
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "92", "--out", dir + "/dds"},
                     dir + "/dds.log", &out),
             0)
       << out << twin.log();
-  EXPECT_NE(out.find("DDS twin 'arm0' on domain 92"), std::string::npos) << out;
-  EXPECT_NE(out.find("stage 2 episode 4 (2 in stage)"), std::string::npos) << out;
   EXPECT_NE(out.find("env steps/s"), std::string::npos);
+  // It trained on that twin: one reset an episode, commands, none refused.
+  std::optional<TwinStatus> status;
+  ASSERT_EQ(WaitForTwin(dir, 92, "arm0", 0, 60.0, &status, &out), 0) << out;
+  ASSERT_TRUE(status.has_value()) << out;
+  EXPECT_EQ(status->resets_accepted, 4) << out;
+  EXPECT_GT(status->commands_accepted, 0) << out;
+  EXPECT_EQ(status->resets_rejected + status->commands_rejected, 0) << out;
+  // Two episodes of stage 1, two of stage 2.
   const std::string local = MetricsWithoutTimes(dir + "/local/metrics.csv");
   EXPECT_EQ(std::count(local.begin(), local.end(), '\n'), 5);
+  EXPECT_EQ(Episodes(dir + "/dds/metrics.csv"), 4);
+  EXPECT_EQ(LastLine(dir + "/dds/metrics.csv").substr(0, 2), "2,");
   EXPECT_EQ(local, MetricsWithoutTimes(dir + "/dds/metrics.csv"));
   EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"))
       << "the policies trained in-process and over DDS differ";
@@ -109,13 +137,21 @@ TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
   EXPECT_NE(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/calm/metrics.csv"));
 
   Process twin("twin_service", {"--domain", "89", "--config", config}, dir + "/twin.log");
+  ASSERT_EQ(WaitForTwin(dir, 89), 0) << twin.log();
   Process loads("disturbance_service", {"--domain", "89", "--scenario", dir + "/loads.yaml"}, dir + "/loads.log");
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "89", "--wait-disturbances", "1",
                                       "--out", dir + "/dds"},
                     dir + "/dds.log", &out),
             0)
       << out << twin.log();
-  EXPECT_NE(out.find("the twin holds 1 disturbance(s)"), std::string::npos) << out;
+  // The twin held the loads, and only them; the training is the one under
+  // them from the first episode on (bit for bit the in-process one).
+  std::optional<TwinStatus> status;
+  ASSERT_EQ(WaitForTwin(dir, 89, "arm0", 1, 60.0, &status, &out), 0) << out;
+  ASSERT_TRUE(status.has_value()) << out;
+  EXPECT_EQ(status->active_disturbances, 1);
+  EXPECT_EQ(status->disturbances_accepted, 1);
+  EXPECT_EQ(status->last_disturbance, "loads");
   EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
   EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"));
 
@@ -125,6 +161,7 @@ TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
                     dir + "/short.log", &out),
             2);
   EXPECT_NE(out.find("--wait-disturbances: the twin holds 1 disturbance(s)"), std::string::npos) << out;
+  EXPECT_EQ(Episodes(dir + "/short/metrics.csv"), 0) << "it trained without the disturbances it waited for";
 }
 
 // OUT/best.ckpt is the policy of the last stage's best check: the same
@@ -226,27 +263,41 @@ TEST(AgentServiceTest, EvaluateWritesSummaryAndTraceWithTheScenario) {
 TEST(AgentServiceTest, ResumeAfterAnInterruptionEndsWhereAnUninterruptedRunEnds) {
   const std::string dir = TestDir();
   std::string text = kConfig;
-  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 6, points: 400");
+  // Long enough (some 30 ms an episode here) that the interrupt, sent at the
+  // first checkpoint, comes well before the end.
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 60, points: 400");
   const std::string config = WriteConfig(dir, text);
   std::string out;
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "95", "--out",
                                       dir + "/straight"},
                     dir + "/straight.log", &out),
             0);
+  // Two episodes of stage 1 and sixty of stage 2.
+  const int budget = 62;
+  ASSERT_EQ(Episodes(dir + "/straight/metrics.csv"), budget);
   Process interrupted("agent_service", {"train", "--config", config, "--in-process", "--domain", "95", "--out",
                                         dir + "/resumed"},
                       dir + "/interrupted.log");
-  // Let it train an episode or two, then interrupt it.
-  for (int i = 0; i < 400 && !fs::exists(dir + "/resumed/checkpoint.ckpt"); ++i) std::this_thread::sleep_for(10ms);
-  const int code = interrupted.Stop(SIGINT, 30000ms);
-  ASSERT_TRUE(code == 130 || code == 0) << code << interrupted.log();
-  if (code == 130) {
-    EXPECT_NE(interrupted.log().find("resume with --resume"), std::string::npos);
+  // Let it train an episode (its first checkpoint), then interrupt it.
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       interrupted.running() && !fs::exists(dir + "/resumed/checkpoint.ckpt") &&
+       std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(10ms);
   }
+  ASSERT_TRUE(fs::exists(dir + "/resumed/checkpoint.ckpt")) << interrupted.log();
+  const int code = interrupted.Stop(SIGINT, 60000ms);
+  // The interrupt arrived before the run finished: it stopped by it (130),
+  // short of its budget; otherwise the resume below would prove nothing.
+  ASSERT_EQ(code, 130) << "the run was not interrupted (it finished, or failed, first): " << interrupted.log();
+  const int done = Episodes(dir + "/resumed/metrics.csv");
+  EXPECT_GE(done, 1);
+  ASSERT_LT(done, budget) << "the interrupted run trained every episode";
+  EXPECT_NE(interrupted.log().find("resume with --resume"), std::string::npos);
   ASSERT_EQ(RunTool("agent_service", {"train", "--resume", "--in-process", "--domain", "95", "--out", dir + "/resumed"},
                     dir + "/resume.log", &out),
             0)
       << out;
+  EXPECT_EQ(Episodes(dir + "/resumed/metrics.csv"), budget);
   EXPECT_EQ(ReadText(dir + "/straight/policy.ckpt"), ReadText(dir + "/resumed/policy.ckpt"));
   EXPECT_EQ(MetricsWithoutTimes(dir + "/straight/metrics.csv"), MetricsWithoutTimes(dir + "/resumed/metrics.csv"));
 }
@@ -258,11 +309,15 @@ TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
   const std::string config = WriteConfig(dir, text);
   auto twin = std::make_unique<Process>("twin_service", std::vector<std::string>{"--domain", "96", "--config", config},
                                         dir + "/twin.log");
+  ASSERT_EQ(WaitForTwin(dir, 96), 0) << twin->log();
   Process agent("agent_service", {"train", "--config", config, "--domain", "96", "--timeout", "2", "--out", dir + "/run"},
                 dir + "/agent.log");
-  for (int i = 0; i < 500 && ReadText(dir + "/agent.log").find("stage 1 episode 1 ") == std::string::npos; ++i) {
+  // Kill the twin once training is under way: an episode is in metrics.csv.
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       agent.running() && Episodes(dir + "/run/metrics.csv") < 1 && std::chrono::steady_clock::now() < deadline;) {
     std::this_thread::sleep_for(10ms);
   }
+  ASSERT_GE(Episodes(dir + "/run/metrics.csv"), 1) << agent.log();
   twin->Stop(SIGKILL);
   ASSERT_TRUE(agent.WaitExit(15000ms)) << agent.log();
   EXPECT_EQ(agent.exit_code(), 2) << agent.log();

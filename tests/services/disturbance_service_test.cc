@@ -2,6 +2,7 @@
 // starts after it, and acts exactly in its window.
 
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -36,18 +37,34 @@ TEST(DisturbanceServiceTest, ScenarioReachesALateTwinAndActsExactlyInItsWindow) 
 )";
   Process service("disturbance_service", {"--scenario", dir + "/scenario.yaml", "--domain", "81"},
                   dir + "/disturbance.log");
-  // Give it time to publish before any twin exists.
-  std::this_thread::sleep_for(800ms);
-  ASSERT_TRUE(service.running()) << service.log();
-  Process twin("twin_service", {"--domain", "81"}, dir + "/twin.log");
   Participant participant(81, "test");
-  TwinClient client(participant, "arm0", 5s);
-  client.WaitForTwin();
-  // The twin holds both once transient-local delivery is done.
-  for (int i = 0; i < 50 && client.last_status().active_disturbances() < 2; ++i) {
-    client.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 100ms);
+  {
+    // It has published both before any twin exists: its own status says so.
+    StatusReader statuses(participant, kStatusTopic, "status_reader");
+    msg::ServiceStatus s;
+    bool published = false;
+    for (const auto deadline = std::chrono::steady_clock::now() + 30s;
+         !published && service.running() && std::chrono::steady_clock::now() < deadline;) {
+      std::this_thread::sleep_for(10ms);
+      while (statuses.Take(&s)) {
+        published = published || (s.service().to_string() == "disturbance_service" &&
+                                   s.twin_id().to_string() == "arm0" && s.disturbances_accepted() == 2);
+      }
+    }
+    ASSERT_TRUE(published) << service.log();
   }
-  ASSERT_EQ(client.last_status().active_disturbances(), 2u) << twin.log();
+  Process twin("twin_service", {"--domain", "81"}, dir + "/twin.log");
+  // The twin holds both once transient-local delivery is done, and has
+  // accepted nothing else.
+  std::optional<armtwin::testing::TwinStatus> held;
+  std::string out;
+  ASSERT_EQ(armtwin::testing::WaitForTwin(dir, 81, "arm0", 2, 60.0, &held, &out), 0) << out << twin.log();
+  ASSERT_TRUE(held.has_value()) << out;
+  EXPECT_EQ(held->active_disturbances, 2);
+  EXPECT_EQ(held->disturbances_accepted, 2);
+  EXPECT_EQ(held->disturbances_rejected, 0);
+  TwinClient client(participant, "arm0", 30s);
+  client.WaitForTwin();
 
   msg::EpisodeReset reset;
   reset.episode(1);
@@ -73,7 +90,6 @@ TEST(DisturbanceServiceTest, ScenarioReachesALateTwinAndActsExactlyInItsWindow) 
     }
   }
   EXPECT_EQ(service.Stop(SIGINT), 0) << service.log();
-  EXPECT_NE(service.log().find("published 'joint_kick'"), std::string::npos) << service.log();
 }
 
 TEST(DisturbanceServiceTest, MalformedScenarioNamesTheEntryAndKey) {

@@ -3,7 +3,7 @@
 /// @file
 /// Real child processes for the integration tests: start a built
 /// executable with its output in a log file, stop it with a signal, read
-/// what it printed.
+/// what it printed; wait for a twin through its status (`twinctl wait`).
 
 #include <signal.h>
 #include <sys/types.h>
@@ -12,8 +12,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -97,6 +99,10 @@ class Process {
   }
 
   bool running() { return !WaitExit(std::chrono::milliseconds(0)); }
+  /// Sends `signal` without waiting (SIGSTOP and SIGCONT, say).
+  void Signal(int signal) {
+    if (!exited_) ::kill(pid_, signal);
+  }
   int exit_code() const { return code_; }
   std::string log() const { return ReadText(log_path_); }
 
@@ -117,6 +123,61 @@ inline int RunTool(const std::string& name, const std::vector<std::string>& args
   if (!p.WaitExit(timeout)) p.Stop(SIGKILL);
   if (output != nullptr) *output = p.log();
   return p.exit_code();
+}
+
+/// A twin's status as `twinctl wait` prints it (twinctl's status line).
+struct TwinStatus {
+  std::string twin_id, mode;
+  long long episode = -1, step = -1;
+  long long commands_accepted = -1, commands_rejected = -1, resets_accepted = -1, resets_rejected = -1;
+  long long active_disturbances = -1, disturbances_accepted = -1, disturbances_rejected = -1;
+  long long missed_deadlines = -1;
+  std::string last_disturbance;  // "" when the twin has none
+};
+
+/// Parses the status line `status  ID twin_service HEALTH MODE episode E
+/// step S commands A/R rejected resets A/R disturbances N active (A
+/// accepted, R rejected) missed M [last disturbance 'ID']`; nothing if
+/// `line` holds none.
+inline std::optional<TwinStatus> ParseTwinStatus(const std::string& line) {
+  const auto at = line.find("status  ");
+  if (at == std::string::npos) return std::nullopt;
+  TwinStatus s;
+  char id[80] = {}, health[16] = {}, mode[16] = {};
+  const int n = std::sscanf(line.c_str() + at,
+                            "status  %79s twin_service %15s %15s episode %lld step %lld commands %lld/%lld rejected "
+                            "resets %lld/%lld disturbances %lld active (%lld accepted, %lld rejected) missed %lld",
+                            id, health, mode, &s.episode, &s.step, &s.commands_accepted, &s.commands_rejected,
+                            &s.resets_accepted, &s.resets_rejected, &s.active_disturbances,
+                            &s.disturbances_accepted, &s.disturbances_rejected, &s.missed_deadlines);
+  if (n != 13) return std::nullopt;
+  s.twin_id = id;
+  s.mode = mode;
+  const std::string key = " last disturbance '";
+  const auto last = line.find(key, at);
+  if (last != std::string::npos) {
+    const auto from = last + key.size();
+    s.last_disturbance = line.substr(from, line.find('\'', from) - from);
+  }
+  return s;
+}
+
+/// `twinctl wait`: waits up to `timeout_s` for twin `twin` on DDS `domain` to
+/// answer holding at least `disturbances` disturbances; its exit code (0:
+/// it does; 2: no twin answered; 3: too few). `status` gets the twin's status
+/// on success, `output` what twinctl printed; its log goes to `dir`.
+inline int WaitForTwin(const std::string& dir, int domain, const std::string& twin = "arm0", int disturbances = 0,
+                       double timeout_s = 60.0, std::optional<TwinStatus>* status = nullptr,
+                       std::string* output = nullptr, const std::vector<std::string>& env = {}) {
+  std::string out;
+  const int code = RunTool("twinctl",
+                           {"wait", "--domain", std::to_string(domain), "--twin", twin, "--disturbances",
+                            std::to_string(disturbances), "--timeout", std::to_string(timeout_s)},
+                           dir + "/wait_" + twin + "_" + std::to_string(domain) + ".log", &out,
+                           std::chrono::milliseconds(static_cast<long>(timeout_s * 1000.0) + 60000), env);
+  if (status != nullptr) *status = code == 0 ? ParseTwinStatus(out) : std::nullopt;
+  if (output != nullptr) *output = out;
+  return code;
 }
 
 /// A fresh directory for one test's files.

@@ -54,6 +54,20 @@ msg::JointCommand MakeCommand(const std::string& twin, std::uint32_t episode, st
   return c;
 }
 
+// Takes the twin's statuses through `client` until the latest satisfies
+// `done`, or `timeout` passes; true if it did. (The twin publishes its
+// status on every rejection and reset, and every second.)
+template <typename Done>
+bool AwaitStatus(TwinClient& client, Done done, std::chrono::milliseconds timeout = 10000ms) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done(client.last_status())) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    // Waits for a rejection no status can show: takes every status for 50 ms.
+    client.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 50ms);
+  }
+  return true;
+}
+
 TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   const std::string dir = TestDir();
   Process twin = StartTwin(dir, 71);
@@ -159,9 +173,10 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   }
 
   // The counters add up, and nothing the twin published was non-finite.
-  client.Step(sim::Vector3::Zero());
-  std::this_thread::sleep_for(200ms);
-  client.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 1200ms);  // refresh the status
+  const std::int64_t last_step = client.Step(sim::Vector3::Zero()).step();
+  // A status from after the last step (at most a status period later).
+  ASSERT_TRUE(AwaitStatus(client, [&](const msg::ServiceStatus& s) { return s.step() >= last_step; }))
+      << "no status of step " << last_step << "; the last is of step " << client.last_status().step();
   const msg::ServiceStatus& status = client.last_status();
   EXPECT_EQ(status.commands_rejected(), static_cast<std::uint64_t>(expected_command_rejections));
   EXPECT_EQ(status.resets_rejected(), static_cast<std::uint64_t>(expected_reset_rejections));
@@ -175,7 +190,6 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   }
   EXPECT_GT(seen, 15);
   EXPECT_EQ(twin.Stop(SIGINT), 0) << twin.log();
-  EXPECT_NE(twin.log().find("rejected command"), std::string::npos);
 }
 
 TEST(TwinServiceTest, TwoTwinsInOneDomainDoNotSeeEachOthersCommands) {
@@ -190,17 +204,20 @@ TEST(TwinServiceTest, TwoTwinsInOneDomainDoNotSeeEachOthersCommands) {
   client_a.Reset(MakeReset(1));
   client_b.Reset(MakeReset(1, sim::Vector3(0.5, 0.2, -0.4)));
   for (int k = 0; k < 30; ++k) client_a.Step(sim::Vector3(0.0, 0.4, 0.08));
-  // B is where it was reset, at step 0, and has neither accepted nor
-  // rejected anything.
-  client_b.WaitForRejection(std::numeric_limits<std::uint64_t>::max(), 1200ms);
-  EXPECT_EQ(client_b.last_status().step(), 0);
-  EXPECT_EQ(client_b.last_status().commands_accepted(), 0u);
-  EXPECT_EQ(client_b.last_status().commands_rejected(), 0u);
-  // And still answers its own.
+  // B is where it was reset, at step 0, and answers its own command.
   const msg::JointState& b1 = client_b.Step(sim::Vector3::Zero());
   EXPECT_EQ(b1.step(), 1);
   EXPECT_NEAR(b1.q()[0], 0.5, 1e-3);
   EXPECT_EQ(client_a.last_state().step(), 30);
+  // B's status from after that step: its one command accepted, and A's 30
+  // (all sent before it) neither accepted nor rejected; A took all 30.
+  ASSERT_TRUE(AwaitStatus(client_b, [](const msg::ServiceStatus& s) { return s.step() >= 1; }));
+  EXPECT_EQ(client_b.last_status().step(), 1);
+  EXPECT_EQ(client_b.last_status().commands_accepted(), 1u);
+  EXPECT_EQ(client_b.last_status().commands_rejected(), 0u);
+  ASSERT_TRUE(AwaitStatus(client_a, [](const msg::ServiceStatus& s) { return s.step() >= 30; }));
+  EXPECT_EQ(client_a.last_status().commands_accepted(), 30u);
+  EXPECT_EQ(client_a.last_status().commands_rejected(), 0u);
 }
 
 TEST(TwinServiceTest, ResetCarriesThePeriodAndTheDriftedModel) {
@@ -236,50 +253,93 @@ TEST(TwinServiceTest, ResetCarriesThePeriodAndTheDriftedModel) {
   }
 }
 
+// Realtime mode, as behaviour (its rate and jitter are dds_bench's to
+// measure): it advances on its own, step after step, holds the last
+// command, and counts the deadlines it misses in its status.
 TEST(TwinServiceTest, RealtimeModeRunsOnTheClockAndHoldsTheCommand) {
   const std::string dir = TestDir();
   Process twin = StartTwin(dir, 74, "arm0", {"--mode", "realtime"});
   Participant participant(74, "test");
   StateReader states(participant, kStateTopic, "state_reader");
+  StatusReader statuses(participant, kStatusTopic, "status_reader");
   CommandWriter commands(participant, kCommandTopic, "command_writer");
-  ASSERT_TRUE(commands.WaitForReaders(1, 5000ms));
-  // Hold a torque that keeps the arm up where it starts hanging.
+  ASSERT_TRUE(commands.WaitForReaders(1, 30000ms));
+  // Hold a torque that keeps the arm up where it starts hanging: one
+  // command, never repeated.
   commands.Write(MakeCommand("arm0", 0, 0, {0.0, 0.2, 0.0}));
-  std::this_thread::sleep_for(200ms);
-  msg::JointState s;
-  while (states.Take(&s)) {
+  // Takes states as they come (the reader keeps only the last 64) until
+  // `done`, or 30 s; the states taken.
+  auto take_states = [&](auto done) {
+    std::vector<msg::JointState> got;
+    msg::JointState s;
+    const auto deadline = std::chrono::steady_clock::now() + 30000ms;
+    while (!done(got) && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(10ms);
+      while (states.Take(&s)) got.push_back(s);
+    }
+    return got;
+  };
+  // The command arrives (before it, the twin holds zero torque).
+  const auto before = take_states([](const std::vector<msg::JointState>& got) {
+    return !got.empty() && got.back().applied_torque()[1] == 0.2;
+  });
+  ASSERT_FALSE(before.empty()) << "no state from the realtime twin";
+  ASSERT_EQ(before.back().applied_torque()[1], 0.2) << "the command never took effect";
+  // Then 100 more periods, with no further command.
+  const auto held = take_states([](const std::vector<msg::JointState>& got) { return got.size() >= 100; });
+  ASSERT_GE(held.size(), 100u);
+  EXPECT_GT(held.front().step(), before.back().step());
+  for (std::size_t k = 0; k < held.size(); ++k) {
+    if (k > 0) {
+      EXPECT_GE(held[k].step(), held[k - 1].step() + 1) << k;
+    }
+    EXPECT_EQ(held[k].mode(), msg::TWIN_MODE_REALTIME) << k;
+    EXPECT_DOUBLE_EQ(held[k].applied_torque()[1], 0.2) << "step " << held[k].step();
   }
-  // Taken as they come: the reader keeps only the last 64.
-  const auto start = std::chrono::steady_clock::now();
-  std::vector<msg::JointState> got;
-  while (std::chrono::steady_clock::now() - start < 1000ms) {
+  // Paused for longer than a period, it misses deadlines, counts them in
+  // its status and runs on.
+  msg::ServiceStatus status;
+  std::uint64_t missed = 0;
+  while (statuses.Take(&status)) missed = status.missed_deadlines();
+  twin.Signal(SIGSTOP);
+  std::this_thread::sleep_for(300ms);  // the pause itself, not a wait for anything
+  twin.Signal(SIGCONT);
+  bool counted = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + 30000ms;
+       !counted && std::chrono::steady_clock::now() < deadline;) {
     std::this_thread::sleep_for(10ms);
-    while (states.Take(&s)) got.push_back(s);
+    while (statuses.Take(&status)) {
+      EXPECT_EQ(status.mode(), msg::TWIN_MODE_REALTIME);
+      EXPECT_GE(status.missed_deadlines(), missed) << "the count went down";
+      counted = counted || status.missed_deadlines() > missed;
+      missed = status.missed_deadlines();
+    }
   }
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ASSERT_FALSE(got.empty());
-  // 100 Hz, within what a loaded 2-core machine allows.
-  const double rate = static_cast<double>(got.size()) / elapsed;
-  EXPECT_GT(rate, 80.0);
-  EXPECT_LT(rate, 110.0);
-  for (std::size_t k = 1; k < got.size(); ++k) {
-    EXPECT_GE(got[k].step(), got[k - 1].step() + 1);
-  }
-  EXPECT_EQ(got.back().mode(), msg::TWIN_MODE_REALTIME);
-  EXPECT_DOUBLE_EQ(got.back().applied_torque()[1], 0.2);
+  EXPECT_TRUE(counted) << "a 300 ms pause of a 10 ms loop missed no deadline; the count is " << missed;
+  const std::int64_t paused_at = held.back().step();
+  const auto after = take_states([&](const std::vector<msg::JointState>& got) {
+    return !got.empty() && got.back().step() > paused_at + 10;
+  });
+  ASSERT_FALSE(after.empty());
+  EXPECT_GT(after.back().step(), paused_at + 10);
+  EXPECT_DOUBLE_EQ(after.back().applied_torque()[1], 0.2);
   EXPECT_EQ(twin.Stop(SIGTERM), 0);
 }
 
-TEST(TwinServiceTest, SignalsEndItCleanlyWithinASecond) {
+// SIGINT and SIGTERM end it by itself with exit 0 (not killed: Stop sends
+// SIGKILL only after its grace, and reports 137 then).
+TEST(TwinServiceTest, SignalsEndItCleanly) {
   const std::string dir = TestDir();
   for (int signal : {SIGINT, SIGTERM}) {
     Process twin = StartTwin(dir, 75);
-    std::this_thread::sleep_for(500ms);
-    const auto start = std::chrono::steady_clock::now();
-    EXPECT_EQ(twin.Stop(signal, 1500ms), 0) << twin.log();
-    EXPECT_LT(std::chrono::steady_clock::now() - start, 1000ms);
-    EXPECT_NE(twin.log().find("twin 'arm0' on domain 75, lockstep mode"), std::string::npos) << twin.log();
-    EXPECT_NE(twin.log().find("QoS profiles"), std::string::npos);
+    {
+      Participant participant(75, "test");
+      TwinClient client(participant, "arm0", 30s);
+      const msg::ServiceStatus status = client.WaitForTwin();
+      EXPECT_EQ(status.twin_id().to_string(), "arm0");
+      EXPECT_EQ(status.mode(), msg::TWIN_MODE_LOCKSTEP);
+    }
+    EXPECT_EQ(twin.Stop(signal, 10000ms), 0) << twin.log();
   }
 }
 

@@ -1,6 +1,7 @@
 // twinctl against a real twin_service process, each test on its own domain.
 
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -86,6 +87,56 @@ TEST(TwinctlTest, DisturbCancelWatchAndList) {
   EXPECT_NE(out.find("status  armX twin_service"), std::string::npos) << out;
 }
 
+// `twinctl wait` answers as soon as the twin holds what is awaited (well
+// before its timeout), and says plainly, naming the twin and the domain,
+// when it does not or when no such twin answers.
+TEST(TwinctlTest, WaitAnswersOnceTheTwinHoldsTheDisturbancesAndTimesOutPlainly) {
+  const std::string dir = TestDir();
+  Process twin("twin_service", {"--domain", "64", "--twin", "armW"}, dir + "/twin.log");
+  std::string out;
+  std::optional<TwinStatus> status;
+  // The twin answers: its status, with no disturbance. The tool is stopped
+  // long before wait's own timeout, so an exit 0 means it did not wait it out.
+  ASSERT_EQ(RunTool("twinctl", {"wait", "--domain", "64", "--twin", "armW", "--timeout", "600"}, dir + "/w0.log", &out,
+                    120000ms),
+            0)
+      << out;
+  status = ParseTwinStatus(out);
+  ASSERT_TRUE(status.has_value()) << out;
+  EXPECT_EQ(status->twin_id, "armW");
+  EXPECT_EQ(status->mode, "lockstep");
+  EXPECT_EQ(status->active_disturbances, 0);
+  EXPECT_EQ(status->last_disturbance, "");
+
+  ASSERT_EQ(RunTool("twinctl", {"disturb", "--domain", "64", "--twin", "armW", "--joint-torque", "0,0.1,0", "--steps",
+                                "100:", "--id", "held"},
+                    dir + "/d.log", &out),
+            0)
+      << out;
+  ASSERT_EQ(RunTool("twinctl", {"wait", "--domain", "64", "--twin", "armW", "--disturbances", "1", "--timeout", "600"},
+                    dir + "/w1.log", &out, 120000ms),
+            0)
+      << out;
+  status = ParseTwinStatus(out);
+  ASSERT_TRUE(status.has_value()) << out;
+  EXPECT_EQ(status->active_disturbances, 1);
+  EXPECT_EQ(status->disturbances_accepted, 1);
+  EXPECT_EQ(status->last_disturbance, "held");
+
+  // Two are never held: non-zero at the timeout, naming what it waited for.
+  EXPECT_EQ(RunTool("twinctl", {"wait", "--domain", "64", "--twin", "armW", "--disturbances", "2", "--timeout", "2"},
+                    dir + "/w2.log", &out),
+            3);
+  EXPECT_TRUE(Contains(out, "twin 'armW' on DDS domain 64 holds 1 disturbance(s), not the 2 awaited, after 2 s"))
+      << out;
+  // Another twin id on the same domain is not this one.
+  EXPECT_EQ(RunTool("twinctl", {"wait", "--domain", "64", "--twin", "armV", "--timeout", "2"}, dir + "/w3.log", &out),
+            2);
+  EXPECT_TRUE(Contains(out, "no twin 'armV' answered on DDS domain 64 within 2 s")) << out;
+  EXPECT_EQ(RunTool("twinctl", {"wait", "--domain", "64", "--twin", "no spaces"}, dir + "/w4.log", &out), 1);
+  EXPECT_TRUE(Contains(out, "--twin")) << out;
+}
+
 TEST(TwinctlTest, SaysPlainlyWhenNoTwinAnswers) {
   const std::string dir = TestDir();
   std::ofstream(dir + "/in.csv") << TorqueCsv(3);
@@ -105,6 +156,8 @@ TEST(TwinctlTest, SaysPlainlyWhenNoTwinAnswers) {
   EXPECT_NE(out.find("no twins found on DDS domain 63"), std::string::npos) << out;
   EXPECT_EQ(RunTool("twinctl", {"watch", "--domain", "63", "--timeout", "1"}, dir + "/w.log", &out), 2);
   EXPECT_NE(out.find("nothing heard"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("twinctl", {"wait", "--domain", "63", "--timeout", "1"}, dir + "/wait.log", &out), 2);
+  EXPECT_NE(out.find("no twin 'arm0' answered on DDS domain 63 within 1 s"), std::string::npos) << out;
 }
 
 // ARMTWIN_TRANSPORT picks the participant's transports: a replay over UDP
@@ -133,7 +186,11 @@ TEST_P(TransportTest, ReplayIsBitIdenticalToArmSim) {
   ASSERT_EQ(RunTool("arm_sim", {"--torques", dir + "/in.csv", "--out", dir + "/sim.csv"}, dir + "/sim.log", &out), 0)
       << out;
   EXPECT_EQ(ReadText(dir + "/dds.csv"), ReadText(dir + "/sim.csv"));
-  EXPECT_NE(twin.log().find("DDS transport: " + c.transport), std::string::npos) << twin.log();
+  // The twin uses that transport alone: a client on the other one does not
+  // reach it.
+  const std::string other = c.transport == "udp" ? "shm" : "udp";
+  EXPECT_EQ(WaitForTwin(dir, std::stoi(c.domain), "arm0", 0, 3.0, nullptr, &out, {"ARMTWIN_TRANSPORT=" + other}), 2)
+      << "a client on " << other << " reached a twin on " << c.transport << ": " << out;
 }
 
 INSTANTIATE_TEST_SUITE_P(Transports, TransportTest,
