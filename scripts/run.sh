@@ -11,11 +11,15 @@
 #   1. twin_service (lockstep) is the arm;
 #   2. disturbance_service publishes the training loads (--train-scenario)
 #      to the twin, and agent_service trains sequentially (--config) once
-#      the twin holds them; then the loads are cancelled (twinctl cancel --all);
+#      the twin holds them (twinctl wait --disturbances 1); then the loads
+#      are cancelled (twinctl cancel --all);
 #   3. agent_service runs `evaluate --suite paper` against the same twin;
 #   4. scripts/report.py writes OUT/suite/report.md and its figures.
 # Every process it started is stopped on exit, failure or Ctrl-C; it exits
-# non-zero on any failure, and prints where the report is.
+# non-zero on any failure, and prints where the report is. Readiness is the
+# twin's own status (twinctl wait), never a log line; the twin's status when
+# it answered, when training started and when the suite started is kept in
+# OUT/status/{ready,train,suite}.txt.
 #
 # With --external-services it starts no service: twin_service (and, unless
 # --train-scenario none, a disturbance_service publishing that scenario) run
@@ -36,7 +40,7 @@
 #   --no-install            do not run scripts/install-deps.sh (packages already there)
 #   --no-build              do not configure and build (binaries already in BUILD/bin)
 #   --external-services     use a twin (and loads) already on --domain; start none
-#   --wait S                with --external-services: seconds to wait for them (default 60)
+#   --wait S                seconds to wait for the twin (and its loads) to answer (default 60)
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -72,7 +76,7 @@ while [[ $# -gt 0 ]]; do
     --no-build) build=0 ;;
     --external-services) external=1 ;;
     --wait) need_value "$@"; wait_s=$2; shift ;;
-    -h|--help) sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,43p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
@@ -140,15 +144,37 @@ service() {
   echo "$!" >>"$out/pids"
 }
 
-# Waits until a service's log has `pattern`, or fails if it exits first.
-wait_for_log() {
-  local name=$1 pattern=$2 pid=${pids[-1]}
-  for _ in $(seq 300); do
-    grep -q -- "$pattern" "$logs/$name.log" 2>/dev/null && return 0
-    kill -0 "$pid" 2>/dev/null || die "$name exited early; see $logs/$name.log"
+# Waits (twinctl wait, up to --wait seconds) until the twin answers holding
+# at least $2 disturbances, and keeps its status in OUT/status/$1.txt. $3:
+# the name of the service we started that this waits on (its pid the last
+# in pids), which must not exit meanwhile; "" for services run elsewhere.
+await_twin() {
+  local moment=$1 min_active=$2 service=$3 pid="" rc=0
+  [[ -z "$service" ]] || pid=${pids[-1]}
+  mkdir -p "$out/status"
+  echo "run.sh: waiting up to $wait_s s for twin '$twin' on domain $domain with >= $min_active disturbance(s)"
+  "$bin/twinctl" wait --twin "$twin" --domain "$domain" --disturbances "$min_active" --timeout "$wait_s" \
+    >"$out/status/$moment.txt" 2> >(tee -a "$logs/wait.log" >&2) &
+  child=$!
+  while kill -0 "$child" 2>/dev/null; do
+    if [[ -n "$pid" ]] && ! kill -0 "$pid" 2>/dev/null; then
+      stop_pid "$child"
+      die "$service exited early; see $logs/$service.log"
+    fi
     sleep 0.1
   done
-  die "$name did not report '$pattern' within 30 s; see $logs/$name.log"
+  wait "$child" || rc=$?
+  child=""
+  local hint="is twin_service running there?"
+  [[ -z "$service" ]] || hint="see $logs/$service.log"
+  case $rc in
+    0) echo "run.sh: twin: $(cat "$out/status/$moment.txt")" ;;
+    2) [[ -n "$service" ]] || hint="--external-services: $hint"
+       die "no twin '$twin' answered on domain $domain within $wait_s s ($hint)" ;;
+    3) [[ -n "$service" ]] || hint="is disturbance_service publishing $train_scenario on domain $domain?"
+       die "twin '$twin' holds fewer than $min_active disturbance(s) after $wait_s s ($hint)" ;;
+    *) die "twinctl wait failed (exit $rc); see $logs/wait.log" ;;
+  esac
 }
 
 start=$(date +%s)
@@ -163,30 +189,15 @@ for exe in twin_service disturbance_service agent_service twinctl; do
 done
 built=$(date +%s)
 
-# Waits until twinctl lists the twin with at least `min_active` disturbances
-# (services started elsewhere), or fails after --wait seconds.
-wait_for_twin() {
-  local min_active=$1 deadline=$(( $(date +%s) + wait_s )) row=""
-  echo "run.sh: waiting up to $wait_s s for twin '$twin' on domain $domain with >= $min_active disturbance(s)"
-  while [[ $(date +%s) -lt $deadline ]]; do
-    row=$("$bin/twinctl" list --domain "$domain" --timeout 1 2>>"$logs/wait.log" | awk -v t="$twin" '$1 == t' || true)
-    if [[ -n "$row" && $(awk '{print $NF}' <<<"$row") -ge $min_active ]]; then
-      echo "run.sh: twin: $row" | tee -a "$logs/wait.log"
-      return 0
-    fi
-  done
-  [[ -n "$row" ]] || die "no twin '$twin' answered on domain $domain within $wait_s s (--external-services: is twin_service running there?)"
-  die "twin '$twin' holds fewer than $min_active disturbance(s) after $wait_s s (is disturbance_service publishing $train_scenario on domain $domain?)"
-}
-
 # --- 2. the twin -----------------------------------------------------------
 if [[ $external -eq 1 ]]; then
+  # Services started elsewhere: the twin, and its loads unless none are to come.
   loads=1
   [[ "$train_scenario" != none ]] || loads=0
-  wait_for_twin $loads
+  await_twin ready $loads ""
 else
   service twin_service "$bin/twin_service" --twin "$twin" --domain "$domain" --mode lockstep
-  wait_for_log twin_service "control period"
+  await_twin ready 0 twin_service
 fi
 
 # --- 3. training over DDS, under disturbance_service's loads ---------------
@@ -202,9 +213,13 @@ if [[ -z "$policy" ]]; then
     if [[ $external -eq 0 ]]; then
       service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twin "$twin" \
         --domain "$domain"
-      wait_for_log disturbance_service "matched"
+      await_twin train 1 disturbance_service
+    else
+      await_twin train 1 ""
     fi
     train_args+=(--wait-disturbances 1)
+  else
+    await_twin train 0 ""
   fi
   step train "$bin/agent_service" "${train_args[@]}"
   # The policy of the best check of stage 2 (the same as the final one when
@@ -218,6 +233,7 @@ if [[ "$train_scenario" != none && ( -d "$train_dir" || $external -eq 1 ) ]]; th
   step cancel "$bin/twinctl" cancel --twin "$twin" --all --domain "$domain"
 fi
 trained=$(date +%s)
+await_twin suite 0 ""
 
 # --- 4. the suite, over DDS ------------------------------------------------
 step suite "$bin/agent_service" evaluate --suite paper --policy "$policy" --twin "$twin" --domain "$domain" \

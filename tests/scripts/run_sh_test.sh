@@ -3,6 +3,8 @@
 #   quick      `run.sh --quick` installs (a check), builds (up to date),
 #              trains over DDS under disturbance_service's loads, runs the
 #              suite and writes the report; every process it started is gone.
+#              What the twin held is read from the statuses run.sh kept
+#              (OUT/status/*.txt, twinctl wait's output), not from any log.
 #   failure    a training config run.sh cannot use: non-zero exit, the
 #              services it had started are stopped.
 #   interrupt  SIGINT (Ctrl-C) during training: exit 130, everything stopped.
@@ -35,6 +37,25 @@ expect_all_stopped() {
   [[ -z "$left" ]] || { fail "processes left on domain $domain: $left"; pkill -KILL -f -- "--domain $domain( |$)"; }
 }
 
+# Field $2 of the twin status line in file $1 (twinctl's: "status  arm0
+# twin_service ok lockstep episode E step S commands A/R rejected resets A/R
+# disturbances N active (A accepted, R rejected) missed M [last disturbance
+# 'ID']"): active, accepted, rejected, last (the last disturbance id), mode.
+status_field() {
+  local line
+  line=$(grep -m1 '^status  ' "$1" 2>/dev/null) || return 0
+  case "$2" in
+    active) sed -n 's/.* disturbances \([0-9]*\) active .*/\1/p' <<<"$line" ;;
+    accepted) sed -n 's/.* active (\([0-9]*\) accepted, .*/\1/p' <<<"$line" ;;
+    rejected) sed -n 's/.* accepted, \([0-9]*\) rejected).*/\1/p' <<<"$line" ;;
+    last) sed -n "s/.* last disturbance '\([^']*\)'.*/\1/p" <<<"$line" ;;
+    mode) awk '{print $5}' <<<"$line" ;;
+  esac
+}
+
+# The episodes in a metrics.csv (its rows but the header; 0 when absent).
+episodes() { local n; n=$(wc -l <"$1" 2>/dev/null) || n=1; echo $(( n > 0 ? n - 1 : 0 )); }
+
 # A valid PNG starts with its 8-byte signature.
 is_png() { [[ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" == "89504e470d0a1a0a" ]]; }
 
@@ -59,12 +80,19 @@ case_quick() {
     is_png "$out/suite/$f" || fail "$f is not a PNG"
   done
   grep -q "training curves" "$report" || fail "report.md has no training curves"
-  # Training ran over DDS, under the loads disturbance_service published,
-  # and the loads were cleared before the suite.
-  [[ $(wc -l <"$out/train/metrics.csv") -gt 40 ]] || fail "train/metrics.csv has too few episodes"
-  grep -q "the twin holds 1 disturbance" "$out/logs/train.log" || fail "training did not wait for the loads"
-  grep -q "disturbance 'training_loads'" "$out/logs/twin_service.log" || fail "the twin never got the loads"
-  grep -q "cancelled every disturbance" "$out/logs/twin_service.log" || fail "the loads were not cancelled"
+  # Training ran over DDS, under the loads disturbance_service published
+  # (the twin held them, and only them, when training started), and the
+  # loads were cleared before the suite (the twin held none then, the
+  # cancellation of every one, '*', its last accepted).
+  [[ $(episodes "$out/train/metrics.csv") -ge 40 ]] || fail "train/metrics.csv has too few episodes"
+  local s=$out/status/train.txt
+  [[ "$(status_field "$s" mode)" == lockstep ]] || fail "no lockstep twin status when training started: $(cat "$s" 2>&1)"
+  [[ "$(status_field "$s" active)" == 1 && "$(status_field "$s" accepted)" == 1 ]] \
+    || fail "the twin did not hold the loads when training started: $(cat "$s" 2>&1)"
+  [[ "$(status_field "$s" last)" == training_loads ]] || fail "the twin's disturbance is not 'training_loads': $(cat "$s")"
+  s=$out/status/suite.txt
+  [[ "$(status_field "$s" active)" == 0 && "$(status_field "$s" accepted)" == 2 && "$(status_field "$s" rejected)" == 0 \
+     && "$(status_field "$s" last)" == "*" ]] || fail "the loads were not cancelled before the suite: $(cat "$s" 2>&1)"
   grep -q '"environment": "DDS twin' "$out/suite/suite.json" || fail "the suite did not run over DDS"
   expect_all_stopped "$out" $domain
 }
@@ -90,17 +118,17 @@ case_interrupt() {
     >"$log" 2>&1 &
   local pid=$!
   set +m
-  # Interrupt once training is under way.
-  local i
-  for i in $(seq 300); do
-    grep -q "^stage 1 episode" "$out/logs/train.log" 2>/dev/null && break
+  # Interrupt once training is under way: an episode is in its metrics.csv.
+  local deadline=$(( $(date +%s) + 300 ))
+  while [[ $(episodes "$out/train/metrics.csv") -lt 1 && $(date +%s) -lt $deadline ]] && kill -0 "$pid" 2>/dev/null; do
     sleep 0.1
   done
-  grep -q "^stage 1 episode" "$out/logs/train.log" 2>/dev/null || fail "training never started"
+  [[ $(episodes "$out/train/metrics.csv") -ge 1 ]] || fail "training never started"
   kill -INT "$pid"
   wait "$pid" || rc=$?
   [[ $rc -eq 130 ]] || fail "run.sh exited $rc after SIGINT, expected 130"
   grep -q "run.sh: interrupted" "$log" || fail "run.sh did not say it was interrupted"
+  [[ ! -e "$out/suite/suite.json" ]] || fail "the suite ran after the interrupt"
   expect_all_stopped "$out" $domain
 }
 
