@@ -12,11 +12,22 @@
 #      run, which must fail loudly (compose and the agent exit non-zero),
 #      not hang;
 #   5. shared memory between containers: a twin and a client with host
-#      networking and host IPC, ARMTWIN_TRANSPORT=shm; without host IPC the
-#      client must not reach the twin.
+#      networking and host IPC, ARMTWIN_TRANSPORT=shm; neither a UDP client
+#      nor one without host IPC may reach the twin (twinctl wait).
+# What the twin held and when training began are read from the twin's
+# statuses (run.sh's OUT/status, twinctl wait) and the run's files, never
+# from a container's log.
 # Exits non-zero on any failure; everything it started is removed on exit.
+# It first probes whether this machine can run containers at all (--probe)
+# and stops with the reason if not.
 #
 # Usage: docker/test-in-container.sh [options]
+#   --probe                  only say, in one line, whether containers run here:
+#                            exit 0 they do; 1 they cannot (e.g. inside an
+#                            unprivileged container), with the reason; 3 no
+#                            engine is installed yet, but the machine can mount,
+#                            make device nodes and exec as podman and
+#                            debootstrap need (scripts/install-deps.sh --containers)
 #   --engine docker|podman   the container engine (default: docker if its engine
 #                            answers `docker info`, else podman)
 #   --skip-suite             skip step 2 (the ctest suite in a container)
@@ -33,6 +44,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
 engine=""
+probe_only=0
 run_suite=1
 run_compose=1
 keep=0
@@ -45,20 +57,96 @@ say() { echo "test-in-container: $*"; }
 need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
 while [[ $# -gt 0 ]]; do
   case "$1" in
+    --probe) probe_only=1 ;;
     --engine) need_value "$@"; engine=$2; shift ;;
     --skip-suite) run_suite=0 ;;
     --skip-compose) run_compose=0 ;;
     --keep) keep=1 ;;
     --runs) need_value "$@"; runs_dir=$2; shift ;;
     --domain) need_value "$@"; domain=$2; shift ;;
-    -h|--help) sed -n '2,32p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,40p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
 done
 [[ "$domain" =~ ^[0-9]+$ && "$domain" -le 230 ]] || die "--domain must be 0-230 (it uses N, N+1, N+2), got '$domain'"
 
+# --- can containers run here? ------------------------------------------------
+# A real try of what the run needs, not a guess from the environment: mount
+# in a new mount namespace (rootful podman mounts its layers and /proc so);
+# where the base image must be made, debootstrap's own check of its target
+# directory (a device node that works, a script that runs); and the engine
+# running a container of a throwaway image made from this machine's
+# /bin/true. Prints one line; returns 0 (yes), 1 (no) or 3 (no engine yet).
+probe() {
+  local tmp=${TMPDIR:-/var/tmp} scratch err
+  scratch=$(mktemp -d "$tmp/armtwin-probe.XXXXXX" 2>/dev/null) \
+    || { echo "no: cannot make a scratch directory in $tmp"; return 1; }
+  # One line of an error: its last non-empty line.
+  oneline() { tr -s '\n' '\n' <<<"$1" | tail -n 1; }
+  local e=$engine
+  if [[ -z "$e" ]]; then
+    if command -v docker >/dev/null && docker info >/dev/null 2>&1; then e=docker
+    elif command -v podman >/dev/null; then e=podman; fi
+  fi
+  local root=0
+  [[ $(id -u) -ne 0 ]] || root=1
+  if [[ "$e" != docker && $root -eq 1 ]]; then
+    mkdir -p "$scratch/mnt"
+    if ! err=$(unshare --mount --fork mount -t tmpfs armtwin-probe "$scratch/mnt" 2>&1); then
+      rm -rf "$scratch"
+      echo "no: cannot mount in a new mount namespace, as a container engine must ($(oneline "$err"))"
+      return 1
+    fi
+  fi
+  local base_present=0
+  [[ -z "$e" ]] || ! "$e" image inspect "$base_image" >/dev/null 2>&1 || base_present=1
+  if [[ $base_present -eq 0 && $root -eq 1 ]]; then
+    # debootstrap's check_sane_mount, in the directory it would use.
+    if ! err=$( { mknod "$scratch/test-dev-null" c 1 3 && echo test >"$scratch/test-dev-null"; } 2>&1); then
+      rm -rf "$scratch"
+      echo "no: debootstrap could not make the base image in $tmp: no working device node there, mounted nodev or no CAP_MKNOD ($(oneline "$err"))"
+      return 1
+    fi
+    printf '#!/bin/sh\n:\n' >"$scratch/test-exec" && chmod +x "$scratch/test-exec"
+    if ! err=$("$scratch/test-exec" 2>&1); then
+      rm -rf "$scratch"
+      echo "no: debootstrap could not make the base image in $tmp: a script there does not run, mounted noexec ($(oneline "$err"))"
+      return 1
+    fi
+  fi
+  rm -rf "$scratch"
+  if [[ -z "$e" ]]; then
+    echo "no engine yet: neither a Docker engine (docker info) nor podman is installed; this machine can mount, make device nodes and exec as podman and debootstrap need"
+    return 3
+  fi
+  # The engine runs a container: a throwaway image of /bin/true and its libraries.
+  local image=localhost/armtwin-probe:$$ files
+  files=$(ldd /bin/true | awk '$1 ~ /^\// {print substr($1, 2)} $3 ~ /^\// {print substr($3, 2)}')
+  if ! err=$(tar -C / -ch bin/true $files 2>/dev/null | "$e" import - "$image" 2>&1 >/dev/null); then
+    echo "no: $e cannot import an image ($(oneline "$err"))"
+    return 1
+  fi
+  err=$("$e" run --rm --network none "$image" /bin/true 2>&1)
+  local rc=$?
+  "$e" rmi -f "$image" >/dev/null 2>&1 || true
+  if [[ $rc -ne 0 ]]; then
+    echo "no: $e cannot run a container here ($(oneline "$err"))"
+    return 1
+  fi
+  echo "yes: $e ran a container$([[ $base_present -eq 1 ]] && echo ", $base_image present" || echo "; debootstrap can make $base_image in $tmp")"
+}
+
 # --- the engine ------------------------------------------------------------
+# This machine's podman settings (runc, cgroupfs, lowered ulimits) unless the
+# caller has their own; the probe runs with them too.
+export CONTAINERS_CONF=${CONTAINERS_CONF:-$root/docker/podman/containers.conf}
+if [[ $probe_only -eq 1 ]]; then
+  rc=0
+  line=$(probe) || rc=$?
+  echo "test-in-container: containers here: $line"
+  exit "$rc"
+fi
 if [[ -z "$engine" ]]; then
   if command -v docker >/dev/null && docker info >/dev/null 2>&1; then
     engine=docker
@@ -79,9 +167,6 @@ case "$engine" in
   podman)
     command -v podman >/dev/null || die "--engine podman: podman is not installed (scripts/install-deps.sh --containers)"
     command -v podman-compose >/dev/null || die "podman-compose is not installed (scripts/install-deps.sh --containers)"
-    # This machine's settings (runc, cgroupfs, lowered ulimits) unless the
-    # caller has their own.
-    export CONTAINERS_CONF=${CONTAINERS_CONF:-$root/docker/podman/containers.conf}
     # Builds in a chroot (no nested runtime), with the host's network to reach
     # Debian's archive.
     build_flags=(--isolation chroot --network host)
@@ -90,6 +175,8 @@ case "$engine" in
   *) die "--engine must be docker or podman, got '$engine'" ;;
 esac
 say "engine: $engine ($("$engine" --version)), compose: ${compose[*]}"
+probe_line=$(probe) || die "this machine cannot run the container tests: ${probe_line#no: }"
+say "containers here: $probe_line"
 
 # --- cleanup: every container and compose project started here ------------
 projects=()
@@ -256,7 +343,7 @@ composed_run() {
     die "composed run:$failed log $runs_dir/$run.compose.log"
   fi
   # The report the agent wrote, on the host through the volume.
-  local report=$out/suite/report.md f figures twin_log
+  local report=$out/suite/report.md f figures
   [[ -s "$report" ]] || die "composed run: no $report"
   local section
   for section in "## Results" "## Goals (the policy)" "## Figures"; do
@@ -270,13 +357,20 @@ composed_run() {
   [[ $(wc -l <"$out/train/metrics.csv") -gt 40 ]] || die "composed run: train/metrics.csv has too few episodes"
   [[ -s "$out/train/policy.ckpt" ]] || die "composed run: no trained policy"
   grep -q '"environment": "DDS twin' "$out/suite/suite.json" || die "composed run: the suite did not run over DDS"
-  grep -q "the twin holds 1 disturbance" "$out/logs/train.log" || die "composed run: training did not wait for the loads"
-  # The twin, in its own container, got the loads from the disturbance
-  # container, had them cancelled by the agent's, and spoke UDP only.
-  twin_log=$("$engine" logs "$twin" 2>&1)
-  grep -q "DDS transport: udp" <<<"$twin_log" || die "composed run: the twin did not use UDP only"
-  grep -q "disturbance 'training_loads'" <<<"$twin_log" || die "composed run: the twin never got the loads"
-  grep -q "cancelled every disturbance" <<<"$twin_log" || die "composed run: the loads were not cancelled"
+  # The twin, in its own container, held the loads from the disturbance
+  # container when training started, and none, all cancelled ('*') by the
+  # agent's, when the suite started: its statuses as run.sh kept them
+  # (twinctl wait's output). It was set to UDP only, and the agent reached it.
+  local st=$out/status
+  grep -qF " disturbances 1 active (1 accepted, 0 rejected)" "$st/train.txt" \
+    && grep -qF " last disturbance 'training_loads'" "$st/train.txt" \
+    || die "composed run: the twin did not hold the loads when training started: $(cat "$st/train.txt" 2>&1)"
+  grep -qF " disturbances 0 active (2 accepted, 0 rejected)" "$st/suite.txt" \
+    && grep -qF " last disturbance '*'" "$st/suite.txt" \
+    || die "composed run: the loads were not cancelled before the suite: $(cat "$st/suite.txt" 2>&1)"
+  local twin_env
+  twin_env=$("$engine" inspect -f '{{range .Config.Env}}{{println .}}{{end}}' "$twin")
+  grep -qx "ARMTWIN_TRANSPORT=udp" <<<"$twin_env" || die "composed run: the twin was not set to UDP only"
   compose_down "$p"
   say "composed run passed: $report"
 }
@@ -287,13 +381,13 @@ composed_run_twin_dies() {
   projects+=("$p")  # compose_up runs in a subshell: record it here for the cleanup
   compose_up "$p" $((domain + 1)) "$run" &
   local up=$! agent="" twin="" i started=0
-  # Kill the twin once the agent has started training over DDS (a quick
-  # training is short: the twin may die in training or in the suite). The
-  # log is read whole, not piped into grep -q, whose early exit would fail
-  # the pipe under pipefail.
-  for i in $(seq 600); do
+  # Kill the twin once the agent has started training over DDS: an episode
+  # is in the run's metrics.csv, on the host through the runs volume (a
+  # quick training is short: the twin may die in training or in the suite).
+  local metrics=$runs_dir/$run/train/metrics.csv deadline=$(( $(date +%s) + 600 ))
+  while [[ $(date +%s) -lt $deadline ]] && kill -0 "$up" 2>/dev/null; do
     [[ -n "$agent" ]] || agent=$(container_of "$p" agent)
-    if [[ -n "$agent" ]] && grep -q "^stage 1 episode" <<<"$("$engine" logs "$agent" 2>&1)"; then
+    if [[ -n "$agent" && $(wc -l <"$metrics" 2>/dev/null || echo 0) -ge 2 ]]; then
       started=1
       break
     fi
@@ -335,16 +429,22 @@ shm_between_containers() {
     agent_service evaluate --controller pd --trajectory circle2d --domain "$d" --out /tmp/pd 2>&1) || rc=$?
   [[ $rc -eq 0 ]] || { echo "$out" | tail -n 10 >&2; "$engine" logs "$twin" | tail -n 10 >&2;
     die "shm: a PD evaluation over shared memory between two containers failed"; }
-  grep -q "DDS transport: shm" <<<"$out" || die "shm: the client did not use shared memory only"
   say "shm: $(grep -E 'RMSE' <<<"$out" | tail -n 1)"
   "$engine" rm -f "$client" >/dev/null
-  # The same client without host IPC has no shared memory with the twin.
+  # The twin speaks shared memory only (so the evaluation did too): a UDP
+  # client on the same host network does not reach it (twinctl wait: exit 2,
+  # no twin answered) ...
+  rc=0
+  out=$("$engine" run --rm --network host --ipc host -e ARMTWIN_TRANSPORT=udp armtwin:runtime \
+    twinctl wait --domain "$d" --timeout 3 2>&1) || rc=$?
+  [[ $rc -eq 2 ]] || die "shm: a UDP-only client reached the shared-memory twin (twinctl wait exit $rc): $out"
+  # ... and the same client as the evaluation's, without host IPC, has no
+  # shared memory with the twin.
   rc=0
   out=$("$engine" run --rm --network host -e ARMTWIN_TRANSPORT=shm armtwin:runtime \
-    twinctl list --domain "$d" --timeout 3 2>&1) || rc=$?
-  [[ $rc -ne 0 ]] && grep -q "no twins found" <<<"$out" \
-    || die "shm: a client without --ipc host reached the twin over shared memory (exit $rc): $out"
-  say "shm: without --ipc host the client does not reach the twin, as expected"
+    twinctl wait --domain "$d" --timeout 3 2>&1) || rc=$?
+  [[ $rc -eq 2 ]] || die "shm: a client without --ipc host reached the twin over shared memory (twinctl wait exit $rc): $out"
+  say "shm: neither a UDP client nor one without --ipc host reaches the twin, as expected"
   "$engine" rm -f "$twin" >/dev/null
 }
 
