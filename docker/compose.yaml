@@ -1,9 +1,12 @@
 # armtwin composed from separate containers, one DDS participant each:
 #   twin         twin_service, lockstep: the arm;
 #   disturbance  disturbance_service: publishes the training loads to the twin;
-#   agent        scripts/run.sh --external-services: a short training over DDS
-#                under those loads, twinctl cancel, the paper suite, the report,
-#                written to ${ARMTWIN_RUNS}/${ARMTWIN_RUN} on the host;
+#   agent        scripts/run.sh --external-services: once `twinctl wait` sees
+#                the twin answer holding the loads (depends_on only orders the
+#                starts; nothing sleeps), a short training over DDS under them,
+#                twinctl cancel, the paper suite, the report, written to
+#                ${ARMTWIN_RUNS}/${ARMTWIN_RUN} on the host, with the twin's
+#                status at each stage in its status/;
 #   tests        the whole ctest suite in the test image (profile "tests":
 #                `docker compose run --rm tests`). podman-compose 1.0.3's `run`
 #                starts every other service too unless given --no-deps, and
