@@ -52,7 +52,7 @@ Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::
   const double e2 = -c.a * std::abs(e(0)) - c.b * std::abs(ed(0)) - c.c * std::abs(edd(0));
   Rewards r;
   r.r1 = std::max(e1, -20.0 * c.alpha) + std::max(-c.d * integral.tail<2>().lpNorm<1>(), -20.0 * c.alpha);
-  // DESIGN.md's reading of (8): the second term clipped like (7)'s.
+  // The reading of (8) in docs/architecture.md: the second term clipped like (7)'s.
   r.r2 = -c.f * e_p.lpNorm<1>() + std::max(e2, -20.0 * c.beta) +
          std::max(-c.h * std::abs(integral(0)), -20.0 * c.beta);
   return r;

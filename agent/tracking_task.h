@@ -5,7 +5,7 @@
 /// against the reference trajectory, the states s1 = [e2, e3, ė2, ė3, ∫e2,
 /// ∫e3] and s2 = [e1, ė1, ∫e1] (optionally scaled, optionally with the
 /// reference's own joint angles and rates appended), the rewards (7) and
-/// (8) as DESIGN.md reads them, and the episode's position errors.
+/// (8) as docs/architecture.md reads them, and the episode's position errors.
 ///
 /// Conventions: errors are desired minus actual (e = θd − θ); step k's
 /// observation uses state k and reference point k; the transition k → k+1

@@ -1,6 +1,6 @@
-# The tuned agent (issue 4): the paper's Algorithm 1, rewards (7)/(8) and
+# The tuned agent: the paper's Algorithm 1, rewards (7)/(8) and
 # 2 x 64 networks, with the changes that made it learn, each named here and
-# measured in the README ("Training cost"):
+# measured in docs/results.md ("Training cost"):
 #   build/bin/agent_service train --config configs/tuned.yaml --in-process --out runs/tuned
 #   (or, over DDS: build/bin/twin_service --twin arm0 & then drop --in-process)
 seed: 1

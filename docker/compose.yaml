@@ -14,7 +14,7 @@
 #                and command with plain `podman run`.
 #
 # From the repository root (images built first, see docker/test-in-container.sh
-# or the README):
+# or docs/containers.md):
 #   docker compose -f docker/compose.yaml up --abort-on-container-exit --exit-code-from agent
 #   podman-compose -f docker/compose.yaml up --no-build --abort-on-container-exit \
 #     --exit-code-from agent twin disturbance agent
@@ -25,7 +25,7 @@
 # every container with host networking and host IPC and ARMTWIN_TRANSPORT=shm:
 # docker compose -f docker/compose.yaml -f docker/compose.host.yaml, or with
 # podman, plain `podman run --network host --ipc host` (podman-compose 1.0.3
-# cannot do network_mode: host); see the README.
+# cannot do network_mode: host); see docs/containers.md.
 #
 # Settings (environment or an .env file next to this one):
 #   ARMTWIN_DOMAIN          DDS domain id (42)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Trains the same config twice, on the in-process twin and over DDS against a
 # twin_service, and prints env steps/s of each and their wall-time ratio
-# (issue 4's goal: DDS within 1.25x of in-process). Also checks that both
+# (the goal: DDS within 1.25x of in-process). Also checks that both
 # runs trained the same, episode for episode (same seed, same inputs).
 #   scripts/bench-transport.sh [CONFIG] [DOMAIN]
 set -euo pipefail

@@ -31,7 +31,7 @@ PAPER = {
     "circle2d": "< 10 mm (stage 1)",
     "constant": "≈ 1.1 mm",
 }
-# Issue 5's goals for the policy.
+# The goals set for a robust policy (docs/results.md).
 GOAL_HELIX_MM = 0.5
 GOAL_CONSTANT_MM = 0.8
 GOAL_RECOVERY_POINTS = 100

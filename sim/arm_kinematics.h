@@ -1,7 +1,7 @@
 #pragma once
 
 /// @file
-/// Kinematics of the arm in the conventions of DESIGN.md: world frame W with
+/// Kinematics of the arm in the conventions of docs/architecture.md: world frame W with
 /// z up; joint 1 yaws about +z at the origin; joints 2 and 3 pitch about the
 /// yawed −y axis, so a positive angle lifts the link; θ2 = θ3 = 0 is the arm
 /// stretched along the yawed x axis, joint 2 at (0, 0, l1).

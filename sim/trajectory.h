@@ -4,7 +4,7 @@
 /// Reference trajectories: Cartesian paths p_d(t) of the end effector, one
 /// point a control period, with desired joint angles from the analytic
 /// inverse kinematics (one elbow branch, θ1 unwrapped along the path) and
-/// their exact derivatives. Names are part of the interface (DESIGN.md).
+/// their exact derivatives. Names are part of the interface (docs/architecture.md).
 
 #include <cstddef>
 #include <string>

@@ -29,7 +29,7 @@ struct TwinConfig {
   /// control period. ODE's stepper is first order, so the error against the
   /// exact model is proportional to the step: over 2 s of open-loop motion
   /// of 0.5–1 rad per joint, 0.5 ms gave up to 0.44 mm at the tip, beyond
-  /// DESIGN.md's 0.4 mm bound; 0.25 ms halves that (tests/sim/ode_twin_test).
+  /// the 0.4 mm bound docs/architecture.md sets; 0.25 ms halves that (tests/sim/ode_twin_test).
   double ode_step = 0.00025;
 
   /// Integration steps per control period (control_period / ode_step).

@@ -1,4 +1,4 @@
-# An exploration step (issue 4): as td3_slow_actor.yaml with actor learning rate
+# An exploration step towards configs/tuned.yaml: as td3_slow_actor.yaml with actor learning rate
 # 1e-4 and warm-up 2000 steps.
 seed: 1
 checkpoint_every: 50

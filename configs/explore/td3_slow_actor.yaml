@@ -1,5 +1,5 @@
-# An exploration step towards a tuned config (issue 4), kept so its result in
-# the README can be rerun: TD3, actor learning rate 1e-5, gamma 0.9, scaled
+# An exploration step towards configs/tuned.yaml, kept so that it can be rerun
+# (docs/experiments.md): TD3, actor learning rate 1e-5, gamma 0.9, scaled
 # states with the reference features, tau bounds (0.2, 0.6, 0.12) N*m.
 #   build/bin/agent_service train --config configs/explore/td3_slow_actor.yaml --in-process --out runs/td3_slow_actor
 seed: 1

@@ -1,4 +1,4 @@
-# An exploration step (issue 4): td3_slow_actor.yaml with the yaw pair bounded at
+# An exploration step towards configs/tuned.yaml: td3_slow_actor.yaml with the yaw pair bounded at
 # 0.03 N*m and 150 stage-2 episodes. Stage 1 is the same run as there.
 #   build/bin/agent_service train --config configs/explore/td3_slow_actor_small_yaw.yaml --in-process --out runs/small_yaw
 seed: 1

@@ -1,4 +1,4 @@
-# An exploration step (issue 4): td3_slow_actor_small_yaw.yaml with the yaw pair
+# An exploration step towards configs/tuned.yaml: td3_slow_actor_small_yaw.yaml with the yaw pair
 # bounded at 0.005 N*m.
 #   build/bin/agent_service train --config configs/explore/td3_slow_actor_tiny_yaw.yaml --in-process --out runs/tiny_yaw
 seed: 1

@@ -1,6 +1,6 @@
-# Exploration towards issue 5's disturbance goals: configs/tuned.yaml with the
+# Exploration towards the disturbance goals (docs/experiments.md): configs/tuned.yaml with the
 # pitch joints' torque bounds widened to 1.2 and 0.8 N*m (enough for 0.5 N*m at
-# the tip plus gravity), all else equal. See the README's suite section.
+# the tip plus gravity), all else equal. See docs/experiments.md.
 #   build/bin/agent_service train --config configs/explore/tuned_wide_torque.yaml --in-process --out runs/tuned_wide_torque
 seed: 1
 mode: sequential

@@ -1,4 +1,4 @@
-# scenarios/training_loads.yaml with bounds of +-0.5 N*m (README, "Training under loads").
+# scenarios/training_loads.yaml with bounds of +-0.5 N*m (docs/results.md, "Training under loads").
 disturbances:
   - id: training_loads
     kind: ee_wrench

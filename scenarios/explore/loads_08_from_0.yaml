@@ -1,4 +1,4 @@
-# Loads of +-0.8 N*m from step 0 (README, "Training under loads").
+# Loads of +-0.8 N*m from step 0 (docs/results.md, "Training under loads").
 disturbances:
   - id: training_loads
     kind: ee_wrench

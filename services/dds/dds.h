@@ -26,7 +26,7 @@
 
 namespace armtwin::services {
 
-/// Topic names: the contract of DESIGN.md.
+/// Topic names: the contract (docs/protocol.md).
 inline constexpr char kCommandTopic[] = "armtwin/command";
 inline constexpr char kStateTopic[] = "armtwin/state";
 inline constexpr char kResetTopic[] = "armtwin/reset";

@@ -443,7 +443,7 @@ int Run(int argc, char** argv) {
     return Replay(replay_common, torques_path, out_path, q0, qd0, episode);
   }
   if (*wait) {
-    CheckId(wait_common.twin_id, "--twin");
+    sim::CheckId(wait_common.twin_id, "--twin");
     return Wait(wait_common, wait_disturbances);
   }
   if (*watch) {

@@ -121,7 +121,7 @@ TEST(OdeTwinTest, GravityCompensationHoldsAPose) {
 }
 
 TEST(OdeTwinTest, MatchesTheAnalyticModelWithinTheFidelityBound) {
-  // DESIGN.md: within 0.4 mm of the exact model over 2 s of motion of about
+  // docs/architecture.md: within 0.4 mm of the exact model over 2 s of motion of about
   // a radian per joint, at the default ODE step (0.25 ms). Observed
   // 0.09–0.22 mm; at 0.5 ms the second profile reaches 0.44 mm.
   TwinConfig twice;
