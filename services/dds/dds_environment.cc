@@ -10,10 +10,17 @@ DdsEnvironment::DdsEnvironment(Participant& participant, const std::string& twin
                                std::chrono::milliseconds timeout, double control_period)
     : participant_(participant),
       client_(participant, twin_id, timeout),
+      statuses_(participant, twin_id),
       timeout_(timeout),
       requested_period_(control_period),
       period_(control_period > 0.0 ? control_period : sim::TwinConfig{}.control_period) {
   client_.WaitForTwin();
+  // The counters later waits compare against: the twin's latest status
+  // (transient-local, so it comes as soon as this reader matches).
+  if (!statuses_.Await(std::chrono::steady_clock::now() + timeout_, [](const msg::ServiceStatus&) { return true; })) {
+    throw TwinUnavailable("twin '" + twin_id + "' answered, but its status did not reach this reader within " +
+                          std::to_string(timeout_.count()) + " ms");
+  }
 }
 
 sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
@@ -50,11 +57,11 @@ DisturbanceWriter& DdsEnvironment::disturbance_writer() {
 void DdsEnvironment::HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
   held_before_ = held_disturbances();
   if (scenario.empty()) return;
-  const std::uint64_t accepted = client_.last_status().disturbances_accepted();
+  const std::uint64_t accepted = statuses_.last()->disturbances_accepted();
   for (const auto& d : scenario) disturbance_writer().Write(ToDisturbanceMessage(client_.twin_id(), d.id, d.profile));
   const std::uint64_t expected = accepted + scenario.size();
-  if (!client_.WaitForStatus([expected](const msg::ServiceStatus& s) { return s.disturbances_accepted() >= expected; },
-                             timeout_)) {
+  if (!statuses_.Await(std::chrono::steady_clock::now() + timeout_,
+                       [expected](const msg::ServiceStatus& s) { return s.disturbances_accepted() >= expected; })) {
     throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
   }
 }
@@ -75,13 +82,18 @@ void DdsEnvironment::AwaitHeldDisturbances(std::size_t count, bool at_least, con
   const auto done = [count, at_least](const msg::ServiceStatus& s) {
     return at_least ? s.active_disturbances() >= count : s.active_disturbances() == count;
   };
-  if (client_.WaitForStatus(done, timeout_)) return;
+  if (statuses_.Await(std::chrono::steady_clock::now() + timeout_, done)) return;
   throw TwinUnavailable(fmt::format("{}: the twin holds {} disturbance(s) after {} s, expected {}{}", why,
-                                    client_.last_status().active_disturbances(),
+                                    held_disturbances(),
                                     std::chrono::duration<double>(timeout_).count(), at_least ? "at least " : "",
                                     count));
 }
 
-std::size_t DdsEnvironment::held_disturbances() { return client_.last_status().active_disturbances(); }
+std::size_t DdsEnvironment::held_disturbances() {
+  // Everything the twin has said so far, so that a count taken now is not
+  // an old one.
+  statuses_.Drain();
+  return statuses_.last()->active_disturbances();
+}
 
 }  // namespace armtwin::services

@@ -51,6 +51,7 @@ class DdsEnvironment final : public agent::Environment {
 
   Participant& participant_;
   TwinClient client_;
+  TwinStatuses statuses_;
   std::chrono::milliseconds timeout_;
   double requested_period_;
   double period_;

@@ -1,5 +1,6 @@
 #include "services/dds/twin_client.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <thread>
 
@@ -134,26 +135,45 @@ void TwinClient::SendRaw(const msg::EpisodeReset& reset) { resets_.Write(reset);
 
 std::optional<msg::ServiceStatus> TwinClient::WaitForRejection(std::uint64_t rejections,
                                                                std::chrono::milliseconds timeout) {
-  if (WaitForStatus([rejections](const msg::ServiceStatus& s) { return s.rejections() > rejections; }, timeout)) {
-    return last_status_;
-  }
-  return std::nullopt;
-}
-
-bool TwinClient::WaitForStatus(const std::function<bool(const msg::ServiceStatus&)>& done,
-                               std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   dds::ConditionSeq active;
-  std::uint64_t seen = last_status_.rejections();
-  while (true) {
-    DrainStatus(&seen);
-    if (done(last_status_)) return true;
-    if (Clock::now() >= deadline) return false;
+  std::uint64_t seen = rejections;
+  while (Clock::now() < deadline) {
+    if (DrainStatus(&seen)) return last_status_;
     // States are not awaited here; drop them so the condition clears.
     msg::JointState state;
     while (states_.Take(&state)) {
     }
     waitset_.wait(active, ToDuration(std::chrono::milliseconds(20)));
+  }
+  return std::nullopt;
+}
+
+TwinStatuses::TwinStatuses(Participant& participant, std::string twin_id)
+    : reader_(participant, kStatusTopic, "status_reader"), twin_id_(std::move(twin_id)) {
+  waitset_.attach_condition(reader_.condition());
+}
+
+void TwinStatuses::Drain() {
+  Await(Clock::now(), [](const msg::ServiceStatus&) { return false; });
+}
+
+bool TwinStatuses::Await(Clock::time_point deadline, const std::function<bool(const msg::ServiceStatus&)>& done) {
+  dds::ConditionSeq active;
+  while (true) {
+    msg::ServiceStatus s;
+    bool arrived = false;
+    while (reader_.Take(&s)) {
+      if (s.twin_id().to_string() != twin_id_ || s.service().to_string() != kTwinServiceName) continue;
+      last_ = s;
+      arrived = true;
+      if (done(s)) return true;
+    }
+    if (!arrived && last_ && done(*last_)) return true;
+    const auto now = Clock::now();
+    if (now >= deadline) return false;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now);
+    waitset_.wait(active, ToDuration(std::min(left + std::chrono::milliseconds(1), std::chrono::milliseconds(20))));
   }
 }
 

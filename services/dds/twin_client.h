@@ -49,6 +49,31 @@ using MetricsReader = Reader<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>
 /// The service name twin_service puts in its status.
 inline constexpr char kTwinServiceName[] = "twin_service";
 
+/// The statuses of one twin (its twin_service's) as they arrive: what a
+/// tool or a script waits on, never the twin's log.
+class TwinStatuses {
+ public:
+  TwinStatuses(Participant& participant, std::string twin_id);
+
+  /// Takes the twin's statuses until `done` holds for one, and returns true,
+  /// or until `deadline`, and returns false. `done` is asked of each status
+  /// as it arrives and, when none does, of the latest again every 20 ms (it
+  /// may look at more than the status, e.g. matched readers).
+  bool Await(std::chrono::steady_clock::time_point deadline,
+             const std::function<bool(const msg::ServiceStatus&)>& done);
+  /// Takes what has arrived, without waiting.
+  void Drain();
+
+  /// The latest status of the twin seen; none if it never answered.
+  const std::optional<msg::ServiceStatus>& last() const { return last_; }
+
+ private:
+  StatusReader reader_;
+  std::string twin_id_;
+  eprosima::fastdds::dds::WaitSet waitset_;
+  std::optional<msg::ServiceStatus> last_;
+};
+
 /// Drives one twin in lockstep.
 class TwinClient {
  public:
@@ -84,11 +109,6 @@ class TwinClient {
   /// exceeds `rejections`; the status, or nothing on timeout.
   std::optional<msg::ServiceStatus> WaitForRejection(std::uint64_t rejections,
                                                      std::chrono::milliseconds timeout);
-
-  /// Waits up to `timeout` until a status of the twin satisfies `done` (the
-  /// latest status seen counts too); true when one did.
-  bool WaitForStatus(const std::function<bool(const msg::ServiceStatus&)>& done,
-                     std::chrono::milliseconds timeout);
 
   /// The latest status seen from the twin (after WaitForTwin).
   const msg::ServiceStatus& last_status() const { return last_status_; }

@@ -111,48 +111,6 @@ std::string Describe(const msg::EpisodeMetrics& m) {
   return out.str();
 }
 
-// The statuses of one twin (its twin_service's) as they arrive.
-class TwinStatuses {
- public:
-  TwinStatuses(Participant& participant, std::string twin_id)
-      : reader_(participant, kStatusTopic, "status_reader"), twin_id_(std::move(twin_id)) {
-    waitset_.attach_condition(reader_.condition());
-  }
-
-  /// Takes the twin's statuses until `done` holds for one, and returns true,
-  /// or until `deadline`, and returns false. `done` is asked of each status
-  /// as it arrives and, when none does, of the latest again every 20 ms (it
-  /// may look at more than the status, e.g. matched readers).
-  template <typename Done>
-  bool Await(Clock::time_point deadline, Done done) {
-    dds::ConditionSeq active;
-    while (true) {
-      msg::ServiceStatus s;
-      bool arrived = false;
-      while (reader_.Take(&s)) {
-        if (s.twin_id().to_string() != twin_id_ || s.service().to_string() != kTwinServiceName) continue;
-        last_ = s;
-        arrived = true;
-        if (done(s)) return true;
-      }
-      if (!arrived && last_ && done(*last_)) return true;
-      const auto now = Clock::now();
-      if (now >= deadline) return false;
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now);
-      waitset_.wait(active, ToDuration(std::min(left + std::chrono::milliseconds(1), std::chrono::milliseconds(20))));
-    }
-  }
-
-  /// The latest status of the twin seen; none if it never answered.
-  const std::optional<msg::ServiceStatus>& last() const { return last_; }
-
- private:
-  StatusReader reader_;
-  std::string twin_id_;
-  dds::WaitSet waitset_;
-  std::optional<msg::ServiceStatus> last_;
-};
-
 // The plain message for a twin that never answered; returns exit code 2.
 int NoTwin(const Common& c) {
   std::cerr << "twinctl: no twin '" << c.twin_id << "' answered on DDS domain " << c.domain << " within "
