@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "sim/csv.h"
@@ -236,8 +237,8 @@ void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string
   w.Put<std::int64_t>(trainer.episodes());
   w.Put<std::int64_t>(trainer.stage_episodes());
   w.Put<std::int64_t>(trainer.total_steps());
-  w.Put<std::uint64_t>(trainer.stage_endings().size());
-  for (const auto& e : trainer.stage_endings()) w.PutString(e);
+  w.Put<std::uint64_t>(trainer.stage_ending_kinds().size());
+  for (StageEnding e : trainer.stage_ending_kinds()) w.PutString(sim::NameOf(e));
   std::ostringstream rng;
   trainer.rng().Save(rng);
   w.PutString(rng.str());
@@ -274,8 +275,13 @@ void LoadCheckpoint(const std::string& path, Trainer& trainer) {
   const auto stage_episodes = r.Get<std::int64_t>();
   const auto total_steps = r.Get<std::int64_t>();
   const auto endings = r.Get<std::uint64_t>();
-  std::vector<std::string> stage_endings;
-  for (std::uint64_t i = 0; i < endings && i < 16; ++i) stage_endings.push_back(r.GetString());
+  std::vector<StageEnding> stage_endings;
+  for (std::uint64_t i = 0; i < endings && i < 16; ++i) {
+    const std::string name = r.GetString();
+    const std::optional<StageEnding> why = sim::ValueOf<StageEnding>(name);
+    if (!why) r.Fail("unknown stage ending '" + name + "'");
+    stage_endings.push_back(*why);
+  }
   std::istringstream rng(r.GetString());
   trainer.rng().Load(rng);
   if (!rng) r.Fail("generator state unreadable");
@@ -283,7 +289,7 @@ void LoadCheckpoint(const std::string& path, Trainer& trainer) {
   GetPair(r, trainer.pair2(), "pair2");
   if (!r.at_end()) r.Fail("trailing bytes");
   trainer.RestoreProgress(static_cast<int>(stage), static_cast<int>(episodes), static_cast<int>(stage_episodes),
-                          total_steps, std::move(stage_endings));
+                          total_steps, stage_endings);
 }
 
 }  // namespace armtwin::agent

@@ -18,35 +18,9 @@ std::vector<int> Layers(int in, const std::vector<int>& hidden, int out) {
 // with x ← (1 − θ)x + σN: Var = σ² / (1 − (1 − θ)²).
 double OuSigma(double theta) { return std::sqrt(theta * (2.0 - theta)); }
 
-void Require(bool ok, const std::string& key, const std::string& rule) {
-  if (!ok) throw std::invalid_argument(key + ": must be " + rule);
-}
-
 }  // namespace
 
-void Validate(const DdpgConfig& c, const std::string& prefix) {
-  auto key = [&](const char* name) { return prefix + "." + name; };
-  Require(!c.hidden.empty() && std::all_of(c.hidden.begin(), c.hidden.end(), [](int n) { return n > 0; }),
-          key("hidden"), "a non-empty list of positive widths");
-  Require(std::isfinite(c.gamma) && c.gamma >= 0.0 && c.gamma < 1.0, key("gamma"), "in [0, 1)");
-  Require(std::isfinite(c.actor_lr) && c.actor_lr > 0.0, key("actor_lr"), "> 0");
-  Require(std::isfinite(c.critic_lr) && c.critic_lr > 0.0, key("critic_lr"), "> 0");
-  Require(std::isfinite(c.rho) && c.rho > 0.0 && c.rho <= 1.0, key("rho"), "in (0, 1]");
-  Require(c.batch_size > 0, key("batch_size"), "> 0");
-  Require(c.buffer_size >= c.batch_size, key("buffer_size"), ">= batch_size");
-  Require(c.warmup_steps >= 0, key("warmup_steps"), ">= 0");
-  Require(c.random_steps >= 0, key("random_steps"), ">= 0");
-  Require(c.updates_per_step >= 0, key("updates_per_step"), ">= 0");
-  Require(std::isfinite(c.grad_clip) && c.grad_clip >= 0.0, key("grad_clip"), ">= 0");
-  Require(c.noise == "ou" || c.noise == "gaussian", key("noise"), "ou or gaussian");
-  Require(std::isfinite(c.noise_sigma) && c.noise_sigma >= 0.0, key("noise_sigma"), ">= 0");
-  Require(std::isfinite(c.ou_theta) && c.ou_theta > 0.0 && c.ou_theta <= 1.0, key("ou_theta"), "in (0, 1]");
-  Require(c.policy_delay >= 1, key("policy_delay"), ">= 1");
-  Require(std::isfinite(c.target_noise) && c.target_noise >= 0.0, key("target_noise"), ">= 0");
-  Require(std::isfinite(c.target_noise_clip) && c.target_noise_clip >= 0.0, key("target_noise_clip"), ">= 0");
-  Require(c.n_step >= 1 && c.n_step <= 100, key("n_step"), "in [1, 100]");
-  Require(std::isfinite(c.reward_scale) && c.reward_scale > 0.0, key("reward_scale"), "> 0");
-}
+void Validate(const DdpgConfig& c, const std::string& prefix) { sim::ValidateFields(c, prefix); }
 
 DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
                      Rng& rng)
@@ -87,7 +61,7 @@ Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
   }
   Vector a = actor_.Forward(s);
   if (explore && config_.noise_sigma > 0.0) {
-    const Vector& n = config_.noise == "ou" ? ou_.Sample(rng) : gaussian_.Sample(rng);
+    const Vector& n = config_.noise == NoiseKind::kOu ? ou_.Sample(rng) : gaussian_.Sample(rng);
     a += (static_cast<float>(config_.noise_sigma) * n).cwiseProduct(action_scale_);
     a = a.cwiseMax(-action_scale_).cwiseMin(action_scale_);
   }

@@ -14,6 +14,8 @@
 /// transition bootstraps. The critic sees the action divided by the action
 /// scale (in [−1, 1]); the actor outputs physical torques, scale ∘ tanh.
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -26,8 +28,16 @@
 #include "agent/replay_buffer.h"
 #include "agent/rng.h"
 #include "agent/types.h"
+#include "sim/config_fields.h"
 
 namespace armtwin::agent {
+
+/// Exploration noise: Ornstein–Uhlenbeck (DDPG's) or independent Gaussian.
+enum class NoiseKind { kOu, kGaussian };
+/// Their words in configs: "ou", "gaussian".
+constexpr std::array<sim::EnumName<NoiseKind>, 2> Names(NoiseKind) {
+  return {{{NoiseKind::kOu, "ou"}, {NoiseKind::kGaussian, "gaussian"}}};
+}
 
 /// Hyperparameters of one pair. Defaults are Table II of the paper where it
 /// gives them (γ, learning rates, ρ, 2 × 64); the rest are DDPG's usual.
@@ -57,8 +67,8 @@ struct DdpgConfig {
   int updates_per_step = 1;
   /// Gradient-norm clip (0: none).
   double grad_clip = 0.0;
-  /// Exploration: "ou" (Ornstein–Uhlenbeck, DDPG's) or "gaussian".
-  std::string noise = "ou";
+  /// Exploration: ou (Ornstein–Uhlenbeck, DDPG's) or gaussian.
+  NoiseKind noise = NoiseKind::kOu;
   /// Exploration: the noise's standard deviation (for OU, its stationary
   /// one) as a fraction of the action scale.
   double noise_sigma = 0.1;
@@ -79,6 +89,35 @@ struct DdpgConfig {
   /// terminal penalty) takes that many more updates to reach them; scaling
   /// keeps Q of order 1–100. 1: the paper's rewards as they are.
   double reward_scale = 1.0;
+
+  /// The keys of a `pair1:`/`pair2:` section and their checks
+  /// (sim/config_fields.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    using sim::Range;
+    a->Visit("hidden", &hidden, sim::Rule<std::vector<int>>{"a non-empty list of positive widths", [](const std::vector<int>& h) {
+               return !h.empty() && std::all_of(h.begin(), h.end(), [](int n) { return n > 0; });
+             }});
+    a->Visit("gamma", &gamma, Range::ClosedOpen(0.0, 1.0));
+    a->Visit("actor_lr", &actor_lr, Range::Above(0.0));
+    a->Visit("critic_lr", &critic_lr, Range::Above(0.0));
+    a->Visit("rho", &rho, Range::OpenClosed(0.0, 1.0));
+    a->Visit("batch_size", &batch_size, Range::Above(0.0));
+    a->Visit("buffer_size", &buffer_size, Range::AtLeast(batch_size).Says(">= batch_size"));
+    a->Visit("warmup_steps", &warmup_steps, Range::AtLeast(0.0));
+    a->Visit("random_steps", &random_steps, Range::AtLeast(0.0));
+    a->Visit("updates_per_step", &updates_per_step, Range::AtLeast(0.0));
+    a->Visit("grad_clip", &grad_clip, Range::AtLeast(0.0));
+    a->Visit("noise", &noise);
+    a->Visit("noise_sigma", &noise_sigma, Range::AtLeast(0.0));
+    a->Visit("ou_theta", &ou_theta, Range::OpenClosed(0.0, 1.0));
+    a->Visit("td3", &td3);
+    a->Visit("policy_delay", &policy_delay, Range::AtLeast(1.0));
+    a->Visit("target_noise", &target_noise, Range::AtLeast(0.0));
+    a->Visit("target_noise_clip", &target_noise_clip, Range::AtLeast(0.0));
+    a->Visit("n_step", &n_step, Range::Closed(1.0, 100.0));
+    a->Visit("reward_scale", &reward_scale, Range::Above(0.0));
+  }
 };
 
 /// Throws std::invalid_argument naming the key (prefix + ".gamma", ...).

@@ -15,13 +15,15 @@
 #include <ostream>
 #include <random>
 
+#include "sim/types.h"
+
 namespace armtwin::agent {
 
 /// A seeded pseudo-random generator (64-bit Mersenne Twister) with the few
 /// distributions the agent needs. Its whole state can be saved and restored.
 class Rng {
  public:
-  explicit Rng(std::uint64_t seed = 0) : engine_(seed) {}
+  explicit Rng(sim::Seed seed = 0) : engine_(seed) {}
 
   /// A raw 64-bit draw.
   std::uint64_t Next() { return engine_(); }

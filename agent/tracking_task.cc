@@ -7,54 +7,44 @@
 namespace armtwin::agent {
 namespace {
 
-// Number of reference features appended when ObservationConfig::desired:
-// sin and cos of θd2 and θd2 + θd3, and the three desired rates.
-constexpr int kDesiredFeatures = 7;
-// ObservationConfig::load: τ2, τ3 applied and q̈2, q̈3.
-constexpr int kLoadFeatures = 4;
+// x / scale per joint, squashed by `transform` and held within ±clip.
+sim::Vector3 Feature(const sim::Vector3& x, double scale, const ObservationConfig& o, bool symlog) {
+  sim::Vector3 y = x / scale;
+  if (symlog) y = y.unaryExpr([](double v) { return std::copysign(std::log1p(std::abs(v)), v); });
+  return o.clip > 0.0 ? sim::Vector3(y.cwiseMax(-o.clip).cwiseMin(o.clip)) : y;
+}
 
-void Require(bool ok, const std::string& key, const std::string& rule, double value) {
-  if (!ok) throw std::invalid_argument(key + ": must be " + rule + ", got " + std::to_string(value));
+// Writes `values` at `pair`'s joints into s(at), s(at + 1), ...
+template <int N>
+void Put(const PairJoints<N>& pair, const sim::Vector3& values, int at, Vector* s) {
+  for (int i = 0; i < N; ++i) (*s)(at + i) = static_cast<float>(values(pair.joints[i]));
+}
+
+// The blocks [e, ė, ∫e] of `pair`'s joints.
+template <int N>
+void PutErrors(const PairJoints<N>& pair, const StateLayout& l, const sim::Vector3& e, const sim::Vector3& ed,
+               const sim::Vector3& ie, Vector* s) {
+  Put(pair, e, l.error, s);
+  Put(pair, ed, l.rate, s);
+  Put(pair, ie, l.integral, s);
 }
 
 }  // namespace
 
-void Validate(const TaskConfig& config) {
-  const RewardConfig& r = config.reward;
-  auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
-  auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
-  Require(non_negative(r.a), "task.reward.a", ">= 0", r.a);
-  Require(non_negative(r.b), "task.reward.b", ">= 0", r.b);
-  Require(non_negative(r.c), "task.reward.c", ">= 0", r.c);
-  Require(non_negative(r.d), "task.reward.d", ">= 0", r.d);
-  Require(non_negative(r.f), "task.reward.f", ">= 0", r.f);
-  Require(non_negative(r.h), "task.reward.h", ">= 0", r.h);
-  Require(positive(r.alpha), "task.reward.alpha", "> 0", r.alpha);
-  Require(positive(r.beta), "task.reward.beta", "> 0", r.beta);
-  const ObservationConfig& o = config.observation;
-  Require(positive(o.error_scale), "task.observation.error_scale", "> 0", o.error_scale);
-  Require(positive(o.rate_scale), "task.observation.rate_scale", "> 0", o.rate_scale);
-  Require(positive(o.integral_scale), "task.observation.integral_scale", "> 0", o.integral_scale);
-  Require(non_negative(o.integral_limit), "task.observation.integral_limit", ">= 0", o.integral_limit);
-  Require(non_negative(o.clip), "task.observation.clip", ">= 0", o.clip);
-  Require(positive(o.torque_scale), "task.observation.torque_scale", "> 0", o.torque_scale);
-  Require(positive(o.acceleration_scale), "task.observation.acceleration_scale", "> 0", o.acceleration_scale);
-  if (o.transform != "linear" && o.transform != "symlog") {
-    throw std::invalid_argument("task.observation.transform: must be linear or symlog, got '" + o.transform + "'");
-  }
-}
+void Validate(const TaskConfig& config) { sim::ValidateFields(config, "task"); }
 
 Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::Vector3& ed,
                        const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p) {
-  // Pair 1: joints 2 and 3 (indices 1, 2); pair 2: joint 1 (index 0).
-  const double e1 = -c.a * e.tail<2>().lpNorm<1>() - c.b * ed.tail<2>().lpNorm<1>() -
-                    c.c * edd.tail<2>().lpNorm<1>();
-  const double e2 = -c.a * std::abs(e(0)) - c.b * std::abs(ed(0)) - c.c * std::abs(edd(0));
+  // Each pair's terms are of its own joints (agent/pair_layout.h).
+  const double e1 = -c.a * kPair1.Of(e).lpNorm<1>() - c.b * kPair1.Of(ed).lpNorm<1>() -
+                    c.c * kPair1.Of(edd).lpNorm<1>();
+  const double e2 = -c.a * kPair2.Of(e).lpNorm<1>() - c.b * kPair2.Of(ed).lpNorm<1>() -
+                    c.c * kPair2.Of(edd).lpNorm<1>();
   Rewards r;
-  r.r1 = std::max(e1, -20.0 * c.alpha) + std::max(-c.d * integral.tail<2>().lpNorm<1>(), -20.0 * c.alpha);
+  r.r1 = std::max(e1, -20.0 * c.alpha) + std::max(-c.d * kPair1.Of(integral).lpNorm<1>(), -20.0 * c.alpha);
   // DESIGN.md's reading of (8): the second term clipped like (7)'s.
   r.r2 = -c.f * e_p.lpNorm<1>() + std::max(e2, -20.0 * c.beta) +
-         std::max(-c.h * std::abs(integral(0)), -20.0 * c.beta);
+         std::max(-c.h * kPair2.Of(integral).lpNorm<1>(), -20.0 * c.beta);
   return r;
 }
 
@@ -66,17 +56,15 @@ Rewards WorstRewards(const RewardConfig& c, double reach) {
 }
 
 TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& trajectory)
-    : config_(config), trajectory_(trajectory) {
+    : config_(config),
+      trajectory_(trajectory),
+      // Only s1 has the load features; s2 the reference ones with desired_pair2.
+      layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load)),
+      layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2, false)),
+      symlog_(config.observation.transform == ObservationTransform::kSymlog) {
   Validate(config_);
   s1_.resize(state1_size());
   s2_.resize(state2_size());
-}
-
-int TrackingTask::state1_size() const {
-  return 6 + (config_.observation.desired ? kDesiredFeatures : 0) + (config_.observation.load ? kLoadFeatures : 0);
-}
-int TrackingTask::state2_size() const {
-  return 3 + (config_.observation.desired && config_.observation.desired_pair2 ? kDesiredFeatures : 0);
 }
 
 void TrackingTask::Measure(const sim::TwinState& state) {
@@ -123,40 +111,22 @@ double TrackingTask::position_rmse() const {
 
 void TrackingTask::BuildStates() {
   const ObservationConfig& o = config_.observation;
-  const bool symlog = o.transform == "symlog";
-  const auto scaled = [&o, symlog](const sim::Vector3& x, double scale) -> sim::Vector3 {
-    sim::Vector3 y = x / scale;
-    if (symlog) y = y.unaryExpr([](double v) { return std::copysign(std::log1p(std::abs(v)), v); });
-    return o.clip > 0.0 ? sim::Vector3(y.cwiseMax(-o.clip).cwiseMin(o.clip)) : y;
-  };
-  const sim::Vector3 e = scaled(e_, o.error_scale);
-  const sim::Vector3 ed = scaled(ed_, o.rate_scale);
-  const sim::Vector3 ie = scaled(integral_, o.integral_scale);
-  s1_(0) = static_cast<float>(e(1));
-  s1_(1) = static_cast<float>(e(2));
-  s1_(2) = static_cast<float>(ed(1));
-  s1_(3) = static_cast<float>(ed(2));
-  s1_(4) = static_cast<float>(ie(1));
-  s1_(5) = static_cast<float>(ie(2));
-  s2_(0) = static_cast<float>(e(0));
-  s2_(1) = static_cast<float>(ed(0));
-  s2_(2) = static_cast<float>(ie(0));
-  int next_feature = 6;
-  if (o.load) {
-    // After the reference features when both are on.
-    next_feature += o.desired ? kDesiredFeatures : 0;
-    const sim::Vector3 tau = scaled(torque_, o.torque_scale);
-    const sim::Vector3 acc = scaled(qdd_, o.acceleration_scale);
-    s1_(next_feature + 0) = static_cast<float>(tau(1));
-    s1_(next_feature + 1) = static_cast<float>(tau(2));
-    s1_(next_feature + 2) = static_cast<float>(acc(1));
-    s1_(next_feature + 3) = static_cast<float>(acc(2));
+  const sim::Vector3 e = Feature(e_, o.error_scale, o, symlog_);
+  const sim::Vector3 ed = Feature(ed_, o.rate_scale, o, symlog_);
+  const sim::Vector3 ie = Feature(integral_, o.integral_scale, o, symlog_);
+  PutErrors(kPair1, layout1_, e, ed, ie, &s1_);
+  PutErrors(kPair2, layout2_, e, ed, ie, &s2_);
+  if (layout1_.load >= 0) {
+    Put(kPair1, Feature(torque_, o.torque_scale, o, symlog_), layout1_.load, &s1_);
+    Put(kPair1, Feature(qdd_, o.acceleration_scale, o, symlog_), layout1_.load + kPair1.size(), &s1_);
   }
-  if (!o.desired) return;
+  if (layout1_.desired < 0) return;
   // The reference for the period about to be commanded (point k + 1).
   const auto next = static_cast<std::size_t>(std::min<std::int64_t>(
       step_ + 1, static_cast<std::int64_t>(trajectory_.size()) - 1));
   const sim::TrajectoryPoint& ref = trajectory_.points()[next];
+  // The pose of the pitch links (absolute angles of links 2 and 3): the
+  // gravity torque's shape.
   const double q2 = ref.q(1), q23 = ref.q(1) + ref.q(2);
   const float features[kDesiredFeatures] = {
       static_cast<float>(std::sin(q2)),  static_cast<float>(std::cos(q2)),
@@ -164,8 +134,8 @@ void TrackingTask::BuildStates() {
       static_cast<float>(ref.qd(0)),     static_cast<float>(ref.qd(1)),
       static_cast<float>(ref.qd(2))};
   for (int i = 0; i < kDesiredFeatures; ++i) {
-    s1_(6 + i) = features[i];
-    if (o.desired_pair2) s2_(3 + i) = features[i];
+    s1_(layout1_.desired + i) = features[i];
+    if (layout2_.desired >= 0) s2_(layout2_.desired + i) = features[i];
   }
 }
 

@@ -11,11 +11,14 @@
 /// observation uses state k and reference point k; the transition k → k+1
 /// is rewarded from the errors at k + 1.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "agent/pair_layout.h"
 #include "agent/types.h"
+#include "sim/config_fields.h"
 #include "sim/trajectory.h"
 #include "sim/twin.h"
 #include "sim/types.h"
@@ -51,7 +54,29 @@ struct RewardConfig {
   /// α and β: the clips are −20α and −20β.
   double alpha = 2.0;
   double beta = 1.0;
+
+  /// The keys of `task.reward:` and their checks (sim/config_fields.h).
+  template <typename Archive>
+  void Serialize(Archive* ar) {
+    using sim::Range;
+    ar->Visit("a", &a, Range::AtLeast(0.0, "1/rad"));
+    ar->Visit("b", &b, Range::AtLeast(0.0, "s/rad"));
+    ar->Visit("c", &c, Range::AtLeast(0.0, "s^2/rad"));
+    ar->Visit("d", &d, Range::AtLeast(0.0, "1/(rad*s)"));
+    ar->Visit("f", &f, Range::AtLeast(0.0, "1/m"));
+    ar->Visit("h", &h, Range::AtLeast(0.0, "1/(rad*s)"));
+    ar->Visit("alpha", &alpha, Range::Above(0.0));
+    ar->Visit("beta", &beta, Range::Above(0.0));
+  }
 };
+
+/// How a feature is made of x / scale: linear keeps it, symlog squashes it
+/// (ObservationConfig::transform).
+enum class ObservationTransform { kLinear, kSymlog };
+/// Their words in configs: "linear", "symlog".
+constexpr std::array<sim::EnumName<ObservationTransform>, 2> Names(ObservationTransform) {
+  return {{{ObservationTransform::kLinear, "linear"}, {ObservationTransform::kSymlog, "symlog"}}};
+}
 
 /// How observations are built from the errors.
 struct ObservationConfig {
@@ -65,12 +90,12 @@ struct ObservationConfig {
   double integral_scale = 1.0;
   /// |∫e| is held within this (rad·s) per joint (anti-windup); 0: no limit.
   double integral_limit = 0.0;
-  /// "linear": a feature is x / scale. "symlog": sign(x)·ln(1 + |x|/scale)
+  /// linear: a feature is x / scale. symlog: sign(x)·ln(1 + |x|/scale)
   /// (DreamerV3's input squashing): slope 1/scale at zero, so a small scale
   /// resolves a fraction of a millimetre, yet a fall of a radian is only
   /// about ln(1/scale), not thousands; one feature serves both the fine
   /// tracking and the recovery from far away.
-  std::string transform = "linear";
+  ObservationTransform transform = ObservationTransform::kLinear;
   /// The scaled errors, rates and integrals are held within ±clip; 0: no
   /// clip. Far from the reference (a base spun half a turn away is e1 =
   /// 300 at error_scale 0.01) a network's inputs would otherwise leave
@@ -96,12 +121,36 @@ struct ObservationConfig {
   double torque_scale = 0.1;
   /// Scale of the accelerations in the `load` features, rad/s².
   double acceleration_scale = 10.0;
+
+  /// The keys of `task.observation:` and their checks (sim/config_fields.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    using sim::Range;
+    a->Visit("error_scale", &error_scale, Range::Above(0.0, "rad"));
+    a->Visit("rate_scale", &rate_scale, Range::Above(0.0, "rad/s"));
+    a->Visit("integral_scale", &integral_scale, Range::Above(0.0, "rad*s"));
+    a->Visit("integral_limit", &integral_limit, Range::AtLeast(0.0, "rad*s"));
+    a->Visit("clip", &clip, Range::AtLeast(0.0));
+    a->Visit("transform", &transform);
+    a->Visit("desired_pair2", &desired_pair2);
+    a->Visit("load", &load);
+    a->Visit("torque_scale", &torque_scale, Range::Above(0.0, "N*m"));
+    a->Visit("acceleration_scale", &acceleration_scale, Range::Above(0.0, "rad/s^2"));
+    a->Visit("desired", &desired);
+  }
 };
 
 /// Everything the task needs.
 struct TaskConfig {
   RewardConfig reward;
   ObservationConfig observation;
+
+  /// The `reward:` and `observation:` sections of `task:`.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Section("reward", &reward);
+    a->Section("observation", &observation);
+  }
 };
 
 /// Throws std::invalid_argument naming the key ("task.reward.a") when a
@@ -121,8 +170,8 @@ class TrackingTask {
   TrackingTask(const TaskConfig& config, const sim::Trajectory& trajectory);
 
   /// Size of s1 and s2 for this configuration.
-  int state1_size() const;
-  int state2_size() const;
+  int state1_size() const { return layout1_.size; }
+  int state2_size() const { return layout2_.size; }
 
   /// Starts an episode from `state` (step 0): zero integrals, errors at
   /// point 0.
@@ -162,6 +211,8 @@ class TrackingTask {
 
   TaskConfig config_;
   const sim::Trajectory& trajectory_;
+  StateLayout layout1_, layout2_;
+  bool symlog_;  // transform, decided once
   std::int64_t step_ = 0;
   sim::Vector3 e_ = sim::Vector3::Zero(), ed_ = sim::Vector3::Zero(), edd_ = sim::Vector3::Zero();
   sim::Vector3 integral_ = sim::Vector3::Zero();

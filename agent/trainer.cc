@@ -9,18 +9,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-void ValidateStage(const StageConfig& s, const std::string& key) {
-  if (s.trajectory.empty()) throw std::invalid_argument(key + ".trajectory: required");
-  if (!std::isfinite(s.threshold) || s.threshold <= 0.0) {
-    throw std::invalid_argument(key + ".threshold: must be > 0 m, got " + std::to_string(s.threshold));
-  }
-  if (s.evaluate_every < 0) throw std::invalid_argument(key + ".evaluate_every: must be >= 0 (0: judge training episodes)");
-  if (s.points < 0) throw std::invalid_argument(key + ".points: must be >= 0 (0: the default)");
-  if (s.max_episodes < 1) {
-    throw std::invalid_argument(key + ".max_episodes: must be >= 1, got " + std::to_string(s.max_episodes));
-  }
-}
-
 // The episode's reset: the trajectory's first point, at rest or moving as
 // the reference does.
 EpisodeStart StartOf(const sim::Trajectory& trajectory, std::uint32_t episode) {
@@ -52,36 +40,7 @@ void Summarise(const TrackingTask& task, Clock::time_point start_time, EpisodeRe
 
 }  // namespace
 
-void Validate(const TrainingConfig& c) {
-  if (c.mode != "sequential" && c.mode != "joint") {
-    throw std::invalid_argument("mode: must be sequential or joint, got '" + c.mode + "'");
-  }
-  Validate(c.task);
-  for (int i = 0; i < 3; ++i) {
-    if (!std::isfinite(c.action_scale(i)) || c.action_scale(i) <= 0.0) {
-      throw std::invalid_argument("task.action_scale[" + std::to_string(i) + "]: must be > 0 N*m, got " +
-                                  std::to_string(c.action_scale(i)));
-    }
-  }
-  for (int i = 0; i < 3; ++i) {
-    const double k = c.action_linear_fraction(i);
-    if (!std::isfinite(k) || k <= 0.0 || k > 1.0) {
-      throw std::invalid_argument("task.action_linear_fraction[" + std::to_string(i) + "]: must be in (0, 1], got " +
-                                  std::to_string(k));
-    }
-  }
-  for (int i = 0; i < 3; ++i) {
-    if (!std::isfinite(c.termination_error(i)) || c.termination_error(i) < 0.0) {
-      throw std::invalid_argument("task.termination_error[" + std::to_string(i) + "]: must be >= 0 rad, got " +
-                                  std::to_string(c.termination_error(i)));
-    }
-  }
-  Validate(c.pair1, "pair1");
-  Validate(c.pair2, "pair2");
-  ValidateStage(c.stage1, "stage1");
-  ValidateStage(c.stage2, "stage2");
-  if (c.checkpoint_every < 1) throw std::invalid_argument("checkpoint_every: must be >= 1");
-}
+void Validate(const TrainingConfig& c) { sim::ValidateFields(c, ""); }
 
 Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Environment& env)
     : config_(config), model_(model), env_(env), rng_(config.seed) {
@@ -102,14 +61,20 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   trajectory1_ = make(config_.stage1);
   trajectory2_ = make(config_.stage2);
   const TrackingTask probe(config_.task, *trajectory1_);
-  const Vector scale1 = Vector{{static_cast<float>(config_.action_scale(1)), static_cast<float>(config_.action_scale(2))}};
-  const Vector scale2 = Vector{{static_cast<float>(config_.action_scale(0))}};
-  pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), 2, scale1, config_.pair1, rng_);
-  pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), 1, scale2, config_.pair2, rng_);
-  if (config_.mode == "joint") {
-    stage_ = 2;
-    stage_endings_.push_back("skipped (joint mode)");
+  pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(config_.action_scale),
+                                       config_.pair1, rng_);
+  pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), kPair2.size(), kPair2.Scale(config_.action_scale),
+                                       config_.pair2, rng_);
+  if (config_.mode == TrainerMode::kJoint) {
+    EndStage(StageEnding::kSkippedJointMode);  // stage 1; stage 2 is next
   }
+}
+
+void Trainer::EndStage(StageEnding why) {
+  stage_endings_.push_back(why);
+  stage_ending_names_.emplace_back(sim::NameOf(why));
+  ++stage_;
+  stage_episodes_ = 0;
 }
 
 std::optional<sim::LimitViolation> Trainer::TrackingFailure(const sim::Vector3& joint_error) const {
@@ -128,12 +93,17 @@ const sim::Trajectory& Trainer::StageTrajectory(int stage) const {
 }
 
 void Trainer::RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
-                              std::vector<std::string> stage_endings) {
+                              const std::vector<StageEnding>& stage_endings) {
   stage_ = stage;
   episodes_ = episodes;
   stage_episodes_ = stage_episodes;
   total_steps_ = total_steps;
-  stage_endings_ = std::move(stage_endings);
+  stage_endings_.clear();
+  stage_ending_names_.clear();
+  for (StageEnding why : stage_endings) {
+    stage_endings_.push_back(why);
+    stage_ending_names_.emplace_back(sim::NameOf(why));
+  }
 }
 
 EpisodeReport Trainer::TrainEpisode() {
@@ -160,9 +130,7 @@ EpisodeReport Trainer::TrainEpisode() {
     }
   }
   if (reached || stage_episodes_ >= sc.max_episodes) {
-    stage_endings_.push_back(reached ? "threshold" : "episode limit");
-    ++stage_;
-    stage_episodes_ = 0;
+    EndStage(reached ? StageEnding::kThreshold : StageEnding::kEpisodeLimit);
   }
   return report;
 }
@@ -177,8 +145,8 @@ std::uint32_t Trainer::EvaluationEpisodeId() const { return static_cast<std::uin
 Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
     const Vector a1 = pair1_->Act(task.state1(), false, rng_);
-    const float a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_)(0) : 0.0f;
-    return ShapedTorque(config_, sim::Vector3(a2, a1(0), a1(1)));
+    const Vector a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_) : Vector(Vector::Zero(kPair2.size()));
+    return ShapedTorque(config_, JointTorque(a1, a2));
   };
 }
 
@@ -228,13 +196,13 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_
   pair2_->BeginEpisode();
   EpisodeReport report;
   const Rewards worst = WorstRewards(config_.task.reward, model_.link_length(1) + model_.link_length(2));
-  Vector a2 = Vector::Zero(1);
+  Vector a2 = Vector::Zero(kPair2.size());
   while (!task.done()) {
     const Vector s1 = task.state1();
     const Vector s2 = task.state2();
     const Vector a1 = pair1_->Act(s1, true, rng_);
     if (pair2_acts) a2 = pair2_->Act(s2, true, rng_);
-    env_.Send(ShapedTorque(config_, sim::Vector3(a2(0), a1(0), a1(1))));
+    env_.Send(ShapedTorque(config_, JointTorque(a1, a2)));
     // The updates need only the replay buffer, not the new state: they run
     // while the twin integrates the period (and, over DDS, while the state
     // travels back), so the round trip hides behind them. Each update thus
@@ -246,12 +214,12 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_
     std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model_, state);
     if (!violation) violation = TrackingFailure(task.joint_error());
     const bool terminal = violation.has_value();
-    // Each pair answers for its own joints: a limit of joint 2 or 3 is
-    // pair 1's terminal state, one of joint 1 pair 2's. For the other pair
-    // the episode is only cut short (bootstrapped like a time limit); charged
-    // for a failure it cannot cause, it learns from noise.
-    const bool terminal1 = terminal && violation->joint != 0;
-    const bool terminal2 = terminal && violation->joint == 0;
+    // Each pair answers for its own joints (agent/pair_layout.h): a limit
+    // of joint 2 or 3 is pair 1's terminal state, one of joint 1 pair 2's.
+    // For the other pair the episode is only cut short (bootstrapped like a
+    // time limit); charged for a failure it cannot cause, it learns from noise.
+    const bool terminal1 = terminal && kPair1.Owns(violation->joint);
+    const bool terminal2 = terminal && kPair2.Owns(violation->joint);
     const bool end = terminal || task.done();
     // A failed episode must not look better than a long one that keeps
     // paying negative rewards: the terminal transition is charged the

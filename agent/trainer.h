@@ -9,6 +9,7 @@
 /// trajectory (the paper's Fig. 5 comparison). Also the deterministic
 /// evaluation episode of a trained policy.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -19,9 +20,11 @@
 
 #include "agent/ddpg.h"
 #include "agent/environment.h"
+#include "agent/pair_layout.h"
 #include "agent/rng.h"
 #include "agent/tracking_task.h"
 #include "sim/arm_model.h"
+#include "sim/config_fields.h"
 #include "sim/trajectory.h"
 #include "sim/twin.h"
 
@@ -50,16 +53,48 @@ struct StageConfig {
   /// then judged on tracking, the stage's criterion, not on the loads of
   /// one draw. false: the check feels what training feels.
   bool evaluate_undisturbed = false;
+
+  /// The keys of a `stage1:`/`stage2:` section and their checks
+  /// (sim/config_fields.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    using sim::Range;
+    a->Visit("trajectory", &trajectory,
+             sim::Rule<std::string>{"a trajectory name (required)", [](const std::string& t) { return !t.empty(); }});
+    a->Visit("threshold", &threshold, Range::Above(0.0, "m"));
+    a->Visit("max_episodes", &max_episodes, Range::AtLeast(1.0));
+    a->Visit("points", &points, Range::AtLeast(0.0).Says(">= 0 (0: the default)"));
+    a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
+    a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
+  }
 };
+
+/// How the pairs are trained: sequential (Algorithm 1) or joint (both pairs
+/// from scratch on stage 2's trajectory).
+enum class TrainerMode { kSequential, kJoint };
+/// Their words in configs: "sequential", "joint".
+constexpr std::array<sim::EnumName<TrainerMode>, 2> Names(TrainerMode) {
+  return {{{TrainerMode::kSequential, "sequential"}, {TrainerMode::kJoint, "joint"}}};
+}
+
+/// Why a stage ended.
+enum class StageEnding { kThreshold, kEpisodeLimit, kSkippedJointMode };
+/// Their words in logs and checkpoints: "threshold", "episode limit",
+/// "skipped (joint mode)".
+constexpr std::array<sim::EnumName<StageEnding>, 3> Names(StageEnding) {
+  return {{{StageEnding::kThreshold, "threshold"},
+           {StageEnding::kEpisodeLimit, "episode limit"},
+           {StageEnding::kSkippedJointMode, "skipped (joint mode)"}}};
+}
 
 /// Everything a training run is made of; loaded from YAML
 /// (agent/training_config.h).
 struct TrainingConfig {
   /// Seed of the run's one generator.
-  std::uint64_t seed = 1;
-  /// "sequential" (Algorithm 1) or "joint" (both pairs from scratch on
-  /// stage 2's trajectory).
-  std::string mode = "sequential";
+  sim::Seed seed = 1;
+  /// sequential (Algorithm 1) or joint (both pairs from scratch on stage 2's
+  /// trajectory).
+  TrainerMode mode = TrainerMode::kSequential;
   /// Observations and rewards.
   TaskConfig task;
   /// Bound of the actors' outputs per joint, N·m (at most the twin's τmax).
@@ -84,6 +119,30 @@ struct TrainingConfig {
   StageConfig stage2{"helix3d", 0.001, 600, 0, 0};
   /// Checkpoint every this many episodes (and at the end).
   int checkpoint_every = 5;
+
+  /// The keys of a training config and their checks (sim/config_fields.h;
+  /// the layout is agent/training_config.h's). The `task:` section holds
+  /// the action fields of this struct beside TaskConfig's sections.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    using sim::Range;
+    a->Visit("seed", &seed);
+    a->Visit("mode", &mode);
+    a->Visit("checkpoint_every", &checkpoint_every, Range::AtLeast(1.0));
+    a->Group("task", [this](auto* t) {
+      t->Visit("action_scale", &action_scale, Range::Above(0.0, "N*m"));
+      t->Visit("action_linear_fraction", &action_linear_fraction, Range::OpenClosed(0.0, 1.0));
+      t->Visit("termination_error", &termination_error, Range::AtLeast(0.0, "rad"));
+      task.Serialize(t);
+    });
+    a->Section("pair1", &pair1);
+    a->Section("pair2", &pair2);
+    a->Section("stage1", &stage1);
+    a->Section("stage2", &stage2);
+    // The twin's sections, read by sim/.
+    a->Allow("arm");
+    a->Allow("twin");
+  }
 };
 
 /// Throws std::invalid_argument naming the key for an invalid config.
@@ -164,8 +223,10 @@ class Trainer {
   bool finished() const { return stage_ > 2; }
   /// Current stage: 1, 2, or 3 once finished.
   int stage() const { return stage_; }
-  /// Why the last stage ended ("threshold" or "episode limit"), per stage.
-  const std::vector<std::string>& stage_endings() const { return stage_endings_; }
+  /// Why each ended stage ended, in order.
+  const std::vector<StageEnding>& stage_ending_kinds() const { return stage_endings_; }
+  /// The same in words ("threshold", "episode limit"), for logs.
+  const std::vector<std::string>& stage_endings() const { return stage_ending_names_; }
 
   /// One deterministic episode (no exploration, no learning) on `trajectory`,
   /// with both pairs acting. `trace` receives every step when given.
@@ -181,7 +242,7 @@ class Trainer {
   std::int64_t total_steps() const { return total_steps_; }
   /// Restores the counters (checkpoint resume).
   void RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
-                       std::vector<std::string> stage_endings);
+                       const std::vector<StageEnding>& stage_endings);
 
  private:
   // One training episode (exploring, learning); pair 2 acts in stage 2.
@@ -193,6 +254,8 @@ class Trainer {
   const sim::Trajectory& StageTrajectory(int stage) const;
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
+  // Records why the current stage ended.
+  void EndStage(StageEnding why);
 
   TrainingConfig config_;
   sim::ArmModel model_;
@@ -204,7 +267,20 @@ class Trainer {
   int episodes_ = 0;
   int stage_episodes_ = 0;
   std::int64_t total_steps_ = 0;
-  std::vector<std::string> stage_endings_;
+  std::vector<StageEnding> stage_endings_;
+  std::vector<std::string> stage_ending_names_;  // their words, for stage_endings()
 };
 
 }  // namespace armtwin::agent
+
+#if __has_include(<fmt/core.h>)
+#include <fmt/core.h>
+/// Logs (fmt, spdlog) show a mode by its word.
+template <>
+struct fmt::formatter<armtwin::agent::TrainerMode> : fmt::formatter<fmt::string_view> {
+  template <typename FormatContext>
+  auto format(armtwin::agent::TrainerMode mode, FormatContext& ctx) const {
+    return fmt::formatter<fmt::string_view>::format(armtwin::sim::NameOf(mode), ctx);
+  }
+};
+#endif

@@ -36,7 +36,7 @@ TrainingConfig LoadTrainingConfig(const std::string& path);
 
 /// The same document with its top-level `seed` set to `seed` (added when
 /// absent); every other scalar keeps its text. Comments are dropped.
-std::string WithSeed(const std::string& yaml_text, std::uint64_t seed);
+std::string WithSeed(const std::string& yaml_text, sim::Seed seed);
 
 /// The same document with one value set: `assignment` is KEY=VALUE, KEY a
 /// dotted path (stage1.max_episodes, pair1.actor_lr; missing mappings are

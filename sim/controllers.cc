@@ -1,57 +1,22 @@
 #include "sim/controllers.h"
 
-#include <cmath>
 #include <stdexcept>
 
 #include "sim/arm_dynamics.h"
 #include "sim/yaml_fields.h"
 
 namespace armtwin::sim {
-namespace {
-
-void RequireGains(const Vector3& g, const std::string& key) {
-  for (int i = 0; i < 3; ++i) {
-    if (!std::isfinite(g(i)) || g(i) < 0.0) {
-      throw std::invalid_argument(key + "[" + std::to_string(i) + "]: must be a finite gain >= 0, got " +
-                                  std::to_string(g(i)));
-    }
-  }
-}
-
-void ReadGains(const YAML::Node& node, const std::string& path, Vector3* kp, Vector3* kd) {
-  YamlSection s(node, path);
-  s.Read("kp", kp);
-  s.Read("kd", kd);
-  s.RejectUnknownKeys();
-  RequireGains(*kp, path + ".kp");
-  RequireGains(*kd, path + ".kd");
-}
-
-}  // namespace
 
 ControllerGains ParseControllerGains(const std::string& yaml_text) {
-  const YAML::Node doc = ParseYamlDocument(yaml_text, "controller config");
-  ControllerGains gains;
-  if (doc && doc.IsMap()) {
-    YamlSection controller(doc["controller"], "controller");
-    controller.Allow("pd");
-    controller.Allow("ctc");
-    controller.RejectUnknownKeys();
-    if (doc["controller"]) {
-      ReadGains(doc["controller"]["pd"], "controller.pd", &gains.pd.kp, &gains.pd.kd);
-      ReadGains(doc["controller"]["ctc"], "controller.ctc", &gains.ctc.kp, &gains.ctc.kd);
-    }
-  } else if (doc && !doc.IsNull()) {
-    throw std::invalid_argument("controller config: expected a mapping at the top level");
-  }
+  const ControllerGains gains = ReadSection<ControllerGains>(yaml_text, "controller", "controller config");
+  ValidateFields(gains, "controller");
   return gains;
 }
 
 PdGravityController::PdGravityController(const ArmModel& model, const PdGains& gains)
     : model_(model), gains_(gains) {
   Validate(model_);
-  RequireGains(gains_.kp, "controller.pd.kp");
-  RequireGains(gains_.kd, "controller.pd.kd");
+  ValidateFields(gains_, "controller.pd");
 }
 
 Vector3 PdGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) const {
@@ -63,8 +28,7 @@ Vector3 PdGravityController::Torque(const TrajectoryPoint& ref, const TwinState&
 ComputedTorqueController::ComputedTorqueController(const ArmModel& model, const CtcGains& gains)
     : model_(model), gains_(gains) {
   Validate(model_);
-  RequireGains(gains_.kp, "controller.ctc.kp");
-  RequireGains(gains_.kd, "controller.ctc.kd");
+  ValidateFields(gains_, "controller.ctc");
 }
 
 Vector3 ComputedTorqueController::Torque(const TrajectoryPoint& ref, const TwinState& state) const {

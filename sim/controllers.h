@@ -16,6 +16,7 @@
 #include <string>
 
 #include "sim/arm_model.h"
+#include "sim/config_fields.h"
 #include "sim/trajectory.h"
 #include "sim/twin.h"
 #include "sim/types.h"
@@ -33,6 +34,12 @@ struct PdGains {
   Vector3 kp{1.0, 2.8, 0.375};
   /// N·m·s/rad. (dim 3)
   Vector3 kd{0.06, 0.225, 0.03};
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("kp", &kp, Range::AtLeast(0.0, "N*m/rad"));
+    a->Visit("kd", &kd, Range::AtLeast(0.0, "N*m*s/rad"));
+  }
 };
 
 /// Computed torque: τ = M(q)(θ̈d + Kd∘ė + Kp∘e) + C(q, θ̇)θ̇ + G(q), which
@@ -43,6 +50,12 @@ struct CtcGains {
   Vector3 kp{625.0, 625.0, 625.0};
   /// 1/s. (dim 3)
   Vector3 kd{50.0, 50.0, 50.0};
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("kp", &kp, Range::AtLeast(0.0, "1/s^2"));
+    a->Visit("kd", &kd, Range::AtLeast(0.0, "1/s"));
+  }
 };
 
 /// Both laws' gains, from a `controller:` section:
@@ -54,6 +67,12 @@ struct CtcGains {
 struct ControllerGains {
   PdGains pd;
   CtcGains ctc;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Section("pd", &pd);
+    a->Section("ctc", &ctc);
+  }
 };
 ControllerGains ParseControllerGains(const std::string& yaml_text);
 

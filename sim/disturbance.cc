@@ -22,7 +22,7 @@ std::uint64_t SplitMix64(std::uint64_t z) {
 // A uniform number in [−1, 1) that depends only on (seed, step, component):
 // a counter-based generator, so values come out the same in any evaluation
 // order and no state is kept between calls.
-double UniformSymmetric(std::uint64_t seed, std::int64_t step, int component) {
+double UniformSymmetric(Seed seed, std::int64_t step, int component) {
   std::uint64_t h = SplitMix64(seed);
   h = SplitMix64(h ^ static_cast<std::uint64_t>(step));
   h = SplitMix64(h ^ static_cast<std::uint64_t>(component));

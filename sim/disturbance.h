@@ -67,7 +67,7 @@ struct DisturbanceProfile {
   double phase = 0.0;
   /// Generator seed (kRandom only); two random profiles with the same seed
   /// draw the same sequence, so give each its own.
-  std::uint64_t seed = 0;
+  Seed seed = 0;
   /// Block length in control steps (kRandomHold only, >= 1).
   std::int64_t hold_steps = 0;
 

@@ -30,7 +30,7 @@ NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, st
   NamedDisturbance d;
   d.id = "d" + std::to_string(index);
   std::string kind, shape;
-  double start_step = 0.0, end_step = -1.0, seed = 0.0, hold_steps = 0.0;
+  double start_step = 0.0, end_step = -1.0, hold_steps = 0.0;
   bool has_end = static_cast<bool>(node["end_step"]);
   YamlSection entry(node, where);
   entry.Read("id", &d.id);
@@ -40,7 +40,7 @@ NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, st
   entry.Read("end_step", &end_step);
   entry.Read("frequency", &d.profile.frequency);
   entry.Read("phase", &d.profile.phase);
-  entry.Read("seed", &seed);
+  entry.Read("seed", &d.profile.seed);
   entry.Read("hold_steps", &hold_steps);
   // values: read by hand below, its length depends on the kind.
   entry.Allow("values");
@@ -82,8 +82,6 @@ NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, st
   };
   d.profile.start_step = as_step(start_step, "start_step");
   d.profile.end_step = has_end ? as_step(end_step, "end_step") : kOpenEnded;
-  if (seed < 0 || seed != std::floor(seed)) throw key_error("seed", "expected a non-negative integer");
-  d.profile.seed = static_cast<std::uint64_t>(seed);
   d.profile.hold_steps = as_step(hold_steps, "hold_steps");
   try {
     Validate(d.profile);

@@ -28,49 +28,21 @@ int TwinConfig::Substeps() const {
 }
 
 void Validate(const TwinConfig& config) {
-  auto fail = [](const std::string& msg) { throw std::invalid_argument(msg); };
-  if (!std::isfinite(config.control_period) || config.control_period <= 0.0) {
-    fail("twin.control_period: must be > 0 s, got " + std::to_string(config.control_period));
-  }
-  if (!std::isfinite(config.ode_step) || config.ode_step <= 0.0 ||
-      config.ode_step > config.control_period) {
-    fail("twin.ode_step: must be in (0, control_period = " + std::to_string(config.control_period) +
-         "] s, got " + std::to_string(config.ode_step));
-  }
+  ValidateFields(config, "twin");
   const double ratio = config.control_period / config.ode_step;
-  if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio) {
-    std::ostringstream msg;
-    msg << "twin.ode_step: " << config.ode_step << " s does not divide twin.control_period "
-        << config.control_period << " s into whole steps";
-    fail(msg.str());
-  }
-  if (ratio > kMaxSubsteps) {
-    fail("twin.ode_step: more than " + std::to_string(kMaxSubsteps) + " steps a control period");
-  }
+  Require(std::abs(ratio - std::round(ratio)) <= 1e-9 * ratio, "twin.ode_step",
+          "a whole fraction of twin.control_period (" + ShowValue(config.control_period) + " s)", config.ode_step);
+  Require(ratio <= kMaxSubsteps, "twin.ode_step",
+          "at least control_period / " + std::to_string(kMaxSubsteps) + " (that many steps a period)", config.ode_step);
 }
 
 TwinConfig ParseTwinConfig(const std::string& yaml_text) {
-  const YAML::Node doc = ParseYamlDocument(yaml_text, "twin config");
-  TwinConfig config;
-  if (doc && doc.IsMap()) {
-    YamlSection twin(doc["twin"], "twin");
-    twin.Read("control_period", &config.control_period);
-    twin.Read("ode_step", &config.ode_step);
-    twin.RejectUnknownKeys();
-  } else if (doc && !doc.IsNull()) {
-    throw std::invalid_argument("twin config: expected a mapping at the top level");
-  }
+  const TwinConfig config = ReadSection<TwinConfig>(yaml_text, "twin", "twin config");
   Validate(config);
   return config;
 }
 
-TwinConfig LoadTwinConfig(const std::string& path) {
-  try {
-    return ParseTwinConfig(ReadTextFile(path));
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(path + ": " + e.what());
-  }
-}
+TwinConfig LoadTwinConfig(const std::string& path) { return ParseFile(path, ParseTwinConfig); }
 
 std::optional<LimitViolation> FindJointLimitViolation(const ArmModel& model, const TwinState& state) {
   for (int i = 0; i < kNumJoints; ++i) {

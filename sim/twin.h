@@ -34,6 +34,15 @@ struct TwinConfig {
 
   /// Integration steps per control period (control_period / ode_step).
   int Substeps() const;
+
+  /// The `twin:` keys, units and checks (sim/config_fields.h); Validate adds
+  /// that the step divides the period.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("control_period", &control_period, Range::Above(0.0, "s"));
+    a->Visit("ode_step", &ode_step,
+             Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + ShowValue(control_period) + "]"));
+  }
 };
 
 /// Throws std::invalid_argument naming the key ("twin.ode_step") when the

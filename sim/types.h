@@ -5,12 +5,18 @@
 /// joint-space quantities are 3-vectors and a wrench is a 6-vector; fixed
 /// sizes make every size check a compile-time one.
 
+#include <cstdint>
+
 #include <Eigen/Core>
 
 namespace armtwin::sim {
 
 /// Number of joints of the arm.
 inline constexpr int kNumJoints = 3;
+
+/// Every seed of the project (the run's generator, a disturbance's): the
+/// IDL's `unsigned long long`.
+using Seed = std::uint64_t;
 
 using Vector3 = Eigen::Vector3d;
 using Matrix3 = Eigen::Matrix3d;

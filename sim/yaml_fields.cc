@@ -62,6 +62,19 @@ void YamlSection::Read(const std::string& key, int* value) {
   *value = Convert<int>(node_[key], KeyPath(key), "an integer");
 }
 
+void YamlSection::Read(const std::string& key, std::uint64_t* value) {
+  known_.insert(key);
+  if (!node_ || !node_[key]) return;
+  *value = Convert<std::uint64_t>(node_[key], KeyPath(key), "a non-negative integer");
+}
+
+YAML::Node YamlSection::Child(const std::string& key) {
+  known_.insert(key);
+  if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  const YAML::Node& node = node_;
+  return node[key];
+}
+
 void YamlSection::Read(const std::string& key, bool* value) {
   known_.insert(key);
   if (!node_ || !node_[key]) return;

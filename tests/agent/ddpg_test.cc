@@ -44,7 +44,7 @@ double TrainToy(bool td3, int n_step, double* before) {
   config.batch_size = 64;
   config.buffer_size = 10000;
   config.warmup_steps = 200;
-  config.noise = "gaussian";
+  config.noise = NoiseKind::kGaussian;
   config.noise_sigma = 0.3;
   config.td3 = td3;
   config.n_step = n_step;
@@ -170,7 +170,7 @@ TEST(DdpgTest, BadConfigNamesTheKey) {
     EXPECT_NE(std::string(e.what()).find("pair1.gamma"), std::string::npos);
   }
   config = DdpgConfig{};
-  config.noise = "pink";
+  config.noise = static_cast<NoiseKind>(7);  // no such kind
   EXPECT_THROW(Validate(config, "pair2"), std::invalid_argument);
   config = DdpgConfig{};
   config.reward_scale = 0.0;

@@ -176,7 +176,7 @@ TEST(TrackingTaskTest, SymlogResolvesSmallErrorsAndBoundsLargeOnes) {
   const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
   config.observation.error_scale = 0.001;
-  config.observation.transform = "symlog";
+  config.observation.transform = ObservationTransform::kSymlog;
   TrackingTask task(config, traj);
   sim::TwinState s;
   s.q = traj.points()[0].q + Vector3(1.0, -0.0001, 0.001);  // e = (−1, 1e-4, −1e-3)
@@ -184,7 +184,7 @@ TEST(TrackingTaskTest, SymlogResolvesSmallErrorsAndBoundsLargeOnes) {
   EXPECT_NEAR(task.state2()(0), -std::log1p(1000.0), 1e-5);  // a radian: about 6.9
   EXPECT_NEAR(task.state1()(0), std::log1p(0.1), 1e-6);      // 0.1 mrad: about 0.095
   EXPECT_NEAR(task.state1()(1), -std::log(2.0), 1e-6);       // 1 mrad: ln 2
-  config.observation.transform = "cube";
+  config.observation.transform = static_cast<ObservationTransform>(7);  // no such transform
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config); }),
                                 "task.observation.transform"));
 }

@@ -25,7 +25,7 @@ TrainingConfig SmallConfig() {
     p->critic_lr = 1e-3;
     p->buffer_size = 20000;
     p->warmup_steps = 200;
-    p->noise = "gaussian";
+    p->noise = NoiseKind::kGaussian;
     p->noise_sigma = 0.02;
   }
   c.stage1 = {"circle2d", 0.002, 12, 200};
@@ -61,7 +61,7 @@ TEST(TrainerTest, EpisodesRunTheWholeTrajectoryUnlessALimitEndsThem) {
 // the penalty r_min γ/(1 − γ); the other pair's episode is only cut short.
 TEST(TrainerTest, ALimitIsTheTerminalStateOfThePairThatOwnsTheJoint) {
   TrainingConfig config = SmallConfig();
-  config.mode = "joint";
+  config.mode = TrainerMode::kJoint;
   InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
   Trainer trainer(config, sim::ArmModel{}, env);
   const EpisodeReport r = trainer.TrainEpisode();
@@ -120,7 +120,7 @@ TEST(TrainerTest, StagesEndOnThresholdOrLimitAndSayWhich) {
   EXPECT_EQ(trainer.episodes(), 4);
   ASSERT_EQ(trainer.stage_endings().size(), 2u);
   EXPECT_EQ(trainer.stage_endings()[0], "episode limit");
-  config.mode = "joint";
+  config.mode = TrainerMode::kJoint;
   Trainer joint(config, sim::ArmModel{}, env);
   EXPECT_EQ(joint.stage(), 2);
   const EpisodeReport r = joint.TrainEpisode();
@@ -279,7 +279,7 @@ stage2: {trajectory: cycles:7, threshold: 0.002, max_episodes: 9, points: 500}
 arm: {mass_scale: [1, 1, 1]}
 )");
   EXPECT_EQ(c.seed, 5u);
-  EXPECT_EQ(c.mode, "joint");
+  EXPECT_EQ(c.mode, TrainerMode::kJoint);
   EXPECT_EQ(c.pair1.hidden, (std::vector<int>{32, 32}));
   EXPECT_TRUE(c.pair1.td3);
   EXPECT_EQ(c.pair1.n_step, 3);
