@@ -95,7 +95,8 @@ struct DdpgConfig {
   template <typename Archive>
   void Serialize(Archive* a) {
     using sim::Range;
-    a->Visit("hidden", &hidden, sim::Rule<std::vector<int>>{"a non-empty list of positive widths", [](const std::vector<int>& h) {
+    a->Visit("hidden", &hidden,
+             sim::Rule<std::vector<int>>{"a non-empty list of positive widths", [](const std::vector<int>& h) {
                return !h.empty() && std::all_of(h.begin(), h.end(), [](int n) { return n > 0; });
              }});
     a->Visit("gamma", &gamma, Range::ClosedOpen(0.0, 1.0));

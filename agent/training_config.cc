@@ -10,7 +10,7 @@ TrainingConfig ParseTrainingConfig(const std::string& yaml_text) {
   const YAML::Node doc = sim::ParseYamlDocument(yaml_text, "training config");
   if (!doc || !doc.IsMap()) throw std::invalid_argument("training config: expected a mapping at the top level");
   TrainingConfig c;
-  sim::ReadFields(doc, "config", &c);
+  sim::ReadFields(doc, "config", &c, "");  // "config.seed", but "pair1.gamma"
   Validate(c);
   return c;
 }

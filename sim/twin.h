@@ -40,8 +40,9 @@ struct TwinConfig {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("control_period", &control_period, Range::Above(0.0, "s"));
+    const std::string period = ShowValue(control_period);
     a->Visit("ode_step", &ode_step,
-             Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + ShowValue(control_period) + "]"));
+             Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + period + "]"));
   }
 };
 

@@ -63,7 +63,13 @@ class YamlSection {
 /// mapping; Finish() rejects the keys nobody visited.
 class YamlReader {
  public:
-  YamlReader(const YAML::Node& node, std::string path) : section_(node, std::move(path)) {}
+  /// `path` names this mapping's keys in messages ("pair1" gives
+  /// "pair1.gamma"), `sections` its nested sections' (the same but at the
+  /// top level of a document, whose own keys are "config.seed" and whose
+  /// sections are "pair1").
+  YamlReader(const YAML::Node& node, const std::string& path, std::string sections)
+      : section_(node, path), sections_(std::move(sections)) {}
+  YamlReader(const YAML::Node& node, const std::string& path) : YamlReader(node, path, path) {}
 
   template <typename T, typename... Check>
   void Visit(const char* key, T* value, const Check&...) {
@@ -87,7 +93,7 @@ class YamlReader {
   }
   template <typename Fields>
   void Group(const char* key, Fields&& fields) {
-    YamlReader child(section_.Child(key), section_.KeyPath(key));
+    YamlReader child(section_.Child(key), sections_.empty() ? key : sections_ + "." + key);
     fields(&child);
     child.Finish();
   }
@@ -96,15 +102,20 @@ class YamlReader {
 
  private:
   YamlSection section_;
+  std::string sections_;
 };
 
-/// Reads `config` from the mapping `node` (path names it in messages)
-/// through its Serialize, rejecting unknown keys. No validation.
+/// Reads `config` from the mapping `node` through its Serialize, rejecting
+/// unknown keys; `path` and `sections` as YamlReader's. No validation.
 template <typename Config>
-void ReadFields(const YAML::Node& node, const std::string& path, Config* config) {
-  YamlReader reader(node, path);
+void ReadFields(const YAML::Node& node, const std::string& path, Config* config, const std::string& sections) {
+  YamlReader reader(node, path, sections);
   config->Serialize(&reader);
   reader.Finish();
+}
+template <typename Config>
+void ReadFields(const YAML::Node& node, const std::string& path, Config* config) {
+  ReadFields(node, path, config, path);
 }
 
 /// Parses a whole YAML document, turning a syntax error into

@@ -203,5 +203,23 @@ TEST(TrackingTaskTest, BadConfigNamesTheKey) {
   EXPECT_THROW(Validate(config), std::invalid_argument);
 }
 
+TEST(PairLayoutTest, PairsOwnTheirJointsAndTheStatesSayWhereEachPartIs) {
+  EXPECT_TRUE(kPair1.Owns(1) && kPair1.Owns(2) && !kPair1.Owns(0));
+  EXPECT_TRUE(kPair2.Owns(0) && !kPair2.Owns(1) && !kPair2.Owns(2));
+  const sim::Vector3 torque = JointTorque(Vector{{2.0f, 3.0f}}, Vector{{1.0f}});
+  EXPECT_EQ(torque, sim::Vector3(1.0, 2.0, 3.0));
+  EXPECT_EQ(kPair1.Scale(sim::Vector3(0.5, 1.5, 2.5)), (Vector{{1.5f, 2.5f}}));
+  const StateLayout s1 = LayoutOf(kPair1.size(), true, true);
+  EXPECT_EQ(s1.rate, 2);
+  EXPECT_EQ(s1.integral, 4);
+  EXPECT_EQ(s1.desired, 6);
+  EXPECT_EQ(s1.load, 6 + kDesiredFeatures);
+  EXPECT_EQ(s1.size, 6 + kDesiredFeatures + 4);
+  const StateLayout s2 = LayoutOf(kPair2.size(), false, false);
+  EXPECT_EQ(s2.desired, -1);
+  EXPECT_EQ(s2.load, -1);
+  EXPECT_EQ(s2.size, 3);
+}
+
 }  // namespace
 }  // namespace armtwin::agent

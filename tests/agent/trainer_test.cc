@@ -310,5 +310,22 @@ arm: {mass_scale: [1, 1, 1]}
   expect_key("seeds: 3\n", "config.seeds");
 }
 
+TEST(TrainingConfigTest, SeedsAreUnsigned64AndChoicesAreWords) {
+  EXPECT_EQ(ParseTrainingConfig("seed: 18446744073709551615\n").seed, 18446744073709551615u);
+  for (const std::string bad : {"seed: -1\n", "seed: 1.5\n", "seed: x\n"}) {
+    EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { ParseTrainingConfig(bad); }), "config.seed"))
+        << bad;
+  }
+  const TrainingConfig c = ParseTrainingConfig("pair2: {noise: gaussian}\ntask: {observation: {transform: symlog}}\n");
+  EXPECT_EQ(c.pair2.noise, NoiseKind::kGaussian);
+  EXPECT_EQ(c.task.observation.transform, ObservationTransform::kSymlog);
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([] { ParseTrainingConfig("pair1: {noise: pink}\n"); }),
+                                "pair1.noise: must be ou or gaussian, got 'pink'"));
+  for (StageEnding e : {StageEnding::kThreshold, StageEnding::kEpisodeLimit, StageEnding::kSkippedJointMode}) {
+    EXPECT_EQ(sim::ValueOf<StageEnding>(sim::NameOf(e)), e);
+  }
+  EXPECT_STREQ(sim::NameOf(StageEnding::kEpisodeLimit), "episode limit");
+}
+
 }  // namespace
 }  // namespace armtwin::agent
