@@ -17,8 +17,13 @@
 ///   stage2: {trajectory: helix3d, threshold: 0.001, max_episodes: 600}
 ///
 /// Absent keys keep the defaults of the structs; unknown keys are errors;
-/// every error names its key. Other top-level sections (arm:, twin:) belong
-/// to the twin and are read by sim/.
+/// every error names its key. Each key, with its unit and its check, is
+/// declared once, in the Serialize of its struct (TrainingConfig and
+/// StageConfig in agent/trainer.h, DdpgConfig in agent/ddpg.h, TaskConfig in
+/// agent/tracking_task.h; sim/config_fields.h): reading and Validate follow
+/// from it. Words that name a choice (mode, noise, transform) become enums
+/// here. Other top-level sections (arm:, twin:) belong to the twin and are
+/// read by sim/.
 
 #include <cstdint>
 #include <string>
