@@ -17,8 +17,13 @@
 ///   stage2: {trajectory: helix3d, threshold: 0.001, max_episodes: 600}
 ///
 /// Absent keys keep the defaults of the structs; unknown keys are errors;
-/// every error names its key. Other top-level sections (arm:, twin:) belong
-/// to the twin and are read by sim/.
+/// every error names its key. Each key, with its unit and its check, is
+/// declared once, in the Serialize of its struct (TrainingConfig and
+/// StageConfig in agent/trainer.h, DdpgConfig in agent/ddpg.h, TaskConfig in
+/// agent/tracking_task.h; sim/config_fields.h): reading and Validate follow
+/// from it. Words that name a choice (mode, noise, transform) become enums
+/// here. Other top-level sections (arm:, twin:) belong to the twin and are
+/// read by sim/.
 
 #include <cstdint>
 #include <string>
@@ -36,7 +41,7 @@ TrainingConfig LoadTrainingConfig(const std::string& path);
 
 /// The same document with its top-level `seed` set to `seed` (added when
 /// absent); every other scalar keeps its text. Comments are dropped.
-std::string WithSeed(const std::string& yaml_text, std::uint64_t seed);
+std::string WithSeed(const std::string& yaml_text, sim::Seed seed);
 
 /// The same document with one value set: `assignment` is KEY=VALUE, KEY a
 /// dotted path (stage1.max_episodes, pair1.actor_lr; missing mappings are

@@ -81,7 +81,7 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
     Say(hooks.info, "resumed from " + run.checkpoint() + " at stage " + std::to_string(trainer.stage()) +
                         ", episode " + std::to_string(trainer.episodes()));
   }
-  Say(hooks.info, "training on the " + env.Describe() + " (" + config.mode + " mode, seed " +
+  Say(hooks.info, "training on the " + env.Describe() + " (" + sim::NameOf(config.mode) + " mode, seed " +
                       std::to_string(config.seed) + "), output in " + spec.out);
   double best_rmse = run.BestRmse(spec.resume);
   const auto start = Clock::now();
@@ -100,7 +100,7 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
     run.AppendMetrics(r, progress.elapsed_seconds);
     if (hooks.episode) hooks.episode(r, progress);
     if (trainer.stage() != last_stage) {
-      if (trainer.stage_endings().back() == "threshold") {
+      if (trainer.stage_endings().back() == StageEnding::kThreshold) {
         Say(hooks.info, "stage " + std::to_string(last_stage) + " reached its threshold (" +
                             sim::FormatDouble(sc.threshold * 1e3) + " mm) after " + std::to_string(r.stage_episode) + " episodes");
       } else {

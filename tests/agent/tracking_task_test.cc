@@ -176,7 +176,7 @@ TEST(TrackingTaskTest, SymlogResolvesSmallErrorsAndBoundsLargeOnes) {
   const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
   config.observation.error_scale = 0.001;
-  config.observation.transform = "symlog";
+  config.observation.transform = ObservationTransform::kSymlog;
   TrackingTask task(config, traj);
   sim::TwinState s;
   s.q = traj.points()[0].q + Vector3(1.0, -0.0001, 0.001);  // e = (−1, 1e-4, −1e-3)
@@ -184,7 +184,7 @@ TEST(TrackingTaskTest, SymlogResolvesSmallErrorsAndBoundsLargeOnes) {
   EXPECT_NEAR(task.state2()(0), -std::log1p(1000.0), 1e-5);  // a radian: about 6.9
   EXPECT_NEAR(task.state1()(0), std::log1p(0.1), 1e-6);      // 0.1 mrad: about 0.095
   EXPECT_NEAR(task.state1()(1), -std::log(2.0), 1e-6);       // 1 mrad: ln 2
-  config.observation.transform = "cube";
+  config.observation.transform = static_cast<ObservationTransform>(7);  // no such transform
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config); }),
                                 "task.observation.transform"));
 }
@@ -201,6 +201,24 @@ TEST(TrackingTaskTest, BadConfigNamesTheKey) {
   config = TaskConfig{};
   config.observation.error_scale = 0.0;
   EXPECT_THROW(Validate(config), std::invalid_argument);
+}
+
+TEST(PairLayoutTest, PairsOwnTheirJointsAndTheStatesSayWhereEachPartIs) {
+  EXPECT_TRUE(kPair1.Owns(1) && kPair1.Owns(2) && !kPair1.Owns(0));
+  EXPECT_TRUE(kPair2.Owns(0) && !kPair2.Owns(1) && !kPair2.Owns(2));
+  const sim::Vector3 torque = JointTorque(Vector{{2.0f, 3.0f}}, Vector{{1.0f}});
+  EXPECT_EQ(torque, sim::Vector3(1.0, 2.0, 3.0));
+  EXPECT_EQ(kPair1.Scale(sim::Vector3(0.5, 1.5, 2.5)), (Vector{{1.5f, 2.5f}}));
+  const StateLayout s1 = LayoutOf(kPair1.size(), true, true);
+  EXPECT_EQ(s1.rate, 2);
+  EXPECT_EQ(s1.integral, 4);
+  EXPECT_EQ(s1.desired, 6);
+  EXPECT_EQ(s1.load, 6 + kDesiredFeatures);
+  EXPECT_EQ(s1.size, 6 + kDesiredFeatures + 4);
+  const StateLayout s2 = LayoutOf(kPair2.size(), false, false);
+  EXPECT_EQ(s2.desired, -1);
+  EXPECT_EQ(s2.load, -1);
+  EXPECT_EQ(s2.size, 3);
 }
 
 }  // namespace

@@ -25,7 +25,7 @@ TrainingConfig SmallConfig() {
     p->critic_lr = 1e-3;
     p->buffer_size = 20000;
     p->warmup_steps = 200;
-    p->noise = "gaussian";
+    p->noise = NoiseKind::kGaussian;
     p->noise_sigma = 0.02;
   }
   c.stage1 = {"circle2d", 0.002, 12, 200};
@@ -61,7 +61,7 @@ TEST(TrainerTest, EpisodesRunTheWholeTrajectoryUnlessALimitEndsThem) {
 // the penalty r_min γ/(1 − γ); the other pair's episode is only cut short.
 TEST(TrainerTest, ALimitIsTheTerminalStateOfThePairThatOwnsTheJoint) {
   TrainingConfig config = SmallConfig();
-  config.mode = "joint";
+  config.mode = TrainerMode::kJoint;
   InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
   Trainer trainer(config, sim::ArmModel{}, env);
   const EpisodeReport r = trainer.TrainEpisode();
@@ -102,7 +102,7 @@ TEST(TrainerTest, EvaluateEveryJudgesTheThresholdOnTheDeterministicPolicy) {
   EXPECT_EQ(second.evaluation_steps, 199);
   EXPECT_EQ(second.total_steps, 2 * 199);  // training steps only
   EXPECT_EQ(trainer.stage(), 2);
-  EXPECT_EQ(trainer.stage_endings()[0], "threshold");
+  EXPECT_EQ(trainer.stage_endings()[0], StageEnding::kThreshold);
   // Deterministic: the same run again gives the same check.
   InProcessEnvironment env2(loose, sim::TwinConfig{});
   Trainer again(config, loose, env2);
@@ -119,8 +119,8 @@ TEST(TrainerTest, StagesEndOnThresholdOrLimitAndSayWhich) {
   while (!trainer.finished()) trainer.TrainEpisode();
   EXPECT_EQ(trainer.episodes(), 4);
   ASSERT_EQ(trainer.stage_endings().size(), 2u);
-  EXPECT_EQ(trainer.stage_endings()[0], "episode limit");
-  config.mode = "joint";
+  EXPECT_EQ(trainer.stage_endings()[0], StageEnding::kEpisodeLimit);
+  config.mode = TrainerMode::kJoint;
   Trainer joint(config, sim::ArmModel{}, env);
   EXPECT_EQ(joint.stage(), 2);
   const EpisodeReport r = joint.TrainEpisode();
@@ -177,7 +177,7 @@ TEST(TrainerTest, TunedConfigLearnsStageOneOnTheTwin) {
   EXPECT_GT(first.position_rmse, 0.02);
   EpisodeReport last = first;
   while (trainer.stage() == 1) last = trainer.TrainEpisode();
-  ASSERT_EQ(trainer.stage_endings()[0], "threshold") << "after " << last.stage_episode << " episodes";
+  ASSERT_EQ(trainer.stage_endings()[0], StageEnding::kThreshold) << "after " << last.stage_episode << " episodes";
   EXPECT_FALSE(last.terminated);
   EXPECT_LT(last.position_rmse, 0.01);
   EXPECT_EQ(last.steps, 999);  // the whole circle
@@ -279,7 +279,7 @@ stage2: {trajectory: cycles:7, threshold: 0.002, max_episodes: 9, points: 500}
 arm: {mass_scale: [1, 1, 1]}
 )");
   EXPECT_EQ(c.seed, 5u);
-  EXPECT_EQ(c.mode, "joint");
+  EXPECT_EQ(c.mode, TrainerMode::kJoint);
   EXPECT_EQ(c.pair1.hidden, (std::vector<int>{32, 32}));
   EXPECT_TRUE(c.pair1.td3);
   EXPECT_EQ(c.pair1.n_step, 3);
@@ -308,6 +308,23 @@ arm: {mass_scale: [1, 1, 1]}
   expect_key("stage1: {threshold: 0}\n", "stage1.threshold");
   expect_key("mode: parallel\n", "mode");
   expect_key("seeds: 3\n", "config.seeds");
+}
+
+TEST(TrainingConfigTest, SeedsAreUnsigned64AndChoicesAreWords) {
+  EXPECT_EQ(ParseTrainingConfig("seed: 18446744073709551615\n").seed, 18446744073709551615u);
+  for (const std::string bad : {"seed: -1\n", "seed: 1.5\n", "seed: x\n"}) {
+    EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { ParseTrainingConfig(bad); }), "config.seed"))
+        << bad;
+  }
+  const TrainingConfig c = ParseTrainingConfig("pair2: {noise: gaussian}\ntask: {observation: {transform: symlog}}\n");
+  EXPECT_EQ(c.pair2.noise, NoiseKind::kGaussian);
+  EXPECT_EQ(c.task.observation.transform, ObservationTransform::kSymlog);
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([] { ParseTrainingConfig("pair1: {noise: pink}\n"); }),
+                                "pair1.noise: must be ou or gaussian, got 'pink'"));
+  for (StageEnding e : {StageEnding::kThreshold, StageEnding::kEpisodeLimit, StageEnding::kSkippedJointMode}) {
+    EXPECT_EQ(sim::ValueOf<StageEnding>(sim::NameOf(e)), e);
+  }
+  EXPECT_STREQ(sim::NameOf(StageEnding::kEpisodeLimit), "episode limit");
 }
 
 }  // namespace
