@@ -54,6 +54,7 @@ find_package(spdlog 1.10 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
 add_subdirectory(idl)
+add_subdirectory(util)
 add_subdirectory(sim)
 add_subdirectory(agent)
 add_subdirectory(services)

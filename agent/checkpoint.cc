@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "sim/csv.h"
+#include "util/file.h"
 
 namespace armtwin::agent {
 namespace {
@@ -246,7 +247,7 @@ void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string
   PutPair(w, trainer.pair2(), kind);
 
   const std::string& payload = w.bytes();
-  sim::AtomicFile file(path);
+  util::AtomicFile file(path);
   std::ofstream& out = file.stream();
   out.write(kMagic, sizeof(kMagic));
   const std::uint32_t version = kCheckpointVersion;

@@ -15,6 +15,8 @@
 #include "sim/trajectory.h"
 #include "sim/twin_session.h"
 #include "sim/yaml_fields.h"
+#include "util/file.h"
+#include "util/format.h"
 
 namespace armtwin::agent {
 namespace {
@@ -27,11 +29,11 @@ constexpr char kTraceHeader[] = "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,t
 void WriteTraceRow(std::ostream& t, const TraceRow& row) {
   t << row.step;
   for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
-    for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
+    for (int i = 0; i < 3; ++i) t << ',' << util::FormatDouble((*v)(i));
   }
-  t << ',' << sim::FormatDouble((row.p_desired - row.p_actual).norm());
+  t << ',' << util::FormatDouble((row.p_desired - row.p_actual).norm());
   for (const sim::Vector3* v : {&row.joint_error, &row.torque, &row.disturbance}) {
-    for (int i = 0; i < 3; ++i) t << ',' << sim::FormatDouble((*v)(i));
+    for (int i = 0; i < 3; ++i) t << ',' << util::FormatDouble((*v)(i));
   }
   t << '\n';
 }
@@ -67,7 +69,7 @@ EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, c
 }
 
 EvaluationTwin TwinOf(const EvaluationSpec& spec) {
-  const std::string twin_text = !spec.twin_config_path.empty() ? sim::ReadTextFile(spec.twin_config_path)
+  const std::string twin_text = !spec.twin_config_path.empty() ? util::ReadTextFile(spec.twin_config_path)
                                 : spec.controller == "policy"  ? ReadCheckpointConfig(spec.policy)
                                                                : std::string();
   return {sim::ParseArmModel(twin_text), sim::ParseTwinConfig(twin_text)};
@@ -92,7 +94,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
     // The baselines know the arm as Table I has it, whatever the twin is.
     const sim::ControllerGains gains = spec.gains_path.empty()
                                            ? sim::ControllerGains{}
-                                           : sim::ParseControllerGains(sim::ReadTextFile(spec.gains_path));
+                                           : sim::ParseControllerGains(util::ReadTextFile(spec.gains_path));
     controller = sim::MakeController(spec.controller, sim::ArmModel{}, gains);
   }
 
@@ -104,7 +106,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
                                          ? sim::MakeTrajectory(model, spec.trajectory, options)
                                          : sim::LoadTrajectoryCsv(model, spec.trajectory_file, options);
   fs::create_directories(spec.out);
-  sim::AtomicFile trace((fs::path(spec.out) / "trace.csv").string());
+  util::AtomicFile trace((fs::path(spec.out) / "trace.csv").string());
   trace.stream() << kTraceHeader << "\n";
   const auto start_time = Clock::now();
   const auto write_row = [&](const TraceRow& row) {
@@ -139,7 +141,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
       {"mass_scale", {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)}},
       {"wall_seconds", std::chrono::duration<double>(Clock::now() - start_time).count()},
   };
-  sim::AtomicFile out((fs::path(spec.out) / "summary.json").string());
+  util::AtomicFile out((fs::path(spec.out) / "summary.json").string());
   out.stream() << summary.dump(2) << "\n";
   out.Commit();
   return result;

@@ -8,6 +8,8 @@
 #include "agent/checkpoint.h"
 #include "sim/csv.h"
 #include "sim/yaml_fields.h"
+#include "util/file.h"
+#include "util/format.h"
 
 namespace armtwin::agent {
 namespace {
@@ -24,10 +26,10 @@ void RunDirectory::StartFresh(const std::string& config_text, bool has_scenario)
   fs::remove(best());
   fs::remove(best_json());
   if (!has_scenario) fs::remove(scenario());
-  sim::AtomicFile config(File("config.yaml"));
+  util::AtomicFile config(File("config.yaml"));
   config.stream() << config_text;
   config.Commit();
-  sim::AtomicFile header(metrics());
+  util::AtomicFile header(metrics());
   header.stream() << kMetricsHeader << "\n";
   header.Commit();
 }
@@ -43,7 +45,7 @@ std::string RunDirectory::AdoptScenario(const std::string& given, bool resume) {
 
 double RunDirectory::BestRmse(bool resume) const {
   if (resume && fs::exists(best()) && fs::exists(best_json())) {
-    return nlohmann::json::parse(sim::ReadTextFile(best_json())).at("evaluation_rmse_m").get<double>();
+    return nlohmann::json::parse(util::ReadTextFile(best_json())).at("evaluation_rmse_m").get<double>();
   }
   return std::numeric_limits<double>::infinity();
 }
@@ -51,10 +53,10 @@ double RunDirectory::BestRmse(bool resume) const {
 void RunDirectory::AppendMetrics(const EpisodeReport& r, double wall_seconds) {
   if (!metrics_.is_open()) metrics_.open(metrics(), std::ios::app);
   metrics_ << r.stage << ',' << r.episode << ',' << r.stage_episode << ',' << r.steps << ',' << r.total_steps << ','
-           << sim::FormatDouble(r.position_rmse) << ',' << sim::FormatDouble(r.max_position_error) << ','
-           << sim::FormatDouble(r.return1) << ',' << sim::FormatDouble(r.return2) << ',' << (r.terminated ? 1 : 0)
-           << ',' << sim::FormatDouble(r.seconds) << ',' << sim::FormatDouble(wall_seconds) << ','
-           << (r.evaluation_rmse >= 0.0 ? sim::FormatDouble(r.evaluation_rmse) : std::string()) << ','
+           << util::FormatDouble(r.position_rmse) << ',' << util::FormatDouble(r.max_position_error) << ','
+           << util::FormatDouble(r.return1) << ',' << util::FormatDouble(r.return2) << ',' << (r.terminated ? 1 : 0)
+           << ',' << util::FormatDouble(r.seconds) << ',' << util::FormatDouble(wall_seconds) << ','
+           << (r.evaluation_rmse >= 0.0 ? util::FormatDouble(r.evaluation_rmse) : std::string()) << ','
            << r.evaluation_steps << '\n';
   metrics_.flush();
   if (!metrics_) throw std::runtime_error("cannot append to '" + metrics() + "'");
@@ -62,7 +64,7 @@ void RunDirectory::AppendMetrics(const EpisodeReport& r, double wall_seconds) {
 
 void RunDirectory::SaveBest(Trainer& trainer, const std::string& config_text, const EpisodeReport& r) {
   SaveCheckpoint(best(), trainer, config_text, CheckpointKind::kPolicy);
-  sim::AtomicFile file(best_json());
+  util::AtomicFile file(best_json());
   file.stream() << nlohmann::json{{"evaluation_rmse_m", r.evaluation_rmse},
                                   {"episode", r.episode},
                                   {"stage_episode", r.stage_episode}}

@@ -18,7 +18,7 @@
 ///   scenario.yaml    the disturbances it trains under (--scenario), read
 ///                    again on resume
 ///
-/// Every file is written whole or not at all (sim::AtomicFile); metrics.csv
+/// Every file is written whole or not at all (util::AtomicFile); metrics.csv
 /// is appended a flushed row at a time.
 
 #include <fstream>

@@ -1,10 +1,9 @@
 #include "agent/suite.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -12,6 +11,7 @@
 #include "sim/csv.h"
 #include "sim/scenario.h"
 #include "sim/yaml_fields.h"
+#include "util/file.h"
 
 namespace armtwin::agent {
 namespace {
@@ -61,11 +61,9 @@ std::vector<SuiteCase> SuiteByName(const std::string& name) {
 }
 
 std::string DefaultScenariosDir() {
-  std::error_code error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-  if (!error) {
+  if (const std::optional<std::string> bin = util::ExecutableDir()) {
     for (const char* relative : {"../share/armtwin/scenarios", "../scenarios"}) {
-      const fs::path dir = exe.parent_path() / relative;
+      const fs::path dir = fs::path(*bin) / relative;
       if (fs::is_directory(dir)) return fs::weakly_canonical(dir).string();
     }
   }
@@ -94,8 +92,8 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
     if (!c.scenario_file.empty()) {
       // The file as it ran, beside the results.
       run.scenario = (fs::path(spec.out) / "scenarios" / (c.name + ".yaml")).string();
-      sim::AtomicFile copy(run.scenario);
-      copy.stream() << sim::ReadTextFile((fs::path(scenarios_dir) / c.scenario_file).string());
+      util::AtomicFile copy(run.scenario);
+      copy.stream() << util::ReadTextFile((fs::path(scenarios_dir) / c.scenario_file).string());
       copy.Commit();
       entry["scenario"] = run.scenario;
       if (c.measure_recovery) window_end = LastWindowEnd(run.scenario);
@@ -147,7 +145,7 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
       {"largest_cycles_under_1mm", largest_n},
       {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
   };
-  sim::AtomicFile out((fs::path(spec.out) / "suite.json").string());
+  util::AtomicFile out((fs::path(spec.out) / "suite.json").string());
   out.stream() << suite.dump(2) << "\n";
   out.Commit();
 }

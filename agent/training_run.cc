@@ -11,6 +11,8 @@
 #include "sim/csv.h"
 #include "sim/scenario.h"
 #include "sim/yaml_fields.h"
+#include "util/file.h"
+#include "util/format.h"
 
 namespace armtwin::agent {
 namespace {
@@ -56,7 +58,7 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
                             const TrainingHooks& hooks, const std::atomic<bool>& stop) {
   RunDirectory run(spec.out);
   // On resume the run's own config wins: it is what the networks were made from.
-  std::string config_text = spec.resume ? ReadCheckpointConfig(run.checkpoint()) : sim::ReadTextFile(spec.config_path);
+  std::string config_text = spec.resume ? ReadCheckpointConfig(run.checkpoint()) : util::ReadTextFile(spec.config_path);
   // The run's config.yaml and checkpoints carry the seed it ran with.
   if (spec.seed) config_text = WithSeed(config_text, *spec.seed);
   for (const std::string& assignment : spec.set) config_text = WithValue(config_text, assignment);
@@ -102,10 +104,10 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
     if (trainer.stage() != last_stage) {
       if (trainer.stage_endings().back() == StageEnding::kThreshold) {
         Say(hooks.info, "stage " + std::to_string(last_stage) + " reached its threshold (" +
-                            sim::FormatDouble(sc.threshold * 1e3) + " mm) after " + std::to_string(r.stage_episode) + " episodes");
+                            util::FormatDouble(sc.threshold * 1e3) + " mm) after " + std::to_string(r.stage_episode) + " episodes");
       } else {
         Say(hooks.warn, "stage " + std::to_string(last_stage) + " stopped on its episode limit (" +
-                            std::to_string(sc.max_episodes) + ") without reaching " + sim::FormatDouble(sc.threshold * 1e3) + " mm" +
+                            std::to_string(sc.max_episodes) + ") without reaching " + util::FormatDouble(sc.threshold * 1e3) + " mm" +
                             " (last RMSE " + Millimetres(r.position_rmse) + ")");
       }
       last_stage = trainer.stage();

@@ -23,7 +23,7 @@ target_include_directories(armtwin_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${ARMTWIN_INSTALL_INCLUDEDIR}>)
 # yaml-cpp is public: sim/yaml_fields.h, a public header, includes it.
 target_link_libraries(armtwin_sim
-  PUBLIC Eigen3::Eigen yaml-cpp armtwin_arch
+  PUBLIC Eigen3::Eigen yaml-cpp armtwin_util armtwin_arch
   PRIVATE PkgConfig::ODE $<BUILD_INTERFACE:armtwin_warnings>)
 # ODE's headers are needed by code that reaches into the twin's world (the
 # benchmark), so expose them to whoever asks for armtwin::sim_ode.

@@ -100,33 +100,4 @@ Eigen::MatrixXd ReadCsvColumns(const std::string& path,
   return table;
 }
 
-AtomicFile::AtomicFile(std::string path)
-    : path_(std::move(path)), tmp_path_(path_ + ".tmp." + std::to_string(::getpid())) {
-  out_.open(tmp_path_, std::ios::binary | std::ios::trunc);
-  if (!out_) throw std::runtime_error("cannot open '" + tmp_path_ + "' for writing");
-}
-
-AtomicFile::~AtomicFile() {
-  if (!committed_) {
-    out_.close();
-    std::remove(tmp_path_.c_str());
-  }
-}
-
-void AtomicFile::Commit() {
-  out_.flush();
-  if (!out_) throw std::runtime_error("error while writing '" + tmp_path_ + "'");
-  out_.close();
-  if (std::rename(tmp_path_.c_str(), path_.c_str()) != 0) {
-    throw std::runtime_error("cannot rename '" + tmp_path_ + "' to '" + path_ + "'");
-  }
-  committed_ = true;
-}
-
-std::string FormatDouble(double value) {
-  char buffer[32];
-  const auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  return ec == std::errc() ? std::string(buffer, ptr) : std::string("nan");
-}
-
 }  // namespace armtwin::sim

@@ -3,8 +3,8 @@
 /// @file
 /// Strict numeric CSV: a header line of column names, then rows of finite
 /// numbers. Errors name the file and the line. Writing goes through
-/// AtomicFile, so a reader never sees a half-written file under the final
-/// name.
+/// util::AtomicFile, so a reader never sees a half-written file under the
+/// final name.
 
 #include <fstream>
 #include <stdexcept>
@@ -34,34 +34,5 @@ class CsvError : public std::runtime_error {
 Eigen::MatrixXd ReadCsvColumns(const std::string& path,
                                const std::vector<std::string>& columns,
                                std::vector<int>* line_numbers = nullptr);
-
-/// A file written under a temporary name and renamed over `path` on
-/// Commit(); if destroyed without Commit() (an exception, an early return)
-/// the temporary is removed and `path` is untouched.
-class AtomicFile {
- public:
-  /// Opens `path` + ".tmp.<pid>" for writing; throws std::runtime_error
-  /// naming the path when it cannot.
-  explicit AtomicFile(std::string path);
-  ~AtomicFile();
-  AtomicFile(const AtomicFile&) = delete;
-  AtomicFile& operator=(const AtomicFile&) = delete;
-
-  /// The stream to write to.
-  std::ofstream& stream() { return out_; }
-  /// Flushes, checks the stream, and renames the file into place; throws
-  /// std::runtime_error naming the path on any failure.
-  void Commit();
-
- private:
-  std::string path_;
-  std::string tmp_path_;
-  std::ofstream out_;
-  bool committed_ = false;
-};
-
-/// Formats a double so that reading it back gives the same bits
-/// (shortest round-trip form, std::to_chars).
-std::string FormatDouble(double value);
 
 }  // namespace armtwin::sim

@@ -1,6 +1,8 @@
 #include "sim/replay.h"
 
 #include "sim/csv.h"
+#include "util/file.h"
+#include "util/format.h"
 
 namespace armtwin::sim {
 
@@ -29,13 +31,13 @@ std::vector<TwinState> ReplayOpenLoop(ArmTwin& twin, const std::vector<Vector3>&
 }
 
 void WriteStateCsv(const std::string& path, const std::vector<TwinState>& states) {
-  AtomicFile file(path);
+  util::AtomicFile file(path);
   std::ofstream& out = file.stream();
   out << kStateCsvHeader << '\n';
   for (const TwinState& s : states) {
-    out << s.step << ',' << FormatDouble(s.t);
+    out << s.step << ',' << util::FormatDouble(s.t);
     for (const Vector3* v : {&s.q, &s.qd, &s.p_WE}) {
-      for (int i = 0; i < 3; ++i) out << ',' << FormatDouble((*v)(i));
+      for (int i = 0; i < 3; ++i) out << ',' << util::FormatDouble((*v)(i));
     }
     out << '\n';
   }

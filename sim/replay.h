@@ -28,7 +28,7 @@ std::vector<TwinState> ReplayOpenLoop(ArmTwin& twin, const std::vector<Vector3>&
                                       const Vector3& q0, const Vector3& qd0);
 
 /// Writes states in the `kStateCsvHeader` format, every number in shortest
-/// round-trip form, through AtomicFile: `path` appears only when complete.
+/// round-trip form, through util::AtomicFile: `path` appears only when complete.
 void WriteStateCsv(const std::string& path, const std::vector<TwinState>& states);
 
 }  // namespace armtwin::sim

@@ -7,6 +7,7 @@
 
 #include "sim/id.h"
 #include "sim/yaml_fields.h"
+#include "util/file.h"
 
 namespace armtwin::sim {
 namespace {
@@ -109,7 +110,7 @@ std::vector<NamedDisturbance> ParseScenario(const std::string& yaml_text, double
 
 std::vector<NamedDisturbance> LoadScenario(const std::string& path, double max_disturbance) {
   try {
-    return ParseScenario(ReadTextFile(path), max_disturbance);
+    return ParseScenario(util::ReadTextFile(path), max_disturbance);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }

@@ -122,13 +122,4 @@ YAML::Node ParseYamlDocument(const std::string& text, const std::string& origin)
   }
 }
 
-std::string ReadTextFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read file '" + path + "'");
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  if (in.bad()) throw std::runtime_error("error while reading file '" + path + "'");
-  return contents.str();
-}
-
 }  // namespace armtwin::sim

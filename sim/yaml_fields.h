@@ -16,6 +16,7 @@
 
 #include "sim/config_fields.h"
 #include "sim/types.h"
+#include "util/file.h"
 
 namespace armtwin::sim {
 
@@ -122,10 +123,6 @@ void ReadFields(const YAML::Node& node, const std::string& path, Config* config)
 /// std::invalid_argument with the line and column.
 YAML::Node ParseYamlDocument(const std::string& text, const std::string& origin);
 
-/// Reads a whole file into a string; throws std::runtime_error naming the
-/// path when it cannot be read.
-std::string ReadTextFile(const std::string& path);
-
 /// A Config read from the `section:` mapping of a whole document, through
 /// its Serialize (a document without the section gives the defaults); not
 /// validated. `origin` names the document in messages ("arm config").
@@ -146,7 +143,7 @@ Config ReadSection(const std::string& yaml_text, const std::string& section, con
 template <typename Parse>
 auto ParseFile(const std::string& path, Parse parse) -> decltype(parse(std::string())) {
   try {
-    return parse(ReadTextFile(path));
+    return parse(util::ReadTextFile(path));
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }

@@ -15,6 +15,8 @@ function(armtwin_test path)
     PROPERTIES ENVIRONMENT "ARMTWIN_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 endfunction()
 
+armtwin_test(util/file_test)
+armtwin_test(util/format_test)
 armtwin_test(sim/arm_model_test)
 armtwin_test(sim/arm_kinematics_test)
 armtwin_test(sim/arm_dynamics_test)

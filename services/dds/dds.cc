@@ -13,6 +13,8 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
+#include "util/file.h"
+
 namespace armtwin::services {
 namespace {
 
@@ -24,10 +26,8 @@ std::atomic<bool> g_stop{false};
 void OnStopSignal(int) { g_stop.store(true); }
 
 std::string ShippedQosFile() {
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto next_to_binaries = exe.parent_path().parent_path() / "share/armtwin/armtwin_qos.xml";
+  if (const std::optional<std::string> bin = util::ExecutableDir()) {
+    const auto next_to_binaries = std::filesystem::path(*bin).parent_path() / "share/armtwin/armtwin_qos.xml";
     if (std::filesystem::exists(next_to_binaries)) return next_to_binaries.string();
   }
   return ARMTWIN_QOS_SOURCE_FILE;

@@ -17,6 +17,7 @@
 #include "sim/ode_twin.h"
 #include "sim/replay.h"
 #include "test_util.h"
+#include "util/format.h"
 
 namespace armtwin::sim {
 namespace {
@@ -60,8 +61,8 @@ class ArmSimTest : public ::testing::Test {
     out << "tau1,tau2,tau3\n";
     for (int k = 0; k < n; ++k) {
       const double t = 0.01 * k;
-      out << FormatDouble(3e-4 * std::sin(2 * t)) << ',' << FormatDouble(0.14 * std::sin(3 * t)) << ','
-          << FormatDouble(0.02 * std::sin(5 * t)) << '\n';
+      out << util::FormatDouble(3e-4 * std::sin(2 * t)) << ',' << util::FormatDouble(0.14 * std::sin(3 * t)) << ','
+          << util::FormatDouble(0.02 * std::sin(5 * t)) << '\n';
     }
     return out.str();
   }

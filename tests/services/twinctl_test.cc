@@ -10,6 +10,7 @@
 #include "process.h"
 #include "sim/csv.h"
 #include "test_util.h"
+#include "util/format.h"
 
 namespace armtwin::testing {
 namespace {
@@ -21,8 +22,8 @@ std::string TorqueCsv(int n) {
   out << "tau1,tau2,tau3\n";
   for (int k = 0; k < n; ++k) {
     const double t = 0.01 * k;
-    out << sim::FormatDouble(3e-4 * std::sin(2 * t)) << ',' << sim::FormatDouble(0.2 + 0.14 * std::sin(3 * t))
-        << ',' << sim::FormatDouble(0.05 + 0.02 * std::sin(5 * t)) << '\n';
+    out << util::FormatDouble(3e-4 * std::sin(2 * t)) << ',' << util::FormatDouble(0.2 + 0.14 * std::sin(3 * t))
+        << ',' << util::FormatDouble(0.05 + 0.02 * std::sin(5 * t)) << '\n';
   }
   return out.str();
 }

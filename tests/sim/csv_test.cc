@@ -51,36 +51,5 @@ TEST(CsvTest, ErrorsNameTheFileAndLine) {
   EXPECT_THROW(ReadCsvColumns("/nonexistent.csv", {"a"}), CsvError);
 }
 
-TEST(CsvTest, FormatDoubleRoundTrips) {
-  for (double x : {0.1, -1.0 / 3.0, 1e-300, 6.02214076e23, std::nextafter(1.0, 2.0)}) {
-    EXPECT_EQ(std::stod(FormatDouble(x)), x);
-  }
-}
-
-TEST(AtomicFileTest, AppearsOnlyOnCommit) {
-  const std::string path = ::testing::TempDir() + "/atomic.txt";
-  std::filesystem::remove(path);
-  {
-    AtomicFile file(path);
-    file.stream() << "half";
-    EXPECT_FALSE(std::filesystem::exists(path));
-  }
-  // Abandoned: neither the file nor its temporary is left.
-  EXPECT_FALSE(std::filesystem::exists(path));
-  for (const auto& entry : std::filesystem::directory_iterator(::testing::TempDir())) {
-    EXPECT_EQ(entry.path().filename().string().find("atomic.txt.tmp"), std::string::npos);
-  }
-  {
-    AtomicFile file(path);
-    file.stream() << "whole\n";
-    file.Commit();
-  }
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, "whole");
-  EXPECT_THROW(AtomicFile("/nonexistent-dir/x.csv"), std::runtime_error);
-}
-
 }  // namespace
 }  // namespace armtwin::sim

@@ -13,6 +13,7 @@
 
 #include "sim/csv.h"
 #include "test_util.h"
+#include "util/format.h"
 
 namespace armtwin::sim {
 namespace {
@@ -53,8 +54,8 @@ std::string WriteFile(const std::string& path, const std::string& text) {
 std::string WriteCsv(const std::string& path, const std::vector<Vector3>& p, double dt) {
   std::string text = "t,x,y,z\n";
   for (std::size_t k = 0; k < p.size(); ++k) {
-    text += FormatDouble(static_cast<double>(k) * dt) + "," + FormatDouble(p[k].x()) + "," +
-            FormatDouble(p[k].y()) + "," + FormatDouble(p[k].z()) + "\n";
+    text += util::FormatDouble(static_cast<double>(k) * dt) + "," + util::FormatDouble(p[k].x()) + "," +
+            util::FormatDouble(p[k].y()) + "," + util::FormatDouble(p[k].z()) + "\n";
   }
   return WriteFile(path, text);
 }
