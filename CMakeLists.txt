@@ -32,6 +32,18 @@ if(ARMTWIN_NATIVE)
   target_compile_options(armtwin_arch INTERFACE -march=native)
 endif()
 
+# armtwin_library(NAME sources...): the installed library armtwin_NAME,
+# known as armtwin::NAME in the build and to find_package(armtwin), with
+# its headers included by folder ("NAME/x.h") and the project's warnings.
+function(armtwin_library name)
+  add_library(armtwin_${name} ${ARGN})
+  add_library(armtwin::${name} ALIAS armtwin_${name})
+  set_target_properties(armtwin_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(armtwin_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${ARMTWIN_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(armtwin_${name} PRIVATE $<BUILD_INTERFACE:armtwin_warnings>)
+endfunction()
+
 # Warnings for our own targets only (never for generated or system code).
 add_library(armtwin_warnings INTERFACE)
 target_compile_options(armtwin_warnings INTERFACE

@@ -1,6 +1,6 @@
 # armtwin_sim: the arm's parameters, analytic model, ODE twin, reference
 # trajectories, disturbance profiles and CSV I/O. No DDS include.
-add_library(armtwin_sim
+armtwin_library(sim
   analytic_twin.cc
   arm_dynamics.cc
   arm_kinematics.cc
@@ -17,14 +17,10 @@ add_library(armtwin_sim
   twin_session.cc
   yaml_fields.cc
 )
-add_library(armtwin::sim ALIAS armtwin_sim)
-set_target_properties(armtwin_sim PROPERTIES EXPORT_NAME sim)
-target_include_directories(armtwin_sim PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${ARMTWIN_INSTALL_INCLUDEDIR}>)
 # yaml-cpp is public: sim/yaml_fields.h, a public header, includes it.
 target_link_libraries(armtwin_sim
   PUBLIC Eigen3::Eigen yaml-cpp armtwin_util armtwin_arch
-  PRIVATE PkgConfig::ODE $<BUILD_INTERFACE:armtwin_warnings>)
+  PRIVATE PkgConfig::ODE)
 # ODE's headers are needed by code that reaches into the twin's world (the
 # benchmark), so expose them to whoever asks for armtwin::sim_ode.
 add_library(armtwin_sim_ode INTERFACE)
