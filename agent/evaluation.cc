@@ -69,9 +69,13 @@ EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, c
 }
 
 EvaluationTwin TwinOf(const EvaluationSpec& spec) {
-  const std::string twin_text = !spec.twin_config_path.empty() ? util::ReadTextFile(spec.twin_config_path)
-                                : spec.controller == "policy"  ? ReadCheckpointConfig(spec.policy)
-                                                               : std::string();
+  const bool needs_policy = spec.twin_config_path.empty() && spec.controller == "policy";
+  return TwinOf(spec, needs_policy ? ReadCheckpointConfig(spec.policy) : std::string());
+}
+
+EvaluationTwin TwinOf(const EvaluationSpec& spec, const std::string& policy_config) {
+  const std::string twin_text =
+      spec.twin_config_path.empty() ? policy_config : util::ReadTextFile(spec.twin_config_path);
   return {sim::ParseArmModel(twin_text), sim::ParseTwinConfig(twin_text)};
 }
 
@@ -79,7 +83,8 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
                           const std::function<void(const TraceRow&)>& observe) {
   CheckOptions(spec);
   const bool learned = spec.controller == "policy";
-  const EvaluationTwin twin = TwinOf(spec);
+  const std::string policy_config = learned ? ReadCheckpointConfig(spec.policy) : std::string();
+  const EvaluationTwin twin = TwinOf(spec, policy_config);
   sim::ArmModel model = twin.model;
   EpisodeStart start;
   if (spec.mass_scale) {
@@ -115,7 +120,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   };
   EvaluationResult result;
   if (learned) {
-    Trainer trainer(ParseTrainingConfig(ReadCheckpointConfig(spec.policy)), model, env);
+    Trainer trainer(ParseTrainingConfig(policy_config), model, env);
     LoadCheckpoint(spec.policy, trainer);
     result.report = trainer.Evaluate(trajectory, write_row, start);
   } else {

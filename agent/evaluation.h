@@ -82,6 +82,8 @@ struct EvaluationTwin {
   sim::TwinConfig config;
 };
 EvaluationTwin TwinOf(const EvaluationSpec& spec);
+/// The same, given the policy's config text (empty for a baseline).
+EvaluationTwin TwinOf(const EvaluationSpec& spec, const std::string& policy_config);
 
 /// What an evaluation did.
 struct EvaluationResult {
