@@ -36,7 +36,7 @@ void Summarise(const TrackingTask& task, Clock::time_point start_time, EpisodeRe
 
 EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
                             const sim::Trajectory& trajectory, const EpisodeStart& start, const Actor& act,
-                            const std::function<void(const TraceRow&)>& trace) {
+                            const std::function<void(const TraceRow&)>& trace, AtLimits at_limits) {
   const auto start_time = Clock::now();
   TrackingTask task(task_config, trajectory);
   sim::TwinState state = env.Reset(StartOf(trajectory, start));
@@ -47,10 +47,18 @@ EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const 
     task.Advance(state);
     if (trace) trace(MakeTraceRow(trajectory, task, state));
     ++report.steps;
+    report.max_joint_rate = report.max_joint_rate.cwiseMax(state.qd.cwiseAbs());
     if (const std::optional<sim::LimitViolation> violation = sim::FindJointLimitViolation(model, state)) {
-      report.terminated = true;
-      report.termination = "step " + std::to_string(state.step) + ": " + violation->message;
-      break;
+      const std::string what = "step " + std::to_string(state.step) + ": " + violation->message;
+      if (report.limit_violation_steps++ == 0) {
+        report.first_limit_violation_step = state.step;
+        report.first_limit_violation = what;
+      }
+      if (at_limits == AtLimits::kEnd) {
+        report.terminated = true;
+        report.termination = what;
+        break;
+      }
     }
   }
   Summarise(task, start_time, &report);

@@ -45,8 +45,24 @@ struct EpisodeReport {
   bool terminated = false;
   /// Which limit, when terminated ("joint 3 rate 21.2 rad/s beyond ...").
   std::string termination;
+  /// Deterministic episodes: the steps whose state was outside the twin's
+  /// position or rate limits, the first of them (−1: none), what it broke,
+  /// and the largest |q̇| of each joint over the episode, rad/s. (dim 3)
+  std::int64_t limit_violation_steps = 0;
+  std::int64_t first_limit_violation_step = -1;
+  std::string first_limit_violation;
+  sim::Vector3 max_joint_rate = sim::Vector3::Zero();
   /// Wall time of the episode, s.
   double seconds = 0.0;
+};
+
+/// What a deterministic episode does when the arm leaves the twin's limits.
+enum class AtLimits {
+  /// Count it and run on: an evaluation always runs the whole trajectory.
+  kReport,
+  /// End the episode there (terminated): the training's checks of the
+  /// policy alone, a training choice.
+  kEnd,
 };
 
 /// One step of an evaluation, for traces.
@@ -75,12 +91,14 @@ EpisodeStart StartOf(const sim::Trajectory& trajectory, EpisodeStart start);
 void Summarise(const TrackingTask& task, std::chrono::steady_clock::time_point start_time, EpisodeReport* report);
 
 /// One deterministic episode on `trajectory` through `env`: no exploration,
-/// no learning; it ends at the trajectory's end or on a joint limit of
-/// `model`. `start` gives the reset's id, the undisturbed flag and the
-/// model options (StartOf puts it on the trajectory). `trace` receives
-/// every step when given. The report's stage is 0 and its total_steps 0.
+/// no learning. It runs to the trajectory's end, counting the steps outside
+/// the joint limits of `model`, or with AtLimits::kEnd ends on the first.
+/// `start` gives the reset's id, the undisturbed flag and the model options
+/// (StartOf puts it on the trajectory). `trace` receives every step when
+/// given. The report's stage is 0 and its total_steps 0.
 EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const TaskConfig& task_config,
                             const sim::Trajectory& trajectory, const EpisodeStart& start, const Actor& act,
-                            const std::function<void(const TraceRow&)>& trace = nullptr);
+                            const std::function<void(const TraceRow&)>& trace = nullptr,
+                            AtLimits at_limits = AtLimits::kReport);
 
 }  // namespace armtwin::agent

@@ -10,8 +10,13 @@
 ///                     applied torques tau1..tau3 (N·m), the disturbance as
 ///                     joint torques dist1..dist3 (N·m)
 ///   OUT/summary.json  position_rmse_m, max_position_error_m, steps,
-///                     terminated, trajectory, scenario, environment,
-///                     controller, policy, mass_scale, wall_seconds
+///                     terminated (false: the episode ran the whole
+///                     trajectory, as an evaluation always does),
+///                     limit_violation_steps, first_limit_violation_step
+///                     (−1 when none), first_limit_violation (what it
+///                     broke), max_joint_rate_rad_s (3), trajectory,
+///                     scenario, environment, controller, policy,
+///                     mass_scale, wall_seconds
 ///
 /// The environment is asked for through an EnvironmentProvider, so the same
 /// code evaluates in-process and against a twin over DDS.

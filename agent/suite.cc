@@ -126,6 +126,9 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
                             {"max_position_error_m", r.max_position_error},
                             {"steps", r.steps},
                             {"terminated", r.terminated},
+                            {"limit_violation_steps", r.limit_violation_steps},
+                            {"first_limit_violation_step", r.first_limit_violation_step},
+                            {"max_joint_rate_rad_s", Triple(r.max_joint_rate)},
                             {"dir", run.out}};
       if (c.measure_recovery) one["recovery_points"] = recovery;
       if (c.cycles > 0 && !r.terminated && r.position_rmse < kGoal) {

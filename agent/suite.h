@@ -10,7 +10,9 @@
 ///
 ///   suite, policy, environment, controllers, cases[] (name, group,
 ///   trajectory, scenario, mass_scale, results.CONTROLLER.{position_rmse_m,
-///   max_position_error_m, steps, terminated, dir, recovery_points}),
+///   max_position_error_m, steps, terminated, limit_violation_steps,
+///   first_limit_violation_step, max_joint_rate_rad_s, dir,
+///   recovery_points}),
 ///   largest_cycles_under_1mm.CONTROLLER, wall_seconds
 ///
 /// A case's disturbances come from a scenario file of the scenarios

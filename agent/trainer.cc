@@ -89,7 +89,8 @@ EpisodeReport Trainer::TrainEpisode() {
       start.episode = EvaluationEpisodeId();
       start.undisturbed = sc.evaluate_undisturbed;
       const EpisodeReport check =
-          RunEvaluation(env_, model_, config_.task, StageTrajectory(stage), start, PolicyActor(stage == 2));
+          RunEvaluation(env_, model_, config_.task, StageTrajectory(stage), start, PolicyActor(stage == 2),
+                        nullptr, AtLimits::kEnd);
       report.evaluation_rmse = check.position_rmse;
       report.evaluation_steps = check.steps;
       report.evaluation_terminated = check.terminated;

@@ -70,6 +70,9 @@ def cell(result):
     text = f"{mm(result['position_rmse_m'])} / {mm(result['max_position_error_m'])}"
     if result.get("terminated"):
         text += f" (left its limits at step {result['steps']})"
+    elif result.get("limit_violation_steps", 0) > 0:
+        text += (f" (outside the twin's limits for {result['limit_violation_steps']} steps from step "
+                 f"{result['first_limit_violation_step']})")
     if "recovery_points" in result:
         rec = result["recovery_points"]
         text += f", back under 1 mm after {rec} points" if rec >= 0 else ", not back under 1 mm"
@@ -219,8 +222,9 @@ def goals(by_name, largest):
     const = policy("constant")
     if const is not None:
         c = const["position_rmse_m"] * 1e3
-        ok = c <= GOAL_CONSTANT_MM and not const["terminated"]
-        extra = ", left its limits" if const["terminated"] else ""
+        outside = const["terminated"] or const.get("limit_violation_steps", 0) > 0
+        ok = c <= GOAL_CONSTANT_MM and not outside
+        extra = ", left its limits" if outside else ""
         judge(f"constant 0.5 N·m: RMSE ≤ {GOAL_CONSTANT_MM} mm", ok, f"{c:.3f} mm{extra}")
     imp = policy("impulse")
     if imp is not None:
