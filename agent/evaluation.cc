@@ -44,7 +44,9 @@ void CheckOptions(const EvaluationSpec& spec) {
   if (!learned && !spec.policy.empty()) {
     throw std::invalid_argument("evaluate: --policy is for --controller policy, not " + spec.controller);
   }
-  if (learned && !spec.gains_path.empty()) throw std::invalid_argument("evaluate: --gains is for --controller pd|ctc");
+  if (learned && !spec.gains_path.empty()) {
+    throw std::invalid_argument("evaluate: --gains is for the baselines (--controller pd|pid|ctc|ctc-dob)");
+  }
   if (spec.trajectory.empty() == spec.trajectory_file.empty()) {
     throw std::invalid_argument("evaluate: give one of --trajectory or --trajectory-file");
   }
@@ -93,17 +95,14 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   }
   std::vector<sim::NamedDisturbance> disturbances;
   if (!spec.scenario.empty()) disturbances = sim::LoadScenario(spec.scenario, model.max_disturbance);
-  // A baseline is built (and its gains read) before the twin is touched.
-  std::unique_ptr<sim::Controller> controller;
-  if (!learned) {
-    // The baselines know the arm as Table I has it, whatever the twin is.
-    const sim::ControllerGains gains = spec.gains_path.empty()
-                                           ? sim::ControllerGains{}
-                                           : sim::ParseControllerGains(util::ReadTextFile(spec.gains_path));
-    controller = sim::MakeController(spec.controller, sim::ArmModel{}, gains);
-  }
-
+  // A baseline's gains are read before the twin is touched.
+  const sim::ControllerGains gains = learned || spec.gains_path.empty()
+                                         ? sim::ControllerGains{}
+                                         : sim::ParseControllerGains(util::ReadTextFile(spec.gains_path));
   Environment& env = environments.Get(twin.model, twin.config);
+  // The baselines know the arm as Table I has it, whatever the twin is.
+  const std::unique_ptr<sim::Controller> controller =
+      learned ? nullptr : sim::MakeController(spec.controller, sim::ArmModel{}, gains, env.control_period());
   env.HoldDisturbances(disturbances);
   sim::TrajectoryOptions options;
   options.control_period = env.control_period();

@@ -74,7 +74,7 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
               const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
   const std::vector<SuiteCase> cases = SuiteByName(spec.suite);
   const std::string scenarios_dir = spec.scenarios_dir.empty() ? DefaultScenariosDir() : spec.scenarios_dir;
-  std::vector<std::string> controllers = {"pd", "ctc"};
+  std::vector<std::string> controllers = sim::ControllerNames();
   if (!spec.policy.empty()) controllers.insert(controllers.begin(), "policy");
   fs::create_directories(fs::path(spec.out) / "scenarios");
   const auto start = Clock::now();

@@ -76,8 +76,9 @@ struct SuiteSpec {
   std::string out;
 };
 
-/// Runs every case for the policy (when given) and the baselines pd and
-/// ctc, and writes OUT/suite.json. The environment must hold no
+/// Runs every case for the policy (when given) and the baselines
+/// (sim::ControllerNames(): pd, pid, ctc, ctc-dob), and writes
+/// OUT/suite.json. The environment must hold no
 /// disturbance at the start (each case sets its own). `progress` is told
 /// of every evaluation as it ends.
 void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,

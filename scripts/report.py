@@ -24,7 +24,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-CONTROLLERS = [("policy", "policy"), ("pd", "PD+g"), ("ctc", "CTC")]
+CONTROLLERS = [("policy", "policy"), ("pd", "PD+g"), ("pid", "PID+g"), ("ctc", "CTC"), ("ctc-dob", "CTC+DOB")]
 # The paper's claims, where it gives one.
 PAPER = {
     "helix3d": "< 1 mm",
@@ -245,8 +245,11 @@ def goals(by_name, largest):
         ok = p["position_rmse_m"] <= b["position_rmse_m"] and (not p["terminated"] or b["terminated"])
         judge(f"{name}: no worse than PD+g", ok, f"policy {mm(p['position_rmse_m'])} mm, PD+g "
               f"{mm(b['position_rmse_m'])} mm")
-        if "ctc" in case["results"] and case["results"]["ctc"]["position_rmse_m"] < p["position_rmse_m"]:
-            lines.append(f"  - CTC is better here: {mm(case['results']['ctc']['position_rmse_m'])} mm")
+        for key, label in CONTROLLERS[2:]:
+            other = case["results"].get(key)
+            if other is not None and other["position_rmse_m"] < p["position_rmse_m"]:
+                lines.append(f"  - {label} is better here: {mm(other['position_rmse_m'])} mm, "
+                             f"{mm(p['position_rmse_m'] - other['position_rmse_m'])} mm less")
     return lines
 
 

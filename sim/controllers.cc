@@ -1,5 +1,7 @@
 #include "sim/controllers.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "sim/arm_dynamics.h"
@@ -38,13 +40,57 @@ Vector3 ComputedTorqueController::Torque(const TrajectoryPoint& ref, const TwinS
   return InverseDynamics(model_, state.q, state.qd, qdd);
 }
 
-std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& model,
-                                           const ControllerGains& gains) {
-  if (name == "pd") return std::make_unique<PdGravityController>(model, gains.pd);
-  if (name == "ctc") return std::make_unique<ComputedTorqueController>(model, gains.ctc);
-  throw std::invalid_argument("unknown controller '" + name + "' (known: pd, ctc)");
+PidGravityController::PidGravityController(const ArmModel& model, const PidGains& gains, double control_period)
+    : model_(model), gains_(gains), period_(control_period) {
+  Validate(model_);
+  ValidateFields(gains_, "controller.pid");
+  Require(std::isfinite(period_) && period_ > 0.0, "control_period", "> 0 s", period_);
 }
 
-std::vector<std::string> ControllerNames() { return {"pd", "ctc"}; }
+Vector3 PidGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
+  const Vector3 e = ref.q - state.q;
+  const Vector3 ed = ref.qd - state.qd;
+  integral_ += e * period_;
+  for (int i = 0; i < kNumJoints; ++i) {
+    if (gains_.ki(i) > 0.0) {
+      const double bound = gains_.integral_limit(i) / gains_.ki(i);
+      integral_(i) = std::clamp(integral_(i), -bound, bound);
+    }
+  }
+  return gains_.kp.cwiseProduct(e) + gains_.kd.cwiseProduct(ed) + gains_.ki.cwiseProduct(integral_) +
+         GravityTorque(model_, state.q);
+}
+
+ComputedTorqueDobController::ComputedTorqueDobController(const ArmModel& model, const CtcDobGains& gains,
+                                                         double control_period)
+    : model_(model), gains_(gains) {
+  Validate(model_);
+  ValidateFields(gains_, "controller.ctc_dob");
+  Require(std::isfinite(control_period) && control_period > 0.0, "control_period", "> 0 s", control_period);
+  weight_ = control_period / (gains_.filter_time_constant + control_period);
+}
+
+Vector3 ComputedTorqueDobController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
+  // The last period's motion against what was applied: what else acted.
+  if (state.HasLastPeriod()) {
+    const Vector3 measured = InverseDynamics(model_, state.q, state.qd, state.qdd) - state.applied_torque;
+    estimate_ += weight_ * (measured - estimate_);
+  }
+  const Vector3 e = ref.q - state.q;
+  const Vector3 ed = ref.qd - state.qd;
+  const Vector3 qdd = ref.qdd + gains_.kd.cwiseProduct(ed) + gains_.kp.cwiseProduct(e);
+  return InverseDynamics(model_, state.q, state.qd, qdd) - estimate_;
+}
+
+std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& model,
+                                           const ControllerGains& gains, double control_period) {
+  if (name == "pd") return std::make_unique<PdGravityController>(model, gains.pd);
+  if (name == "pid") return std::make_unique<PidGravityController>(model, gains.pid, control_period);
+  if (name == "ctc") return std::make_unique<ComputedTorqueController>(model, gains.ctc);
+  if (name == "ctc-dob") return std::make_unique<ComputedTorqueDobController>(model, gains.ctc_dob, control_period);
+  throw std::invalid_argument("unknown controller '" + name + "' (known: pd, pid, ctc, ctc-dob)");
+}
+
+std::vector<std::string> ControllerNames() { return {"pd", "pid", "ctc", "ctc-dob"}; }
 
 }  // namespace armtwin::sim

@@ -1,7 +1,7 @@
 // agent_service: trains the two actor–critic pairs (Algorithm 1) against a
 // twin over DDS or in-process, and evaluates a trained policy or a baseline.
 //   agent_service train --config FILE --twin arm0 [--domain N] [--in-process] --out runs/NAME [--resume]
-//   agent_service evaluate [--controller policy|pd|ctc] [--policy runs/NAME/policy.ckpt] [--gains FILE.yaml]
+//   agent_service evaluate [--controller policy|pd|pid|ctc|ctc-dob] [--policy runs/NAME/policy.ckpt] [--gains FILE.yaml]
 //                          (--trajectory NAME | --trajectory-file FILE.csv | --suite paper) [--twin-config FILE.yaml]
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 // The work is agent/'s (training_run.h, evaluation.h, suite.h); this file
@@ -150,17 +150,18 @@ int Run(int argc, char** argv) {
   CLI::App* evaluate = app.add_subcommand("evaluate", "run one deterministic episode of a policy or a baseline");
   evaluate
       ->add_option("--controller", eval_spec.controller,
-                   "policy (a trained one), pd (PD + gravity) or ctc (computed torque)")
-      ->check(CLI::IsMember({"policy", "pd", "ctc"}))
+                   "policy (a trained one), pd (PD + gravity), pid (PID + gravity), ctc (computed torque) or "
+                   "ctc-dob (computed torque with a disturbance observer)")
+      ->check(CLI::IsMember({"policy", "pd", "pid", "ctc", "ctc-dob"}))
       ->capture_default_str();
   evaluate->add_option("--policy", eval_spec.policy, "policy file (runs/NAME/policy.ckpt), for --controller policy");
   evaluate->add_option("--gains", eval_spec.gains_path,
-                       "YAML with a controller: section (pd/ctc gains; sim/controllers.h)");
+                       "YAML with a controller: section (the baselines' gains; sim/controllers.h)");
   evaluate->add_option("--twin-config", eval_spec.twin_config_path,
                        "YAML with arm: and twin: sections for the in-process twin and the trajectory (e.g. mass_scale)");
   std::string suite_name;
   auto* suite = evaluate->add_option("--suite", suite_name,
-                                     "run the named suite (paper): every case for the policy (if given) and both baselines");
+                                     "run the named suite (paper): every case for the policy (if given) and the four baselines");
   evaluate->add_option("--scenarios", suite_spec.scenarios_dir,
                        "--suite: the directory of the cases' scenario files (default: the installed or source scenarios/)")
       ->needs(suite);

@@ -1,6 +1,7 @@
 #include "sim/controllers.h"
 
 #include <cmath>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -89,7 +90,68 @@ TEST(ControllersTest, GainsParseAndBadOnesNameTheKey) {
   EXPECT_TRUE(testing::Contains(
       testing::InvalidArgumentMessage([] { ParseControllerGains("controller:\n  lqr: {}\n"); }), "lqr"));
   EXPECT_TRUE(testing::Contains(
-      testing::InvalidArgumentMessage([] { MakeController("pid", ArmModel{}, ControllerGains{}); }), "pd, ctc"));
+      testing::InvalidArgumentMessage([] { MakeController("lqr", ArmModel{}, ControllerGains{}); }),
+      "pd, pid, ctc, ctc-dob"));
+  const ControllerGains more = ParseControllerGains(
+      "controller:\n  pid: {ki: [1, 2, 3]}\n  ctc_dob: {filter_time_constant: 0.02}\n");
+  testing::CompareMatrices(more.pid.ki, Vector3(1, 2, 3), 0.0);
+  EXPECT_EQ(more.ctc_dob.filter_time_constant, 0.02);
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([] {
+                                  ParseControllerGains("controller:\n  ctc_dob: {filter_time_constant: -1}\n");
+                                }),
+                                "controller.ctc_dob.filter_time_constant"));
+}
+
+// Tracks helix3d under a constant joint torque `load` (N·m) from step 0;
+// returns the RMSE over the second half, once any transient is over, m.
+double LoadedRmse(Controller& controller, const Vector3& load) {
+  const Trajectory traj = MakeTrajectory(ArmModel{}, "helix3d", TrajectoryOptions{});
+  OdeTwin twin;
+  twin.Reset(traj.points()[0].q, traj.points()[0].qd);
+  controller.Reset();
+  double sum_sq = 0.0;
+  int counted = 0;
+  for (std::size_t k = 0; k + 1 < traj.size(); ++k) {
+    TwinInput input;
+    input.torque = controller.Torque(traj.points()[k], twin.state());
+    input.joint_disturbance = load;
+    const TwinState s = twin.Step(input);
+    if (2 * k >= traj.size()) {
+      sum_sq += (traj.points()[k + 1].p_WE - s.p_WE).squaredNorm();
+      ++counted;
+    }
+  }
+  return std::sqrt(sum_sq / counted);
+}
+
+TEST(ControllersTest, IntegralActionAndTheObserverTakeUpAConstantLoadThatPdAndCtcCannot) {
+  const ArmModel model;
+  const ControllerGains gains;
+  const Vector3 load(0.0, 0.3, 0.2);
+  const double pd = LoadedRmse(*MakeController("pd", model, gains), load);
+  const double ctc = LoadedRmse(*MakeController("ctc", model, gains), load);
+  const double pid = LoadedRmse(*MakeController("pid", model, gains), load);
+  const double dob = LoadedRmse(*MakeController("ctc-dob", model, gains), load);
+  EXPECT_GT(pd, 10e-3);   // a standing offset of centimetres
+  EXPECT_GT(ctc, 1e-3);
+  EXPECT_LT(pid, 0.1 * pd);
+  EXPECT_LT(dob, 0.1 * ctc);
+  EXPECT_LT(dob, 0.1e-3);
+}
+
+TEST(ControllersTest, ResetForgetsTheIntegralAndTheEstimate) {
+  const ControllerGains gains;
+  for (const char* name : {"pid", "ctc-dob"}) {
+    const std::unique_ptr<Controller> c = MakeController(name, ArmModel{}, gains);
+    const double first = LoadedRmse(*c, Vector3(0.0, 0.3, 0.2));
+    EXPECT_EQ(LoadedRmse(*c, Vector3(0.0, 0.3, 0.2)), first) << name;  // bit for bit: nothing carried over
+  }
+  // The observer's estimate converges to the load it feels.
+  ComputedTorqueDobController dob(ArmModel{}, gains.ctc_dob, 0.01);
+  LoadedRmse(dob, Vector3(0.0, 0.3, 0.2));
+  EXPECT_TRUE(testing::CompareMatrices(dob.estimate(), Vector3(0.0, 0.3, 0.2), 1e-3));
+  dob.Reset();
+  EXPECT_EQ(dob.estimate(), Vector3::Zero());
 }
 
 }  // namespace
