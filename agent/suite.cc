@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
@@ -24,18 +25,47 @@ constexpr int kMaxCycles = 20;
 // An error under this is "tracking" (the paper's 3D goal), m.
 constexpr double kGoal = 1e-3;
 
-// The end of the scenario's last finite window (−1 when none).
-std::int64_t LastWindowEnd(const std::string& scenario_path) {
-  std::int64_t end = -1;
+// The scenario's last finite window [start, end) ({-1, -1} when none).
+std::pair<std::int64_t, std::int64_t> LastWindow(const std::string& scenario_path) {
+  std::pair<std::int64_t, std::int64_t> window{-1, -1};
   for (const sim::NamedDisturbance& d : sim::LoadScenario(scenario_path)) {
-    end = std::max(end, d.profile.end_step);
+    if (d.profile.end_step > window.second) window = {d.profile.start_step, d.profile.end_step};
   }
-  return end;
+  return window;
 }
+
+double Rms(double sum_sq, std::int64_t n) { return n > 0 ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
 
 nlohmann::json Triple(const sim::Vector3& v) { return {v(0), v(1), v(2)}; }
 
 }  // namespace
+
+WindowFigures MeasureWindow(const std::vector<std::pair<std::int64_t, double>>& errors, std::int64_t start,
+                            std::int64_t end, double goal, int hold) {
+  WindowFigures f;
+  double outside_sq = 0.0;
+  std::int64_t outside = 0;
+  std::optional<std::int64_t> under_since;  // first step of the current run under the goal
+  int run = 0;
+  for (const auto& [step, error] : errors) {
+    if (step > start && step <= end) {
+      f.peak_in_window = std::max(f.peak_in_window, error);
+    } else {
+      outside_sq += error * error;
+      ++outside;
+    }
+    if (step < end || f.recovery_points) continue;
+    if (error < goal) {
+      if (!under_since) under_since = step;
+      if (++run >= hold) f.recovery_points = *under_since - end;
+    } else {
+      under_since.reset();
+      run = 0;
+    }
+  }
+  f.rmse_outside_window = Rms(outside_sq, outside);
+  return f;
+}
 
 std::vector<SuiteCase> PaperSuite() {
   std::vector<SuiteCase> cases = {
@@ -45,7 +75,7 @@ std::vector<SuiteCase> PaperSuite() {
       {"curve3d", "shapes", "curve3d", "", std::nullopt, 0, false},
       {"curve2d", "shapes", "curve2d", "", std::nullopt, 0, false},
       {"impulse", "disturbance", "helix3d", "fig7_impulse.yaml", std::nullopt, 0, true},
-      {"constant", "disturbance", "helix3d", "fig8_constant.yaml", std::nullopt, 0, false},
+      {"constant", "disturbance", "helix3d", "fig8_constant.yaml", std::nullopt, 0, false, 500},
       {"mismatch", "mismatch", "helix3d", "", sim::Vector3::Constant(1.2), 0, false},
   };
   for (int n = 1; n <= kMaxCycles; ++n) {
@@ -88,7 +118,7 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
     EvaluationSpec run;
     run.trajectory = c.trajectory;
     run.mass_scale = c.mass_scale;
-    std::int64_t window_end = -1;
+    std::pair<std::int64_t, std::int64_t> window{-1, -1};
     if (!c.scenario_file.empty()) {
       // The file as it ran, beside the results.
       run.scenario = (fs::path(spec.out) / "scenarios" / (c.name + ".yaml")).string();
@@ -96,7 +126,7 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
       copy.stream() << util::ReadTextFile((fs::path(scenarios_dir) / c.scenario_file).string());
       copy.Commit();
       entry["scenario"] = run.scenario;
-      if (c.measure_recovery) window_end = LastWindowEnd(run.scenario);
+      if (c.measure_recovery) window = LastWindow(run.scenario);
     }
     if (c.mass_scale) entry["mass_scale"] = Triple(*c.mass_scale);
     for (const std::string& controller : controllers) {
@@ -112,12 +142,9 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
                                    "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
         checked_calm = true;
       }
-      int recovery = -1;
+      std::vector<std::pair<std::int64_t, double>> errors;
       const auto observe = [&](const TraceRow& row) {
-        if (recovery < 0 && window_end >= 0 && row.step >= window_end &&
-            (row.p_desired - row.p_actual).norm() < kGoal) {
-          recovery = static_cast<int>(row.step - window_end);
-        }
+        errors.emplace_back(row.step, (row.p_desired - row.p_actual).norm());
       };
       const EvaluationResult result = Evaluate(run, environments, observe);
       const EpisodeReport& r = result.report;
@@ -130,9 +157,26 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
                             {"first_limit_violation_step", r.first_limit_violation_step},
                             {"max_joint_rate_rad_s", Triple(r.max_joint_rate)},
                             {"dir", run.out}};
-      if (c.measure_recovery) one["recovery_points"] = recovery;
-      if (c.cycles > 0 && !r.terminated && r.position_rmse < kGoal) {
-        largest_n[controller] = std::max(largest_n[controller].get<int>(), c.cycles);
+      if (c.measure_recovery && window.second >= 0) {
+        const WindowFigures f = MeasureWindow(errors, window.first, window.second, kGoal);
+        one["peak_in_window_m"] = f.peak_in_window;
+        one["rmse_outside_window_m"] = f.rmse_outside_window;
+        one["recovery_points"] = f.recovery_points ? nlohmann::json(*f.recovery_points) : nlohmann::json(nullptr);
+      }
+      if (c.rmse_from_step >= 0) {
+        double sum_sq = 0.0;
+        std::int64_t n = 0;
+        for (const auto& [step, error] : errors) {
+          if (step < c.rmse_from_step) continue;
+          sum_sq += error * error;
+          ++n;
+        }
+        one["rmse_from_step_m"] = Rms(sum_sq, n);
+        one["rmse_from_step"] = c.rmse_from_step;
+      }
+      // Every N' <= N under the goal: the sweep runs in increasing N.
+      if (c.cycles > 0 && !r.terminated && r.position_rmse < kGoal && largest_n[controller].get<int>() == c.cycles - 1) {
+        largest_n[controller] = c.cycles;
       }
       entry["results"][controller] = one;
       if (progress) progress(run, result);

@@ -11,8 +11,9 @@
 ///   suite, policy, environment, controllers, cases[] (name, group,
 ///   trajectory, scenario, mass_scale, results.CONTROLLER.{position_rmse_m,
 ///   max_position_error_m, steps, terminated, limit_violation_steps,
-///   first_limit_violation_step, max_joint_rate_rad_s, dir,
-///   recovery_points}),
+///   first_limit_violation_step, max_joint_rate_rad_s, dir; impulse:
+///   peak_in_window_m, rmse_outside_window_m, recovery_points (null:
+///   never); constant: rmse_from_step_m}),
 ///   largest_cycles_under_1mm.CONTROLLER, wall_seconds
 ///
 /// A case's disturbances come from a scenario file of the scenarios
@@ -21,7 +22,9 @@
 
 #include <functional>
 #include <optional>
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agent/evaluation.h"
@@ -43,15 +46,36 @@ struct SuiteCase {
   std::optional<sim::Vector3> mass_scale;
   /// Frequency cases: the trajectory's cycles per rotation (0 otherwise).
   int cycles = 0;
-  /// Report the points after the scenario's last finite window until the
-  /// tip is back under 1 mm (recovery_points; −1 when it never is).
+  /// Measure the scenario's last finite window (MeasureWindow): the peak
+  /// in it, the RMSE outside it, and the recovery after it.
   bool measure_recovery = false;
+  /// Also report the RMSE over the states from this step on
+  /// (rmse_from_step_m); −1: not.
+  std::int64_t rmse_from_step = -1;
 };
 
+/// A disturbance window's figures from an evaluation's tip errors.
+struct WindowFigures {
+  /// Largest error of the states the window acted on, steps (start, end], m.
+  double peak_in_window = 0.0;
+  /// RMSE of the other states, m.
+  double rmse_outside_window = 0.0;
+  /// Points after the window's end until the error is under `goal` and
+  /// stays under it for `hold` points; nothing when it never does.
+  std::optional<std::int64_t> recovery_points;
+};
+
+/// `errors`: (step, tip error in m) of every state after the start, in
+/// order; the window acts during periods [start, end).
+WindowFigures MeasureWindow(const std::vector<std::pair<std::int64_t, double>>& errors, std::int64_t start,
+                            std::int64_t end, double goal = 1e-3, int hold = 50);
+
 /// The paper suite's cases, in order: circle2d, helix3d, circle3d,
-/// curve3d, curve2d, impulse (fig7_impulse.yaml on helix3d), constant
-/// (fig8_constant.yaml on helix3d), mismatch (helix3d, links × 1.2), and
-/// cycles_1 … cycles_20.
+/// curve3d, curve2d, impulse (fig7_impulse.yaml on helix3d: peak in the
+/// window, RMSE outside it, recovery_points), constant (fig8_constant.yaml
+/// on helix3d, with the RMSE from point 500 on), mismatch (helix3d, links ×
+/// 1.2), and cycles_1 … cycles_20 (largest_cycles_under_1mm: the largest N
+/// with every N' ≤ N under 1 mm).
 std::vector<SuiteCase> PaperSuite();
 
 /// The suite's names: "paper".

@@ -75,7 +75,12 @@ def cell(result):
                  f"{result['first_limit_violation_step']})")
     if "recovery_points" in result:
         rec = result["recovery_points"]
-        text += f", back under 1 mm after {rec} points" if rec >= 0 else ", not back under 1 mm"
+        text += (f", back under 1 mm for good {rec} points after the window" if rec is not None
+                 else ", not back under 1 mm for 50 points")
+        if "peak_in_window_m" in result:
+            text += f", peak {mm(result['peak_in_window_m'])} in the window"
+    if "rmse_from_step_m" in result:
+        text += f", {mm(result['rmse_from_step_m'])} from point {result['rmse_from_step']}"
     return text
 
 
@@ -228,9 +233,9 @@ def goals(by_name, largest):
         judge(f"constant 0.5 N·m: RMSE ≤ {GOAL_CONSTANT_MM} mm", ok, f"{c:.3f} mm{extra}")
     imp = policy("impulse")
     if imp is not None:
-        rec = imp.get("recovery_points", -1)
-        judge(f"impulse: back under 1 mm within {GOAL_RECOVERY_POINTS} points", 0 <= rec <= GOAL_RECOVERY_POINTS,
-              f"{rec} points" if rec >= 0 else "never back under 1 mm")
+        rec = imp.get("recovery_points")
+        judge(f"impulse: back under 1 mm within {GOAL_RECOVERY_POINTS} points", rec is not None and
+              rec <= GOAL_RECOVERY_POINTS, f"{rec} points" if rec is not None else "never back under 1 mm")
     n = largest.get("policy", 0)
     judge(f"under 1 mm up to at least {GOAL_CYCLES} cycles", n >= GOAL_CYCLES, f"up to {n}")
     for name in ("impulse", "constant", "mismatch"):
