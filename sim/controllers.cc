@@ -40,34 +40,43 @@ Vector3 ComputedTorqueController::Torque(const TrajectoryPoint& ref, const TwinS
   return InverseDynamics(model_, state.q, state.qd, qdd);
 }
 
+namespace {
+
+// The gains, checked under their own keys, of the PD part of a PID law.
+PdGains PdPartOf(const PidGains& gains) {
+  ValidateFields(gains, "controller.pid");
+  return PdGains{gains.kp, gains.kd};
+}
+
+// The same for the computed-torque part of CTC + DOB.
+CtcGains CtcPartOf(const CtcDobGains& gains) {
+  ValidateFields(gains, "controller.ctc_dob");
+  return CtcGains{gains.kp, gains.kd};
+}
+
+}  // namespace
+
 PidGravityController::PidGravityController(const ArmModel& model, const PidGains& gains, double control_period)
-    : model_(model), gains_(gains), period_(control_period) {
-  Validate(model_);
-  ValidateFields(gains_, "controller.pid");
+    : gains_(gains), pd_(model, PdPartOf(gains)), period_(control_period) {
   Require(std::isfinite(period_) && period_ > 0.0, "control_period", "> 0 s", period_);
 }
 
 Vector3 PidGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
-  const Vector3 e = ref.q - state.q;
-  const Vector3 ed = ref.qd - state.qd;
-  integral_ += e * period_;
+  integral_ += (ref.q - state.q) * period_;
   for (int i = 0; i < kNumJoints; ++i) {
     if (gains_.ki(i) > 0.0) {
       const double bound = gains_.integral_limit(i) / gains_.ki(i);
       integral_(i) = std::clamp(integral_(i), -bound, bound);
     }
   }
-  return gains_.kp.cwiseProduct(e) + gains_.kd.cwiseProduct(ed) + gains_.ki.cwiseProduct(integral_) +
-         GravityTorque(model_, state.q);
+  return pd_.Torque(ref, state) + gains_.ki.cwiseProduct(integral_);
 }
 
 ComputedTorqueDobController::ComputedTorqueDobController(const ArmModel& model, const CtcDobGains& gains,
                                                          double control_period)
-    : model_(model), gains_(gains) {
-  Validate(model_);
-  ValidateFields(gains_, "controller.ctc_dob");
+    : model_(model), ctc_(model, CtcPartOf(gains)) {
   Require(std::isfinite(control_period) && control_period > 0.0, "control_period", "> 0 s", control_period);
-  weight_ = control_period / (gains_.filter_time_constant + control_period);
+  weight_ = control_period / (gains.filter_time_constant + control_period);
 }
 
 Vector3 ComputedTorqueDobController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
@@ -76,10 +85,7 @@ Vector3 ComputedTorqueDobController::Torque(const TrajectoryPoint& ref, const Tw
     const Vector3 measured = InverseDynamics(model_, state.q, state.qd, state.qdd) - state.applied_torque;
     estimate_ += weight_ * (measured - estimate_);
   }
-  const Vector3 e = ref.q - state.q;
-  const Vector3 ed = ref.qd - state.qd;
-  const Vector3 qdd = ref.qdd + gains_.kd.cwiseProduct(ed) + gains_.kp.cwiseProduct(e);
-  return InverseDynamics(model_, state.q, state.qd, qdd) - estimate_;
+  return ctc_.Torque(ref, state) - estimate_;
 }
 
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& model,

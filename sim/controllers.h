@@ -168,6 +168,17 @@ class PdGravityController final : public Controller {
   PdGains gains_;
 };
 
+class ComputedTorqueController final : public Controller {
+ public:
+  ComputedTorqueController(const ArmModel& model, const CtcGains& gains);
+  Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
+  std::string name() const override { return "ctc"; }
+
+ private:
+  ArmModel model_;
+  CtcGains gains_;
+};
+
 class PidGravityController final : public Controller {
  public:
   /// @param control_period s, the integral's time step.
@@ -177,8 +188,9 @@ class PidGravityController final : public Controller {
   std::string name() const override { return "pid"; }
 
  private:
-  ArmModel model_;
   PidGains gains_;
+  // The proportional, derivative and gravity terms.
+  PdGravityController pd_;
   double period_;
   Vector3 integral_ = Vector3::Zero();
 };
@@ -195,22 +207,13 @@ class ComputedTorqueDobController final : public Controller {
 
  private:
   ArmModel model_;
-  CtcDobGains gains_;
+  // The computed-torque law the estimate is taken from.
+  ComputedTorqueController ctc_;
   // The filter's weight of a new measurement: dt / (T + dt).
   double weight_;
   Vector3 estimate_ = Vector3::Zero();
 };
 
-class ComputedTorqueController final : public Controller {
- public:
-  ComputedTorqueController(const ArmModel& model, const CtcGains& gains);
-  Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
-  std::string name() const override { return "ctc"; }
-
- private:
-  ArmModel model_;
-  CtcGains gains_;
-};
 
 /// The built-in laws by name (ControllerNames()) with the given model and
 /// gains; std::invalid_argument naming the known ones otherwise.
