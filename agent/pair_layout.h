@@ -10,7 +10,8 @@
 /// A pair's state is [e, ė, ∫e] of its joints, one block each in the order
 /// of its joints, then optionally the reference features, then optionally
 /// the load features (its joints' applied torques, then their
-/// accelerations): s1 = [e2, e3, ė2, ė3, ∫e2, ∫e3, ...], s2 = [e1, ė1, ∫e1, ...].
+/// accelerations), then optionally the reference's accelerations at its
+/// joints: s1 = [e2, e3, ė2, ė3, ∫e2, ∫e3, ...], s2 = [e1, ė1, ∫e1, ...].
 
 #include <array>
 
@@ -82,21 +83,25 @@ struct StateLayout {
   int desired = -1;
   /// The load features (size 2 × joints); −1 when the state has none.
   int load = -1;
+  /// The reference's accelerations (size joints); −1 when the state has none.
+  int desired_acceleration = -1;
   int size = 0;
 };
 
-/// The layout of a pair of `joints` joints, with or without the reference
-/// and the load features.
-constexpr StateLayout LayoutOf(int joints, bool desired, bool load) {
+/// The layout of a pair of `joints` joints, with or without the reference,
+/// the load and the reference-acceleration features.
+constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired_acceleration = false) {
   const int blocks = 3 * joints;
   const int after_desired = blocks + (desired ? kDesiredFeatures : 0);
+  const int after_load = after_desired + (load ? 2 * joints : 0);
   StateLayout l;
   l.error = 0;
   l.rate = joints;
   l.integral = 2 * joints;
   l.desired = desired ? blocks : -1;
   l.load = load ? after_desired : -1;
-  l.size = after_desired + (load ? 2 * joints : 0);
+  l.desired_acceleration = desired_acceleration ? after_load : -1;
+  l.size = after_load + (desired_acceleration ? joints : 0);
   return l;
 }
 

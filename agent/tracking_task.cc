@@ -33,7 +33,8 @@ void PutErrors(const PairJoints<N>& pair, const StateLayout& l, const sim::Vecto
 void Validate(const TaskConfig& config) { sim::ValidateFields(config, "task"); }
 
 Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::Vector3& ed,
-                       const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p) {
+                       const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p,
+                       const sim::Vector3& torque_change) {
   // Each pair's terms are of its own joints (agent/pair_layout.h).
   const double e1 = -c.a * kPair1.Of(e).lpNorm<1>() - c.b * kPair1.Of(ed).lpNorm<1>() -
                     c.c * kPair1.Of(edd).lpNorm<1>();
@@ -44,6 +45,10 @@ Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::
   // The reading of (8) in docs/architecture.md: the second term clipped like (7)'s.
   r.r2 = -c.f * e_p.lpNorm<1>() + std::max(e2, -20.0 * c.beta) +
          std::max(-c.h * kPair2.Of(integral).lpNorm<1>(), -20.0 * c.beta);
+  if (c.g > 0.0) {
+    r.r1 += std::max(-c.g * kPair1.Of(torque_change).lpNorm<1>(), -20.0 * c.alpha);
+    r.r2 += std::max(-c.g * kPair2.Of(torque_change).lpNorm<1>(), -20.0 * c.beta);
+  }
   return r;
 }
 
@@ -51,6 +56,10 @@ Rewards WorstRewards(const RewardConfig& c, double reach) {
   Rewards r;
   r.r1 = -40.0 * c.alpha;
   r.r2 = -c.f * 2.0 * std::sqrt(3.0) * reach - 40.0 * c.beta;
+  if (c.g > 0.0) {
+    r.r1 -= 20.0 * c.alpha;
+    r.r2 -= 20.0 * c.beta;
+  }
   return r;
 }
 
@@ -58,7 +67,8 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
     : config_(config),
       trajectory_(trajectory),
       // Only s1 has the load features; s2 the reference ones with desired_pair2.
-      layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load)),
+      layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load,
+                        config.observation.desired_acceleration)),
       layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2, false)),
       symlog_(config.observation.transform == ObservationTransform::kSymlog) {
   Validate(config_);
@@ -89,6 +99,7 @@ void TrackingTask::Begin(const sim::TwinState& state) {
 }
 
 Rewards TrackingTask::Advance(const sim::TwinState& state) {
+  const sim::Vector3 torque_before = torque_;
   Measure(state);
   integral_ += e_ * trajectory_.control_period();
   const double limit = config_.observation.integral_limit;
@@ -97,7 +108,9 @@ Rewards TrackingTask::Advance(const sim::TwinState& state) {
   sum_sq_ += err * err;
   max_error_ = std::max(max_error_, err);
   ++counted_;
-  const Rewards r = ComputeRewards(config_.reward, e_, ed_, edd_, integral_, e_p_);
+  // The first period has no torque before it to change from.
+  const sim::Vector3 torque_change = step_ > 1 ? sim::Vector3(torque_ - torque_before) : sim::Vector3::Zero();
+  const Rewards r = ComputeRewards(config_.reward, e_, ed_, edd_, integral_, e_p_, torque_change);
   return1_ += r.r1;
   return2_ += r.r2;
   BuildStates();
@@ -119,11 +132,14 @@ void TrackingTask::BuildStates() {
     Put(kPair1, Feature(torque_, o.torque_scale, o, symlog_), layout1_.load, &s1_);
     Put(kPair1, Feature(qdd_, o.acceleration_scale, o, symlog_), layout1_.load + kPair1.size(), &s1_);
   }
-  if (layout1_.desired < 0) return;
   // The reference for the period about to be commanded (point k + 1).
   const auto next = static_cast<std::size_t>(std::min<std::int64_t>(
       step_ + 1, static_cast<std::int64_t>(trajectory_.size()) - 1));
   const sim::TrajectoryPoint& ref = trajectory_.points()[next];
+  if (layout1_.desired_acceleration >= 0) {
+    Put(kPair1, Feature(ref.qdd, o.acceleration_scale, o, symlog_), layout1_.desired_acceleration, &s1_);
+  }
+  if (layout1_.desired < 0) return;
   // The pose of the pitch links (absolute angles of links 2 and 3): the
   // gravity torque's shape.
   const double q2 = ref.q(1), q23 = ref.q(1) + ref.q(2);

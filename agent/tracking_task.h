@@ -30,6 +30,9 @@ namespace armtwin::agent {
 ///   E_i = −a‖e_i‖₁ − b‖ė_i‖₁ − c‖ë_i‖₁
 ///   r1  = max(E1, −20α) + max(−d‖∫e1‖₁, −20α)
 ///   r2  = −f‖e_p‖₁ + max(E2, −20β) + max(−h‖∫e2‖₁, −20β)
+/// and, not in the paper, a charge on each pair's change of torque from
+/// one period to the next, Δτ: max(−g‖Δτ1‖₁, −20α) in r1, max(−g‖Δτ2‖₁,
+/// −20β) in r2 (g = 0, the default, leaves the paper's rewards).
 /// α = 2 (pair 1 drives joints 2 and 3), β = 1 (pair 2 drives joint 1).
 /// Defaults: the terms are of order 1 at the errors that matter. 1 mm at
 /// the tip is about 3e-3 rad of joint error (reach 0.3 m): a = 100/rad makes
@@ -51,6 +54,11 @@ struct RewardConfig {
   double f = 1000.0;
   /// Weight of ‖∫e2‖₁ in r2, 1/(rad·s).
   double h = 100.0;
+  /// Weight of ‖Δτ‖₁, the change of the applied torque over one period,
+  /// 1/(N·m). A policy that alternates its torque from one period to the
+  /// next pays for it, so that it does not settle into a two-period
+  /// oscillation the errors alone barely charge. 0: not charged.
+  double g = 0.0;
   /// α and β: the clips are −20α and −20β.
   double alpha = 2.0;
   double beta = 1.0;
@@ -65,6 +73,7 @@ struct RewardConfig {
     ar->Visit("d", &d, Range::AtLeast(0.0, "1/(rad*s)"));
     ar->Visit("f", &f, Range::AtLeast(0.0, "1/m"));
     ar->Visit("h", &h, Range::AtLeast(0.0, "1/(rad*s)"));
+    ar->Visit("g", &g, Range::AtLeast(0.0, "1/(N*m)"));
     ar->Visit("alpha", &alpha, Range::Above(0.0));
     ar->Visit("beta", &beta, Range::Above(0.0));
   }
@@ -121,6 +130,12 @@ struct ObservationConfig {
   double torque_scale = 0.1;
   /// Scale of the accelerations in the `load` features, rad/s².
   double acceleration_scale = 10.0;
+  /// Append to s1 the reference's accelerations at joints 2 and 3 for the
+  /// period about to be commanded (point k + 1), scaled by
+  /// acceleration_scale. With `load`, the difference between the
+  /// acceleration asked for and the one the last torque produced is what a
+  /// time-delay controller corrects the torque by. Not in the paper.
+  bool desired_acceleration = false;
 
   /// The keys of `task.observation:` and their checks (sim/config_fields.h).
   template <typename Archive>
@@ -136,6 +151,7 @@ struct ObservationConfig {
     a->Visit("load", &load);
     a->Visit("torque_scale", &torque_scale, Range::Above(0.0, "N*m"));
     a->Visit("acceleration_scale", &acceleration_scale, Range::Above(0.0, "rad/s^2"));
+    a->Visit("desired_acceleration", &desired_acceleration);
     a->Visit("desired", &desired);
   }
 };
@@ -192,6 +208,10 @@ class TrackingTask {
 
   /// Joint errors at the current point, rad (dim 3).
   const sim::Vector3& joint_error() const { return e_; }
+  /// The torque applied during the last period (zero before the first),
+  /// N·m: what an incremental action adds to (TrainingConfig::
+  /// action_increment). (dim 3)
+  const sim::Vector3& last_torque() const { return torque_; }
   /// Position error vector p_d − p at the current point, m (dim 3).
   const sim::Vector3& position_error() const { return e_p_; }
 
@@ -227,15 +247,18 @@ class TrackingTask {
 /// The lowest per-step rewards (7) and (8) can pay when the tip stays within
 /// `reach` (m) of the shoulder, as does every reference point: r1 ≥ −40α (two
 /// clipped terms) and r2 ≥ −f·2√3·reach − 40β, since ‖e_p‖₁ ≤ √3‖e_p‖₂ ≤
-/// 2√3·reach. The trainer charges a terminal transition this reward for
+/// 2√3·reach (and the torque-change terms, when charged, −20α and −20β
+/// more). The trainer charges a terminal transition this reward for
 /// ever after, so that ending an episode on a limit never pays better than
 /// staying in it.
 Rewards WorstRewards(const RewardConfig& config, double reach);
 
 /// The rewards (7) and (8) for given errors (free function, for tests).
 /// @param e, ed, edd, integral joint errors (dim 3); pair 1 uses joints 2–3,
-///   pair 2 joint 1. @param e_p position error, m (dim 3).
+///   pair 2 joint 1. @param e_p position error, m (dim 3). @param
+///   torque_change the applied torque's change over the period, N·m (dim 3).
 Rewards ComputeRewards(const RewardConfig& config, const sim::Vector3& e, const sim::Vector3& ed,
-                       const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p);
+                       const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p,
+                       const sim::Vector3& torque_change = sim::Vector3::Zero());
 
 }  // namespace armtwin::agent

@@ -1,5 +1,6 @@
 #include "agent/trainer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -11,7 +12,31 @@ using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
-void Validate(const TrainingConfig& c) { sim::ValidateFields(c, ""); }
+void Validate(const TrainingConfig& c) {
+  sim::ValidateFields(c, "");
+  if (c.action_increment(0) > 0.0) {
+    throw std::invalid_argument("task.action_increment[0] must be 0: joint 1's pair does not see its torque");
+  }
+  for (int i = 1; i < 3; ++i) {
+    if (c.action_increment(i) <= 0.0) continue;
+    if (!c.task.observation.load) {
+      throw std::invalid_argument("task.action_increment[" + std::to_string(i) +
+                                  "] > 0 needs task.observation.load: true (the last torque in s1)");
+    }
+    if (c.action_linear_fraction(i) != 1.0) {
+      throw std::invalid_argument("task.action_linear_fraction[" + std::to_string(i) +
+                                  "] must be 1 where task.action_increment is set");
+    }
+  }
+}
+
+sim::Vector3 ActorScale(const TrainingConfig& c) {
+  sim::Vector3 scale = c.action_scale;
+  for (int i = 0; i < 3; ++i) {
+    if (c.action_increment(i) > 0.0) scale(i) = c.action_increment(i);
+  }
+  return scale;
+}
 
 Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Environment& env)
     : config_(config), model_(model), env_(env), rng_(config.seed) {
@@ -32,9 +57,10 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   trajectory1_ = make(config_.stage1);
   trajectory2_ = make(config_.stage2);
   const TrackingTask probe(config_.task, *trajectory1_);
-  pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(config_.action_scale),
+  const sim::Vector3 actor_scale = ActorScale(config_);
+  pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(actor_scale),
                                        config_.pair1, rng_);
-  pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), kPair2.size(), kPair2.Scale(config_.action_scale),
+  pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), kPair2.size(), kPair2.Scale(actor_scale),
                                        config_.pair2, rng_);
   if (config_.mode == TrainerMode::kJoint) {
     EndStage(StageEnding::kSkippedJointMode);  // stage 1; stage 2 is next
@@ -117,8 +143,20 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
     const Vector a1 = pair1_->Act(task.state1(), false, rng_);
     const Vector a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_) : Vector(Vector::Zero(kPair2.size()));
-    return ShapedTorque(config_, JointTorque(a1, a2));
+    return CommandTorque(config_, JointTorque(a1, a2), task.last_torque());
   };
+}
+
+sim::Vector3 CommandTorque(const TrainingConfig& config, const sim::Vector3& actor_output,
+                           const sim::Vector3& last_torque) {
+  sim::Vector3 torque = ShapedTorque(config, actor_output);
+  for (int i = 0; i < 3; ++i) {
+    const double step = config.action_increment(i);
+    if (step <= 0.0) continue;
+    const double bound = config.action_scale(i);
+    torque(i) = std::clamp(last_torque(i) + actor_output(i), -bound, bound);
+  }
+  return torque;
 }
 
 sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output) {
@@ -150,7 +188,7 @@ EpisodeReport Trainer::RunEpisode(const sim::Trajectory& trajectory, bool pair2_
     const Vector s2 = task.state2();
     const Vector a1 = pair1_->Act(s1, true, rng_);
     if (pair2_acts) a2 = pair2_->Act(s2, true, rng_);
-    env_.Send(ShapedTorque(config_, JointTorque(a1, a2)));
+    env_.Send(CommandTorque(config_, JointTorque(a1, a2), task.last_torque()));
     // The updates need only the replay buffer, not the new state: they run
     // while the twin integrates the period (and, over DDS, while the state
     // travels back), so the round trip hides behind them. Each update thus

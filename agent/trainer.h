@@ -107,6 +107,18 @@ struct TrainingConfig {
   /// monotone, so every torque in [−S, S] stays reachable). 1: linear, the
   /// paper's actor. (dim 3)
   sim::Vector3 action_linear_fraction{1.0, 1.0, 1.0};
+  /// Joint i's action is a change of torque where entry i is positive: the
+  /// actor's output, within ±entry (N·m a period), is added to the torque
+  /// applied during the last period (TrackingTask::last_torque; zero at the
+  /// start), and the sum is held within ±action_scale(i). 0: the output is
+  /// the torque itself, the paper's actor. In the increment form a torque
+  /// that holds the arm up against gravity and a load stays where it is at
+  /// no cost to the network: the actor learns only how to change it, from
+  /// the errors, the accelerations asked for and the ones the last torque
+  /// produced (the structure of time-delay control, with no model in it).
+  /// Needs observation.load (the last torque is then in s1) and is not for
+  /// joint 1, whose pair does not see its torque. (dim 3)
+  sim::Vector3 action_increment = sim::Vector3::Zero();
   /// Training episodes also end, as the owning pair's terminal state, when
   /// joint i's tracking error |θd − θ| exceeds entry i (rad); 0: that joint
   /// ends them only at its limits. Early termination keeps the replay buffer
@@ -133,6 +145,7 @@ struct TrainingConfig {
     a->Group("task", [this](auto* t) {
       t->Visit("action_scale", &action_scale, Range::Above(0.0, "N*m"));
       t->Visit("action_linear_fraction", &action_linear_fraction, Range::OpenClosed(0.0, 1.0));
+      t->Visit("action_increment", &action_increment, Range::AtLeast(0.0, "N*m"));
       t->Visit("termination_error", &termination_error, Range::AtLeast(0.0, "rad"));
       task.Serialize(t);
     });
@@ -154,6 +167,17 @@ void Validate(const TrainingConfig& config);
 /// ±action_scale): config.action_linear_fraction's cubic map, or the outputs
 /// unchanged where it is 1.
 sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output);
+
+/// The torque (N·m) to command for the actors' outputs (joint order), given
+/// the torque applied during the last period: at the joints of
+/// config.action_increment, the last torque plus the output, held within
+/// ±action_scale; at the others, ShapedTorque().
+sim::Vector3 CommandTorque(const TrainingConfig& config, const sim::Vector3& actor_output,
+                           const sim::Vector3& last_torque);
+
+/// The actors' output bound per joint (joint order): action_increment where
+/// it is positive, action_scale elsewhere, N·m.
+sim::Vector3 ActorScale(const TrainingConfig& config);
 
 class Trainer {
  public:

@@ -63,6 +63,48 @@ TEST(RewardTest, WorstRewardsBoundEveryReachableError) {
   EXPECT_GT(near.r2, worst.r2);
 }
 
+TEST(RewardTest, TorqueChangeIsChargedPerPairAndClipped) {
+  RewardConfig c;
+  const Vector3 zero = Vector3::Zero(), change(0.01, 0.2, -0.3);
+  // g = 0: the paper's rewards, whatever the torque did.
+  EXPECT_DOUBLE_EQ(ComputeRewards(c, zero, zero, zero, zero, zero, change).r1, 0.0);
+  c.g = 2.0;
+  const Rewards r = ComputeRewards(c, zero, zero, zero, zero, zero, change);
+  EXPECT_NEAR(r.r1, -2.0 * 0.5, 1e-12);   // joints 2 and 3
+  EXPECT_NEAR(r.r2, -2.0 * 0.01, 1e-12);  // joint 1
+  const Rewards huge = ComputeRewards(c, zero, zero, zero, zero, zero, Vector3(50, 50, 50));
+  EXPECT_DOUBLE_EQ(huge.r1, -40.0);
+  EXPECT_DOUBLE_EQ(huge.r2, -20.0);
+  // The worst rewards still bound every step.
+  const Rewards worst = WorstRewards(c, 0.302);
+  const Vector3 big(5.0, 5.0, 5.0);
+  EXPECT_DOUBLE_EQ(worst.r1, -120.0);
+  EXPECT_GE(ComputeRewards(c, big, big, big, big, zero, Vector3(50, 50, 50)).r1, worst.r1);
+}
+
+TEST(TrackingTaskTest, TheTorqueChargeIsTheChangeOfTheAppliedTorque) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "circle2d", 20);
+  TaskConfig config;
+  TaskConfig charged = config;
+  charged.reward.g = 10.0;
+  TrackingTask plain(config, traj), task(charged, traj);
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  plain.Begin(s);
+  task.Begin(s);
+  s.applied_torque = Vector3(0.0, 0.5, 0.1);
+  for (int k = 1; k <= 3; ++k) {
+    s.step = k;
+    s.q = traj.points()[static_cast<std::size_t>(k)].q;
+    if (k == 3) s.applied_torque = Vector3(0.0, 0.4, 0.3);
+    const Rewards a = plain.Advance(s), b = task.Advance(s);
+    // Nothing before the first period; then the same torque again; then 0.1 + 0.2.
+    const double expected = k == 3 ? -10.0 * 0.3 : 0.0;
+    EXPECT_NEAR(b.r1 - a.r1, expected, 1e-12) << k;
+  }
+}
+
 TEST(TrackingTaskTest, StatesErrorsAndRmse) {
   const sim::ArmModel model;
   const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
@@ -150,6 +192,32 @@ TEST(TrackingTaskTest, LoadFeaturesAreTheLastPeriodsTorqueAndAcceleration) {
   config.observation.torque_scale = 0.0;
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config); }),
                                 "task.observation.torque_scale"));
+}
+
+TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsTheAppliedOne) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.desired_acceleration = true;
+  config.observation.acceleration_scale = 0.5;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 12);  // 6 of the paper, 4 load, 2 reference accelerations
+  EXPECT_EQ(task.state2_size(), 3);
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  task.Begin(s);
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), Vector3::Zero(), 0.0));
+  s.step = 4;
+  s.q = traj.points()[4].q;
+  s.applied_torque = Vector3(0.01, 0.3, -0.1);
+  task.Advance(s);
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), s.applied_torque, 0.0));
+  // The period about to be commanded: point 5's accelerations, scaled.
+  const sim::Vector3 qdd = traj.points()[5].qdd;
+  ASSERT_GT(qdd.tail<2>().norm(), 0.0);
+  EXPECT_NEAR(task.state1()(10), qdd(1) / 0.5, 1e-5);
+  EXPECT_NEAR(task.state1()(11), qdd(2) / 0.5, 1e-5);
 }
 
 TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {

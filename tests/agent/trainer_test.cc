@@ -232,6 +232,40 @@ TEST(TrainerTest, ShapedTorqueKeepsTheBoundsAndFinesTheSmallTorques) {
   }
 }
 
+TEST(TrainerTest, IncrementalActionsChangeTheLastTorqueWithinTheBound) {
+  TrainingConfig c;
+  c.action_scale = sim::Vector3(0.02, 1.5, 1.2);
+  c.action_increment = sim::Vector3(0.0, 0.3, 0.2);
+  c.task.observation.load = true;
+  Validate(c);
+  // The actors' bounds: the increments where set, the torque bound elsewhere.
+  EXPECT_TRUE(testing::CompareMatrices(ActorScale(c), sim::Vector3(0.02, 0.3, 0.2), 0.0));
+  const sim::Vector3 last(0.01, 0.4, -1.1);
+  const sim::Vector3 t = CommandTorque(c, sim::Vector3(0.005, 0.25, -0.2), last);
+  EXPECT_EQ(t(0), 0.005);          // the yaw's output is its torque
+  EXPECT_NEAR(t(1), 0.65, 1e-12);  // 0.4 + 0.25
+  EXPECT_EQ(t(2), -1.2);           // -1.1 - 0.2, held at the bound
+  // Without increments, the torque is the shaped output whatever came before.
+  TrainingConfig absolute;
+  absolute.action_scale = c.action_scale;
+  EXPECT_TRUE(testing::CompareMatrices(CommandTorque(absolute, sim::Vector3(0.005, 0.25, -0.2), last),
+                                       sim::Vector3(0.005, 0.25, -0.2), 0.0));
+  // Bad combinations name the key.
+  TrainingConfig blind = c;
+  blind.task.observation.load = false;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(blind); }), "task.observation.load"));
+  TrainingConfig yaw = c;
+  yaw.action_increment(0) = 0.01;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(yaw); }), "task.action_increment[0]"));
+  TrainingConfig cubic = c;
+  cubic.action_linear_fraction(1) = 0.5;
+  EXPECT_TRUE(
+      testing::Contains(testing::InvalidArgumentMessage([&] { Validate(cubic); }), "task.action_linear_fraction[1]"));
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([] { ParseTrainingConfig("task: {action_increment: [0, -0.1, 0]}\n"); }),
+      "task.action_increment"));
+}
+
 TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
   const std::string text = "# a comment\nseed: 5\npair1: &p {actor_lr: 3.0e-5, gamma: 0.9}\npair2: *p\n";
   const TrainingConfig before = ParseTrainingConfig(text);
