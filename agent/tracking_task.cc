@@ -7,8 +7,8 @@ namespace armtwin::agent {
 namespace {
 
 // x / scale per joint, squashed by `transform` and held within ±clip.
-sim::Vector3 Feature(const sim::Vector3& x, double scale, const ObservationConfig& o, bool symlog) {
-  sim::Vector3 y = x / scale;
+sim::Vector3 Feature(const sim::Vector3& x, const sim::Vector3& scale, const ObservationConfig& o, bool symlog) {
+  sim::Vector3 y = x.cwiseQuotient(scale);
   if (symlog) y = y.unaryExpr([](double v) { return std::copysign(std::log1p(std::abs(v)), v); });
   return o.clip > 0.0 ? sim::Vector3(y.cwiseMax(-o.clip).cwiseMin(o.clip)) : y;
 }
@@ -123,21 +123,21 @@ double TrackingTask::position_rmse() const {
 
 void TrackingTask::BuildStates() {
   const ObservationConfig& o = config_.observation;
-  const sim::Vector3 e = Feature(e_, o.error_scale, o, symlog_);
-  const sim::Vector3 ed = Feature(ed_, o.rate_scale, o, symlog_);
-  const sim::Vector3 ie = Feature(integral_, o.integral_scale, o, symlog_);
+  const sim::Vector3 e = Feature(e_, o.ErrorScales(), o, symlog_);
+  const sim::Vector3 ed = Feature(ed_, o.RateScales(), o, symlog_);
+  const sim::Vector3 ie = Feature(integral_, o.IntegralScales(), o, symlog_);
   PutErrors(kPair1, layout1_, e, ed, ie, &s1_);
   PutErrors(kPair2, layout2_, e, ed, ie, &s2_);
   if (layout1_.load >= 0) {
-    Put(kPair1, Feature(torque_, o.torque_scale, o, symlog_), layout1_.load, &s1_);
-    Put(kPair1, Feature(qdd_, o.acceleration_scale, o, symlog_), layout1_.load + kPair1.size(), &s1_);
+    Put(kPair1, Feature(torque_, sim::Vector3::Constant(o.torque_scale), o, symlog_), layout1_.load, &s1_);
+    Put(kPair1, Feature(qdd_, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout1_.load + kPair1.size(), &s1_);
   }
   // The reference for the period about to be commanded (point k + 1).
   const auto next = static_cast<std::size_t>(std::min<std::int64_t>(
       step_ + 1, static_cast<std::int64_t>(trajectory_.size()) - 1));
   const sim::TrajectoryPoint& ref = trajectory_.points()[next];
   if (layout1_.desired_acceleration >= 0) {
-    Put(kPair1, Feature(ref.qdd, o.acceleration_scale, o, symlog_), layout1_.desired_acceleration, &s1_);
+    Put(kPair1, Feature(ref.qdd, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout1_.desired_acceleration, &s1_);
   }
   if (layout1_.desired < 0) return;
   // The pose of the pitch links (absolute angles of links 2 and 3): the

@@ -97,6 +97,22 @@ struct ObservationConfig {
   double rate_scale = 1.0;
   /// Integral errors are divided by this (rad·s).
   double integral_scale = 1.0;
+  /// Pair 1's own error_scale, rate_scale and integral_scale (joints 2 and
+  /// 3); 0 takes the common one. Joints whose actions are torque increments
+  /// (TrainingConfig::action_increment) want other scales than one whose
+  /// action is the torque itself: there the error acts as the integral
+  /// term, the rate as the proportional one and the acceleration as the
+  /// derivative one, and a network's weights of order one should mean
+  /// gains of the order that holds the arm, not a hundred times more.
+  double pair1_error_scale = 0.0;
+  double pair1_rate_scale = 0.0;
+  double pair1_integral_scale = 0.0;
+
+  /// error_scale, rate_scale and integral_scale per joint (joint order),
+  /// pair 1's own where set.
+  sim::Vector3 ErrorScales() const { return PerJoint(error_scale, pair1_error_scale); }
+  sim::Vector3 RateScales() const { return PerJoint(rate_scale, pair1_rate_scale); }
+  sim::Vector3 IntegralScales() const { return PerJoint(integral_scale, pair1_integral_scale); }
   /// |∫e| is held within this (rad·s) per joint (anti-windup); 0: no limit.
   double integral_limit = 0.0;
   /// linear: a feature is x / scale. symlog: sign(x)·ln(1 + |x|/scale)
@@ -144,6 +160,10 @@ struct ObservationConfig {
     a->Visit("error_scale", &error_scale, Range::Above(0.0, "rad"));
     a->Visit("rate_scale", &rate_scale, Range::Above(0.0, "rad/s"));
     a->Visit("integral_scale", &integral_scale, Range::Above(0.0, "rad*s"));
+    a->Visit("pair1_error_scale", &pair1_error_scale, Range::AtLeast(0.0, "rad").Says(">= 0 (0: error_scale)"));
+    a->Visit("pair1_rate_scale", &pair1_rate_scale, Range::AtLeast(0.0, "rad/s").Says(">= 0 (0: rate_scale)"));
+    a->Visit("pair1_integral_scale", &pair1_integral_scale,
+             Range::AtLeast(0.0, "rad*s").Says(">= 0 (0: integral_scale)"));
     a->Visit("integral_limit", &integral_limit, Range::AtLeast(0.0, "rad*s"));
     a->Visit("clip", &clip, Range::AtLeast(0.0));
     a->Visit("transform", &transform);
@@ -153,6 +173,12 @@ struct ObservationConfig {
     a->Visit("acceleration_scale", &acceleration_scale, Range::Above(0.0, "rad/s^2"));
     a->Visit("desired_acceleration", &desired_acceleration);
     a->Visit("desired", &desired);
+  }
+
+ private:
+  static sim::Vector3 PerJoint(double common, double pair1) {
+    const double p = pair1 > 0.0 ? pair1 : common;
+    return sim::Vector3(common, p, p);
   }
 };
 

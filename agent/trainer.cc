@@ -56,6 +56,15 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   };
   trajectory1_ = make(config_.stage1);
   trajectory2_ = make(config_.stage2);
+  auto make_mix = [&](const StageConfig& stage, std::vector<sim::Trajectory>* mix) {
+    for (const std::string& name : stage.trajectory_mix) {
+      StageConfig one = stage;
+      one.trajectory = name;
+      mix->push_back(std::move(*make(one)));
+    }
+  };
+  make_mix(config_.stage1, &mix1_);
+  make_mix(config_.stage2, &mix2_);
   const TrackingTask probe(config_.task, *trajectory1_);
   const sim::Vector3 actor_scale = ActorScale(config_);
   pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(actor_scale),
@@ -88,6 +97,14 @@ const sim::Trajectory& Trainer::StageTrajectory(int stage) const {
   return stage == 1 ? *trajectory1_ : *trajectory2_;
 }
 
+const sim::Trajectory& Trainer::TrainingTrajectory(int stage) {
+  const std::vector<sim::Trajectory>& mix = stage == 1 ? mix1_ : mix2_;
+  if (mix.empty()) return StageTrajectory(stage);
+  const auto n = static_cast<std::int64_t>(mix.size());
+  const auto pick = std::min<std::int64_t>(n - 1, static_cast<std::int64_t>(rng_.Uniform(0.0, 1.0) * n));
+  return mix[static_cast<std::size_t>(pick)];
+}
+
 void Trainer::RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
                               const std::vector<StageEnding>& stage_endings) {
   stage_ = stage;
@@ -102,7 +119,7 @@ EpisodeReport Trainer::TrainEpisode() {
   const int stage = stage_;
   ++episodes_;
   ++stage_episodes_;
-  EpisodeReport report = RunEpisode(StageTrajectory(stage), stage == 2);
+  EpisodeReport report = RunEpisode(TrainingTrajectory(stage), stage == 2);
   report.stage = stage;
   report.episode = episodes_;
   report.stage_episode = stage_episodes_;
@@ -123,6 +140,7 @@ EpisodeReport Trainer::TrainEpisode() {
       reached = !check.terminated && check.position_rmse < sc.threshold;
     }
   }
+  if (stage_episodes_ < sc.min_episodes) reached = false;
   if (reached || stage_episodes_ >= sc.max_episodes) {
     EndStage(reached ? StageEnding::kThreshold : StageEnding::kEpisodeLimit);
   }

@@ -54,6 +54,17 @@ struct StageConfig {
   /// then judged on tracking, the stage's criterion, not on the loads of
   /// one draw. false: the check feels what training feels.
   bool evaluate_undisturbed = false;
+  /// The threshold can end the stage only from this stage episode on, and
+  /// only checks from it on are candidates for best.ckpt: a policy that
+  /// tracks the stage's path after a few episodes has not yet learned what
+  /// the stage's disturbances teach. 0: from the first.
+  int min_episodes = 0;
+  /// The training episodes' references: each episode draws one of these
+  /// (uniformly, from the run's generator); `trajectory` is still the path
+  /// the stage's checks and threshold judge. Empty: every episode is on
+  /// `trajectory`. A policy trained on one path fits that path; one trained
+  /// on many tracks a path it has not seen.
+  std::vector<std::string> trajectory_mix;
 
   /// The keys of a `stage1:`/`stage2:` section and their checks
   /// (sim/config_fields.h).
@@ -64,6 +75,8 @@ struct StageConfig {
              sim::Rule<std::string>{"a trajectory name (required)", [](const std::string& t) { return !t.empty(); }});
     a->Visit("threshold", &threshold, Range::Above(0.0, "m"));
     a->Visit("max_episodes", &max_episodes, Range::AtLeast(1.0));
+    a->Visit("min_episodes", &min_episodes, Range::AtLeast(0.0));
+    a->Visit("trajectory_mix", &trajectory_mix);
     a->Visit("points", &points, Range::AtLeast(0.0).Says(">= 0 (0: the default)"));
     a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
@@ -226,6 +239,9 @@ class Trainer {
   // One training episode (exploring, learning); pair 2 acts in stage 2.
   EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts);
   const sim::Trajectory& StageTrajectory(int stage) const;
+  /// The reference of the stage's next training episode (a draw from its
+  /// trajectory_mix, or StageTrajectory()).
+  const sim::Trajectory& TrainingTrajectory(int stage);
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
   // Records why the current stage ended.
@@ -237,6 +253,8 @@ class Trainer {
   Rng rng_;
   std::unique_ptr<DdpgAgent> pair1_, pair2_;
   std::unique_ptr<sim::Trajectory> trajectory1_, trajectory2_;
+  /// Each stage's trajectory_mix, made once.
+  std::vector<sim::Trajectory> mix1_, mix2_;
   int stage_ = 1;
   int episodes_ = 0;
   int stage_episodes_ = 0;

@@ -113,8 +113,8 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
       last_stage = trainer.stage();
     }
     // A check that ended on a limit is no candidate, however small its error.
-    if (r.stage == kLastStage && r.evaluation_rmse >= 0.0 && !r.evaluation_terminated &&
-        r.evaluation_rmse < best_rmse) {
+    if (r.stage == kLastStage && r.stage_episode >= config.stage2.min_episodes && r.evaluation_rmse >= 0.0 &&
+        !r.evaluation_terminated && r.evaluation_rmse < best_rmse) {
       best_rmse = r.evaluation_rmse;
       run.SaveBest(trainer, config_text, r);
     }

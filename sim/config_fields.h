@@ -204,6 +204,11 @@ class FieldValidator {
  private:
   std::string Key(const char* key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
   static std::string Show(const std::string& s) { return "'" + s + "'"; }
+  static std::string Show(const std::vector<std::string>& v) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) text += (i > 0 ? ", " : "") + v[i];
+    return text + "]";
+  }
   static std::string Show(const std::vector<int>& v) {
     std::string text = "[";
     for (std::size_t i = 0; i < v.size(); ++i) text += (i > 0 ? ", " : "") + std::to_string(v[i]);

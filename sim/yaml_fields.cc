@@ -98,6 +98,17 @@ void YamlSection::Read(const std::string& key, std::vector<int>* value) {
   }
 }
 
+void YamlSection::Read(const std::string& key, std::vector<std::string>* value) {
+  known_.insert(key);
+  if (!node_ || !node_[key]) return;
+  const YAML::Node list = node_[key];
+  if (!list.IsSequence()) throw std::invalid_argument(KeyPath(key) + ": expected a list of strings");
+  value->clear();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    value->push_back(Convert<std::string>(list[i], KeyPath(key) + "[" + std::to_string(i) + "]", "a string"));
+  }
+}
+
 void YamlSection::RejectUnknownKeys() const {
   if (!node_ || !node_.IsMap()) return;
   std::string unknown;

@@ -38,6 +38,7 @@ class YamlSection {
   void Read(const std::string& key, bool* value);
   void Read(const std::string& key, std::string* value);
   void Read(const std::string& key, std::vector<int>* value);
+  void Read(const std::string& key, std::vector<std::string>* value);
 
   /// Marks `key` as known without reading it (the caller reads it itself).
   void Allow(const std::string& key) { known_.insert(key); }
