@@ -25,6 +25,7 @@ std::string RunDirectory::File(const std::string& name) const { return (fs::path
 void RunDirectory::StartFresh(const std::string& config_text, bool has_scenario) {
   fs::remove(best());
   fs::remove(best_json());
+  fs::remove(stages());
   if (!has_scenario) fs::remove(scenario());
   util::AtomicFile config(File("config.yaml"));
   config.stream() << config_text;
@@ -70,6 +71,22 @@ void RunDirectory::SaveBest(Trainer& trainer, const std::string& config_text, co
                                   {"stage_episode", r.stage_episode}}
                        .dump(2)
                 << "\n";
+  file.Commit();
+}
+
+void RunDirectory::SaveStages(const Trainer& trainer, const TrainingConfig& config) {
+  nlohmann::json stages = nlohmann::json::array();
+  for (std::size_t i = 0; i < trainer.stage_endings().size(); ++i) {
+    const StageEnding ending = trainer.stage_endings()[i];
+    const StageConfig& sc = i == 0 ? config.stage1 : config.stage2;
+    stages.push_back({{"stage", i + 1},
+                      {"ending", sim::NameOf(ending)},
+                      {"reached_threshold", ending == StageEnding::kThreshold},
+                      {"threshold_m", sc.threshold},
+                      {"max_episodes", sc.max_episodes}});
+  }
+  util::AtomicFile file(this->stages());
+  file.stream() << nlohmann::json{{"finished", trainer.finished()}, {"stages", stages}}.dump(2) << "\n";
   file.Commit();
 }
 

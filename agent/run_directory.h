@@ -17,6 +17,12 @@
 ///                    stage_episode
 ///   scenario.yaml    the disturbances it trains under (--scenario), read
 ///                    again on resume
+///   stages.json      how each stage that ended so far ended: finished
+///                    (every stage ended), stages[] {stage, ending
+///                    ("threshold", "episode limit" or "skipped (joint
+///                    mode)"), reached_threshold, threshold_m,
+///                    max_episodes}, in order; written at every stage's
+///                    end and when the run stops
 ///
 /// Every file is written whole or not at all (util::AtomicFile); metrics.csv
 /// is appended a flushed row at a time.
@@ -49,11 +55,12 @@ class RunDirectory {
   std::string best_json() const { return File("best.json"); }
   std::string metrics() const { return File("metrics.csv"); }
   std::string scenario() const { return File("scenario.yaml"); }
+  std::string stages() const { return File("stages.json"); }
 
   /// A fresh run in a possibly used directory: nothing of an old run may
-  /// pass for this one's. Drops best.ckpt, best.json and (unless the run
-  /// has a scenario of its own) scenario.yaml, writes config.yaml and the
-  /// metrics header.
+  /// pass for this one's. Drops best.ckpt, best.json, stages.json and
+  /// (unless the run has a scenario of its own) scenario.yaml, writes
+  /// config.yaml and the metrics header.
   void StartFresh(const std::string& config_text, bool has_scenario);
 
   /// The scenario file the run trains under: `given`, copied into the run as
@@ -70,6 +77,10 @@ class RunDirectory {
 
   /// Writes best.ckpt and best.json for the check of `report`.
   void SaveBest(Trainer& trainer, const std::string& config_text, const EpisodeReport& report);
+
+  /// Writes stages.json: the stages `trainer` has ended so far, judged by
+  /// `config`'s thresholds and limits.
+  void SaveStages(const Trainer& trainer, const TrainingConfig& config);
 
   /// Writes checkpoint.ckpt and policy.ckpt.
   void SaveCheckpoints(Trainer& trainer, const std::string& config_text);

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agent/goals.h"
 #include "sim/csv.h"
 #include "sim/scenario.h"
 #include "sim/yaml_fields.h"
@@ -32,6 +33,19 @@ std::pair<std::int64_t, std::int64_t> LastWindow(const std::string& scenario_pat
     if (d.profile.end_step > window.second) window = {d.profile.start_step, d.profile.end_step};
   }
   return window;
+}
+
+// The scenario's disturbance windows, in its order: id, start_step and
+// end_step (null: open to the episode's end).
+nlohmann::json Windows(const std::string& scenario_path) {
+  nlohmann::json windows = nlohmann::json::array();
+  for (const sim::NamedDisturbance& d : sim::LoadScenario(scenario_path)) {
+    const bool open = d.profile.end_step == sim::kOpenEnded;
+    windows.push_back({{"id", d.id},
+                       {"start_step", d.profile.start_step},
+                       {"end_step", open ? nlohmann::json(nullptr) : nlohmann::json(d.profile.end_step)}});
+  }
+  return windows;
 }
 
 double Rms(double sum_sq, std::int64_t n) { return n > 0 ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
@@ -126,6 +140,7 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
       copy.stream() << util::ReadTextFile((fs::path(scenarios_dir) / c.scenario_file).string());
       copy.Commit();
       entry["scenario"] = run.scenario;
+      entry["windows"] = Windows(run.scenario);
       if (c.measure_recovery) window = LastWindow(run.scenario);
     }
     if (c.mass_scale) entry["mass_scale"] = Triple(*c.mass_scale);
@@ -195,6 +210,7 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
   util::AtomicFile out((fs::path(spec.out) / "suite.json").string());
   out.stream() << suite.dump(2) << "\n";
   out.Commit();
+  if (!spec.policy.empty()) WriteGoals(JudgeGoals(suite), (fs::path(spec.out) / "goals.json").string());
 }
 
 }  // namespace armtwin::agent

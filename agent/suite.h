@@ -9,7 +9,9 @@
 /// OUT/suite.json:
 ///
 ///   suite, policy, environment, controllers, cases[] (name, group,
-///   trajectory, scenario, mass_scale, results.CONTROLLER.{position_rmse_m,
+///   trajectory, scenario, windows[] {id, start_step, end_step (null: to
+///   the end)} of the scenario's disturbances, mass_scale,
+///   results.CONTROLLER.{position_rmse_m,
 ///   max_position_error_m, steps, terminated, limit_violation_steps,
 ///   first_limit_violation_step, max_joint_rate_rad_s, dir; impulse:
 ///   peak_in_window_m, rmse_outside_window_m, recovery_points (null:
@@ -19,6 +21,11 @@
 /// A case's disturbances come from a scenario file of the scenarios
 /// directory (scenarios/ in the source tree, share/armtwin/scenarios when
 /// installed), copied into OUT/scenarios/CASE.yaml as it ran.
+///
+/// With a policy, the suite also writes OUT/goals.json: the policy's goals
+/// judged from suite.json's figures, and the baselines that do better on
+/// the disturbed and drifted cases (agent/goals.h has the goals and the
+/// format; `agent_service goals OUT` prints them).
 
 #include <functional>
 #include <optional>
@@ -102,9 +109,9 @@ struct SuiteSpec {
 
 /// Runs every case for the policy (when given) and the baselines
 /// (sim::ControllerNames(): pd, pid, ctc, ctc-dob), and writes
-/// OUT/suite.json. The environment must hold no
-/// disturbance at the start (each case sets its own). `progress` is told
-/// of every evaluation as it ends.
+/// OUT/suite.json, and with a policy OUT/goals.json. The environment must
+/// hold no disturbance at the start (each case sets its own). `progress` is
+/// told of every evaluation as it ends.
 void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
               const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress = nullptr);
 

@@ -111,6 +111,7 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
                             " (last RMSE " + Millimetres(r.position_rmse) + ")");
       }
       last_stage = trainer.stage();
+      run.SaveStages(trainer, config);
     }
     // A check that ended on a limit is no candidate, however small its error.
     if (r.stage == kLastStage && r.evaluation_rmse >= 0.0 && !r.evaluation_terminated &&
@@ -121,6 +122,7 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
     if (r.episode % config.checkpoint_every == 0 || trainer.finished()) run.SaveCheckpoints(trainer, config_text);
   }
   run.SaveCheckpoints(trainer, config_text);
+  run.SaveStages(trainer, config);
   env.ReleaseDisturbances(disturbances);
   if (stop.load()) {
     Say(hooks.info, "stopped by signal after episode " + std::to_string(trainer.episodes()) +

@@ -4,9 +4,10 @@
 /// A whole training run (agent_service train): the config as given (seed
 /// and --set values applied) or, on resume, as the checkpoint has it; the
 /// disturbances it trains under; the sequential training episode after
-/// episode into a RunDirectory (metrics, checkpoints, the best policy);
-/// until the last stage ends or `stop` is set. The environment comes from
-/// an EnvironmentProvider, so the same run trains in-process or over DDS.
+/// episode into a RunDirectory (metrics, checkpoints, the best policy, how
+/// each stage ended); until the last stage ends or `stop` is set. The
+/// environment comes from an EnvironmentProvider, so the same run trains
+/// in-process or over DDS.
 
 #include <atomic>
 #include <cstdint>

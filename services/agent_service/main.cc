@@ -4,9 +4,14 @@
 //   agent_service evaluate [--controller policy|pd|pid|ctc|ctc-dob] [--policy runs/NAME/policy.ckpt] [--gains FILE.yaml]
 //                          (--trajectory NAME | --trajectory-file FILE.csv | --suite paper) [--twin-config FILE.yaml]
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
-// The work is agent/'s (training_run.h, evaluation.h, suite.h); this file
-// parses the command line and wires the environment: in-process, or a twin
-// over DDS.
+//   agent_service goals SUITE_DIR [--require]
+//   agent_service sweep SUITE_DIR... --out DIR
+// The work is agent/'s (training_run.h, evaluation.h, suite.h, goals.h,
+// sweep.h); this file parses the command line and wires the environment:
+// in-process, or a twin over DDS.
+// Exit codes: 0 done; 1 an error (the message says which); 2 the twin
+// stopped answering; 4 goals --require with a goal missed; 130 stopped by a
+// signal (train: resume with --resume).
 
 #include <chrono>
 #include <cstdint>
@@ -21,7 +26,9 @@
 #include <spdlog/spdlog.h>
 
 #include "agent/evaluation.h"
+#include "agent/goals.h"
 #include "agent/suite.h"
+#include "agent/sweep.h"
 #include "agent/training_run.h"
 #include "services/dds/dds.h"
 #include "services/dds/dds_environment.h"
@@ -30,6 +37,9 @@
 
 namespace armtwin::services {
 namespace {
+
+// goals --require: a goal was missed.
+constexpr int kGoalsMissed = 4;
 
 // Where a command runs: the options every subcommand shares.
 struct Target {
@@ -118,6 +128,19 @@ int Suite(const agent::SuiteSpec& spec, const Target& target) {
   return 0;
 }
 
+int Goals(const std::string& suite_dir, bool require) {
+  const agent::GoalsReport report = agent::UpdateGoals(suite_dir);
+  for (const std::string& line : agent::GoalLines(report)) std::printf("%s\n", line.c_str());
+  return require && !report.all_met ? kGoalsMissed : 0;
+}
+
+int Sweep(const std::vector<std::string>& suite_dirs, const std::string& out) {
+  const agent::SweepTable table = agent::RunSweep(suite_dirs, out);
+  std::printf("sweep: %zu seed(s), median seed %s -> %s/sweep.json, %s/sweep.md\n", table.seeds.size(),
+              table.seeds[table.median_seed].name.c_str(), out.c_str(), out.c_str());
+  return 0;
+}
+
 void AddTargetOptions(CLI::App* command, Target* target, const char* in_process_help) {
   command->add_option("--twin", target->twin_id, "twin id")->capture_default_str();
   command->add_option("--domain", target->domain, "DDS domain id")->capture_default_str();
@@ -172,6 +195,18 @@ int Run(int argc, char** argv) {
   evaluate->add_option("--scenario", eval_spec.scenario, "disturbance scenario YAML");
   AddTargetOptions(evaluate, &eval_target, "evaluate on an in-process twin");
   evaluate->add_option("--out", eval_spec.out, "output directory")->required();
+  std::string goals_dir;
+  bool require_goals = false;
+  CLI::App* goals = app.add_subcommand("goals", "judge a suite's policy against its goals (writes DIR/goals.json)");
+  goals->add_option("dir", goals_dir, "suite directory (holds suite.json)")->required();
+  goals->add_flag("--require", require_goals, "exit 4 when any goal is missed");
+  std::vector<std::string> sweep_dirs;
+  std::string sweep_out;
+  CLI::App* sweep =
+      app.add_subcommand("sweep", "one table of several seeds' suites: goals, training cost, median seed");
+  sweep->add_option("suites", sweep_dirs, "suite directories, one a seed (RUN/suite, training in RUN/train)")
+      ->required();
+  sweep->add_option("--out", sweep_out, "where sweep.json and sweep.md go")->required();
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [agent_service] [%l] %v");
   if (*train) {
@@ -182,6 +217,8 @@ int Run(int argc, char** argv) {
     }
     return Train(train_spec, train_target);
   }
+  if (*goals) return Goals(goals_dir, require_goals);
+  if (*sweep) return Sweep(sweep_dirs, sweep_out);
   if (!eval_target.in_process) sim::CheckId(eval_target.twin_id, "--twin");
   if (!suite_name.empty()) {
     if (!eval_spec.trajectory_file.empty() || !eval_spec.scenario.empty()) {
