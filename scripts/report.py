@@ -31,11 +31,6 @@ PAPER = {
     "circle2d": "< 10 mm (stage 1)",
     "constant": "≈ 1.1 mm",
 }
-# The goals set for a robust policy (docs/results.md).
-GOAL_HELIX_MM = 0.5
-GOAL_CONSTANT_MM = 0.8
-GOAL_RECOVERY_POINTS = 100
-GOAL_CYCLES = 16
 
 
 def fail(message):
@@ -115,12 +110,20 @@ def plot_paths(case, suite_dir, figures):
 
 
 def plot_errors(case, suite_dir, figures):
+    """Tip error against point for every controller, log scale, the case's disturbance windows shaded."""
     fig, ax = plt.subplots(figsize=(9, 3.5))
+    last = 0.0
     for key, label in CONTROLLERS:
         if key not in case["results"]:
             continue
         t = read_csv(Path(case["results"][key]["dir"]) / "trace.csv", ["step", "position_error_m"])
         ax.plot(t["step"], [e * 1e3 for e in t["position_error_m"]], lw=0.8, label=label)
+        last = max(last, t["step"][-1])
+    # suite.json's windows: the scenario as it ran (end_step null: to the end).
+    for i, w in enumerate(case.get("windows", [])):
+        end = w["end_step"] if w["end_step"] is not None else last
+        ax.axvspan(w["start_step"], end, color="orange", alpha=0.15, lw=0,
+                   label="disturbance window" if i == 0 else None)
     ax.axhline(1.0, color="grey", lw=0.5, ls=":")
     ax.set_yscale("log")
     ax.set_xlabel("point")
@@ -209,52 +212,27 @@ def commit():
         return "unknown (not a git checkout)"
 
 
-def goals(by_name, largest):
-    lines = []
-
-    def policy(name):
-        return by_name.get(name, {}).get("results", {}).get("policy")
-
-    def judge(text, ok, detail):
-        lines.append(f"- {text}: **{'met' if ok else 'not met'}** ({detail})")
-
-    helix = policy("helix3d")
-    if helix is None:
-        lines.append("- no policy was evaluated: the goals are the policy's")
-        return lines
-    h = helix["position_rmse_m"] * 1e3
-    judge(f"helix3d RMSE ≤ {GOAL_HELIX_MM} mm", h <= GOAL_HELIX_MM, f"{h:.3f} mm")
-    const = policy("constant")
-    if const is not None:
-        c = const["position_rmse_m"] * 1e3
-        outside = const["terminated"] or const.get("limit_violation_steps", 0) > 0
-        ok = c <= GOAL_CONSTANT_MM and not outside
-        extra = ", left its limits" if outside else ""
-        judge(f"constant 0.5 N·m: RMSE ≤ {GOAL_CONSTANT_MM} mm", ok, f"{c:.3f} mm{extra}")
-    imp = policy("impulse")
-    if imp is not None:
-        rec = imp.get("recovery_points")
-        judge(f"impulse: back under 1 mm within {GOAL_RECOVERY_POINTS} points", rec is not None and
-              rec <= GOAL_RECOVERY_POINTS, f"{rec} points" if rec is not None else "never back under 1 mm")
-    n = largest.get("policy", 0)
-    judge(f"under 1 mm up to at least {GOAL_CYCLES} cycles", n >= GOAL_CYCLES, f"up to {n}")
-    for name in ("impulse", "constant", "mismatch"):
-        case = by_name.get(name)
-        if case is None or "pd" not in case["results"]:
-            continue
-        p, b = case["results"]["policy"], case["results"]["pd"]
-        if p["terminated"] and b["terminated"]:
-            lines.append(f"- {name}: no worse than PD+g: **not judged**: both left the twin's limits (policy at "
-                         f"step {p['steps']}, PD+g at step {b['steps']}), so their RMSEs cover different spans")
-            continue
-        ok = p["position_rmse_m"] <= b["position_rmse_m"] and (not p["terminated"] or b["terminated"])
-        judge(f"{name}: no worse than PD+g", ok, f"policy {mm(p['position_rmse_m'])} mm, PD+g "
-              f"{mm(b['position_rmse_m'])} mm")
-        for key, label in CONTROLLERS[2:]:
-            other = case["results"].get(key)
-            if other is not None and other["position_rmse_m"] < p["position_rmse_m"]:
-                lines.append(f"  - {label} is better here: {mm(other['position_rmse_m'])} mm, "
-                             f"{mm(p['position_rmse_m'] - other['position_rmse_m'])} mm less")
+def goals(suite_dir, suite):
+    """The goals table and the better-baselines sentences from goals.json (agent/goals.h)."""
+    if not suite["policy"]:
+        return ["- no policy was evaluated: the goals are the policy's"]
+    path = suite_dir / "goals.json"
+    if not path.exists():
+        return [f"- no goals.json in {suite_dir}: `agent_service goals {suite_dir}` judges and writes it"]
+    try:
+        doc = json.load(open(path))
+        rows = doc["goals"]
+    except (OSError, json.JSONDecodeError, KeyError) as e:
+        fail(f"{path}: {e}")
+    met = sum(1 for g in rows if g["met"])
+    lines = [f"{met} of {len(rows)} goals met (`goals.json`; judged by `agent_service goals`).", "",
+             "| goal | figure | the figure against the goal | met |", "|---|---|---|---|"]
+    for g in rows:
+        lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
+    lines += [""] + [f"- {g['id']}: {g['description']}" for g in rows]
+    better = doc.get("better_baselines", [])
+    lines += ["", "Where a baseline does better than the policy on a disturbed or drifted case:", ""]
+    lines += [f"- {b['sentence']}." for b in better] if better else ["- none: the policy is best on every one."]
     return lines
 
 
@@ -301,7 +279,7 @@ def main():
     largest = suite["largest_cycles_under_1mm"]
     out.append("| frequency: largest cycles:N under 1 mm | " +
                " | ".join(str(largest[k]) if k in largest else "—" for k, _ in CONTROLLERS) + " | 16 |")
-    out += ["", "## Goals (the policy)", ""] + goals(by_name, largest)
+    out += ["", "## Goals (the policy)", ""] + goals(suite_dir, suite)
     out += ["", "## Figures", ""]
     for c in cases:
         if c["group"] in ("tracking", "shapes", "mismatch"):

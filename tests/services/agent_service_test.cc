@@ -434,6 +434,21 @@ TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
   EXPECT_LT(rmse("helix3d", "pd"), 0.2e-3);
   EXPECT_GT(rmse("mismatch", "pd"), 10.0 * rmse("helix3d", "pd"));
   EXPECT_EQ(suite["largest_cycles_under_1mm"]["ctc"], 20);
+  // Each disturbed case carries its scenario's windows: the impulse's
+  // [500, 550), the constant load's from point 0 to the end (null).
+  for (const auto& c : suite["cases"]) {
+    if (c["name"] == "impulse") {
+      EXPECT_EQ(c["windows"], nlohmann::json::parse(R"([{"id": "fig7_impulse", "start_step": 500, "end_step": 550}])"));
+    } else if (c["name"] == "constant") {
+      EXPECT_EQ(c["windows"], nlohmann::json::parse(R"([{"id": "fig8_constant", "start_step": 0, "end_step": null}])"));
+    } else {
+      EXPECT_FALSE(c.contains("windows")) << c["name"];
+    }
+  }
+  // The goals are the policy's: without one, no goals.json, and `goals` says why.
+  EXPECT_FALSE(fs::exists(dir + "/suite/goals.json"));
+  EXPECT_EQ(RunTool("agent_service", {"goals", dir + "/suite"}, dir + "/goals.log", &out), 1);
+  EXPECT_NE(out.find("no policy among its controllers"), std::string::npos) << out;
 
   // The report from it: every section, every figure it references a real
   // PNG, and its table's numbers those of suite.json.
@@ -442,7 +457,8 @@ TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
       << ReadText(dir + "/report.log");
   const std::string report = ReadText(dir + "/suite/report.md");
   for (const char* section : {"# armtwin: the paper suite", "**a test run**", "- machine:", "- commit:",
-                              "## Results", "## Goals (the policy)", "## Figures"}) {
+                              "## Results", "## Goals (the policy)", "## Figures",
+                              "- no policy was evaluated: the goals are the policy's"}) {
     EXPECT_TRUE(Contains(report, section)) << section;
   }
   std::size_t figures = 0;
