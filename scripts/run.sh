@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The main job: train the controller over DDS, run the paper suite against
-# the baselines, write the report.
+# the baselines, judge the policy's goals, write the report.
 #
 #   scripts/run.sh                      # install, build, train, evaluate, report
 #   scripts/run.sh --quick              # a short training: a smoke run (the report says so)
 #   scripts/run.sh --policy models/robust-s1.ckpt   # no training: the suite and the report
+#   scripts/run.sh --require-goals      # exit 4 unless the policy meets every goal
 #
 # It starts twin_service, disturbance_service and agent_service as separate
 # processes on one DDS domain:
@@ -13,8 +14,13 @@
 #      to the twin, and agent_service trains sequentially (--config) once
 #      the twin holds them (twinctl wait --disturbances 1); then the loads
 #      are cancelled (twinctl cancel --all);
-#   3. agent_service runs `evaluate --suite paper` against the same twin;
+#   3. agent_service runs `evaluate --suite paper` against the same twin,
+#      and `agent_service goals` judges the policy's goals (OUT/suite/goals.json);
 #   4. scripts/report.py writes OUT/suite/report.md and its figures.
+# Its last lines: one per goal (met or MISSED, the figure against the goal),
+# the baselines that beat the policy on a disturbed or drifted case, a line
+# for each training stage that stopped on its episode limit without
+# reaching its threshold (OUT/train/stages.json), then where the report is.
 # Every process it started is stopped on exit, failure or Ctrl-C; it exits
 # non-zero on any failure, and prints where the report is. Readiness is the
 # twin's own status (twinctl wait), never a log line; the twin's status when
@@ -29,11 +35,13 @@
 #
 # Options:
 #   --quick                 short training (stage 1 and 2 episode limits cut), marked in the report
+#   --require-goals         exit 4 when any goal is missed (after writing the report)
 #   --policy FILE           skip training; evaluate this policy
 #   --config FILE           training config (default configs/robust.yaml)
 #   --train-scenario FILE   disturbances to train under (default scenarios/training_loads.yaml;
 #                           "none" trains without)
 #   --seed N                training seed (default: the config's)
+#   --set KEY=VALUE         a change to the training config (repeatable; agent_service train --set)
 #   --domain N              DDS domain id (default 42, or $ARMTWIN_DOMAIN)
 #   --out DIR               output directory (default runs/run-YYYYmmdd-HHMMSS)
 #   --build-dir DIR         build directory (default build)
@@ -41,13 +49,18 @@
 #   --no-build              do not configure and build (binaries already in BUILD/bin)
 #   --external-services     use a twin (and loads) already on --domain; start none
 #   --wait S                seconds to wait for the twin (and its loads) to answer (default 60)
+#
+# Exit codes: 0 done; 4 --require-goals and a goal missed (the report is
+# written); 130 interrupted; 1 any other failure (the step and its log named).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
 quick=0
+require_goals=0
 policy=""
+sets=()
 config=configs/robust.yaml
 train_scenario=scenarios/training_loads.yaml
 seed=""
@@ -65,10 +78,12 @@ need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --quick) quick=1 ;;
+    --require-goals) require_goals=1 ;;
     --policy) need_value "$@"; policy=$2; shift ;;
     --config) need_value "$@"; config=$2; shift ;;
     --train-scenario) need_value "$@"; train_scenario=$2; shift ;;
     --seed) need_value "$@"; seed=$2; shift ;;
+    --set) need_value "$@"; sets+=("$2"); shift ;;
     --domain) need_value "$@"; domain=$2; shift ;;
     --out) need_value "$@"; out=$2; shift ;;
     --build-dir) need_value "$@"; build_dir=$2; shift ;;
@@ -76,7 +91,7 @@ while [[ $# -gt 0 ]]; do
     --no-build) build=0 ;;
     --external-services) external=1 ;;
     --wait) need_value "$@"; wait_s=$2; shift ;;
-    -h|--help) sed -n '2,43p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo pipefail$/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
@@ -88,6 +103,7 @@ done
 if [[ -n "$policy" ]]; then
   [[ -f "$policy" ]] || die "--policy: no file '$policy'"
   [[ $quick -eq 0 ]] || die "--quick shortens training; with --policy there is none"
+  [[ ${#sets[@]} -eq 0 ]] || die "--set changes the training config; with --policy there is none"
 else
   [[ -f "$config" ]] || die "--config: no file '$config'"
 fi
@@ -102,6 +118,7 @@ bin=$build_dir/bin
 # --- processes: every one started is stopped, whatever happens ----------
 pids=()      # long-running services
 child=""     # the foreground step, run in the background so a signal interrupts the wait
+goals_missed=0  # --require-goals and a goal missed: exit 4, not a failure of the job
 stop_pid() {
   local pid=$1
   kill -0 "$pid" 2>/dev/null || return 0
@@ -115,7 +132,7 @@ cleanup() {
   [[ -z "$child" ]] || stop_pid "$child"
   for pid in "${pids[@]}"; do stop_pid "$pid"; done
   wait 2>/dev/null || true
-  if [[ $rc -ne 0 ]]; then
+  if [[ $rc -ne 0 && ! ( $rc -eq 4 && $goals_missed -eq 1 ) ]]; then
     echo "run.sh: FAILED (exit $rc); logs in $logs" >&2
   fi
   exit "$rc"
@@ -205,6 +222,7 @@ train_dir=$out/train
 if [[ -z "$policy" ]]; then
   train_args=(train --config "$config" --twin "$twin" --domain "$domain" --out "$train_dir")
   [[ -z "$seed" ]] || train_args+=(--seed "$seed")
+  for kv in ${sets[@]+"${sets[@]}"}; do train_args+=(--set "$kv"); done
   if [[ $quick -eq 1 ]]; then
     # A smoke run: the whole pipeline, not a trained policy.
     train_args+=(--set stage1.max_episodes=40 --set stage2.max_episodes=2 --set stage2.evaluate_every=1)
@@ -239,6 +257,11 @@ await_twin suite 0 ""
 step suite "$bin/agent_service" evaluate --suite paper --policy "$policy" --twin "$twin" --domain "$domain" \
   --out "$out/suite"
 evaluated=$(date +%s)
+# The policy's goals, judged from suite.json (goals.json beside it): exit 4
+# is a goal missed, anything else but 0 a failure.
+goals_rc=0
+"$bin/agent_service" goals "$out/suite" --require >"$logs/goals.log" 2>&1 || goals_rc=$?
+[[ $goals_rc -eq 0 || $goals_rc -eq 4 ]] || die "goals failed (exit $goals_rc); see $logs/goals.log"
 
 # --- 5. the report -------------------------------------------------------
 report_args=("$out/suite")
@@ -255,5 +278,23 @@ note+=", suite $((evaluated - trained)) s"
 [[ $quick -eq 0 ]] || note="QUICK RUN (--quick: training cut to 40 + 2 episodes; the policy is not trained, its figures mean nothing). $note"
 step report /usr/bin/python3 scripts/report.py "${report_args[@]}" --note "$note"
 
+# --- 6. the goals, and how training ended, last ---------------------------
+sed 's/^/run.sh: /' "$logs/goals.log"
+if [[ -f "$train_dir/stages.json" ]]; then
+  /usr/bin/python3 - "$train_dir/stages.json" <<'EOF'
+import json
+import sys
+
+for s in json.load(open(sys.argv[1]))["stages"]:
+    if s["ending"] == "episode limit":
+        print(f"run.sh: training: stage {s['stage']} stopped on its episode limit ({s['max_episodes']} episodes) "
+              f"without reaching its threshold ({s['threshold_m'] * 1e3:g} mm)")
+EOF
+fi
 echo "run.sh: done in $(( $(date +%s) - start )) s"
 echo "run.sh: report: $out/suite/report.md"
+if [[ $require_goals -eq 1 && $goals_rc -eq 4 ]]; then
+  goals_missed=1
+  echo "run.sh: a goal was missed (--require-goals): exit 4" >&2
+  exit 4
+fi

@@ -71,12 +71,18 @@ add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
 
 # scripts/run.sh, the main job, end to end with real processes (domains
-# 111-113, 118): a quick run, a failing one, an interrupted one, bad options,
-# --external-services with no twin.
-foreach(case quick failure interrupt usage external)
+# 111-113, 118, 119): a quick run, a failing one, an interrupted one, bad
+# options, --external-services with no twin, --require-goals on a quick run.
+foreach(case quick failure interrupt usage external require_goals)
   add_test(NAME run_sh_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_sh_test.sh ${CMAKE_BINARY_DIR} ${case})
   set_tests_properties(run_sh_${case} PROPERTIES TIMEOUT 900)
 endforeach()
+
+# scripts/seed-sweep.sh: two seeds of configs/smoke.yaml trained and
+# evaluated in-process, two at a time (domains 125-126), and the table
+# checked against each seed's own files.
+add_test(NAME seed_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/seed_sweep_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(seed_sweep PROPERTIES TIMEOUT 600)
 
 # cmake --install, then examples/custom_controller built against the
 # installed package alone (find_package(armtwin)) and run.

@@ -5,6 +5,11 @@
 #              suite and writes the report; every process it started is gone.
 #              What the twin held is read from the statuses run.sh kept
 #              (OUT/status/*.txt, twinctl wait's output), not from any log.
+#              Its last lines are the goals (those of goals.json, which the
+#              report's goals table shows too) and the stages that stopped
+#              on their episode limit (train/stages.json).
+#   require_goals  `run.sh --quick --require-goals`: a quick run misses
+#              goals, so it exits 4, and still writes the report.
 #   failure    a training config run.sh cannot use: non-zero exit, the
 #              services it had started are stopped.
 #   interrupt  SIGINT (Ctrl-C) during training: exit 130, everything stopped.
@@ -94,6 +99,56 @@ case_quick() {
   [[ "$(status_field "$s" active)" == 0 && "$(status_field "$s" accepted)" == 2 && "$(status_field "$s" rejected)" == 0 \
      && "$(status_field "$s" last)" == "*" ]] || fail "the loads were not cancelled before the suite: $(cat "$s" 2>&1)"
   grep -q '"environment": "DDS twin' "$out/suite/suite.json" || fail "the suite did not run over DDS"
+  expect_goals "$out" "$log"
+  expect_all_stopped "$out" $domain
+}
+
+# The goals run.sh printed last, and the report's goals table, are those of
+# OUT/suite/goals.json; the stages that stopped on their episode limit
+# (OUT/train/stages.json) are said so; the error figures are in the report.
+expect_goals() {
+  local out=$1 log=$2 goals=$1/suite/goals.json
+  [[ -s "$goals" ]] || { fail "no $goals"; return; }
+  local id met line
+  while read -r id met; do
+    line=$(grep "^run.sh: goal $id: " "$log") || { fail "run.sh printed no line for goal $id"; continue; }
+    if [[ $met == True ]]; then
+      [[ "$line" == "run.sh: goal $id: met "* ]] || fail "goal $id is met in goals.json, run.sh says: $line"
+    else
+      [[ "$line" == "run.sh: goal $id: MISSED "* ]] || fail "goal $id is missed in goals.json, run.sh says: $line"
+    fi
+    grep -q "^| $id | .* | $([[ $met == True ]] && echo met || echo '\*\*MISSED\*\*') |$" "$out/suite/report.md" \
+      || fail "the report's goals table has no row for $id as goals.json judges it"
+  done < <(/usr/bin/python3 -c 'import json, sys
+for g in json.load(open(sys.argv[1]))["goals"]: print(g["id"], g["met"])' "$goals")
+  local n
+  n=$(/usr/bin/python3 -c 'import json, sys; print(len(json.load(open(sys.argv[1]))["better_baselines"]))' "$goals")
+  [[ $(grep -c "^run.sh: better: " "$log") -eq $n ]] || fail "run.sh did not print the $n better baseline(s)"
+  # The goals come last, before "done": nothing but the stage lines between.
+  local after
+  after=$(sed -n '/^run.sh: goal /,$p' "$log" | grep -v '^run.sh: \(goal [^:]*\|goals\|better\|training\): ' | head -1)
+  [[ "$after" == "run.sh: done in "* ]] || fail "something but the goals came before 'done': $after"
+  # --quick cuts stage 2 to 2 episodes: it stops on its limit, and says so.
+  grep -q '"ending": "episode limit"' "$out/train/stages.json" || fail "train/stages.json has no stage on its limit"
+  grep -q "^run.sh: training: stage 2 stopped on its episode limit (2 episodes) without reaching its threshold" "$log" \
+    || fail "run.sh did not say that stage 2 stopped on its episode limit"
+  local c
+  for c in impulse constant mismatch; do
+    grep -qF "](figures/error_$c.png)" "$out/suite/report.md" || fail "the report has no error figure for $c"
+  done
+}
+
+case_require_goals() {
+  local out=$work/require_goals domain=119 log=$work/require_goals.log rc=0
+  "$root/scripts/run.sh" --quick --require-goals --no-install --no-build --build-dir "$build_dir" --domain $domain \
+    --out "$out" >"$log" 2>&1 || rc=$?
+  [[ $rc -eq 4 ]] || { fail "run.sh --quick --require-goals exited $rc, expected 4 (a quick run misses goals)"; tail -n 30 "$log" >&2; }
+  [[ -s "$out/suite/report.md" ]] || fail "no report after missed goals"
+  grep -q "^run.sh: report: $out/suite/report.md$" "$log" || fail "run.sh did not print where the report is"
+  grep -q "^run.sh: a goal was missed (--require-goals): exit 4$" "$log" || fail "run.sh did not say a goal was missed"
+  grep -q "MISSED" "$out/suite/report.md" || fail "the report does not show a missed goal"
+  ! grep -q "run.sh: FAILED" "$log" || fail "missed goals were reported as a failure of the job"
+  expect_goals "$out" "$log"
   expect_all_stopped "$out" $domain
 }
 
