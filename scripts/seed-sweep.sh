@@ -107,10 +107,10 @@ seed_in_process() {
   local kv
   for kv in ${sets[@]+"${sets[@]}"}; do train_args+=(--set "$kv"); done
   t0=$(date +%s)
-  "$bin/agent_service" "${train_args[@]}"
+  "$bin/agent_service" "${train_args[@]}" || return $?
   t1=$(date +%s)
   "$bin/agent_service" evaluate --suite paper --policy "$(policy_of "$dir/train")" --in-process --domain "$dom" \
-    --out "$dir/suite"
+    --out "$dir/suite" || return $?
   t2=$(date +%s)
   echo "seed-sweep.sh: seed $seed: training $((t1 - t0)) s, suite $((t2 - t1)) s"
 }
@@ -123,7 +123,7 @@ seed_dds() {
   local kv
   for kv in ${sets[@]+"${sets[@]}"}; do args+=(--set "$kv"); done
   t0=$(date +%s)
-  "$root/scripts/run.sh" "${args[@]}"
+  "$root/scripts/run.sh" "${args[@]}" || return $?
   echo "seed-sweep.sh: seed $seed: run.sh (training, suite, report) $(( $(date +%s) - t0 )) s"
 }
 
