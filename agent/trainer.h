@@ -235,13 +235,15 @@ class Trainer {
   void RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
                        const std::vector<StageEnding>& stage_endings);
 
- private:
-  // One training episode (exploring, learning); pair 2 acts in stage 2.
-  EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts);
+  /// The path stage `stage` (1 or 2) is judged on: its checks and threshold.
   const sim::Trajectory& StageTrajectory(int stage) const;
   /// The reference of the stage's next training episode (a draw from its
   /// trajectory_mix, or StageTrajectory()).
   const sim::Trajectory& TrainingTrajectory(int stage);
+
+ private:
+  // One training episode (exploring, learning); pair 2 acts in stage 2.
+  EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts);
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
   // Records why the current stage ended.

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string>
+
 #include "agent/environment.h"
 #include "agent/training_config.h"
 #include "test_util.h"
@@ -108,6 +111,47 @@ TEST(TrainerTest, EvaluateEveryJudgesTheThresholdOnTheDeterministicPolicy) {
   Trainer again(config, loose, env2);
   again.TrainEpisode();
   EXPECT_EQ(again.TrainEpisode().evaluation_rmse, second.evaluation_rmse);
+}
+
+TEST(TrainerTest, MinEpisodesHoldTheThresholdOff) {
+  TrainingConfig config = SmallConfig();
+  sim::ArmModel loose;
+  loose.velocity_limit = sim::Vector3::Constant(1e4);
+  loose.position_min = sim::Vector3::Constant(-1e4);
+  loose.position_max = sim::Vector3::Constant(1e4);
+  config.stage1.threshold = 1.0;  // every complete episode is under 1 m
+  config.stage1.min_episodes = 3;
+  InProcessEnvironment env(loose, sim::TwinConfig{});
+  Trainer trainer(config, loose, env);
+  trainer.TrainEpisode();
+  trainer.TrainEpisode();
+  EXPECT_EQ(trainer.stage(), 1);  // under the threshold twice, too early
+  trainer.TrainEpisode();
+  EXPECT_EQ(trainer.stage(), 2);
+  EXPECT_EQ(trainer.stage_endings()[0], StageEnding::kThreshold);
+}
+
+TEST(TrainerTest, TrainingEpisodesDrawTheirPathFromTheMix) {
+  TrainingConfig config = SmallConfig();
+  sim::ArmModel loose;
+  loose.velocity_limit = sim::Vector3::Constant(1e4);
+  loose.position_min = sim::Vector3::Constant(-1e4);
+  loose.position_max = sim::Vector3::Constant(1e4);
+  config.stage1.max_episodes = 30;
+  config.stage1.threshold = 1e-9;
+  config.stage1.points = 300;
+  config.stage1.trajectory_mix = {"circle2d", "curve2d"};
+  InProcessEnvironment env(loose, sim::TwinConfig{});
+  Trainer trainer(config, loose, env);
+  std::set<std::string> seen;
+  for (int i = 0; i < 12; ++i) seen.insert(trainer.TrainingTrajectory(1).name());
+  EXPECT_EQ(seen, (std::set<std::string>{"circle2d", "curve2d"}));
+  EXPECT_EQ(trainer.StageTrajectory(1).name(), "circle2d");  // the checks' path
+  EXPECT_EQ(trainer.TrainingTrajectory(2).name(), "helix3d");  // no mix: the stage's path
+  // An unknown name fails when the trainer is made, naming it.
+  config.stage2.trajectory_mix = {"helix3d", "spiral9"};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Trainer bad(config, loose, env); }),
+                                "spiral9"));
 }
 
 TEST(TrainerTest, StagesEndOnThresholdOrLimitAndSayWhich) {
