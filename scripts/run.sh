@@ -4,7 +4,7 @@
 #
 #   scripts/run.sh                      # install, build, train, evaluate, report
 #   scripts/run.sh --quick              # a short training: a smoke run (the report says so)
-#   scripts/run.sh --policy models/robust-s1.ckpt   # no training: the suite and the report
+#   scripts/run.sh --policy models/default.ckpt     # no training: the suite and the report
 #   scripts/run.sh --require-goals      # exit 4 unless the policy meets every goal
 #
 # It starts twin_service, disturbance_service and agent_service as separate
@@ -37,7 +37,7 @@
 #   --quick                 short training (stage 1 and 2 episode limits cut), marked in the report
 #   --require-goals         exit 4 when any goal is missed (after writing the report)
 #   --policy FILE           skip training; evaluate this policy
-#   --config FILE           training config (default configs/robust.yaml)
+#   --config FILE           training config (default configs/default.yaml)
 #   --train-scenario FILE   disturbances to train under (default scenarios/training_loads.yaml;
 #                           "none" trains without)
 #   --seed N                training seed (default: the config's)
@@ -61,7 +61,7 @@ quick=0
 require_goals=0
 policy=""
 sets=()
-config=configs/robust.yaml
+config=configs/default.yaml
 train_scenario=scenarios/training_loads.yaml
 seed=""
 domain=${ARMTWIN_DOMAIN:-42}
