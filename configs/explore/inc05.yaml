@@ -1,10 +1,7 @@
-# The robust agent: configs/tuned.yaml trained under random tip
-# loads (scenarios/training_loads.yaml), with the torque to hold them, what
-# the last period did in its observation, and stage 2's threshold judged on
-# the calm arm. Measured in docs/results.md ("Training under loads"):
-#   build/bin/agent_service train --config configs/robust.yaml --scenario scenarios/training_loads.yaml \
-#       --in-process --out runs/robust
-# scripts/run.sh trains it over DDS, the loads published by disturbance_service.
+# Exploration (docs/experiments.md, "Incremental torques"): configs/robust.yaml with incremental pitch torques of at most 0.5 N*m a
+# period, bounds 1.5/1.2 N*m and the reference's accelerations in s1
+# (stage 1 limited to 10000 episodes).
+#   build/bin/agent_service train --config configs/explore/inc05.yaml --scenario scenarios/training_loads.yaml --in-process --out runs/inc05
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -1,10 +1,5 @@
-# The robust agent: configs/tuned.yaml trained under random tip
-# loads (scenarios/training_loads.yaml), with the torque to hold them, what
-# the last period did in its observation, and stage 2's threshold judged on
-# the calm arm. Measured in docs/results.md ("Training under loads"):
-#   build/bin/agent_service train --config configs/robust.yaml --scenario scenarios/training_loads.yaml \
-#       --in-process --out runs/robust
-# scripts/run.sh trains it over DDS, the loads published by disturbance_service.
+# Exploration (docs/experiments.md, "Incremental torques"): inc05g.yaml with a five times larger charge on the torque change.
+#   build/bin/agent_service train --config configs/explore/inc05g5.yaml --scenario scenarios/explore/loads_wide.yaml --in-process --out runs/inc05g5
 seed: 1
 mode: sequential
 checkpoint_every: 50
@@ -27,7 +22,7 @@ task:
   # rates (feed-forward: the gravity torque of the pose), not in the paper.
   # Pair 2 (the yaw) keeps the paper's s2: with the pitch joints' features
   # it learned a torque that followed the circle's phase, 2 mm of yaw error.
-  reward: {g: 5.0}
+  reward: {g: [5, 5, 5]}
   observation: {error_scale: 0.003, rate_scale: 0.03, integral_scale: 0.003, integral_limit: 0.05,
                 desired: true, desired_pair2: false, transform: symlog,
                 # The last period's torque and acceleration at joints 2-3: with
