@@ -45,10 +45,9 @@ Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::
   // The reading of (8) in docs/architecture.md: the second term clipped like (7)'s.
   r.r2 = -c.f * e_p.lpNorm<1>() + std::max(e2, -20.0 * c.beta) +
          std::max(-c.h * kPair2.Of(integral).lpNorm<1>(), -20.0 * c.beta);
-  if (c.g > 0.0) {
-    r.r1 += std::max(-c.g * kPair1.Of(torque_change).lpNorm<1>(), -20.0 * c.alpha);
-    r.r2 += std::max(-c.g * kPair2.Of(torque_change).lpNorm<1>(), -20.0 * c.beta);
-  }
+  const sim::Vector3 charge = c.g.cwiseProduct(torque_change.cwiseAbs());
+  if (kPair1.Of(c.g).sum() > 0.0) r.r1 += std::max(-kPair1.Of(charge).sum(), -20.0 * c.alpha);
+  if (kPair2.Of(c.g).sum() > 0.0) r.r2 += std::max(-kPair2.Of(charge).sum(), -20.0 * c.beta);
   return r;
 }
 
@@ -56,10 +55,8 @@ Rewards WorstRewards(const RewardConfig& c, double reach) {
   Rewards r;
   r.r1 = -40.0 * c.alpha;
   r.r2 = -c.f * 2.0 * std::sqrt(3.0) * reach - 40.0 * c.beta;
-  if (c.g > 0.0) {
-    r.r1 -= 20.0 * c.alpha;
-    r.r2 -= 20.0 * c.beta;
-  }
+  if (kPair1.Of(c.g).sum() > 0.0) r.r1 -= 20.0 * c.alpha;
+  if (kPair2.Of(c.g).sum() > 0.0) r.r2 -= 20.0 * c.beta;
   return r;
 }
 

@@ -31,8 +31,9 @@ namespace armtwin::agent {
 ///   r1  = max(E1, −20α) + max(−d‖∫e1‖₁, −20α)
 ///   r2  = −f‖e_p‖₁ + max(E2, −20β) + max(−h‖∫e2‖₁, −20β)
 /// and, not in the paper, a charge on each pair's change of torque from
-/// one period to the next, Δτ: max(−g‖Δτ1‖₁, −20α) in r1, max(−g‖Δτ2‖₁,
-/// −20β) in r2 (g = 0, the default, leaves the paper's rewards).
+/// one period to the next, Δτ: max(−Σ g_j|Δτ_j|, −20α) over joints 2–3 in
+/// r1, max(−g_1|Δτ_1|, −20β) in r2 (g = 0, the default, leaves the paper's
+/// rewards).
 /// α = 2 (pair 1 drives joints 2 and 3), β = 1 (pair 2 drives joint 1).
 /// Defaults: the terms are of order 1 at the errors that matter. 1 mm at
 /// the tip is about 3e-3 rad of joint error (reach 0.3 m): a = 100/rad makes
@@ -54,11 +55,13 @@ struct RewardConfig {
   double f = 1000.0;
   /// Weight of ‖∫e2‖₁ in r2, 1/(rad·s).
   double h = 100.0;
-  /// Weight of ‖Δτ‖₁, the change of the applied torque over one period,
-  /// 1/(N·m). A policy that alternates its torque from one period to the
-  /// next pays for it, so that it does not settle into a two-period
-  /// oscillation the errors alone barely charge. 0: not charged.
-  double g = 0.0;
+  /// Weight of |Δτ_j|, the change of joint j's applied torque over one
+  /// period, 1/(N·m), per joint (joint order). A policy that alternates its
+  /// torque from one period to the next pays for it, so that it does not
+  /// settle into a two-period oscillation the errors alone barely charge.
+  /// Joints with small torque bounds need large weights. 0: not charged.
+  /// (dim 3)
+  sim::Vector3 g = sim::Vector3::Zero();
   /// α and β: the clips are −20α and −20β.
   double alpha = 2.0;
   double beta = 1.0;

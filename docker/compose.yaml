@@ -32,7 +32,7 @@
 #   ARMTWIN_TRANSPORT       udp (on the bridge), shm, or default
 #   ARMTWIN_TRAIN_SCENARIO  loads to train under (scenarios/training_loads.yaml)
 #   ARMTWIN_AGENT_FLAGS     extra run.sh flags (--quick; e.g. "--seed 1" trains in full,
-#                           "--policy models/robust-s1.ckpt" only evaluates)
+#                           "--policy models/default.ckpt" only evaluates)
 #   ARMTWIN_RUNS            host directory for the runs volume (../runs)
 #   ARMTWIN_RUN             the run's directory in it (compose)
 

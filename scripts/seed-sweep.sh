@@ -2,7 +2,7 @@
 # A seed sweep: trains one config with each seed, runs the paper suite on
 # each seed's policy, and writes one table of the goals across the seeds.
 #
-#   scripts/seed-sweep.sh configs/robust.yaml 1 2 3
+#   scripts/seed-sweep.sh configs/default.yaml 1 2 3 4 5 --jobs 2
 #   scripts/seed-sweep.sh configs/robust.yaml 1 2 3 --jobs 2 --out runs/sweep-robust
 #   scripts/seed-sweep.sh configs/tuned.yaml 1 2 3 --scenario none --dds
 #

@@ -68,10 +68,10 @@ TEST(RewardTest, TorqueChangeIsChargedPerPairAndClipped) {
   const Vector3 zero = Vector3::Zero(), change(0.01, 0.2, -0.3);
   // g = 0: the paper's rewards, whatever the torque did.
   EXPECT_DOUBLE_EQ(ComputeRewards(c, zero, zero, zero, zero, zero, change).r1, 0.0);
-  c.g = 2.0;
+  c.g = Vector3(30.0, 2.0, 4.0);
   const Rewards r = ComputeRewards(c, zero, zero, zero, zero, zero, change);
-  EXPECT_NEAR(r.r1, -2.0 * 0.5, 1e-12);   // joints 2 and 3
-  EXPECT_NEAR(r.r2, -2.0 * 0.01, 1e-12);  // joint 1
+  EXPECT_NEAR(r.r1, -(2.0 * 0.2 + 4.0 * 0.3), 1e-12);  // joints 2 and 3
+  EXPECT_NEAR(r.r2, -30.0 * 0.01, 1e-12);              // joint 1
   const Rewards huge = ComputeRewards(c, zero, zero, zero, zero, zero, Vector3(50, 50, 50));
   EXPECT_DOUBLE_EQ(huge.r1, -40.0);
   EXPECT_DOUBLE_EQ(huge.r2, -20.0);
@@ -87,7 +87,7 @@ TEST(TrackingTaskTest, TheTorqueChargeIsTheChangeOfTheAppliedTorque) {
   const sim::Trajectory traj = ShortTrajectory(model, "circle2d", 20);
   TaskConfig config;
   TaskConfig charged = config;
-  charged.reward.g = 10.0;
+  charged.reward.g = Vector3(0.0, 10.0, 10.0);
   TrackingTask plain(config, traj), task(charged, traj);
   sim::TwinState s;
   s.q = traj.points()[0].q;
