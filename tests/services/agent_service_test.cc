@@ -386,9 +386,11 @@ TEST(AgentServiceTest, BaselinesEvaluateOverDdsExactlyAsInProcess) {
 TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
   const std::string dir = TestDir();
   std::string out;
+  // 112 episodes: about 40 s alone on 2 cores, longer beside other tests;
+  // the kill is only a guard against a hang.
   ASSERT_EQ(RunTool("agent_service", {"evaluate", "--suite", "paper", "--in-process", "--domain", "90", "--out",
                                       dir + "/suite"},
-                    dir + "/suite.log", &out),
+                    dir + "/suite.log", &out, std::chrono::minutes(10)),
             0)
       << out;
   const nlohmann::json suite = nlohmann::json::parse(ReadText(dir + "/suite/suite.json"));
