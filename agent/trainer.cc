@@ -101,7 +101,7 @@ const sim::Trajectory& Trainer::TrainingTrajectory(int stage) {
   const std::vector<sim::Trajectory>& mix = stage == 1 ? mix1_ : mix2_;
   if (mix.empty()) return StageTrajectory(stage);
   const auto n = static_cast<std::int64_t>(mix.size());
-  const auto pick = std::min<std::int64_t>(n - 1, static_cast<std::int64_t>(rng_.Uniform(0.0, 1.0) * n));
+  const auto pick = std::min<std::int64_t>(n - 1, static_cast<std::int64_t>(rng_.Uniform() * static_cast<double>(n)));
   return mix[static_cast<std::size_t>(pick)];
 }
 

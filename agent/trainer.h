@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agent/ddpg.h"
@@ -65,6 +66,17 @@ struct StageConfig {
   /// `trajectory`. A policy trained on one path fits that path; one trained
   /// on many tracks a path it has not seen.
   std::vector<std::string> trajectory_mix;
+
+  /// A stage on `trajectory` with its threshold (m), episode limit and
+  /// points (0: the trajectory's default); the other fields at their defaults.
+  static StageConfig Of(std::string trajectory, double threshold, int max_episodes, int points = 0) {
+    StageConfig s;
+    s.trajectory = std::move(trajectory);
+    s.threshold = threshold;
+    s.max_episodes = max_episodes;
+    s.points = points;
+    return s;
+  }
 
   /// The keys of a `stage1:`/`stage2:` section and their checks
   /// (sim/config_fields.h).
@@ -141,8 +153,8 @@ struct TrainingConfig {
   sim::Vector3 termination_error = sim::Vector3::Zero();
   /// Pair 1 (joints 2–3) and pair 2 (joint 1).
   DdpgConfig pair1, pair2;
-  StageConfig stage1{"circle2d", 0.01, 300, 0, 0};
-  StageConfig stage2{"helix3d", 0.001, 600, 0, 0};
+  StageConfig stage1 = StageConfig::Of("circle2d", 0.01, 300);
+  StageConfig stage2 = StageConfig::Of("helix3d", 0.001, 600);
   /// Checkpoint every this many episodes (and at the end).
   int checkpoint_every = 5;
 

@@ -87,26 +87,31 @@ void YamlSection::Read(const std::string& key, std::string* value) {
   *value = Convert<std::string>(node_[key], KeyPath(key), "a string");
 }
 
-void YamlSection::Read(const std::string& key, std::vector<int>* value) {
-  known_.insert(key);
-  if (!node_ || !node_[key]) return;
-  const YAML::Node list = node_[key];
-  if (!list.IsSequence()) throw std::invalid_argument(KeyPath(key) + ": expected a list of integers");
+namespace {
+
+// Reads node[key] as a list of T ("a list of WHAT"), each item named path[i].
+template <typename T>
+void ReadList(const YAML::Node& node, const std::string& key, const std::string& path, const char* what,
+              const char* item, std::vector<T>* value) {
+  if (!node || !node[key]) return;
+  const YAML::Node list = node[key];
+  if (!list.IsSequence()) throw std::invalid_argument(path + ": expected a list of " + what);
   value->clear();
   for (std::size_t i = 0; i < list.size(); ++i) {
-    value->push_back(Convert<int>(list[i], KeyPath(key) + "[" + std::to_string(i) + "]", "an integer"));
+    value->push_back(Convert<T>(list[i], path + "[" + std::to_string(i) + "]", item));
   }
+}
+
+}  // namespace
+
+void YamlSection::Read(const std::string& key, std::vector<int>* value) {
+  known_.insert(key);
+  ReadList(node_, key, KeyPath(key), "integers", "an integer", value);
 }
 
 void YamlSection::Read(const std::string& key, std::vector<std::string>* value) {
   known_.insert(key);
-  if (!node_ || !node_[key]) return;
-  const YAML::Node list = node_[key];
-  if (!list.IsSequence()) throw std::invalid_argument(KeyPath(key) + ": expected a list of strings");
-  value->clear();
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    value->push_back(Convert<std::string>(list[i], KeyPath(key) + "[" + std::to_string(i) + "]", "a string"));
-  }
+  ReadList(node_, key, KeyPath(key), "strings", "a string", value);
 }
 
 void YamlSection::RejectUnknownKeys() const {

@@ -31,9 +31,19 @@ TrainingConfig SmallConfig() {
     p->noise = NoiseKind::kGaussian;
     p->noise_sigma = 0.02;
   }
-  c.stage1 = {"circle2d", 0.002, 12, 200};
-  c.stage2 = {"helix3d", 0.001, 2, 200};
+  c.stage1 = StageConfig::Of("circle2d", 0.002, 12, 200);
+  c.stage2 = StageConfig::Of("helix3d", 0.001, 2, 200);
   return c;
+}
+
+// An arm whose position and rate limits are out of reach: an untrained
+// policy's episodes run the whole trajectory.
+sim::ArmModel LooseModel() {
+  sim::ArmModel loose;
+  loose.velocity_limit = sim::Vector3::Constant(1e4);
+  loose.position_min = sim::Vector3::Constant(-1e4);
+  loose.position_max = sim::Vector3::Constant(1e4);
+  return loose;
 }
 
 TEST(TrainerTest, EpisodesRunTheWholeTrajectoryUnlessALimitEndsThem) {
@@ -41,10 +51,7 @@ TEST(TrainerTest, EpisodesRunTheWholeTrajectoryUnlessALimitEndsThem) {
   config.stage1.max_episodes = 3;
   // Limits out of reach: every episode runs all 199 steps of a 200-point
   // trajectory; with the default limits an untrained arm falls out of them.
-  sim::ArmModel loose;
-  loose.velocity_limit = sim::Vector3::Constant(1e4);
-  loose.position_min = sim::Vector3::Constant(-1e4);
-  loose.position_max = sim::Vector3::Constant(1e4);
+  const sim::ArmModel loose = LooseModel();
   InProcessEnvironment env(loose, sim::TwinConfig{});
   Trainer trainer(config, loose, env);
   for (int i = 0; i < 3; ++i) {
@@ -88,10 +95,7 @@ TEST(TrainerTest, ALimitIsTheTerminalStateOfThePairThatOwnsTheJoint) {
 // episode, and the check's steps are counted apart from training's.
 TEST(TrainerTest, EvaluateEveryJudgesTheThresholdOnTheDeterministicPolicy) {
   TrainingConfig config = SmallConfig();
-  sim::ArmModel loose;
-  loose.velocity_limit = sim::Vector3::Constant(1e4);
-  loose.position_min = sim::Vector3::Constant(-1e4);
-  loose.position_max = sim::Vector3::Constant(1e4);
+  const sim::ArmModel loose = LooseModel();
   config.stage1.threshold = 1.0;  // any complete episode is under 1 m
   config.stage1.evaluate_every = 2;
   InProcessEnvironment env(loose, sim::TwinConfig{});
@@ -115,10 +119,7 @@ TEST(TrainerTest, EvaluateEveryJudgesTheThresholdOnTheDeterministicPolicy) {
 
 TEST(TrainerTest, MinEpisodesHoldTheThresholdOff) {
   TrainingConfig config = SmallConfig();
-  sim::ArmModel loose;
-  loose.velocity_limit = sim::Vector3::Constant(1e4);
-  loose.position_min = sim::Vector3::Constant(-1e4);
-  loose.position_max = sim::Vector3::Constant(1e4);
+  const sim::ArmModel loose = LooseModel();
   config.stage1.threshold = 1.0;  // every complete episode is under 1 m
   config.stage1.min_episodes = 3;
   InProcessEnvironment env(loose, sim::TwinConfig{});
@@ -133,10 +134,7 @@ TEST(TrainerTest, MinEpisodesHoldTheThresholdOff) {
 
 TEST(TrainerTest, TrainingEpisodesDrawTheirPathFromTheMix) {
   TrainingConfig config = SmallConfig();
-  sim::ArmModel loose;
-  loose.velocity_limit = sim::Vector3::Constant(1e4);
-  loose.position_min = sim::Vector3::Constant(-1e4);
-  loose.position_max = sim::Vector3::Constant(1e4);
+  const sim::ArmModel loose = LooseModel();
   config.stage1.max_episodes = 30;
   config.stage1.threshold = 1e-9;
   config.stage1.points = 300;
