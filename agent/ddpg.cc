@@ -18,20 +18,37 @@ std::vector<int> Layers(int in, const std::vector<int>& hidden, int out) {
 // with x ← (1 − θ)x + σN: Var = σ² / (1 − (1 − θ)²).
 double OuSigma(double theta) { return std::sqrt(theta * (2.0 - theta)); }
 
+// The actor's input size, after checking its rows of the state.
+int CheckedActorInputs(int state_size, const std::vector<int>& rows);
+
 }  // namespace
 
 void Validate(const DdpgConfig& c, const std::string& prefix) { sim::ValidateFields(c, prefix); }
 
+namespace {
+int CheckedActorInputs(int state_size, const std::vector<int>& rows) {
+  for (int r : rows) {
+    if (r < 0 || r >= state_size) {
+      throw std::invalid_argument("actor input row " + std::to_string(r) + " is outside the state's [0, " +
+                                  std::to_string(state_size) + ")");
+    }
+  }
+  return rows.empty() ? state_size : static_cast<int>(rows.size());
+}
+}  // namespace
+
 DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
-                     Rng& rng)
+                     Rng& rng, std::vector<int> actor_inputs)
     : config_(config),
       action_scale_(action_scale),
       inv_action_scale_(action_scale.cwiseInverse()),
       state_size_(state_size),
       action_size_(action_size),
+      actor_inputs_(std::move(actor_inputs)),
       // Construction order fixes the draw order from rng: actor, critic 1,
       // critic 2; targets start as copies.
-      actor_(Layers(state_size, config.hidden, action_size), OutputActivation::kTanh, action_scale, rng),
+      actor_(Layers(CheckedActorInputs(state_size, actor_inputs_), config.hidden, action_size),
+             OutputActivation::kTanh, action_scale, rng),
       actor_target_(actor_),
       critic1_(Layers(state_size + action_size, config.hidden, 1), OutputActivation::kLinear, Vector(), rng),
       critic1_target_(critic1_),
@@ -59,7 +76,7 @@ Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
     }
     return a;
   }
-  Vector a = actor_.Forward(s);
+  Vector a = actor_inputs_.empty() ? actor_.Forward(s) : actor_.Forward(Vector(s(actor_inputs_)));
   if (explore && config_.noise_sigma > 0.0) {
     const Vector& n = config_.noise == NoiseKind::kOu ? ou_.Sample(rng) : gaussian_.Sample(rng);
     a += (static_cast<float>(config_.noise_sigma) * n).cwiseProduct(action_scale_);
@@ -124,6 +141,12 @@ void DdpgAgent::UpdateCritic(Mlp& critic, Adam& adam, MlpWorkspace& ws, UpdateSt
   }
 }
 
+const Matrix& DdpgAgent::ActorInput(const Matrix& s, Matrix* buffer) const {
+  if (actor_inputs_.empty()) return s;
+  *buffer = s(actor_inputs_, Eigen::all);
+  return *buffer;
+}
+
 UpdateStats DdpgAgent::Update(Rng& rng) {
   UpdateStats stats;
   const int b = config_.batch_size;
@@ -131,7 +154,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   const Vector& inv_scale = inv_action_scale_;
 
   // Target: y = r + γⁿ(1 − p) Q′(s′, π′(s′)) (TD3: smoothed, min of two).
-  a_next_ = actor_target_.Forward(batch_.s_next, &ws_actor_target_);
+  a_next_ = actor_target_.Forward(ActorInput(batch_.s_next, &actor_in_next_), &ws_actor_target_);
   if (config_.td3 && config_.target_noise > 0.0) {
     noise_.resize(action_size_, b);
     const double clip = config_.target_noise_clip;
@@ -165,7 +188,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
 
   // Actor and targets: every update for DDPG, every policy_delay for TD3.
   if (config_.td3 && updates_ % config_.policy_delay != 0) return stats;
-  const Matrix& a_pi = actor_.Forward(batch_.s, &ws_actor_);
+  const Matrix& a_pi = actor_.Forward(ActorInput(batch_.s, &actor_in_), &ws_actor_);
   x_actor_.resize(state_size_ + action_size_, b);
   x_actor_.topRows(state_size_) = batch_.s;
   x_actor_.bottomRows(action_size_) = inv_scale.asDiagonal() * a_pi;
@@ -175,7 +198,19 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   dq_.setConstant(1, b, -1.0f / static_cast<float>(b));
   critic1_.Backward(ws_critic_actor_, dq_, nullptr, &dx_, state_size_);
   d_action_ = inv_scale.asDiagonal() * dx_;
-  actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
+  if (config_.smoothness > 0.0) {
+    // + λ/B Σ ‖(π(s) − π(s′))/scale‖²: its gradient is +g at π(s) and −g at
+    // π(s′), g = 2λ/B (π(s) − π(s′))/scale².
+    const Matrix& a_pi_next = actor_.Forward(ActorInput(batch_.s_next, &actor_in_next_), &ws_actor_next_);
+    const auto k = static_cast<float>(2.0 * config_.smoothness / b);
+    smooth_diff_ = (k * inv_scale.cwiseAbs2()).asDiagonal() * (a_pi - a_pi_next);
+    d_action_ += smooth_diff_;
+    actor_.Backward(ws_actor_next_, -smooth_diff_, &grad_next_, nullptr);
+    actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
+    grad_ += grad_next_;
+  } else {
+    actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
+  }
   if (config_.grad_clip > 0.0) ClipGradNorm(&grad_, static_cast<float>(config_.grad_clip));
   actor_adam_.Step(&actor_.params(), grad_);
   stats.actor_updated = true;

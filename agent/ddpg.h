@@ -83,6 +83,14 @@ struct DdpgConfig {
   double target_noise_clip = 0.5;
   /// n-step returns (1: the paper's one-step target).
   int n_step = 1;
+  /// Temporal smoothness λ of the actor (CAPS: Mysore et al., "Regularizing
+  /// action policies for smooth control with reinforcement learning",
+  /// 2021): the actor minimises −Q(s, π(s)) + λ·‖(π(s) − π(s′))/scale‖²
+  /// over the batch, s′ the transition's next state (n steps on). A policy
+  /// that alternates its torque from one period to the next pays for it in
+  /// its own loss, where a reward charge reaches it only through the
+  /// critic. 0: off (the paper's actor loss).
+  double smoothness = 0.0;
   /// The learner sees reward × reward_scale (the trainer applies it). Adam
   /// moves a weight by about the learning rate a step, so a critic whose
   /// targets are in the thousands (r2's unclipped position term and its
@@ -117,6 +125,7 @@ struct DdpgConfig {
     a->Visit("target_noise", &target_noise, Range::AtLeast(0.0));
     a->Visit("target_noise_clip", &target_noise_clip, Range::AtLeast(0.0));
     a->Visit("n_step", &n_step, Range::Closed(1.0, 100.0));
+    a->Visit("smoothness", &smoothness, Range::AtLeast(0.0));
     a->Visit("reward_scale", &reward_scale, Range::Above(0.0));
   }
 };
@@ -135,8 +144,11 @@ struct UpdateStats {
 class DdpgAgent {
  public:
   /// @param action_scale the actor's output bound per action (N·m). (dim action_size)
+  /// @param actor_inputs the rows of the state the actor sees, in order,
+  ///   each in [0, state_size); empty: all of them. The critics always see
+  ///   the whole state (an asymmetric actor–critic).
   DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
-            Rng& rng);
+            Rng& rng, std::vector<int> actor_inputs = {});
 
   /// π(s), with exploration noise added when `explore`, clipped to ±scale.
   Vector Act(const Vector& s, bool explore, Rng& rng);
@@ -159,6 +171,8 @@ class DdpgAgent {
 
   const DdpgConfig& config() const { return config_; }
   const Vector& action_scale() const { return action_scale_; }
+  /// The rows of the state the actor sees (empty: all).
+  const std::vector<int>& actor_inputs() const { return actor_inputs_; }
   std::int64_t updates() const { return updates_; }
 
   /// The networks, optimisers, buffer and noise, for checkpoints and tests.
@@ -179,11 +193,15 @@ class DdpgAgent {
   };
   void Store(const Pending& first, double reward, bool terminal, const Vector& s_next, double discount);
   void UpdateCritic(Mlp& critic, Adam& adam, MlpWorkspace& ws, UpdateStats* stats);
+  // The actor's input of a batch of states: `s` itself, or its actor rows
+  // gathered into `buffer`.
+  const Matrix& ActorInput(const Matrix& s, Matrix* buffer) const;
 
   DdpgConfig config_;
   Vector action_scale_;
   Vector inv_action_scale_;  // 1 / action_scale_, kept so that Update does not allocate it
   int state_size_, action_size_;
+  std::vector<int> actor_inputs_;
   Mlp actor_, actor_target_, critic1_, critic1_target_, critic2_, critic2_target_;
   Adam actor_adam_, critic1_adam_, critic2_adam_;
   ReplayBuffer buffer_;
@@ -194,10 +212,11 @@ class DdpgAgent {
 
   // Preallocated work: batch, inputs, targets, gradients, workspaces.
   ReplayBuffer::Batch batch_;
-  Matrix x_next_, x_, x_actor_, a_next_, d_action_, dx_, noise_;
-  Vector y_, grad_;
+  Matrix x_next_, x_, x_actor_, a_next_, d_action_, dx_, noise_, actor_in_, actor_in_next_, smooth_diff_;
+  Vector y_, grad_, grad_next_;
   Matrix dq_;
-  MlpWorkspace ws_actor_, ws_actor_target_, ws_critic_, ws_critic2_, ws_target1_, ws_target2_, ws_critic_actor_;
+  MlpWorkspace ws_actor_, ws_actor_target_, ws_critic_, ws_critic2_, ws_target1_, ws_target2_, ws_critic_actor_,
+      ws_actor_next_;
 };
 
 }  // namespace armtwin::agent

@@ -114,6 +114,15 @@ Rewards TrackingTask::Advance(const sim::TwinState& state) {
   return r;
 }
 
+std::vector<int> TrackingTask::actor1_inputs() const {
+  std::vector<int> rows;
+  for (int i = 0; i < layout1_.size; ++i) {
+    const bool torque = layout1_.load >= 0 && i >= layout1_.load && i < layout1_.load + kPair1.size();
+    if (!torque || config_.observation.actor_torque) rows.push_back(i);
+  }
+  return rows;
+}
+
 double TrackingTask::position_rmse() const {
   return counted_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(counted_)) : 0.0;
 }

@@ -155,6 +155,14 @@ struct ObservationConfig {
   /// acceleration asked for and the one the last torque produced is what a
   /// time-delay controller corrects the torque by. Not in the paper.
   bool desired_acceleration = false;
+  /// With `load`: whether pair 1's actor sees the applied-torque features
+  /// (its critic always does). The increment form's torque is the last one
+  /// plus the actor's output, so the critic needs it to judge an action;
+  /// an actor without it computes the increment from errors, rates and
+  /// accelerations alone, which a steady load does not shift (time-delay
+  /// control's law has no torque in it), so a load it never felt cannot
+  /// move where its output crosses zero. Not in the paper.
+  bool actor_torque = true;
 
   /// The keys of `task.observation:` and their checks (sim/config_fields.h).
   template <typename Archive>
@@ -175,6 +183,7 @@ struct ObservationConfig {
     a->Visit("torque_scale", &torque_scale, Range::Above(0.0, "N*m"));
     a->Visit("acceleration_scale", &acceleration_scale, Range::Above(0.0, "rad/s^2"));
     a->Visit("desired_acceleration", &desired_acceleration);
+    a->Visit("actor_torque", &actor_torque);
     a->Visit("desired", &desired);
   }
 
@@ -216,6 +225,9 @@ class TrackingTask {
 
   /// Size of s1 and s2 for this configuration.
   int state1_size() const { return layout1_.size; }
+  /// The rows of s1 that pair 1's actor sees, in order: all of them unless
+  /// observation.actor_torque is off (then all but the torque features).
+  std::vector<int> actor1_inputs() const;
   int state2_size() const { return layout2_.size; }
 
   /// Starts an episode from `state` (step 0): zero integrals, errors at

@@ -17,6 +17,11 @@ void Validate(const TrainingConfig& c) {
   if (c.action_increment(0) > 0.0) {
     throw std::invalid_argument("task.action_increment[0] must be 0: joint 1's pair does not see its torque");
   }
+  if (!c.task.observation.actor_torque && !c.task.observation.load) {
+    throw std::invalid_argument(
+        "task.observation.actor_torque: false needs task.observation.load: true (it hides the load block's torques "
+        "from pair 1's actor)");
+  }
   for (int i = 1; i < 3; ++i) {
     if (c.action_increment(i) <= 0.0) continue;
     if (!c.task.observation.load) {
@@ -68,7 +73,7 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   const TrackingTask probe(config_.task, *trajectory1_);
   const sim::Vector3 actor_scale = ActorScale(config_);
   pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(actor_scale),
-                                       config_.pair1, rng_);
+                                       config_.pair1, rng_, probe.actor1_inputs());
   pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), kPair2.size(), kPair2.Scale(actor_scale),
                                        config_.pair2, rng_);
   if (config_.mode == TrainerMode::kJoint) {

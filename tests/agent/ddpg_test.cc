@@ -160,6 +160,69 @@ TEST(DdpgTest, NStepReturnsAreDiscountedSums) {
   EXPECT_FLOAT_EQ(st.next_states(0, 3), 5.0f);
 }
 
+// A state that flips sign every step, s' = −s, and a reward for following
+// it, −|a − 0.5 s|: the best policy alternates its action. Returns
+// |π(1) − π(−1)| after training with the given smoothness λ.
+double AlternationAfterTraining(double smoothness) {
+  DdpgConfig config;
+  config.hidden = {16, 16};
+  config.actor_lr = 1e-3;
+  config.critic_lr = 1e-3;
+  config.warmup_steps = 64;
+  config.noise = NoiseKind::kGaussian;
+  config.noise_sigma = 0.3;
+  config.gamma = 0.5;
+  config.smoothness = smoothness;
+  Rng rng(11);
+  DdpgAgent agent(1, 1, Vector::Constant(1, 1.0f), config, rng);
+  float x = 1.0f;
+  for (int k = 0; k < 3000; ++k) {
+    const Vector s = Vector::Constant(1, x);
+    const Vector a = agent.Act(s, true, rng);
+    agent.Observe(s, a, -std::abs(a(0) - 0.5f * x), Vector::Constant(1, -x), false, false);
+    agent.Train(rng);
+    x = -x;
+  }
+  return std::abs(agent.Act(Vector::Constant(1, 1.0f), false, rng)(0) -
+                  agent.Act(Vector::Constant(1, -1.0f), false, rng)(0));
+}
+
+TEST(DdpgTest, SmoothnessDampsAnAlternatingPolicy) {
+  const double free = AlternationAfterTraining(0.0);
+  const double smooth = AlternationAfterTraining(5.0);
+  std::printf("alternation |pi(1) - pi(-1)|: %.3f free, %.3f with smoothness 5\n", free, smooth);
+  // Unregularised it learns to alternate (the optimum is 1.0 apart); the
+  // charge on π(s) − π(s′) holds the two actions together.
+  EXPECT_GT(free, 0.6);
+  EXPECT_LT(smooth, 0.5 * free);
+}
+
+TEST(DdpgTest, TheActorSeesOnlyItsRows) {
+  DdpgConfig config;
+  config.warmup_steps = 32;
+  config.batch_size = 32;
+  config.actor_lr = 1e-3;
+  config.smoothness = 1.0;
+  Rng rng(2);
+  DdpgAgent agent(3, 1, Vector::Constant(1, 1.0f), config, rng, {0, 2});
+  EXPECT_EQ(agent.actor().input_size(), 2);
+  EXPECT_EQ(agent.critic(0).input_size(), 4);  // the whole state and the action
+  for (int k = 0; k < 200; ++k) {
+    const float x = static_cast<float>(std::sin(0.3 * k));
+    const Vector s{{x, 10.0f * x, -x}};
+    const Vector a = agent.Act(s, true, rng);
+    agent.Observe(s, a, -std::abs(a(0) - x), s, false, false);
+    agent.Train(rng);
+  }
+  // Row 1 is hidden from the actor: changing it changes nothing.
+  const Vector s{{0.2f, -3.0f, 0.4f}}, t{{0.2f, 7.0f, 0.4f}};
+  EXPECT_EQ(agent.Act(s, false, rng), agent.Act(t, false, rng));
+  EXPECT_EQ(agent.Act(s, false, rng), agent.actor().Forward(Vector{{0.2f, 0.4f}}));
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([&] { DdpgAgent bad(3, 1, Vector::Constant(1, 1.0f), config, rng, {0, 3}); }),
+      "actor input row 3"));
+}
+
 TEST(DdpgTest, BadConfigNamesTheKey) {
   DdpgConfig config;
   config.gamma = 1.5;
@@ -172,6 +235,10 @@ TEST(DdpgTest, BadConfigNamesTheKey) {
   config = DdpgConfig{};
   config.noise = static_cast<NoiseKind>(7);  // no such kind
   EXPECT_THROW(Validate(config, "pair2"), std::invalid_argument);
+  config = DdpgConfig{};
+  config.smoothness = -1.0;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config, "pair1"); }),
+                                "pair1.smoothness"));
   config = DdpgConfig{};
   config.reward_scale = 0.0;
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config, "pair2"); }),

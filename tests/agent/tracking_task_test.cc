@@ -218,6 +218,10 @@ TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsT
   ASSERT_GT(qdd.tail<2>().norm(), 0.0);
   EXPECT_NEAR(task.state1()(10), qdd(1) / 0.5, 1e-5);
   EXPECT_NEAR(task.state1()(11), qdd(2) / 0.5, 1e-5);
+  // The actor sees every row of s1, or every row but the torques (6, 7).
+  EXPECT_EQ(task.actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}));
+  config.observation.actor_torque = false;
+  EXPECT_EQ(TrackingTask(config, traj).actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11}));
 }
 
 TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {

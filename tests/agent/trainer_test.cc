@@ -296,6 +296,11 @@ TEST(TrainerTest, IncrementalActionsChangeTheLastTorqueWithinTheBound) {
   TrainingConfig blind = c;
   blind.task.observation.load = false;
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(blind); }), "task.observation.load"));
+  TrainingConfig hidden = blind;
+  hidden.action_increment.setZero();
+  hidden.task.observation.actor_torque = false;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(hidden); }),
+                                "task.observation.actor_torque"));
   TrainingConfig yaw = c;
   yaw.action_increment(0) = 0.01;
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(yaw); }), "task.action_increment[0]"));
