@@ -62,10 +62,12 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   trajectory1_ = make(config_.stage1);
   trajectory2_ = make(config_.stage2);
   auto make_mix = [&](const StageConfig& stage, std::vector<sim::Trajectory>* mix) {
-    for (const std::string& name : stage.trajectory_mix) {
-      StageConfig one = stage;
-      one.trajectory = name;
-      mix->push_back(std::move(*make(one)));
+    for (const std::string& entry : stage.trajectory_mix) {
+      for (const std::string& name : sim::ExpandTrajectoryName(entry)) {
+        StageConfig one = stage;
+        one.trajectory = name;
+        mix->push_back(std::move(*make(one)));
+      }
     }
   };
   make_mix(config_.stage1, &mix1_);

@@ -1,6 +1,8 @@
 #include "sim/trajectory.h"
 
+#include <array>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <functional>
 #include <iomanip>
@@ -55,6 +57,21 @@ constexpr int kShapePoints = 2000;
 constexpr int kHelixCycles = 5;
 constexpr int kMaxCycles = 100;
 constexpr char kCyclesPrefix[] = "cycles:";
+constexpr char kRandomPrefix[] = "random:";
+constexpr int kRandomPoints = 2000;
+
+// random:N: the tip in the yawed vertical half-plane, (r, ψ, z) each a sum
+// of three harmonics of a base frequency m / episode (m in 1–3), with
+// amplitudes and phases drawn from N. Its ranges hold every point inside
+// the box the suite's paths use (r in [0.10, 0.23] m from the yaw axis, z
+// in [0.03, 0.17] m, |ψ| ≤ 0.6 rad), well inside the reach.
+constexpr double kRandomRMin = 0.10, kRandomRMax = 0.23;
+constexpr double kRandomZMin = 0.03, kRandomZMax = 0.17;
+constexpr double kRandomMaxAmplitude = 0.06;  // m, per coordinate
+constexpr double kRandomMinAmplitude = 0.02;  // m
+constexpr double kRandomMaxYaw = 0.6;          // rad
+constexpr int kRandomHarmonics = 3;
+constexpr int kRandomMaxBaseCycles = 3;
 
 // Below these the Jacobian is close to singular: |sin θ3| (stretched or
 // folded elbow) and the tip's distance from the joint-1 axis, in m.
@@ -93,6 +110,84 @@ PathFunction YawedCircle(double period, int cycles, double yaw_rate) {
                     r_dd * spsi + 2.0 * r_d * w_yaw * cpsi - r * w_yaw * w_yaw * spsi,
                     -kCircleRadius * w * w * sphi);
     return s;
+  };
+}
+
+// SplitMix64 (Steele, Lea and Flood, 2014): the same numbers from the same
+// N on every build and standard library, unlike <random>'s distributions.
+class PathDraws {
+ public:
+  explicit PathDraws(std::uint64_t seed) : state_(seed) {}
+  // Uniform in [lo, hi).
+  double Uniform(double lo, double hi) {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return lo + (hi - lo) * static_cast<double>(z >> 11) * 0x1.0p-53;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+// x(t) = centre + Σ_k a_k sin(k w t + φ_k), its rate and acceleration.
+struct Harmonics {
+  double centre = 0.0;
+  double w = 0.0;
+  std::array<double, kRandomHarmonics> a{}, phase{};
+
+  // Draws amplitudes summing to `total` and uniform phases.
+  static Harmonics Draw(PathDraws& d, double centre, double total, double w) {
+    Harmonics h;
+    h.centre = centre;
+    h.w = w;
+    double sum = 0.0;
+    for (int k = 0; k < kRandomHarmonics; ++k) sum += (h.a[k] = d.Uniform(0.05, 1.0));
+    for (int k = 0; k < kRandomHarmonics; ++k) {
+      h.a[k] *= total / sum;
+      h.phase[k] = d.Uniform(0.0, kTwoPi);
+    }
+    return h;
+  }
+  void At(double t, double* x, double* xd, double* xdd) const {
+    *x = centre;
+    *xd = *xdd = 0.0;
+    for (int k = 0; k < kRandomHarmonics; ++k) {
+      const double wk = (k + 1) * w, arg = wk * t + phase[k];
+      *x += a[k] * std::sin(arg);
+      *xd += a[k] * wk * std::cos(arg);
+      *xdd -= a[k] * wk * wk * std::sin(arg);
+    }
+  }
+};
+
+// One coordinate's centre and amplitude within [lo, hi].
+Harmonics DrawCoordinate(PathDraws& d, double lo, double hi, double w) {
+  const double amplitude = d.Uniform(kRandomMinAmplitude, kRandomMaxAmplitude);
+  const double centre = d.Uniform(lo + amplitude, hi - amplitude);
+  return Harmonics::Draw(d, centre, amplitude, w);
+}
+
+PathFunction RandomPath(double period, std::uint64_t seed) {
+  PathDraws d(seed);
+  const int base_cycles = 1 + static_cast<int>(d.Uniform(0.0, kRandomMaxBaseCycles));
+  const double w = kTwoPi * base_cycles / period;
+  const Harmonics r = DrawCoordinate(d, kRandomRMin, kRandomRMax, w);
+  const Harmonics z = DrawCoordinate(d, kRandomZMin, kRandomZMax, w);
+  const Harmonics yaw = Harmonics::Draw(d, 0.0, d.Uniform(0.0, kRandomMaxYaw), w);
+  return [r, z, yaw](double t) {
+    double rr, rd, rdd, zz, zd, zdd, psi, psid, psidd;
+    r.At(t, &rr, &rd, &rdd);
+    z.At(t, &zz, &zd, &zdd);
+    yaw.At(t, &psi, &psid, &psidd);
+    const double c = std::cos(psi), s = std::sin(psi);
+    PathSample out;
+    out.p = Vector3(rr * c, rr * s, zz);
+    out.pd = Vector3(rd * c - rr * psid * s, rd * s + rr * psid * c, zd);
+    out.pdd = Vector3(rdd * c - 2.0 * rd * psid * s - rr * psidd * s - rr * psid * psid * c,
+                      rdd * s + 2.0 * rd * psid * c + rr * psidd * c - rr * psid * psid * s, zdd);
+    return out;
   };
 }
 
@@ -233,6 +328,19 @@ int ParseCycles(const std::string& name) {
   return cycles;
 }
 
+// Parses the digits of "random:N" (or of one end of "random:A..B") as N.
+std::uint64_t ParseRandomSeed(const std::string& name, const std::string& digits) {
+  std::uint64_t seed = 0;
+  const char* first = digits.data();
+  const char* last = first + digits.size();
+  const auto [end, ec] = std::from_chars(first, last, seed);
+  if (digits.empty() || ec != std::errc() || end != last) {
+    throw std::invalid_argument("trajectory '" + name +
+                                "': random:N needs a non-negative integer N (random:A..B in a trajectory_mix)");
+  }
+  return seed;
+}
+
 // Samples `path` at t_k = k·dt and maps every sample to joint space with the
 // exact rates q̇ = J⁻¹ṗ and accelerations q̈ = J⁻¹(p̈ − J̇q̇).
 Trajectory SamplePath(const ArmModel& model, const std::string& name, const PathFunction& path,
@@ -278,7 +386,22 @@ const TrajectoryPoint& Trajectory::at(std::size_t k) const {
 }
 
 std::vector<std::string> TrajectoryNames() {
-  return {"circle2d", "helix3d", "circle3d", "curve3d", "curve2d", "cycles:N"};
+  return {"circle2d", "helix3d", "circle3d", "curve3d", "curve2d", "cycles:N", "random:N"};
+}
+
+std::vector<std::string> ExpandTrajectoryName(const std::string& name) {
+  const std::size_t dots = name.find("..");
+  if (name.rfind(kRandomPrefix, 0) != 0 || dots == std::string::npos) return {name};
+  const std::size_t start = sizeof(kRandomPrefix) - 1;
+  const std::uint64_t a = ParseRandomSeed(name, name.substr(start, dots - start));
+  const std::uint64_t b = ParseRandomSeed(name, name.substr(dots + 2));
+  if (b < a || b - a >= kMaxRandomRange) {
+    throw std::invalid_argument("trajectory '" + name + "': random:A..B needs A <= B and at most " +
+                                std::to_string(kMaxRandomRange) + " paths");
+  }
+  std::vector<std::string> names;
+  for (std::uint64_t n = a; n <= b; ++n) names.push_back(kRandomPrefix + std::to_string(n));
+  return names;
 }
 
 Trajectory MakeTrajectory(const ArmModel& model, const std::string& name,
@@ -303,6 +426,11 @@ Trajectory MakeTrajectory(const ArmModel& model, const std::string& name,
     const int n = count(kHelixPoints);
     const double episode = period(n);
     return SamplePath(model, name, YawedCircle(episode, cycles, kTwoPi / episode), n, options);
+  }
+  if (name.rfind(kRandomPrefix, 0) == 0) {
+    const std::uint64_t seed = ParseRandomSeed(name, name.substr(sizeof(kRandomPrefix) - 1));
+    const int n = count(kRandomPoints);
+    return SamplePath(model, name, RandomPath(period(n), seed), n, options);
   }
   if (name == "circle3d") {
     const int n = count(kShapePoints);

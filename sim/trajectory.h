@@ -7,6 +7,7 @@
 /// their exact derivatives. Names are part of the interface (docs/architecture.md).
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -66,11 +67,23 @@ class Trajectory {
   std::vector<TrajectoryPoint> points_;
 };
 
-/// The names MakeTrajectory accepts (`cycles:N` spelled as such).
+/// The names MakeTrajectory accepts (`cycles:N` and `random:N` spelled as such).
 std::vector<std::string> TrajectoryNames();
 
+/// The most paths one `random:A..B` stands for.
+inline constexpr std::uint64_t kMaxRandomRange = 1000;
+
+/// The names a trajectory list entry stands for: `random:A..B` is
+/// `random:A`, …, `random:B` (B − A < kMaxRandomRange); any other name is
+/// itself. @throws std::invalid_argument for a malformed range.
+std::vector<std::string> ExpandTrajectoryName(const std::string& name);
+
 /// Makes a named trajectory: `circle2d`, `helix3d`, `circle3d`, `curve3d`,
-/// `curve2d` or `cycles:N` (N an integer in [1, 100]). Desired rates and
+/// `curve2d`, `cycles:N` (N an integer in [1, 100]) or `random:N` (N a
+/// non-negative integer: a smooth random path drawn from N, the same on
+/// every build; the tip's distance from the yaw axis, height and yaw are
+/// each three harmonics of 1–3 cycles an episode, within the box the other
+/// paths use; 2000 points by default). Desired rates and
 /// accelerations are exact: q̇ = J⁻¹ṗ, q̈ = J⁻¹(p̈ − J̇q̇) from the path's
 /// analytic derivatives.
 /// @throws std::invalid_argument for an unknown name (listing the known

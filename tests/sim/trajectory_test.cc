@@ -31,6 +31,7 @@ const std::vector<NamedDefault>& NamedDefaults() {
   static const std::vector<NamedDefault> kDefaults = {
       {"circle2d", 1000}, {"helix3d", 4000}, {"circle3d", 2000},
       {"curve3d", 2000},  {"curve2d", 2000}, {"cycles:7", 4000},
+      {"random:42", 2000},
   };
   return kDefaults;
 }
@@ -205,6 +206,7 @@ TEST(TrajectoryTest, RatesAgreeWithDifferencesOfAngles) {
       {"curve3d", 5e-5, 1e-4},   // observed 5.0e-6, 8.0e-6
       {"curve2d", 3e-5, 3e-5},   // observed 2.5e-6, 2.5e-6
       {"cycles:20", 1e-2, 7e-2}, // observed 9.3e-4, 7.0e-3
+      {"random:42", 1e-3, 3e-3}, // observed 7.9e-5, 3.0e-4
   };
   const ArmModel model;
   for (const Case& c : cases) {
@@ -220,7 +222,7 @@ TEST(TrajectoryTest, DifferenceErrorsShrinkAsDtSquared) {
   // The same paths sampled twice as finely: if q̇ and q̈ are the exact
   // derivatives, the central-difference residual falls by 4.
   const ArmModel model;
-  for (const std::string name : {"helix3d", "curve3d", "cycles:20"}) {
+  for (const std::string name : {"helix3d", "curve3d", "cycles:20", "random:42"}) {
     const Trajectory coarse = MakeTrajectory(model, name);
     TrajectoryOptions fine_options;
     fine_options.control_period = 0.005;
@@ -321,8 +323,50 @@ TEST(TrajectoryTest, RejectsBadNames) {
 
 TEST(TrajectoryTest, ListsItsNames) {
   const std::vector<std::string> expected = {"circle2d", "helix3d", "circle3d",
-                                             "curve3d",  "curve2d", "cycles:N"};
+                                             "curve3d",  "curve2d", "cycles:N", "random:N"};
   EXPECT_EQ(TrajectoryNames(), expected);
+}
+
+TEST(TrajectoryTest, RandomPathsStayInTheirBoxAndFollowTheirNumber) {
+  const ArmModel model;
+  double r_lo = 1.0, r_hi = 0.0, z_lo = 1.0, z_hi = 0.0, yaw = 0.0;
+  for (int n = 0; n < 200; ++n) {
+    const Trajectory traj = MakeTrajectory(model, "random:" + std::to_string(n));  // every one reachable
+    for (const TrajectoryPoint& pt : traj.points()) {
+      const double r = std::hypot(pt.p_WE.x(), pt.p_WE.y());
+      r_lo = std::min(r_lo, r);
+      r_hi = std::max(r_hi, r);
+      z_lo = std::min(z_lo, pt.p_WE.z());
+      z_hi = std::max(z_hi, pt.p_WE.z());
+      yaw = std::max(yaw, std::abs(pt.q(0)));
+    }
+  }
+  std::cout << "random:0..199: r in [" << r_lo << ", " << r_hi << "] m, z in [" << z_lo << ", " << z_hi
+            << "] m, |yaw| <= " << yaw << " rad\n";
+  EXPECT_GE(r_lo, 0.10);
+  EXPECT_LE(r_hi, 0.23);
+  EXPECT_GE(z_lo, 0.03);
+  EXPECT_LE(z_hi, 0.17);
+  EXPECT_LE(yaw, 0.6);
+  // They use the box: not 200 copies of one small curve.
+  EXPECT_LT(r_lo, 0.12);
+  EXPECT_GT(r_hi, 0.21);
+  EXPECT_GT(yaw, 0.4);
+  // The same number, the same path; another number, another path.
+  const Trajectory a = MakeTrajectory(model, "random:7"), b = MakeTrajectory(model, "random:7");
+  const Trajectory c = MakeTrajectory(model, "random:8");
+  EXPECT_EQ(a.at(1234).p_WE, b.at(1234).p_WE);
+  EXPECT_GT((a.at(1234).p_WE - c.at(1234).p_WE).norm(), 1e-3);
+  // A range in a list stands for its paths; other names for themselves.
+  EXPECT_EQ(ExpandTrajectoryName("random:3..5"), (std::vector<std::string>{"random:3", "random:4", "random:5"}));
+  EXPECT_EQ(ExpandTrajectoryName("random:9..9"), std::vector<std::string>{"random:9"});
+  EXPECT_EQ(ExpandTrajectoryName("cycles:4"), std::vector<std::string>{"cycles:4"});
+  for (const std::string bad : {"random:", "random:-1", "random:x", "random:1.5", "random:3..", "random:..3"}) {
+    EXPECT_THROW(MakeTrajectory(model, bad), std::invalid_argument) << bad;
+  }
+  for (const std::string bad : {"random:5..3", "random:1..1001", "random:a..3", "random:1..b"}) {
+    EXPECT_THROW(ExpandTrajectoryName(bad), std::invalid_argument) << bad;
+  }
 }
 
 TEST(TrajectoryTest, RejectsBadOptions) {
