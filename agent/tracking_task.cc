@@ -36,10 +36,13 @@ Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::
                        const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p,
                        const sim::Vector3& torque_change) {
   // Each pair's terms are of its own joints (agent/pair_layout.h).
+  const auto precision = [&c](const auto& pair_error) {
+    return c.precision > 0.0 ? c.precision * (pair_error.array().abs() / c.precision_scale).log1p().sum() : 0.0;
+  };
   const double e1 = -c.a * kPair1.Of(e).lpNorm<1>() - c.b * kPair1.Of(ed).lpNorm<1>() -
-                    c.c * kPair1.Of(edd).lpNorm<1>();
+                    c.c * kPair1.Of(edd).lpNorm<1>() - precision(kPair1.Of(e));
   const double e2 = -c.a * kPair2.Of(e).lpNorm<1>() - c.b * kPair2.Of(ed).lpNorm<1>() -
-                    c.c * kPair2.Of(edd).lpNorm<1>();
+                    c.c * kPair2.Of(edd).lpNorm<1>() - precision(kPair2.Of(e));
   Rewards r;
   r.r1 = std::max(e1, -20.0 * c.alpha) + std::max(-c.d * kPair1.Of(integral).lpNorm<1>(), -20.0 * c.alpha);
   // The reading of (8) in docs/architecture.md: the second term clipped like (7)'s.

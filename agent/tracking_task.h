@@ -62,6 +62,14 @@ struct RewardConfig {
   /// Joints with small torque bounds need large weights. 0: not charged.
   /// (dim 3)
   sim::Vector3 g = sim::Vector3::Zero();
+  /// Weight k of a precision term −k·Σ_j ln(1 + |e_j|/ε) in each pair's
+  /// error group (clipped with it), per step. Its slope k/(ε + |e|) is
+  /// steepest at zero error, so a critic can tell an offset of a fraction of
+  /// a milliradian from none, where the ‖e‖₁ term's slope is the same at
+  /// every error. 0: off (the paper's rewards).
+  double precision = 0.0;
+  /// ε of the precision term, rad.
+  double precision_scale = 1e-3;
   /// α and β: the clips are −20α and −20β.
   double alpha = 2.0;
   double beta = 1.0;
@@ -77,6 +85,8 @@ struct RewardConfig {
     ar->Visit("f", &f, Range::AtLeast(0.0, "1/m"));
     ar->Visit("h", &h, Range::AtLeast(0.0, "1/(rad*s)"));
     ar->Visit("g", &g, Range::AtLeast(0.0, "1/(N*m)"));
+    ar->Visit("precision", &precision, Range::AtLeast(0.0));
+    ar->Visit("precision_scale", &precision_scale, Range::Above(0.0, "rad"));
     ar->Visit("alpha", &alpha, Range::Above(0.0));
     ar->Visit("beta", &beta, Range::Above(0.0));
   }

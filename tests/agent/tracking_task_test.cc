@@ -33,6 +33,31 @@ TEST(RewardTest, HandComputedValues) {
   EXPECT_NEAR(r.r2, -1.02, 1e-12);
 }
 
+TEST(RewardTest, PrecisionTermIsSteepestAtZeroError) {
+  RewardConfig plain, c;
+  c.precision = 2.0;
+  c.precision_scale = 0.001;
+  const Vector3 e(0.001, -0.002, 0.003), zero = Vector3::Zero();
+  const Rewards a = ComputeRewards(plain, e, zero, zero, zero, zero);
+  const Rewards b = ComputeRewards(c, e, zero, zero, zero, zero);
+  // Pair 1 (joints 2, 3): −2(ln 3 + ln 4); pair 2 (joint 1): −2 ln 2.
+  EXPECT_NEAR(b.r1 - a.r1, -2.0 * (std::log(3.0) + std::log(4.0)), 1e-12);
+  EXPECT_NEAR(b.r2 - a.r2, -2.0 * std::log(2.0), 1e-12);
+  // From 0 to 0.1 mrad it pays 0.19, from 3 to 3.1 mrad 0.05.
+  const auto r1 = [&c](double e3) { return ComputeRewards(c, Vector3(0, 0, e3), Vector3::Zero(), Vector3::Zero(),
+                                                          Vector3::Zero(), Vector3::Zero()).r1; };
+  EXPECT_GT(r1(0.0) - r1(1e-4), 3.0 * (r1(3e-3) - r1(3.1e-3)));
+  // It is clipped with the error group: at most −40 with α = 2.
+  const Vector3 big(5.0, 5.0, 5.0);
+  EXPECT_DOUBLE_EQ(ComputeRewards(c, big, zero, zero, zero, zero).r1, -40.0);
+  c.precision_scale = 0.0;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] {
+    TaskConfig t;
+    t.reward = c;
+    Validate(t);
+  }), "task.reward.precision_scale"));
+}
+
 TEST(RewardTest, ClipsAtTwentyTimesTheJointCount) {
   RewardConfig c;
   const Vector3 big(5.0, 5.0, 5.0), zero = Vector3::Zero();
