@@ -10,6 +10,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Episode ids of a check's further paths: the check's id plus i times this.
+constexpr std::uint32_t kCheckPathIdStride = 10000000;
+// At most this many check_trajectories (their ids stay within uint32).
+constexpr std::size_t kMaxCheckPaths = 100;
+
 }  // namespace
 
 void Validate(const TrainingConfig& c) {
@@ -21,6 +26,15 @@ void Validate(const TrainingConfig& c) {
     throw std::invalid_argument(
         "task.observation.actor_torque: false needs task.observation.load: true (it hides the load block's torques "
         "from pair 1's actor)");
+  }
+  for (const StageConfig* stage : {&c.stage1, &c.stage2}) {
+    std::size_t paths = 0;
+    for (const std::string& name : stage->check_trajectories) paths += sim::ExpandTrajectoryName(name).size();
+    if (paths > kMaxCheckPaths) {
+      throw std::invalid_argument("stage" + std::string(stage == &c.stage1 ? "1" : "2") +
+                                  ".check_trajectories: at most " + std::to_string(kMaxCheckPaths) + " paths, got " +
+                                  std::to_string(paths));
+    }
   }
   for (int i = 1; i < 3; ++i) {
     if (c.action_increment(i) <= 0.0) continue;
@@ -61,8 +75,9 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   };
   trajectory1_ = make(config_.stage1);
   trajectory2_ = make(config_.stage2);
-  auto make_mix = [&](const StageConfig& stage, std::vector<sim::Trajectory>* mix) {
-    for (const std::string& entry : stage.trajectory_mix) {
+  auto make_mix = [&](const StageConfig& stage, const std::vector<std::string>& names,
+                      std::vector<sim::Trajectory>* mix) {
+    for (const std::string& entry : names) {
       for (const std::string& name : sim::ExpandTrajectoryName(entry)) {
         StageConfig one = stage;
         one.trajectory = name;
@@ -70,8 +85,10 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
       }
     }
   };
-  make_mix(config_.stage1, &mix1_);
-  make_mix(config_.stage2, &mix2_);
+  make_mix(config_.stage1, config_.stage1.trajectory_mix, &mix1_);
+  make_mix(config_.stage2, config_.stage2.trajectory_mix, &mix2_);
+  make_mix(config_.stage1, config_.stage1.check_trajectories, &checks1_);
+  make_mix(config_.stage2, config_.stage2.check_trajectories, &checks2_);
   const TrackingTask probe(config_.task, *trajectory1_);
   const sim::Vector3 actor_scale = ActorScale(config_);
   pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(actor_scale),
@@ -138,13 +155,22 @@ EpisodeReport Trainer::TrainEpisode() {
       EpisodeStart start;
       start.episode = EvaluationEpisodeId();
       start.undisturbed = sc.evaluate_undisturbed;
-      const EpisodeReport check =
-          RunEvaluation(env_, model_, config_.task, StageTrajectory(stage), start, PolicyActor(stage == 2),
-                        nullptr, AtLimits::kEnd);
-      report.evaluation_rmse = check.position_rmse;
-      report.evaluation_steps = check.steps;
-      report.evaluation_terminated = check.terminated;
-      reached = !check.terminated && check.position_rmse < sc.threshold;
+      std::vector<const sim::Trajectory*> paths{&StageTrajectory(stage)};
+      for (const sim::Trajectory& t : stage == 1 ? checks1_ : checks2_) paths.push_back(&t);
+      report.evaluation_rmse = 0.0;
+      report.evaluation_steps = 0;
+      report.evaluation_terminated = false;
+      for (std::size_t i = 0; i < paths.size(); ++i) {
+        const sim::Trajectory* path = paths[i];
+        // The stage's path keeps the check's id; each further path its own.
+        start.episode = EvaluationEpisodeId() + static_cast<std::uint32_t>(i) * kCheckPathIdStride;
+        const EpisodeReport check =
+            RunEvaluation(env_, model_, config_.task, *path, start, PolicyActor(stage == 2), nullptr, AtLimits::kEnd);
+        report.evaluation_rmse = std::max(report.evaluation_rmse, check.position_rmse);
+        report.evaluation_steps += check.steps;
+        report.evaluation_terminated = report.evaluation_terminated || check.terminated;
+      }
+      reached = !report.evaluation_terminated && report.evaluation_rmse < sc.threshold;
     }
   }
   if (stage_episodes_ < sc.min_episodes) reached = false;

@@ -66,6 +66,14 @@ struct StageConfig {
   /// `trajectory`. A policy trained on one path fits that path; one trained
   /// on many tracks a path it has not seen.
   std::vector<std::string> trajectory_mix;
+  /// With evaluate_every: more paths each check runs after `trajectory`
+  /// (`random:A..B` stands for its paths). The check's figure, the one the
+  /// threshold and best.ckpt judge, is the largest RMSE of them all, and a
+  /// check ends on a limit if any of its episodes does. A validation set
+  /// from outside the training mix (e.g. `random:1001..1002`) picks a policy
+  /// that tracks paths it has not seen, not one that fits the stage's path.
+  /// Empty: `trajectory` alone.
+  std::vector<std::string> check_trajectories;
 
   /// A stage on `trajectory` with its threshold (m), episode limit and
   /// points (0: the trajectory's default); the other fields at their defaults.
@@ -89,6 +97,7 @@ struct StageConfig {
     a->Visit("max_episodes", &max_episodes, Range::AtLeast(1.0));
     a->Visit("min_episodes", &min_episodes, Range::AtLeast(0.0));
     a->Visit("trajectory_mix", &trajectory_mix);
+    a->Visit("check_trajectories", &check_trajectories);
     a->Visit("points", &points, Range::AtLeast(0.0).Says(">= 0 (0: the default)"));
     a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
@@ -269,6 +278,8 @@ class Trainer {
   std::unique_ptr<sim::Trajectory> trajectory1_, trajectory2_;
   /// Each stage's trajectory_mix, made once.
   std::vector<sim::Trajectory> mix1_, mix2_;
+  /// Each stage's check_trajectories, made once.
+  std::vector<sim::Trajectory> checks1_, checks2_;
   int stage_ = 1;
   int episodes_ = 0;
   int stage_episodes_ = 0;

@@ -117,6 +117,39 @@ TEST(TrainerTest, EvaluateEveryJudgesTheThresholdOnTheDeterministicPolicy) {
   EXPECT_EQ(again.TrainEpisode().evaluation_rmse, second.evaluation_rmse);
 }
 
+TEST(TrainerTest, ChecksJudgeTheirWorstPath) {
+  const sim::ArmModel loose = LooseModel();
+  auto check_of = [&](std::vector<std::string> extra) {
+    TrainingConfig config = SmallConfig();
+    config.stage1.threshold = 1.0;
+    config.stage1.evaluate_every = 1;
+    config.stage1.check_trajectories = std::move(extra);
+    InProcessEnvironment env(loose, sim::TwinConfig{});
+    Trainer trainer(config, loose, env);
+    return trainer.TrainEpisode();
+  };
+  const EpisodeReport alone = check_of({});
+  const EpisodeReport curve = check_of({"curve2d"});
+  const EpisodeReport both = check_of({"curve2d", "random:3..4"});
+  // The same training episode; the check adds each path's steps (199 each,
+  // the stage's points) and keeps the largest RMSE.
+  EXPECT_EQ(curve.total_steps, alone.total_steps);
+  EXPECT_EQ(alone.evaluation_steps, 199);
+  EXPECT_EQ(curve.evaluation_steps, 2 * 199);
+  EXPECT_EQ(both.evaluation_steps, 4 * 199);
+  EXPECT_GE(curve.evaluation_rmse, alone.evaluation_rmse);
+  EXPECT_GE(both.evaluation_rmse, curve.evaluation_rmse);
+  EXPECT_GT(both.evaluation_rmse, alone.evaluation_rmse);
+  // Bad names fail when the trainer is made; too many paths at validation.
+  TrainingConfig config = SmallConfig();
+  config.stage2.check_trajectories = {"spiral9"};
+  InProcessEnvironment env(loose, sim::TwinConfig{});
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Trainer bad(config, loose, env); }), "spiral9"));
+  config.stage2.check_trajectories = {"random:0..100"};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(config); }),
+                                "stage2.check_trajectories"));
+}
+
 TEST(TrainerTest, MinEpisodesHoldTheThresholdOff) {
   TrainingConfig config = SmallConfig();
   const sim::ArmModel loose = LooseModel();
