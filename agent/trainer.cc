@@ -42,10 +42,6 @@ void Validate(const TrainingConfig& c) {
       throw std::invalid_argument("task.action_increment[" + std::to_string(i) +
                                   "] > 0 needs task.observation.load: true (the last torque in s1)");
     }
-    if (c.action_linear_fraction(i) != 1.0) {
-      throw std::invalid_argument("task.action_linear_fraction[" + std::to_string(i) +
-                                  "] must be 1 where task.action_increment is set");
-    }
   }
 }
 
@@ -205,17 +201,18 @@ sim::Vector3 CommandTorque(const TrainingConfig& config, const sim::Vector3& act
     const double step = config.action_increment(i);
     if (step <= 0.0) continue;
     const double bound = config.action_scale(i);
-    torque(i) = std::clamp(last_torque(i) + actor_output(i), -bound, bound);
+    torque(i) = std::clamp(last_torque(i) + torque(i), -bound, bound);
   }
   return torque;
 }
 
 sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output) {
   sim::Vector3 torque = actor_output;
+  const sim::Vector3 scale = ActorScale(config);
   for (int i = 0; i < 3; ++i) {
     const double k = config.action_linear_fraction(i);
     if (k == 1.0) continue;  // linear: the actor's output as it is, bit for bit
-    const double s = config.action_scale(i);
+    const double s = scale(i);
     const double u = torque(i) / s;
     torque(i) = s * u * (k + (1.0 - k) * u * u);
   }

@@ -136,7 +136,9 @@ struct TrainingConfig {
   sim::Vector3 action_scale{2.0, 2.0, 2.0};
   /// Joint i's torque is S·(κu + (1−κ)u³) for the actor's output u·S, with
   /// S = action_scale(i) and κ this entry, in (0, 1]: slope κS at zero, S at
-  /// the bound. κ < 1 gives a policy the torque to hold a large disturbance
+  /// the bound. Where action_increment(i) is set, the same map shapes the
+  /// increment, with S = action_increment(i): fine changes near zero, the
+  /// whole step for a sudden load. κ < 1 gives a policy the torque to hold a large disturbance
   /// without coarsening the small torques that tracking needs (the cubic is
   /// monotone, so every torque in [−S, S] stays reachable). 1: linear, the
   /// paper's actor. (dim 3)
@@ -197,15 +199,15 @@ struct TrainingConfig {
 void Validate(const TrainingConfig& config);
 
 /// The two pairs, the run's generator, and the stage they are in.
-/// The torque (N·m) for the actors' outputs (joint order, each within
-/// ±action_scale): config.action_linear_fraction's cubic map, or the outputs
-/// unchanged where it is 1.
+/// The actors' outputs (joint order, each within ±ActorScale()) through
+/// config.action_linear_fraction's cubic map, unchanged where it is 1: the
+/// torque (N·m), or at the joints of action_increment the torque's change.
 sim::Vector3 ShapedTorque(const TrainingConfig& config, const sim::Vector3& actor_output);
 
 /// The torque (N·m) to command for the actors' outputs (joint order), given
 /// the torque applied during the last period: at the joints of
-/// config.action_increment, the last torque plus the output, held within
-/// ±action_scale; at the others, ShapedTorque().
+/// config.action_increment, the last torque plus ShapedTorque()'s change,
+/// held within ±action_scale; at the others, ShapedTorque().
 sim::Vector3 CommandTorque(const TrainingConfig& config, const sim::Vector3& actor_output,
                            const sim::Vector3& last_torque);
 

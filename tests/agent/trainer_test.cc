@@ -337,10 +337,13 @@ TEST(TrainerTest, IncrementalActionsChangeTheLastTorqueWithinTheBound) {
   TrainingConfig yaw = c;
   yaw.action_increment(0) = 0.01;
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(yaw); }), "task.action_increment[0]"));
+  // The cubic map shapes an increment: 0.3·(0.4u + 0.6u³) for u = output/0.3.
   TrainingConfig cubic = c;
-  cubic.action_linear_fraction(1) = 0.5;
-  EXPECT_TRUE(
-      testing::Contains(testing::InvalidArgumentMessage([&] { Validate(cubic); }), "task.action_linear_fraction[1]"));
+  cubic.action_linear_fraction = sim::Vector3(1.0, 0.4, 1.0);
+  Validate(cubic);
+  const double u = 0.15 / 0.3;
+  EXPECT_NEAR(CommandTorque(cubic, sim::Vector3(0.0, 0.15, 0.0), last)(1), 0.4 + 0.3 * u * (0.4 + 0.6 * u * u), 1e-12);
+  EXPECT_NEAR(CommandTorque(cubic, sim::Vector3(0.0, 0.3, 0.0), last)(1), 0.7, 1e-12);  // the whole step at the bound
   EXPECT_TRUE(testing::Contains(
       testing::InvalidArgumentMessage([] { ParseTrainingConfig("task: {action_increment: [0, -0.1, 0]}\n"); }),
       "task.action_increment"));
