@@ -155,9 +155,11 @@ TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
   EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
   EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"));
 
-  // --wait-disturbances gives up, by name, when the twin never gets them.
+  // --wait-disturbances gives up, by name, when the twin never gets them
+  // (5 s: long enough to find the twin on a loaded machine, where 1 s was
+  // not, so that it is the disturbances it gives up on).
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "89", "--wait-disturbances", "2",
-                                      "--timeout", "1", "--out", dir + "/short"},
+                                      "--timeout", "5", "--out", dir + "/short"},
                     dir + "/short.log", &out),
             2);
   EXPECT_NE(out.find("--wait-disturbances: the twin holds 1 disturbance(s)"), std::string::npos) << out;
