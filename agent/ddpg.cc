@@ -19,13 +19,6 @@ std::vector<int> Layers(int in, const std::vector<int>& hidden, int out) {
 double OuSigma(double theta) { return std::sqrt(theta * (2.0 - theta)); }
 
 // The actor's input size, after checking its rows of the state.
-int CheckedActorInputs(int state_size, const std::vector<int>& rows);
-
-}  // namespace
-
-void Validate(const DdpgConfig& c, const std::string& prefix) { sim::ValidateFields(c, prefix); }
-
-namespace {
 int CheckedActorInputs(int state_size, const std::vector<int>& rows) {
   for (int r : rows) {
     if (r < 0 || r >= state_size) {
@@ -35,7 +28,10 @@ int CheckedActorInputs(int state_size, const std::vector<int>& rows) {
   }
   return rows.empty() ? state_size : static_cast<int>(rows.size());
 }
+
 }  // namespace
+
+void Validate(const DdpgConfig& c, const std::string& prefix) { sim::ValidateFields(c, prefix); }
 
 DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
                      Rng& rng, std::vector<int> actor_inputs)
@@ -154,7 +150,8 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   const Vector& inv_scale = inv_action_scale_;
 
   // Target: y = r + γⁿ(1 − p) Q′(s′, π′(s′)) (TD3: smoothed, min of two).
-  a_next_ = actor_target_.Forward(ActorInput(batch_.s_next, &actor_in_next_), &ws_actor_target_);
+  const Matrix& s_next_in = ActorInput(batch_.s_next, &actor_in_next_);
+  a_next_ = actor_target_.Forward(s_next_in, &ws_actor_target_);
   if (config_.td3 && config_.target_noise > 0.0) {
     noise_.resize(action_size_, b);
     const double clip = config_.target_noise_clip;
@@ -201,7 +198,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   if (config_.smoothness > 0.0) {
     // + λ/B Σ ‖(π(s) − π(s′))/scale‖²: its gradient is +g at π(s) and −g at
     // π(s′), g = 2λ/B (π(s) − π(s′))/scale².
-    const Matrix& a_pi_next = actor_.Forward(ActorInput(batch_.s_next, &actor_in_next_), &ws_actor_next_);
+    const Matrix& a_pi_next = actor_.Forward(s_next_in, &ws_actor_next_);
     const auto k = static_cast<float>(2.0 * config_.smoothness / b);
     smooth_diff_ = (k * inv_scale.cwiseAbs2()).asDiagonal() * (a_pi - a_pi_next);
     d_action_ += smooth_diff_;

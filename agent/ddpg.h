@@ -171,8 +171,6 @@ class DdpgAgent {
 
   const DdpgConfig& config() const { return config_; }
   const Vector& action_scale() const { return action_scale_; }
-  /// The rows of the state the actor sees (empty: all).
-  const std::vector<int>& actor_inputs() const { return actor_inputs_; }
   std::int64_t updates() const { return updates_; }
 
   /// The networks, optimisers, buffer and noise, for checkpoints and tests.

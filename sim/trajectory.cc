@@ -312,14 +312,20 @@ std::string KnownNames() {
   return out;
 }
 
-// Parses the N of "cycles:N": digits only, 1 ≤ N ≤ kMaxCycles.
-int ParseCycles(const std::string& name) {
-  const std::string digits = name.substr(sizeof(kCyclesPrefix) - 1);
-  int cycles = 0;
+// Reads `digits` as a whole integer (digits only: no sign, space or
+// suffix) into *value; false if they are not one or it does not fit.
+template <typename T>
+bool ParseWholeNumber(const std::string& digits, T* value) {
   const char* first = digits.data();
   const char* last = first + digits.size();
-  const auto [end, ec] = std::from_chars(first, last, cycles);
-  if (digits.empty() || ec != std::errc() || end != last || cycles < 1 || cycles > kMaxCycles) {
+  const auto [end, ec] = std::from_chars(first, last, *value);
+  return !digits.empty() && ec == std::errc() && end == last;
+}
+
+// Parses the N of "cycles:N": digits only, 1 ≤ N ≤ kMaxCycles.
+int ParseCycles(const std::string& name) {
+  int cycles = 0;
+  if (!ParseWholeNumber(name.substr(sizeof(kCyclesPrefix) - 1), &cycles) || cycles < 1 || cycles > kMaxCycles) {
     std::ostringstream msg;
     msg << "trajectory '" << name << "': cycles:N needs an integer N in [1, " << kMaxCycles
         << "]";
@@ -331,10 +337,7 @@ int ParseCycles(const std::string& name) {
 // Parses the digits of "random:N" (or of one end of "random:A..B") as N.
 std::uint64_t ParseRandomSeed(const std::string& name, const std::string& digits) {
   std::uint64_t seed = 0;
-  const char* first = digits.data();
-  const char* last = first + digits.size();
-  const auto [end, ec] = std::from_chars(first, last, seed);
-  if (digits.empty() || ec != std::errc() || end != last) {
+  if (!ParseWholeNumber(digits, &seed)) {
     throw std::invalid_argument("trajectory '" + name +
                                 "': random:N needs a non-negative integer N (random:A..B in a trajectory_mix)");
   }
