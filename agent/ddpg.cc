@@ -29,18 +29,35 @@ int CheckedActorInputs(int state_size, const std::vector<int>& rows) {
   return rows.empty() ? state_size : static_cast<int>(rows.size());
 }
 
+// The anchor map, after checking it against the actor's input size.
+std::vector<int> CheckedAnchor(bool anchored, int inputs, std::vector<int> anchor) {
+  if (!anchored) return {};
+  if (static_cast<int>(anchor.size()) != inputs) {
+    throw std::invalid_argument("anchor: " + std::to_string(anchor.size()) + " rows for an actor of " +
+                                std::to_string(inputs) + " inputs");
+  }
+  for (int r : anchor) {
+    if (r < -1 || r >= inputs) {
+      throw std::invalid_argument("anchor row " + std::to_string(r) + " is outside [-1, " + std::to_string(inputs) +
+                                  ")");
+    }
+  }
+  return anchor;
+}
+
 }  // namespace
 
 void Validate(const DdpgConfig& c, const std::string& prefix) { sim::ValidateFields(c, prefix); }
 
 DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
-                     Rng& rng, std::vector<int> actor_inputs)
+                     Rng& rng, std::vector<int> actor_inputs, std::vector<int> anchor)
     : config_(config),
       action_scale_(action_scale),
       inv_action_scale_(action_scale.cwiseInverse()),
       state_size_(state_size),
       action_size_(action_size),
       actor_inputs_(std::move(actor_inputs)),
+      anchor_(CheckedAnchor(config.anchor, CheckedActorInputs(state_size, actor_inputs_), std::move(anchor))),
       // Construction order fixes the draw order from rng: actor, critic 1,
       // critic 2; targets start as copies.
       actor_(Layers(CheckedActorInputs(state_size, actor_inputs_), config.hidden, action_size),
@@ -72,7 +89,14 @@ Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
     }
     return a;
   }
-  Vector a = actor_inputs_.empty() ? actor_.Forward(s) : actor_.Forward(Vector(s(actor_inputs_)));
+  const Vector x = actor_inputs_.empty() ? s : Vector(s(actor_inputs_));
+  Vector a = actor_.Forward(x);
+  if (!anchor_.empty()) {
+    Matrix x_anchor;
+    AnchorInto(x, &x_anchor);
+    a -= actor_.Forward(Vector(x_anchor.col(0)));
+    a = a.cwiseMax(-action_scale_).cwiseMin(action_scale_);
+  }
   if (explore && config_.noise_sigma > 0.0) {
     const Vector& n = config_.noise == NoiseKind::kOu ? ou_.Sample(rng) : gaussian_.Sample(rng);
     a += (static_cast<float>(config_.noise_sigma) * n).cwiseProduct(action_scale_);
@@ -143,6 +167,42 @@ const Matrix& DdpgAgent::ActorInput(const Matrix& s, Matrix* buffer) const {
   return *buffer;
 }
 
+void DdpgAgent::AnchorInto(const Eigen::Ref<const Matrix>& x, Matrix* out) const {
+  out->resize(x.rows(), x.cols());
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    const int from = anchor_[static_cast<std::size_t>(i)];
+    if (from < 0) {
+      out->row(i).setZero();
+    } else {
+      out->row(i) = x.row(from);
+    }
+  }
+}
+
+const Matrix& DdpgAgent::PolicyForward(const Mlp& net, const Matrix& x, PolicyPass* pass) const {
+  const Matrix& y = net.Forward(x, &pass->ws);
+  if (anchor_.empty()) return y;
+  AnchorInto(x, &pass->x_anchor);
+  pass->u = y - net.Forward(pass->x_anchor, &pass->ws_anchor);
+  const auto bound = action_scale_.replicate(1, x.cols()).array();
+  pass->mask = (pass->u.array().abs() <= bound).cast<float>();
+  pass->u = pass->u.array().max(-bound).min(bound);
+  return pass->u;
+}
+
+void DdpgAgent::PolicyBackward(const Matrix& d_u, PolicyPass* pass, Vector* grad) const {
+  if (anchor_.empty()) {
+    actor_.Backward(pass->ws, d_u, grad, nullptr);
+    return;
+  }
+  // u = π(x) − π(x̄) where the clip does not bind: +d at π(x), −d at π(x̄).
+  pass->d = d_u.cwiseProduct(pass->mask);
+  actor_.Backward(pass->ws, pass->d, grad, nullptr);
+  pass->d = -pass->d;
+  actor_.Backward(pass->ws_anchor, pass->d, &pass->grad_anchor, nullptr);
+  *grad += pass->grad_anchor;
+}
+
 UpdateStats DdpgAgent::Update(Rng& rng) {
   UpdateStats stats;
   const int b = config_.batch_size;
@@ -151,7 +211,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
 
   // Target: y = r + γⁿ(1 − p) Q′(s′, π′(s′)) (TD3: smoothed, min of two).
   const Matrix& s_next_in = ActorInput(batch_.s_next, &actor_in_next_);
-  a_next_ = actor_target_.Forward(s_next_in, &ws_actor_target_);
+  a_next_ = PolicyForward(actor_target_, s_next_in, &pass_target_);
   if (config_.td3 && config_.target_noise > 0.0) {
     noise_.resize(action_size_, b);
     const double clip = config_.target_noise_clip;
@@ -185,7 +245,7 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
 
   // Actor and targets: every update for DDPG, every policy_delay for TD3.
   if (config_.td3 && updates_ % config_.policy_delay != 0) return stats;
-  const Matrix& a_pi = actor_.Forward(ActorInput(batch_.s, &actor_in_), &ws_actor_);
+  const Matrix& a_pi = PolicyForward(actor_, ActorInput(batch_.s, &actor_in_), &pass_actor_);
   x_actor_.resize(state_size_ + action_size_, b);
   x_actor_.topRows(state_size_) = batch_.s;
   x_actor_.bottomRows(action_size_) = inv_scale.asDiagonal() * a_pi;
@@ -198,15 +258,16 @@ UpdateStats DdpgAgent::Update(Rng& rng) {
   if (config_.smoothness > 0.0) {
     // + λ/B Σ ‖(π(s) − π(s′))/scale‖²: its gradient is +g at π(s) and −g at
     // π(s′), g = 2λ/B (π(s) − π(s′))/scale².
-    const Matrix& a_pi_next = actor_.Forward(s_next_in, &ws_actor_next_);
+    const Matrix& a_pi_next = PolicyForward(actor_, s_next_in, &pass_next_);
     const auto k = static_cast<float>(2.0 * config_.smoothness / b);
     smooth_diff_ = (k * inv_scale.cwiseAbs2()).asDiagonal() * (a_pi - a_pi_next);
     d_action_ += smooth_diff_;
-    actor_.Backward(ws_actor_next_, -smooth_diff_, &grad_next_, nullptr);
-    actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
+    smooth_diff_ = -smooth_diff_;
+    PolicyBackward(smooth_diff_, &pass_next_, &grad_next_);
+    PolicyBackward(d_action_, &pass_actor_, &grad_);
     grad_ += grad_next_;
   } else {
-    actor_.Backward(ws_actor_, d_action_, &grad_, nullptr);
+    PolicyBackward(d_action_, &pass_actor_, &grad_);
   }
   if (config_.grad_clip > 0.0) ClipGradNorm(&grad_, static_cast<float>(config_.grad_clip));
   actor_adam_.Step(&actor_.params(), grad_);

@@ -91,6 +91,15 @@ struct DdpgConfig {
   /// its own loss, where a reward charge reaches it only through the
   /// critic. 0: off (the paper's actor loss).
   double smoothness = 0.0;
+  /// Anchored actor: the pair's output is π(s) − π(s̄), clipped to ±scale,
+  /// where s̄ is s with the pair's tracking errors taken away (the task says
+  /// how: errors, error rates and integrals to zero, measured accelerations
+  /// to the reference's). On the reference the output is exactly zero, and
+  /// a learned offset that is the same with and without an error cancels,
+  /// so the policy cannot settle at an error where π happens to cross zero:
+  /// the structure of a PID's or a time-delay controller's correction,
+  /// which is zero at zero error, with no model in it. false: π(s).
+  bool anchor = false;
   /// The learner sees reward × reward_scale (the trainer applies it). Adam
   /// moves a weight by about the learning rate a step, so a critic whose
   /// targets are in the thousands (r2's unclipped position term and its
@@ -126,6 +135,7 @@ struct DdpgConfig {
     a->Visit("target_noise_clip", &target_noise_clip, Range::AtLeast(0.0));
     a->Visit("n_step", &n_step, Range::Closed(1.0, 100.0));
     a->Visit("smoothness", &smoothness, Range::AtLeast(0.0));
+    a->Visit("anchor", &anchor);
     a->Visit("reward_scale", &reward_scale, Range::Above(0.0));
   }
 };
@@ -147,10 +157,16 @@ class DdpgAgent {
   /// @param actor_inputs the rows of the state the actor sees, in order,
   ///   each in [0, state_size); empty: all of them. The critics always see
   ///   the whole state (an asymmetric actor–critic).
+  /// @param anchor with config.anchor, how the anchor state s̄ is made of the
+  ///   actor's input x: one entry per input row i, x̄_i = x_{anchor[i]}, or
+  ///   0 where anchor[i] is −1 (TrackingTask::actor_anchor).
+  /// @throws std::invalid_argument if a row is out of range, or config.anchor
+  ///   is set and `anchor` does not have one entry per actor input.
   DdpgAgent(int state_size, int action_size, const Vector& action_scale, const DdpgConfig& config,
-            Rng& rng, std::vector<int> actor_inputs = {});
+            Rng& rng, std::vector<int> actor_inputs = {}, std::vector<int> anchor = {});
 
-  /// π(s), with exploration noise added when `explore`, clipped to ±scale.
+  /// π(s) (anchored: π(s) − π(s̄)), with exploration noise added when
+  /// `explore`, clipped to ±scale.
   Vector Act(const Vector& s, bool explore, Rng& rng);
 
   /// Starts an episode: resets the exploration noise and the n-step queue.
@@ -194,12 +210,27 @@ class DdpgAgent {
   // The actor's input of a batch of states: `s` itself, or its actor rows
   // gathered into `buffer`.
   const Matrix& ActorInput(const Matrix& s, Matrix* buffer) const;
+  // One batched pass of the policy through `net` (the actor or its target):
+  // π(x), or anchored clip(π(x) − π(x̄)) with the mask of the entries the
+  // clip left alone.
+  struct PolicyPass {
+    MlpWorkspace ws, ws_anchor;
+    Matrix x_anchor, u, mask, d;
+    Vector grad_anchor;
+  };
+  const Matrix& PolicyForward(const Mlp& net, const Matrix& x, PolicyPass* pass) const;
+  // ∂L/∂params of the last PolicyForward on `pass` (of the actor) given
+  // ∂L/∂u, into `grad` (overwritten).
+  void PolicyBackward(const Matrix& d_u, PolicyPass* pass, Vector* grad) const;
+  // x̄ of a batch (or one) of actor inputs.
+  void AnchorInto(const Eigen::Ref<const Matrix>& x, Matrix* out) const;
 
   DdpgConfig config_;
   Vector action_scale_;
   Vector inv_action_scale_;  // 1 / action_scale_, kept so that Update does not allocate it
   int state_size_, action_size_;
   std::vector<int> actor_inputs_;
+  std::vector<int> anchor_;  // empty unless config_.anchor
   Mlp actor_, actor_target_, critic1_, critic1_target_, critic2_, critic2_target_;
   Adam actor_adam_, critic1_adam_, critic2_adam_;
   ReplayBuffer buffer_;
@@ -213,8 +244,8 @@ class DdpgAgent {
   Matrix x_next_, x_, x_actor_, a_next_, d_action_, dx_, noise_, actor_in_, actor_in_next_, smooth_diff_;
   Vector y_, grad_, grad_next_;
   Matrix dq_;
-  MlpWorkspace ws_actor_, ws_actor_target_, ws_critic_, ws_critic2_, ws_target1_, ws_target2_, ws_critic_actor_,
-      ws_actor_next_;
+  MlpWorkspace ws_critic_, ws_critic2_, ws_target1_, ws_target2_, ws_critic_actor_;
+  PolicyPass pass_actor_, pass_target_, pass_next_;
 };
 
 }  // namespace armtwin::agent

@@ -126,6 +126,46 @@ std::vector<int> TrackingTask::actor1_inputs() const {
   return rows;
 }
 
+namespace {
+
+// The anchor map over `inputs` (rows of a state of layout `l`, `joints`
+// joints): see TrackingTask::actor1_anchor.
+std::vector<int> AnchorOf(const StateLayout& l, int joints, const std::vector<int>& inputs) {
+  const auto position = [&](int row) {
+    const auto it = std::find(inputs.begin(), inputs.end(), row);
+    return it == inputs.end() ? -1 : static_cast<int>(it - inputs.begin());
+  };
+  std::vector<int> map;
+  for (std::size_t p = 0; p < inputs.size(); ++p) {
+    const int row = inputs[p];
+    if (row < l.integral + joints) {
+      map.push_back(-1);  // e, ė, ∫e
+    } else if (l.load >= 0 && row >= l.load + joints && row < l.load + 2 * joints) {
+      const int joint = row - (l.load + joints);
+      map.push_back(l.desired_acceleration >= 0 ? position(l.desired_acceleration + joint) : -1);
+    } else {
+      map.push_back(static_cast<int>(p));
+    }
+  }
+  return map;
+}
+
+std::vector<int> AllRows(int n) {
+  std::vector<int> rows(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) rows[static_cast<std::size_t>(i)] = i;
+  return rows;
+}
+
+}  // namespace
+
+std::vector<int> TrackingTask::actor1_anchor() const {
+  return AnchorOf(layout1_, kPair1.size(), actor1_inputs());
+}
+
+std::vector<int> TrackingTask::actor2_anchor() const {
+  return AnchorOf(layout2_, kPair2.size(), AllRows(layout2_.size));
+}
+
 double TrackingTask::position_rmse() const {
   return counted_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(counted_)) : 0.0;
 }

@@ -239,6 +239,13 @@ class TrackingTask {
   /// observation.actor_torque is off (then all but the torque features).
   std::vector<int> actor1_inputs() const;
   int state2_size() const { return layout2_.size; }
+  /// The anchor maps of the pairs' actors (DdpgConfig::anchor), over their
+  /// inputs (actor1_inputs(), all of s2): x̄_i = x_{map[i]}, or 0 at −1. The
+  /// errors, error rates and integrals go to zero; the measured
+  /// accelerations to the reference's (with desired_acceleration; to zero
+  /// without it); the reference and torque features stay.
+  std::vector<int> actor1_anchor() const;
+  std::vector<int> actor2_anchor() const;
 
   /// Starts an episode from `state` (step 0): zero integrals, errors at
   /// point 0.

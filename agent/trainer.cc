@@ -88,9 +88,9 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, Envir
   const TrackingTask probe(config_.task, *trajectory1_);
   const sim::Vector3 actor_scale = ActorScale(config_);
   pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(actor_scale),
-                                       config_.pair1, rng_, probe.actor1_inputs());
+                                       config_.pair1, rng_, probe.actor1_inputs(), probe.actor1_anchor());
   pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), kPair2.size(), kPair2.Scale(actor_scale),
-                                       config_.pair2, rng_);
+                                       config_.pair2, rng_, std::vector<int>{}, probe.actor2_anchor());
   if (config_.mode == TrainerMode::kJoint) {
     EndStage(StageEnding::kSkippedJointMode);  // stage 1; stage 2 is next
   }

@@ -223,6 +223,42 @@ TEST(DdpgTest, TheActorSeesOnlyItsRows) {
       "actor input row 3"));
 }
 
+// A bandit whose best action is −0.8·e, whatever the context c: state
+// [e, c], anchor [e → 0, c kept].
+TEST(DdpgTest, AnchoredActorIsZeroOnTheReferenceAndLearnsItsCorrection) {
+  DdpgConfig config;
+  config.gamma = 0.0;
+  config.warmup_steps = 64;
+  config.batch_size = 64;
+  config.actor_lr = 1e-3;
+  config.critic_lr = 1e-3;
+  config.noise = NoiseKind::kGaussian;
+  config.noise_sigma = 0.3;
+  config.smoothness = 0.1;
+  config.anchor = true;
+  Rng rng(4);
+  DdpgAgent agent(2, 1, Vector::Constant(1, 1.0f), config, rng, {}, {-1, 1});
+  const auto on_reference = [&](float c) { return agent.Act(Vector{{0.0f, c}}, false, rng)(0); };
+  // Untrained, π(s) − π(s̄) is already exactly zero on the reference.
+  EXPECT_EQ(on_reference(0.7f), 0.0f);
+  const double before = std::abs(agent.Act(Vector{{0.5f, 0.3f}}, false, rng)(0) + 0.4);
+  for (int k = 0; k < 3000; ++k) {
+    const Vector s{{static_cast<float>(rng.Uniform(-1.0, 1.0)), static_cast<float>(rng.Uniform(-1.0, 1.0))}};
+    const Vector a = agent.Act(s, true, rng);
+    agent.Observe(s, a, -std::abs(a(0) + 0.8f * s(0)), s, true, true);
+    agent.Train(rng);
+  }
+  for (float c : {-0.9f, 0.0f, 0.6f}) EXPECT_EQ(on_reference(c), 0.0f) << "c " << c;
+  const double after = std::abs(agent.Act(Vector{{0.5f, 0.3f}}, false, rng)(0) + 0.4);
+  std::printf("anchored bandit: |u(0.5) + 0.4| %.3f untrained, %.3f trained\n", before, after);
+  EXPECT_LT(after, 0.15);
+  EXPECT_LT(after, 0.5 * before);
+  EXPECT_GT(agent.Act(Vector{{-0.5f, -0.6f}}, false, rng)(0), 0.2f);
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([&] { DdpgAgent bad(2, 1, Vector::Constant(1, 1.0f), config, rng, {}, {-1}); }),
+      "anchor: 1 rows for an actor of 2 inputs"));
+}
+
 TEST(DdpgTest, BadConfigNamesTheKey) {
   DdpgConfig config;
   config.gamma = 1.5;

@@ -247,6 +247,17 @@ TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsT
   EXPECT_EQ(task.actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}));
   config.observation.actor_torque = false;
   EXPECT_EQ(TrackingTask(config, traj).actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11}));
+  // The anchor state, over those inputs: errors, rates and integrals to 0,
+  // the measured accelerations (8, 9) to the reference's (10, 11), the
+  // torques kept.
+  EXPECT_EQ(TrackingTask(config, traj).actor1_anchor(), (std::vector<int>{-1, -1, -1, -1, -1, -1, 8, 9, 8, 9}));
+  config.observation.actor_torque = true;
+  EXPECT_EQ(TrackingTask(config, traj).actor1_anchor(),
+            (std::vector<int>{-1, -1, -1, -1, -1, -1, 6, 7, 10, 11, 10, 11}));
+  EXPECT_EQ(TrackingTask(config, traj).actor2_anchor(), (std::vector<int>{-1, -1, -1}));
+  // Without the reference's accelerations, the measured ones go to zero.
+  config.observation.desired_acceleration = false;
+  EXPECT_EQ(TrackingTask(config, traj).actor1_anchor(), (std::vector<int>{-1, -1, -1, -1, -1, -1, 6, 7, -1, -1}));
 }
 
 TEST(TrackingTaskTest, ClipHoldsScaledFeaturesInRange) {

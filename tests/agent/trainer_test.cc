@@ -217,6 +217,27 @@ TEST(TrainerTest, SameSeedSameTrainingBitForBit) {
   EXPECT_EQ(a.second, b.second);
 }
 
+TEST(TrainerTest, AnchoredPairsCommandNothingWithoutAnError) {
+  TrainingConfig config = SmallConfig();
+  config.pair1.anchor = config.pair2.anchor = true;
+  EXPECT_TRUE(ParseTrainingConfig("pair1: {anchor: true}\n").pair1.anchor);
+  InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+  Trainer trainer(config, sim::ArmModel{}, env);
+  trainer.TrainEpisode();
+  Rng rng(1);
+  // s1 = [e, ė, ∫e (6 rows), the reference's 7 features]: on the reference
+  // pair 1 commands exactly nothing, whatever the pose; off it, something.
+  Vector s1 = Vector::Zero(13);
+  s1.tail(7) << 0.3f, 0.95f, -0.2f, 0.98f, 0.5f, -0.4f, 0.1f;
+  EXPECT_EQ(trainer.pair1().Act(s1, false, rng), Vector::Zero(2));
+  s1(1) = 0.5f;
+  EXPECT_NE(trainer.pair1().Act(s1, false, rng), Vector::Zero(2));
+  // s2 = [e1, ė1, ∫e1, the same 7 reference features].
+  Vector s2 = Vector::Zero(10);
+  s2.tail(7) = s1.tail(7);
+  EXPECT_EQ(trainer.pair2().Act(s2, false, rng), Vector::Zero(1));
+}
+
 TEST(TrainerTest, EvaluationIsDeterministicAndTraced) {
   TrainingConfig config = SmallConfig();
   InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
