@@ -1,12 +1,16 @@
 # The default agent (scripts/run.sh trains it, over DDS, under the loads of
-# scenarios/training_loads.yaml published by disturbance_service). It is
-# configs/robust.yaml with these changes, each below with its reason:
+# scenarios/training_loads.yaml published by disturbance_service: random tip
+# torques from the first step). It is configs/robust.yaml with these
+# changes, each below with its reason:
 #   1. pair 1 acts in torque increments, through a cubic map;
 #   2. s1 also gets the reference's accelerations (desired_acceleration),
 #      and pair 1's actor does not see the applied torques (its critic does);
 #   3. both actors pay for alternating their output (pairN.smoothness);
 #   4. stage 2 trains on helix3d and cycles:1-20 drawn per episode, for at
-#      least 150 episodes, until its check is under 0.5 mm.
+#      least 150 episodes, until its check is under 0.5 mm;
+#   5. both actors are anchored: zero output on the reference (pairN.anchor);
+#   6. the rate error weighs 2 s/rad, not 10 (reward.b), and the yaw pair's
+#      reward is its own joint's (reward.f: 0, scaled like pair 1's).
 # Its seed sweep, in docs/results.md ("The default agent, on every seed"):
 #   scripts/seed-sweep.sh configs/default.yaml 1 2 3 4 5 --jobs 2
 seed: 1
@@ -48,19 +52,31 @@ task:
                 # the actor's output crosses zero.
                 load: true, torque_scale: 0.1, acceleration_scale: 10, desired_acceleration: true,
                 actor_torque: false}
+  # Rewards (7) and (8) with two changes. b = 2 s/rad instead of 10: with
+  # gamma 0.9, b = 10 made a slow return from a large error worth more than
+  # a fast one (the fast return pays its rate term at once, the slow one
+  # pays its error term mostly beyond the ten-period horizon), and every
+  # policy crept back from a load at a few tenths of a rad/s. f = 0: r2 is
+  # the yaw's own error; the tip error it held is mostly the pitch joints',
+  # which the yaw cannot act on, and it buried the yaw's share.
+  reward: {f: 0, b: 2}
 # Both pairs: TD3 (twin critics, delayed actor, target smoothing), 3-step
 # returns, 2000 uniformly random steps before the policy acts, a slow actor
 # (fast ones saturate their tanh and stay there), gamma 0.9, and rewards
 # scaled so that Q stays of order 1-100. smoothness: CAPS's temporal term,
 # lambda*|(pi(s) - pi(s'))/scale|^2 in the actor's loss; without it every
 # policy's torque alternated from one period to the next, a floor of
-# 0.5-1 mm on every path.
+# 0.5-1 mm on every path. anchor: each actor's output is pi(s) - pi(s_bar),
+# s_bar the state with the pair's tracking errors taken away (errors, rates
+# and integrals to zero, measured accelerations to the reference's), zero
+# on the reference by construction: without it the incremental policies
+# settled at errors of 5-25 mrad where their output happened to cross zero.
 pair1: {gamma: 0.9, actor_lr: 3.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size: 100, buffer_size: 300000,
         warmup_steps: 500, noise: gaussian, noise_sigma: 0.1, td3: true, policy_delay: 2, n_step: 3,
-        random_steps: 2000, reward_scale: 0.1, smoothness: 1.0}
+        random_steps: 2000, reward_scale: 0.1, smoothness: 1.0, anchor: true}
 pair2: {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size: 100, buffer_size: 300000,
         warmup_steps: 500, noise: gaussian, noise_sigma: 0.1, td3: true, policy_delay: 2, n_step: 3,
-        random_steps: 2000, reward_scale: 0.01, smoothness: 1.0}
+        random_steps: 2000, reward_scale: 0.1, smoothness: 1.0, anchor: true}
 # Stage 1 counts episodes, and during the random steps an episode lasts a
 # few steps: 10000 leaves it the env steps it needs.
 stage1: {trajectory: circle2d, threshold: 0.01, max_episodes: 10000}

@@ -1,8 +1,8 @@
 # The robust agent: configs/tuned.yaml trained under random tip
-# loads (scenarios/training_loads.yaml), with the torque to hold them, what
+# loads (scenarios/explore/training_loads_from100.yaml), with the torque to hold them, what
 # the last period did in its observation, and stage 2's threshold judged on
 # the calm arm. Measured in docs/results.md ("Training under loads"):
-#   build/bin/agent_service train --config configs/robust.yaml --scenario scenarios/training_loads.yaml \
+#   build/bin/agent_service train --config configs/robust.yaml --scenario scenarios/explore/training_loads_from100.yaml \
 #       --in-process --out runs/robust
 # scripts/run.sh trains it over DDS, the loads published by disturbance_service.
 seed: 1

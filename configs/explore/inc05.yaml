@@ -1,7 +1,7 @@
 # Exploration (docs/experiments.md, "Incremental torques"): configs/robust.yaml with incremental pitch torques of at most 0.5 N*m a
 # period, bounds 1.5/1.2 N*m and the reference's accelerations in s1
 # (stage 1 limited to 10000 episodes).
-#   build/bin/agent_service train --config configs/explore/inc05.yaml --scenario scenarios/training_loads.yaml --in-process --out runs/inc05
+#   build/bin/agent_service train --config configs/explore/inc05.yaml --scenario scenarios/explore/training_loads_from100.yaml --in-process --out runs/inc05
 seed: 1
 mode: sequential
 checkpoint_every: 50

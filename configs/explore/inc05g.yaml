@@ -1,5 +1,5 @@
 # Exploration (docs/experiments.md, "Incremental torques"): inc05.yaml with the torque change charged (reward.g) and stage 2's
-# threshold at 0.5 mm; tried under training_loads.yaml and loads_wide.yaml.
+# threshold at 0.5 mm; tried under explore/training_loads_from100.yaml and loads_wide.yaml.
 #   build/bin/agent_service train --config configs/explore/inc05g.yaml --scenario scenarios/explore/loads_wide.yaml --in-process --out runs/inc05g
 seed: 1
 mode: sequential

@@ -1,6 +1,6 @@
 # Exploration (docs/experiments.md, "Incremental torques"): inc05.yaml with stage 2 on helix3d and cycles:1-20 drawn per episode
 # and min_episodes 150: configs/default.yaml before its comments were written.
-#   build/bin/agent_service train --config configs/explore/incmix.yaml --scenario scenarios/training_loads.yaml --in-process --out runs/incmix
+#   build/bin/agent_service train --config configs/explore/incmix.yaml --scenario scenarios/explore/training_loads_from100.yaml --in-process --out runs/incmix
 seed: 1
 mode: sequential
 checkpoint_every: 50

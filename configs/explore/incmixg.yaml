@@ -1,5 +1,5 @@
 # Exploration (docs/experiments.md, "Incremental torques"): incmix.yaml with the torque change charged per joint, g = [30, 2, 8].
-#   build/bin/agent_service train --config configs/explore/incmixg.yaml --scenario scenarios/training_loads.yaml --in-process --out runs/incmixg
+#   build/bin/agent_service train --config configs/explore/incmixg.yaml --scenario scenarios/explore/training_loads_from100.yaml --in-process --out runs/incmixg
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -1,5 +1,5 @@
 # Exploration (docs/experiments.md, "Incremental torques"): incmixg.yaml with torque_scale 1.
-#   build/bin/agent_service train --config configs/explore/incmixgt.yaml --scenario scenarios/training_loads.yaml --in-process --out runs/incmixgt
+#   build/bin/agent_service train --config configs/explore/incmixgt.yaml --scenario scenarios/explore/training_loads_from100.yaml --in-process --out runs/incmixgt
 seed: 1
 mode: sequential
 checkpoint_every: 50

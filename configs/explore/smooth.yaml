@@ -1,7 +1,7 @@
 # configs/default.yaml with an asymmetric pair 1 (its actor does not see the
 # applied torques, its critic does) and the CAPS temporal-smoothness term on
 # both actors. Measured in docs/experiments.md ("Smooth, load-blind actors"):
-#   scripts/seed-sweep.sh configs/explore/smooth.yaml 1 2 3 4 5 --jobs 2 --out runs/sweep-smooth
+#   scripts/seed-sweep.sh configs/explore/smooth.yaml 1 2 3 4 5 --jobs 2 --out runs/sweep-smooth --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -1,6 +1,6 @@
 # configs/explore/smooth.yaml with stage 2's threshold at 0.5 mm instead of
 # 1 mm (a run that never reaches it keeps its best check, best.ckpt):
-#   scripts/seed-sweep.sh configs/explore/smooth05.yaml 1 2 3 --out runs/sweep-smooth05
+#   scripts/seed-sweep.sh configs/explore/smooth05.yaml 1 2 3 --out runs/sweep-smooth05 --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -2,7 +2,7 @@
 # through the cubic map (slope 0.48 N*m at zero, like the 0.5 N*m of the
 # linear form; the whole 1.2 N*m at the bound, about what CTC+DOB answers
 # the suite's 1 N*m impulse with in one period):
-#   scripts/seed-sweep.sh configs/explore/smooth05c.yaml 1 2 3 --out runs/sweep-smooth05c
+#   scripts/seed-sweep.sh configs/explore/smooth05c.yaml 1 2 3 --out runs/sweep-smooth05c --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50

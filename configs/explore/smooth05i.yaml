@@ -1,6 +1,6 @@
 # configs/explore/smooth05.yaml with increments of up to 1.2 N*m a period
 # (CTC+DOB answers the suite's 1 N*m impulse with about that in one period):
-#   scripts/seed-sweep.sh configs/explore/smooth05i.yaml 1 2 3 --out runs/sweep-smooth05i
+#   scripts/seed-sweep.sh configs/explore/smooth05i.yaml 1 2 3 --out runs/sweep-smooth05i --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50

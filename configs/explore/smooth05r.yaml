@@ -1,6 +1,6 @@
 # configs/explore/smooth05.yaml with twenty random paths (random:1..20) in
 # stage 2's mix beside helix3d and cycles:1-20:
-#   scripts/seed-sweep.sh configs/explore/smooth05r.yaml 1 2 3 --out runs/sweep-smooth05r
+#   scripts/seed-sweep.sh configs/explore/smooth05r.yaml 1 2 3 --out runs/sweep-smooth05r --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50

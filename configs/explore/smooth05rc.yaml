@@ -1,6 +1,6 @@
 # configs/explore/smooth05r.yaml with the cubic increments of
 # configs/explore/smooth05c.yaml:
-#   scripts/seed-sweep.sh configs/explore/smooth05rc.yaml 1 2 3 4 5 --jobs 2 --out runs/sweep-smooth05rc
+#   scripts/seed-sweep.sh configs/explore/smooth05rc.yaml 1 2 3 4 5 --jobs 2 --out runs/sweep-smooth05rc --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -1,7 +1,7 @@
 # configs/default.yaml with the yaw pair's reward made its own: r2 without
 # the tip-position term (reward.f = 0; the pitch joints' share of the tip
 # error is noise the yaw cannot act on), scaled like pair 1's (0.1):
-#   scripts/seed-sweep.sh configs/explore/yaw.yaml 1 --out runs/sweep-yaw
+#   scripts/seed-sweep.sh configs/explore/yaw.yaml 1 --out runs/sweep-yaw --scenario scenarios/explore/training_loads_from100.yaml
 seed: 1
 mode: sequential
 checkpoint_every: 50
