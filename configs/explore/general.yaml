@@ -3,7 +3,7 @@
 # ends only when the policy alone is under the threshold on helix3d and on
 # three paths it never trained on, and best.ckpt is the check whose worst
 # path was best.
-#   scripts/seed-sweep.sh configs/explore/general.yaml 4 5 --jobs 2 --out runs/sweep-general
+#   scripts/seed-sweep.sh configs/explore/general.yaml 1 2 3 4 5 --jobs 2 --out runs/sweep-general
 seed: 1
 mode: sequential
 checkpoint_every: 50
