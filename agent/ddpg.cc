@@ -57,7 +57,6 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
       state_size_(state_size),
       action_size_(action_size),
       actor_inputs_(std::move(actor_inputs)),
-      anchor_(CheckedAnchor(config.anchor, CheckedActorInputs(state_size, actor_inputs_), std::move(anchor))),
       // Construction order fixes the draw order from rng: actor, critic 1,
       // critic 2; targets start as copies.
       actor_(Layers(CheckedActorInputs(state_size, actor_inputs_), config.hidden, action_size),
@@ -76,6 +75,7 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
       ou_(action_size, config.ou_theta, OuSigma(config.ou_theta), 1.0),
       gaussian_(action_size, 1.0) {
   Validate(config_, "ddpg");
+  anchor_ = CheckedAnchor(config_.anchor, actor_.input_size(), std::move(anchor));
   if (action_scale_.size() != action_size || !(action_scale_.array() > 0.0f).all()) {
     throw std::invalid_argument("action scale must have " + std::to_string(action_size) + " positive entries");
   }

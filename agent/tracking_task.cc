@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 namespace armtwin::agent {
 namespace {
@@ -152,7 +153,7 @@ std::vector<int> AnchorOf(const StateLayout& l, int joints, const std::vector<in
 
 std::vector<int> AllRows(int n) {
   std::vector<int> rows(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) rows[static_cast<std::size_t>(i)] = i;
+  std::iota(rows.begin(), rows.end(), 0);
   return rows;
 }
 
