@@ -81,15 +81,18 @@ pair2: {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size:
 # few steps: 10000 leaves it the env steps it needs.
 stage1: {trajectory: circle2d, threshold: 0.01, max_episodes: 10000}
 # Stage 2's threshold judges the policy alone (no exploration noise), every
-# 10th episode, on the calm arm and on helix3d; its training episodes draw
-# their path from helix3d and cycles:1-20 (the Fig. 6 shapes are never
-# trained on), under the loads. A policy that reaches the threshold in 50
-# episodes has barely felt the loads: it waits 150. At 1 mm the stage ended
-# on the first check that happened to pass, and the seeds' policies spread
-# from 0.5 to 1 mm; at 0.5 mm a run that never gets there keeps its best
-# check (best.ckpt).
-stage2: {trajectory: helix3d, threshold: 0.0005, min_episodes: 150, max_episodes: 400, evaluate_every: 10,
-         evaluate_undisturbed: true,
+# 10th episode, on helix3d under the training loads (a fresh draw of them
+# each check); its training episodes draw their path from helix3d and
+# cycles:1-20 (the Fig. 6 shapes are never trained on), under the loads. A
+# policy that reaches the threshold in 50 episodes has barely felt the
+# loads: it waits 150. Checked on the calm arm, the check could not tell a
+# policy that rides the loads from one that gives way (the constant load was
+# missed on two seeds of five); checked under them it can. Under +-0.4 N*m
+# the policies' loaded checks fall to 1.0-1.5 mm: at 1.3 mm a stage ends on
+# a check that good, and a run that never gets there keeps its best check
+# (best.ckpt) after 400 episodes.
+stage2: {trajectory: helix3d, threshold: 0.0013, min_episodes: 150, max_episodes: 400, evaluate_every: 10,
+         evaluate_undisturbed: false,
          trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
                           'cycles:8', 'cycles:9', 'cycles:10', 'cycles:11', 'cycles:12', 'cycles:13', 'cycles:14',
                           'cycles:15', 'cycles:16', 'cycles:17', 'cycles:18', 'cycles:19', 'cycles:20']}
