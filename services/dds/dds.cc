@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <mutex>
 
+#include <fastdds/dds/core/status/SampleRejectedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -138,6 +139,67 @@ dds::DataReader* Participant::CreateReader(dds::Topic* topic, const std::string&
   }
   if (reader == nullptr) throw std::runtime_error("cannot create a reader for " + topic->get_name());
   return reader;
+}
+
+namespace {
+
+const char* ReturnCodeName(const ReturnCode_t& code) {
+  switch (code()) {
+    case ReturnCode_t::RETCODE_OK: return "RETCODE_OK";
+    case ReturnCode_t::RETCODE_ERROR: return "RETCODE_ERROR";
+    case ReturnCode_t::RETCODE_BAD_PARAMETER: return "RETCODE_BAD_PARAMETER";
+    case ReturnCode_t::RETCODE_PRECONDITION_NOT_MET: return "RETCODE_PRECONDITION_NOT_MET";
+    case ReturnCode_t::RETCODE_OUT_OF_RESOURCES: return "RETCODE_OUT_OF_RESOURCES";
+    case ReturnCode_t::RETCODE_NOT_ENABLED: return "RETCODE_NOT_ENABLED";
+    case ReturnCode_t::RETCODE_TIMEOUT: return "RETCODE_TIMEOUT";
+    default: return "an error";
+  }
+}
+
+}  // namespace
+
+std::string WriteFailure(dds::DataWriter& writer, void* sample, const std::string& profile, const ReturnCode_t& code) {
+  std::string text = "DDS write on '" + writer.get_topic()->get_name() + "' failed (" + ReturnCodeName(code) + ")";
+  // A sample of a new instance (key) that the writer cannot register: its
+  // max_instances is reached. Registering an instance it already holds
+  // returns that instance's handle.
+  const dds::ResourceLimitsQosPolicy& limits = writer.get_qos().resource_limits();
+  if (writer.register_instance(sample) == dds::HANDLE_NIL) {
+    text += ": the writer cannot take another instance (key); it holds the most its QoS profile '" + profile +
+            "' allows, max_instances " + std::to_string(limits.max_instances) +
+            " (services/qos/armtwin_qos.xml, docs/protocol.md)";
+  } else {
+    text += "; the writer's limits (QoS profile '" + profile + "'): max_instances " +
+            std::to_string(limits.max_instances) + ", max_samples " + std::to_string(limits.max_samples) +
+            ", max_samples_per_instance " + std::to_string(limits.max_samples_per_instance);
+  }
+  return text;
+}
+
+std::string RejectedSamples(dds::DataReader& reader, const std::string& profile) {
+  dds::SampleRejectedStatus status;
+  if (reader.get_sample_rejected_status(status) != ReturnCode_t::RETCODE_OK || status.total_count_change == 0) {
+    return "";
+  }
+  const dds::ResourceLimitsQosPolicy& limits = reader.get_qos().resource_limits();
+  std::string limit;
+  switch (status.last_reason) {
+    case dds::REJECTED_BY_INSTANCES_LIMIT:
+      limit = "max_instances " + std::to_string(limits.max_instances) + " (instances, keys, it holds at once)";
+      break;
+    case dds::REJECTED_BY_SAMPLES_LIMIT:
+      limit = "max_samples " + std::to_string(limits.max_samples);
+      break;
+    case dds::REJECTED_BY_SAMPLES_PER_INSTANCE_LIMIT:
+      limit = "max_samples_per_instance " + std::to_string(limits.max_samples_per_instance);
+      break;
+    default:
+      limit = "a resource limit";
+      break;
+  }
+  return std::to_string(status.total_count_change) + " sample(s) on '" + reader.get_topicdescription()->get_name() +
+         "' rejected (" + std::to_string(status.total_count) + " in all): the reader reached its " + limit +
+         " of QoS profile '" + profile + "' (services/qos/armtwin_qos.xml, docs/protocol.md)";
 }
 
 const std::atomic<bool>& StopRequested() { return g_stop; }

@@ -14,6 +14,7 @@
 #include <string>
 #include <thread>
 
+#include <fastdds/dds/common/InstanceHandle.hpp>
 #include <fastdds/dds/core/condition/StatusCondition.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -91,19 +92,32 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };
 
+/// Why writing `sample` failed, in words: the topic, Fast DDS's return
+/// code and, when the writer cannot take the sample's instance (key), its
+/// max_instances and the QoS profile that sets it.
+std::string WriteFailure(eprosima::fastdds::dds::DataWriter& writer, void* sample, const std::string& profile,
+                         const eprosima::fastrtps::types::ReturnCode_t& code);
+
+/// Samples a reader rejected since the last call (DDS's sample-rejected
+/// status: a resource limit was reached), in words naming the limit and
+/// the reader's profile; empty when none was.
+std::string RejectedSamples(eprosima::fastdds::dds::DataReader& reader, const std::string& profile);
+
 /// A typed writer of `T` (generated type) through `PubSubType`. A handle:
 /// the participant owns the entity and must outlive it.
 template <typename T, typename PubSubType>
 class Writer {
  public:
   Writer(Participant& participant, const std::string& topic, const std::string& profile)
-      : writer_(participant.CreateWriter(participant.GetTopic<PubSubType>(topic), profile)) {}
+      : writer_(participant.CreateWriter(participant.GetTopic<PubSubType>(topic), profile)), profile_(profile) {}
 
-  /// Publishes `sample`; throws std::runtime_error when Fast DDS refuses.
+  /// Publishes `sample`; throws std::runtime_error when Fast DDS refuses,
+  /// naming the topic, Fast DDS's reason and, when the writer is out of
+  /// resources, the QoS limits it reached (WriteFailure).
   void Write(const T& sample) {
-    if (!writer_->write(const_cast<T*>(&sample))) {
-      throw std::runtime_error("DDS write on '" + writer_->get_topic()->get_name() + "' failed");
-    }
+    void* data = const_cast<T*>(&sample);
+    const ReturnCode code = writer_->write(data, eprosima::fastdds::dds::HANDLE_NIL);
+    if (code != ReturnCode::RETCODE_OK) throw std::runtime_error(WriteFailure(*writer_, data, profile_, code));
   }
   /// Readers currently matched.
   int MatchedReaders() const {
@@ -116,7 +130,9 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
 
  private:
+  using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
   eprosima::fastdds::dds::DataWriter* writer_;
+  std::string profile_;
 };
 
 /// A typed reader of `T`. A handle, like Writer.
@@ -124,7 +140,7 @@ template <typename T, typename PubSubType>
 class Reader {
  public:
   Reader(Participant& participant, const std::string& topic, const std::string& profile)
-      : reader_(participant.CreateReader(participant.GetTopic<PubSubType>(topic), profile)) {
+      : reader_(participant.CreateReader(participant.GetTopic<PubSubType>(topic), profile)), profile_(profile) {
     reader_->get_statuscondition().set_enabled_statuses(
         eprosima::fastdds::dds::StatusMask::data_available());
   }
@@ -145,6 +161,9 @@ class Reader {
     reader_->get_subscription_matched_status(status);
     return status.current_count;
   }
+  /// Samples this reader rejected since the last call, at a resource limit,
+  /// in words (RejectedSamples); empty when none.
+  std::string Rejections() { return RejectedSamples(*reader_, profile_); }
   /// The condition a WaitSet waits on: data available.
   eprosima::fastdds::dds::StatusCondition& condition() { return reader_->get_statuscondition(); }
   eprosima::fastdds::dds::DataReader* get() const { return reader_; }
@@ -152,6 +171,7 @@ class Reader {
  private:
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
   eprosima::fastdds::dds::DataReader* reader_;
+  std::string profile_;
 };
 
 template <typename T, typename PubSubType>

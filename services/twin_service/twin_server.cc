@@ -127,6 +127,12 @@ bool TwinServer::AdvanceRealtime() {
 }
 
 void TwinServer::DrainDisturbances() {
+  // Samples the reader could not take at all (a resource limit: they may be
+  // for any twin of the domain, since the reader hears them all) are
+  // reported, never lost in silence.
+  if (const std::string lost = disturbances_.Rejections(); !lost.empty()) {
+    Reject("disturbance", lost, status_.disturbances_rejected());
+  }
   msg::Disturbance d;
   dds::SampleInfo info;
   while (disturbances_.Take(&d, &info)) {
@@ -165,6 +171,9 @@ void TwinServer::DrainDisturbances() {
 
 bool TwinServer::DrainResets() {
   bool applied = false;
+  if (const std::string lost = resets_.Rejections(); !lost.empty()) {
+    Reject("reset", lost, status_.resets_rejected());
+  }
   msg::EpisodeReset reset;
   while (resets_.Take(&reset)) {
     if (reset.twin_id().to_string() != options_.twin_id) continue;
@@ -204,6 +213,9 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset) {
 
 void TwinServer::DrainCommands() {
   const bool lockstep = mode_ == msg::TWIN_MODE_LOCKSTEP;
+  if (const std::string lost = commands_.Rejections(); !lost.empty()) {
+    Reject("command", lost, status_.commands_rejected());
+  }
   msg::JointCommand command;
   while (commands_.Take(&command)) {
     if (command.twin_id().to_string() != options_.twin_id) continue;
