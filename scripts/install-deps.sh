@@ -29,6 +29,8 @@ build_packages=(
   libcli11-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev
   # tests and benchmarks (pgrep and ps for the process tests)
   libgtest-dev libgmock-dev libbenchmark-dev procps
+  # the network-namespace test (several "hosts" on one machine, no multicast)
+  iproute2 iptables
   # report figures
   python3 python3-matplotlib
 )

@@ -91,3 +91,10 @@ set_tests_properties(seed_sweep PROPERTIES TIMEOUT 600)
 add_test(NAME example_custom_controller
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/example_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(example_custom_controller PROPERTIES TIMEOUT 300)
+
+# Across "hosts" without multicast: three network namespaces on a bridge,
+# UDP only, discovery through the Fast DDS Discovery Server (domain 127); a
+# short training and an evaluation equal the in-process ones bit for bit.
+# Needs root and iproute2/iptables; skipped (exit 77) without them.
+add_test(NAME netns_discovery_server COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/netns_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(netns_discovery_server PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
