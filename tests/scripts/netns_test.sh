@@ -14,7 +14,8 @@
 #   - through the server the short training (configs/smoke.yaml) and the
 #     evaluation succeed, and equal the one-host in-process results bit for
 #     bit (policy.ckpt; summary.json's figures and trace.csv);
-#   - every namespace, link and process is gone afterwards, also on failure.
+#   - every namespace, link and process is gone afterwards, also on failure
+#     (the processes in each namespace are stopped before it is deleted).
 # Needs root and `ip netns`; exits 77 (ctest: skipped) without them.
 # Usage: netns_test.sh BUILD_DIR
 set -uo pipefail
@@ -38,9 +39,18 @@ fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
 pids=()
 cleanup() {
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  # Every process in the namespaces (what this test started there, and
+  # anything they started), then the ones it recorded.
+  local ns pid
+  for ns in "$ns_learner" "$ns_twins" "$ns_ds" "$ns_switch"; do
+    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -TERM "$pid" 2>/dev/null; done
+  done
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
   sleep 0.5
-  for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
+  for ns in "$ns_learner" "$ns_twins" "$ns_ds" "$ns_switch"; do
+    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
+  done
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
   # Deleting a namespace deletes the veth ends in it, and their peers.
   for ns in "$ns_learner" "$ns_twins" "$ns_ds" "$ns_switch"; do ip netns del "$ns" 2>/dev/null; done
   rm -rf "$work"
@@ -87,8 +97,12 @@ in_ns() {  # in_ns NS CMD...: CMD in NS, UDP only, a client of the server
 # --- the services -----------------------------------------------------------
 ip netns exec "$ns_ds" fast-discovery-server -i 0 -l 10.231.0.1 -p 11811 >"$work/ds.log" 2>&1 &
 pids+=($!)
+# Started with ip netns exec itself (not through in_ns, a function, whose
+# subshell would be what $! names): it execs its program, so $! is the
+# service's own pid.
 for twin in armA armB; do
-  in_ns "$ns_twins" "$bin/twin_service" --twin "$twin" --domain $domain >"$work/twin_$twin.log" 2>&1 &
+  ip netns exec "$ns_twins" env ARMTWIN_TRANSPORT=udp ROS_DISCOVERY_SERVER=10.231.0.1:11811 \
+    "$bin/twin_service" --twin "$twin" --domain $domain >"$work/twin_$twin.log" 2>&1 &
   pids+=($!)
 done
 in_ns "$ns_learner" "$bin/twinctl" wait --twin armA --domain $domain --timeout 20 >"$work/wait.log" 2>&1 ||
@@ -139,8 +153,16 @@ EOF
   { fail "summary.json differs"; cat "$work/summary.log" >&2; }
 
 # --- cleanup leaves nothing -------------------------------------------------
+started=("${pids[@]}")
 cleanup
 trap - EXIT
+for pid in "${started[@]}"; do
+  kill -0 "$pid" 2>/dev/null && fail "process $pid ($(tr '\0' ' ' </proc/$pid/cmdline 2>/dev/null)) left running"
+done
+# Nor any child of theirs (this domain is this test's alone).
+left=$(pgrep -f "(twin_service|agent_service|twinctl) .*--domain $domain( |$)" || true)
+[[ -z "$left" ]] || fail "processes on domain $domain left running: $left"
+pgrep -f "fast-discovery-server -i 0 -l 10.231.0.1" >/dev/null && fail "the Discovery Server was left running"
 for ns in "$ns_switch" "$ns_ds" "$ns_twins" "$ns_learner"; do
   ip netns list | grep -qw "$ns" && fail "namespace $ns left behind"
 done
