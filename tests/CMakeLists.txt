@@ -52,6 +52,7 @@ armtwin_test(services/twin_service_test armtwin_dds)
 armtwin_test(services/disturbance_service_test armtwin_dds)
 armtwin_test(services/qos_limits_test armtwin_dds)
 armtwin_test(services/twinctl_test)
+armtwin_test(services/twin_filter_test armtwin_dds)
 add_dependencies(twin_service_test twin_service)
 add_dependencies(disturbance_service_test twin_service disturbance_service twinctl)
 add_dependencies(qos_limits_test twin_service disturbance_service twinctl)
@@ -68,6 +69,12 @@ add_test(NAME sim_bench_runs COMMAND sim_bench --benchmark_min_time=0.001)
 add_executable(dds_bench bench/dds_bench.cc)
 target_link_libraries(dds_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
 add_dependencies(dds_bench twin_service)
+
+# What a twin pays for other twins' samples: 64 twin_service processes in
+# one domain (domains 210-212), one driven, the CPU of the others.
+add_executable(foreign_sample_bench bench/foreign_sample_bench.cc)
+target_link_libraries(foreign_sample_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
+add_dependencies(foreign_sample_bench twin_service)
 
 add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)

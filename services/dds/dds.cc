@@ -4,16 +4,21 @@
 
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 
 #include <fastdds/dds/core/status/SampleRejectedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/topic/IContentFilter.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
+#include "sim/id.h"
 #include "util/file.h"
 
 namespace armtwin::services {
@@ -34,7 +39,114 @@ std::string ShippedQosFile() {
   return ARMTWIN_QOS_SOURCE_FILE;
 }
 
+// Fast DDS's filter interfaces have no virtual destructor; the factory
+// below deletes only the TwinFilters it made, as TwinFilters.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
+
+// kTwinFilterClass's filter: one twin's id.
+class TwinFilter final : public dds::IContentFilter {
+ public:
+  explicit TwinFilter(std::string twin_id) : twin_id_(std::move(twin_id)) {}
+  bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
+    return SampleMayBeForTwin(payload.data, payload.length, twin_id_);
+  }
+
+ private:
+  std::string twin_id_;
+};
+
+// Makes TwinFilters, for this participant's own filtered topics and, on a
+// writer's side, for the filtered readers it discovers (whose expression
+// and parameters come from the wire: checked, never trusted).
+class TwinFilterFactory final : public dds::IContentFilterFactory {
+ public:
+  ReturnCode_t create_content_filter(const char* filter_class_name, const char* /*type_name*/,
+                                     const dds::TopicDataType* /*data_type*/, const char* filter_expression,
+                                     const ParameterSeq& filter_parameters,
+                                     dds::IContentFilter*& filter_instance) override {
+    if (filter_class_name == nullptr || std::strcmp(filter_class_name, kTwinFilterClass) != 0) {
+      return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    }
+    // An update of the parameters alone leaves the expression out.
+    if (filter_expression == nullptr ? filter_instance == nullptr
+                                     : std::strcmp(filter_expression, kTwinFilterExpression) != 0) {
+      spdlog::warn("content filter {}: expression '{}' is not '{}'", kTwinFilterClass,
+                   filter_expression == nullptr ? "" : filter_expression, kTwinFilterExpression);
+      return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    }
+    if (filter_parameters.length() != 1 || filter_parameters[0] == nullptr) {
+      spdlog::warn("content filter {}: expected one parameter, the quoted twin id", kTwinFilterClass);
+      return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    }
+    const std::string quoted = filter_parameters[0];
+    if (quoted.size() < 3 || quoted.front() != '\'' || quoted.back() != '\'') {
+      spdlog::warn("content filter {}: parameter {} is not a twin id in single quotes", kTwinFilterClass, quoted);
+      return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    }
+    delete static_cast<TwinFilter*>(filter_instance);
+    filter_instance = new TwinFilter(quoted.substr(1, quoted.size() - 2));
+    return ReturnCode_t::RETCODE_OK;
+  }
+  ReturnCode_t delete_content_filter(const char* /*filter_class_name*/, dds::IContentFilter* filter_instance) override {
+    delete static_cast<TwinFilter*>(filter_instance);
+    return ReturnCode_t::RETCODE_OK;
+  }
+};
+
+#pragma GCC diagnostic pop
+
+// Shared by every participant and never destroyed: Fast DDS may release a
+// writer's filters for its remote readers as late as the participant's
+// deletion, whatever the order of static destruction.
+TwinFilterFactory& TheTwinFilterFactory() {
+  static auto* factory = new TwinFilterFactory();
+  return *factory;
+}
+
+// A big-endian or little-endian 32-bit unsigned at `p`.
+std::uint32_t ReadUint32(const unsigned char* p, bool little_endian) {
+  if (little_endian) {
+    return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+           static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+  }
+  return static_cast<std::uint32_t>(p[3]) | static_cast<std::uint32_t>(p[2]) << 8 |
+         static_cast<std::uint32_t>(p[1]) << 16 | static_cast<std::uint32_t>(p[0]) << 24;
+}
+
 }  // namespace
+
+bool SampleMayBeForTwin(const unsigned char* data, std::uint32_t length, const std::string& twin_id) {
+  // The encapsulation header (RTPS 2.3, 10; XTypes 1.3, 7.6.3.1.2): a
+  // big-endian representation identifier, then two bytes of options.
+  if (data == nullptr || length < 4) return true;
+  const unsigned representation = static_cast<unsigned>(data[0]) << 8 | data[1];
+  bool little_endian = false;
+  std::uint32_t at = 4;
+  switch (representation) {
+    case 0x0000:  // CDR_BE (XCDR1, what Fast DDS 2.9 writes), and the final types' PLAIN_CDR2 below
+    case 0x0006:  // CDR2_BE
+      break;
+    case 0x0001:  // CDR_LE
+    case 0x0007:  // CDR2_LE
+      little_endian = true;
+      break;
+    case 0x0008:  // D_CDR2_BE: an appendable type's 4-byte DHEADER first
+      at = 8;
+      break;
+    case 0x0009:  // D_CDR2_LE
+      little_endian = true;
+      at = 8;
+      break;
+    default:  // parameter lists (mutable types) and anything else: not read here
+      return true;
+  }
+  // A CDR string: its length with the terminating NUL, then its bytes.
+  if (length < at + 4) return true;
+  const std::uint32_t size = ReadUint32(data + at, little_endian);
+  if (size > length - at - 4) return true;  // not a well-formed string: not judged here
+  return size == twin_id.size() + 1 && std::memcmp(data + at + 4, twin_id.data(), twin_id.size()) == 0;
+}
 
 std::string LoadQosProfiles() {
   static std::once_flag once;
@@ -107,30 +219,61 @@ Participant::Participant(int domain, const std::string& name) : domain_(domain) 
   }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-  if (publisher_ == nullptr || subscriber_ == nullptr) {
+  // The twin-id filter, for this participant's filtered readers and for its
+  // writers to evaluate other participants' filters on their side.
+  const bool registered =
+      participant_->register_content_filter_factory(kTwinFilterClass, &TheTwinFilterFactory()) ==
+      ReturnCode_t::RETCODE_OK;
+  if (publisher_ == nullptr || subscriber_ == nullptr || !registered) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
-    throw std::runtime_error("cannot create a DDS publisher/subscriber");
+    throw std::runtime_error(registered ? "cannot create a DDS publisher/subscriber"
+                                        : std::string("cannot register the DDS content filter ") + kTwinFilterClass);
   }
 }
 
 Participant::~Participant() {
+  // The readers use the filtered topics, which use the topics.
+  subscriber_->delete_contained_entities();
+  for (const auto& [name, topic] : twin_topics_) participant_->delete_contentfilteredtopic(topic);
   participant_->delete_contained_entities();
-  dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  if (dds::DomainParticipantFactory::get_instance()->delete_participant(participant_) != ReturnCode_t::RETCODE_OK) {
+    spdlog::warn("the DDS participant of domain {} could not be deleted: an entity of it is left", domain_);
+  }
+}
+
+dds::ContentFilteredTopic* Participant::CreateTwinTopic(dds::Topic* topic, const std::string& twin_id) {
+  sim::CheckId(twin_id, "twin id");
+  const std::string name = topic->get_name() + " [" + kTwinFilterExpression + ", %0 = '" + twin_id + "']";
+  auto it = twin_topics_.find(name);
+  if (it != twin_topics_.end()) return it->second;
+  dds::ContentFilteredTopic* filtered = participant_->create_contentfilteredtopic(
+      name, topic, kTwinFilterExpression, {"'" + twin_id + "'"}, kTwinFilterClass);
+  if (filtered == nullptr) {
+    throw std::runtime_error("cannot create the DDS content-filtered topic '" + name + "' (filter class " +
+                             kTwinFilterClass + ")");
+  }
+  twin_topics_.emplace(name, filtered);
+  return filtered;
 }
 
 dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string& profile) {
-  dds::DataWriter* writer = publisher_->create_datawriter_with_profile(topic, profile);
-  if (writer == nullptr) {
+  dds::DataWriterQos qos = publisher_->get_default_datawriter_qos();
+  const bool found = publisher_->get_datawriter_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK;
+  if (!found) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
                  LoadQosProfiles(), topic->get_name());
-    writer = publisher_->create_datawriter(topic, dds::DATAWRITER_QOS_DEFAULT);
+    qos = publisher_->get_default_datawriter_qos();
   }
+  // Not in the XML (Fast DDS 2.9 has no form of it): filter on this side for
+  // every twin of a full domain, not Fast DDS's 32.
+  qos.writer_resource_limits().reader_filters_allocation.maximum = kFilteredReadersPerWriter;
+  dds::DataWriter* writer = publisher_->create_datawriter(topic, qos);
   if (writer == nullptr) throw std::runtime_error("cannot create a writer for " + topic->get_name());
   return writer;
 }
 
-dds::DataReader* Participant::CreateReader(dds::Topic* topic, const std::string& profile) {
+dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const std::string& profile) {
   dds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile);
   if (reader == nullptr) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,

@@ -8,8 +8,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -22,6 +24,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -34,6 +37,36 @@ inline constexpr char kResetTopic[] = "armtwin/reset";
 inline constexpr char kDisturbanceTopic[] = "armtwin/disturbance";
 inline constexpr char kStatusTopic[] = "armtwin/status";
 inline constexpr char kMetricsTopic[] = "armtwin/metrics";
+
+/// Content filtering on the twin id (docs/protocol.md, "Filtering"). A
+/// reader of one twin's samples (Reader with `only_twin`) reads a
+/// ContentFilteredTopic of filter class kTwinFilterClass with expression
+/// kTwinFilterExpression and one parameter, the id in single quotes. Every
+/// Participant registers the class, so an armtwin writer evaluates the filter
+/// on its side and does not send a sample to a reader whose filter rejects
+/// it; with any other writer (another vendor's, which knows no such class,
+/// or one already filtering for kFilteredReadersPerWriter readers) the
+/// reader evaluates it on arrival, before the sample enters its history.
+/// The check reads the leading twin id of the serialized sample in place
+/// (SampleMayBeForTwin): Fast DDS's own "DDSSQL" filter would deserialise
+/// every sample into a DynamicData for every filtered reader, and needs
+/// the types' TypeObjects, which armtwin does not generate.
+inline constexpr char kTwinFilterClass[] = "ARMTWIN_TWIN_ID";
+inline constexpr char kTwinFilterExpression[] = "twin_id = %0";
+/// Filtered readers a writer filters for on its own side: every twin of a
+/// domain of 256 (the QoS profiles' size). Fast DDS's default is 32, and a
+/// reader past it is filtered on arrival instead. Fast DDS 2.9 has no XML
+/// form of it (writer_resource_limits.reader_filters_allocation): every
+/// writer Participant creates gets it.
+inline constexpr int kFilteredReadersPerWriter = 256;
+
+/// The filter's test of one serialized sample (`data`, `length`: the CDR
+/// payload with its 4-byte encapsulation header): false when the sample's
+/// leading string, the twin id of every armtwin type, is not `twin_id`.
+/// A sample it cannot read (an encoding other than plain or delimited
+/// XCDR1/XCDR2, or too short) is let through: the reader's owner compares
+/// the id of what it takes all the same.
+bool SampleMayBeForTwin(const unsigned char* data, std::uint32_t length, const std::string& twin_id);
 
 /// Makes sure the QoS profiles are loaded and returns the file in use:
 /// FASTRTPS_DEFAULT_PROFILES_FILE if set (Fast DDS loads it itself), else
@@ -70,6 +103,13 @@ class Participant {
   /// The topic `name` of type `PubSubType`, created on first use.
   template <typename PubSubType>
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name);
+  /// The topic `name` restricted to the samples of twin `twin_id`: a
+  /// content-filtered topic of kTwinFilterClass, created on first use and
+  /// shared by the readers of that twin. Throws std::runtime_error when Fast
+  /// DDS refuses it, std::invalid_argument for an id that is not one
+  /// (docs/protocol.md, "Identifiers").
+  template <typename PubSubType>
+  eprosima::fastdds::dds::ContentFilteredTopic* GetTwinTopic(const std::string& name, const std::string& twin_id);
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
@@ -80,16 +120,21 @@ class Participant {
   /// warning, when the profiles file lacks it). Owned by the participant.
   eprosima::fastdds::dds::DataWriter* CreateWriter(eprosima::fastdds::dds::Topic* topic,
                                                    const std::string& profile);
-  /// Same for a data reader.
-  eprosima::fastdds::dds::DataReader* CreateReader(eprosima::fastdds::dds::Topic* topic,
+  /// Same for a data reader, of a topic or a content-filtered topic.
+  eprosima::fastdds::dds::DataReader* CreateReader(eprosima::fastdds::dds::TopicDescription* topic,
                                                    const std::string& profile);
 
  private:
+  eprosima::fastdds::dds::ContentFilteredTopic* CreateTwinTopic(eprosima::fastdds::dds::Topic* topic,
+                                                               const std::string& twin_id);
+
   int domain_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  // By their own name: the topic's and the twin id.
+  std::map<std::string, eprosima::fastdds::dds::ContentFilteredTopic*> twin_topics_;
 };
 
 /// Why writing `sample` failed, in words: the topic, Fast DDS's return
@@ -139,8 +184,14 @@ class Writer {
 template <typename T, typename PubSubType>
 class Reader {
  public:
-  Reader(Participant& participant, const std::string& topic, const std::string& profile)
-      : reader_(participant.CreateReader(participant.GetTopic<PubSubType>(topic), profile)), profile_(profile) {
+  /// Every sample of `topic`; with `only_twin`, only the samples of that
+  /// twin (Participant::GetTwinTopic): another twin's are filtered out by
+  /// the writer or on arrival, and never taken. Samples of other vendors'
+  /// encodings may pass the filter, so a reader of one twin still compares
+  /// the id of what it takes.
+  Reader(Participant& participant, const std::string& topic, const std::string& profile,
+         const std::optional<std::string>& only_twin = std::nullopt)
+      : reader_(participant.CreateReader(Describe(participant, topic, only_twin), profile)), profile_(profile) {
     reader_->get_statuscondition().set_enabled_statuses(
         eprosima::fastdds::dds::StatusMask::data_available());
   }
@@ -170,6 +221,11 @@ class Reader {
 
  private:
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+  static eprosima::fastdds::dds::TopicDescription* Describe(Participant& participant, const std::string& topic,
+                                                            const std::optional<std::string>& only_twin) {
+    if (only_twin) return participant.GetTwinTopic<PubSubType>(topic, *only_twin);
+    return participant.GetTopic<PubSubType>(topic);
+  }
   eprosima::fastdds::dds::DataReader* reader_;
   std::string profile_;
 };
@@ -197,6 +253,12 @@ eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
   if (topic == nullptr) throw std::runtime_error("cannot create DDS topic '" + name + "'");
   topics_.emplace(name, topic);
   return topic;
+}
+
+template <typename PubSubType>
+eprosima::fastdds::dds::ContentFilteredTopic* Participant::GetTwinTopic(const std::string& name,
+                                                                        const std::string& twin_id) {
+  return CreateTwinTopic(GetTopic<PubSubType>(name), twin_id);
 }
 
 /// Set by SIGINT/SIGTERM once InstallStopSignals() has run.

@@ -110,6 +110,10 @@ class TwinClient {
   std::optional<msg::ServiceStatus> WaitForRejection(std::uint64_t rejections,
                                                      std::chrono::milliseconds timeout);
 
+  /// Readers matched by this client's command writer: the command reader of
+  /// every twin of the domain, its own and the others'.
+  int CommandReaders() const { return commands_.MatchedReaders(); }
+
   /// The latest status seen from the twin (after WaitForTwin).
   const msg::ServiceStatus& last_status() const { return last_status_; }
   /// The latest state of this client's episode.

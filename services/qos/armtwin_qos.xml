@@ -22,6 +22,28 @@
   disturbances; Fast DDS's default is 10), each as deep as its history.
   Past a limit a write fails with a message naming it, and a twin whose
   reader rejects a sample says so in its status.
+
+  Filtering (docs/protocol.md, "Filtering"): a twin reads command, reset
+  and disturbance, and armtwin's lockstep client reads state and status,
+  through a content filter on the twin id, which armtwin's writers evaluate
+  on their side: a twin is not sent other twins' samples. Two settings go
+  with it:
+  - command, reset and state writers send no heartbeat piggybacked on their
+    data (disable_heartbeat_piggyback). A writer that keeps the last N
+    samples and whose filtered readers never see one (and so never
+    acknowledge) would otherwise add a heartbeat for every reader to each
+    sample once N were written, and every twin of the domain would wake,
+    answer it and be sent a GAP, for each sample of another twin. Their
+    periodic heartbeat (Fast DDS's default, every 3 s) stays: in lockstep,
+    where no later sample can reveal a lost one, it was and is what has a
+    lost command or state sent again. A shorter one would cost every
+    filtered twin a wake-up per period for each such writer that has
+    written, for as long as the writer lives: in armtwin's measurements the
+    writer kept sending it to readers that filter everything out.
+  - every writer filters for up to 256 readers on its side (Fast DDS's
+    default is 32). Fast DDS 2.9 has no XML form of it
+    (writer_resource_limits.reader_filters_allocation); services/dds/dds.cc
+    sets it on every writer it creates.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -49,6 +71,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
       </qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
         <resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos>
@@ -68,6 +91,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
       </qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
         <resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos>
@@ -87,6 +111,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
       </qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
         <resourceLimitsQos><max_samples>1024</max_samples><max_instances>256</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos>

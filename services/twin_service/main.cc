@@ -1,5 +1,6 @@
 // twin_service: one ODE twin of the arm on Fast DDS.
 //   twin_service [--twin arm0] [--domain N] [--mode lockstep|realtime] [--config FILE]
+//                [--no-content-filter]
 
 #include <exception>
 #include <string>
@@ -26,6 +27,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--config", config_path, "YAML with arm: and twin: sections (config/twin.yaml)");
+  bool no_content_filter = false;
+  app.add_flag("--no-content-filter", no_content_filter,
+               "take every twin's commands, resets and disturbances and drop the others' after reading them "
+               "(the path before content filtering; for benchmarks, docs/results.md)");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [twin_service] [%l] %v");
   try {
@@ -34,12 +39,15 @@ int main(int argc, char** argv) {
       options.config = sim::LoadTwinConfig(config_path);
     }
     options.mode = mode == "realtime" ? msg::TWIN_MODE_REALTIME : msg::TWIN_MODE_LOCKSTEP;
+    options.content_filter = !no_content_filter;
     sim::CheckId(options.twin_id, "--twin");
     services::InstallStopSignals();
     services::TwinServer server(options);
-    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}",
+    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}, {}",
                  options.twin_id, options.domain, services::ToString(options.mode),
-                 options.config.control_period, options.config.ode_step, services::LoadQosProfiles());
+                 options.config.control_period, options.config.ode_step, services::LoadQosProfiles(),
+                 options.content_filter ? "content filter on the twin id"
+                                        : "no content filter (every twin's samples taken)");
     server.Run(services::StopRequested());
     spdlog::info("stopped");
     return 0;

@@ -39,14 +39,20 @@ void SleepUntil(Clock::time_point when) {
   }
 }
 
+// The id the twin's readers filter on (none: they take every sample).
+std::optional<std::string> OnlyThisTwin(const TwinServerOptions& options) {
+  if (!options.content_filter) return std::nullopt;
+  return options.twin_id;
+}
+
 }  // namespace
 
 TwinServer::TwinServer(const TwinServerOptions& options)
     : options_(options),
       participant_(options.domain, std::string(kTwinServiceName) + ":" + options.twin_id),
-      commands_(participant_, kCommandTopic, "command_reader"),
-      resets_(participant_, kResetTopic, "reset_reader"),
-      disturbances_(participant_, kDisturbanceTopic, "disturbance_reader"),
+      commands_(participant_, kCommandTopic, "command_reader", OnlyThisTwin(options)),
+      resets_(participant_, kResetTopic, "reset_reader", OnlyThisTwin(options)),
+      disturbances_(participant_, kDisturbanceTopic, "disturbance_reader", OnlyThisTwin(options)),
       states_(participant_, kStateTopic, "state_writer"),
       statuses_(participant_, kStatusTopic, "status_writer"),
       session_(options.model, options.config),
@@ -136,6 +142,9 @@ void TwinServer::DrainDisturbances() {
   msg::Disturbance d;
   dds::SampleInfo info;
   while (disturbances_.Take(&d, &info)) {
+    // The content filter keeps other twins' samples out; this compare is
+    // for the samples it lets through unread (another vendor's encoding)
+    // and for --no-content-filter.
     if (d.twin_id().to_string() != options_.twin_id) continue;
     const std::string id = d.disturbance_id().to_string();
     const std::int64_t stamp = info.source_timestamp.to_ns();

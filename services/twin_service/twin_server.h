@@ -35,6 +35,12 @@ struct TwinServerOptions {
   sim::TwinConfig config;
   /// How often the status is published when nothing happens.
   std::chrono::milliseconds status_period{1000};
+  /// Read command, reset and disturbance through a content filter on
+  /// `twin_id` (docs/protocol.md, "Filtering"), so that other twins' samples
+  /// are not even sent to this twin. false (--no-content-filter, for
+  /// benchmarks) takes every twin's samples and drops the others' after
+  /// reading them.
+  bool content_filter = true;
 };
 
 /// The twin on DDS. Construct, then Run() until `stop` is set.

@@ -2,13 +2,17 @@
 // over real DDS and, where the twin takes part, with twin_service and
 // disturbance_service as separate processes; each test on its own domain.
 
+#include <chrono>
 #include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 
 #include "process.h"
 #include "services/dds/dds.h"
@@ -110,11 +114,13 @@ TEST(QosLimitsTest, AWriterPastItsInstanceLimitNamesTheLimit) {
   EXPECT_NO_THROW(writer.Write(Constant("arm0", "d0")));  // an instance it holds
 }
 
-// A twin whose reader reaches its limit (more live disturbances in the
-// domain than it may hold; here for other twins) says so in its status.
+// A twin whose reader reaches its limit says so in its status. Without its
+// content filter (--no-content-filter) a twin's reader holds every twin's
+// disturbances, so more live disturbances in the domain than it may hold,
+// here for other twins, are enough.
 TEST(QosLimitsTest, ATwinReportsTheDisturbancesItsReaderCouldNotTake) {
   const std::string dir = TestDir();
-  Process twin("twin_service", {"--domain", "68"}, dir + "/twin.log");
+  Process twin("twin_service", {"--domain", "68", "--no-content-filter"}, dir + "/twin.log");
   Participant participant(68, "test");
   TwinClient client(participant, "arm0", 10s);
   const msg::ServiceStatus before = client.WaitForTwin();
@@ -140,6 +146,63 @@ TEST(QosLimitsTest, ATwinReportsTheDisturbancesItsReaderCouldNotTake) {
   reset.mode(msg::TWIN_MODE_LOCKSTEP);
   client.Reset(reset);
   EXPECT_EQ(client.Step(sim::Vector3::Zero()).step(), 1);
+}
+
+// With its content filter (the default) a twin's reader holds none of the
+// other twins' disturbances: a domain holding more of them than the reader
+// could hold costs it nothing, whether the writer filters on its side
+// (armtwin's writers) or sends everything (as another vendor's writer does;
+// here one with writer-side filtering off): the reader then filters on
+// arrival, before the history. Its own disturbances reach it from both.
+TEST(QosLimitsTest, AFilteredTwinsReaderHoldsNoneOfOtherTwinsDisturbances) {
+  namespace dds = eprosima::fastdds::dds;
+  const std::string dir = TestDir();
+  Process twin("twin_service", {"--domain", "69"}, dir + "/twin.log");
+  Participant participant(69, "test");
+  TwinClient client(participant, "arm0", 10s);
+  const msg::ServiceStatus before = client.WaitForTwin();
+  DisturbanceWriter filtering(participant, kDisturbanceTopic, "disturbance_writer");
+  dds::DataWriterQos qos;
+  ASSERT_EQ(participant.publisher()->get_datawriter_qos_from_profile("disturbance_writer", qos),
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+  qos.writer_resource_limits().reader_filters_allocation.maximum = 0;
+  dds::DataWriter* unfiltering =
+      participant.publisher()->create_datawriter(participant.GetTopic<msg::DisturbancePubSubType>(kDisturbanceTopic), qos);
+  ASSERT_NE(unfiltering, nullptr);
+  ASSERT_TRUE(filtering.WaitForReaders(1, 10s));
+  const auto matched = std::chrono::steady_clock::now() + 10s;
+  dds::PublicationMatchedStatus match;
+  while (unfiltering->get_publication_matched_status(match) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+         match.current_count < 1 && std::chrono::steady_clock::now() < matched) {
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_GE(match.current_count, 1);
+  // The filtering writer keeps room for one of the twin's own.
+  const int limit = filtering.get()->get_qos().resource_limits().max_instances;
+  for (int i = 0; i < limit - 1; ++i) filtering.Write(Constant("other_a", "d" + std::to_string(i)));
+  for (int i = 0; i < 64; ++i) {
+    msg::Disturbance d = Constant("other_b", "d" + std::to_string(i));
+    ASSERT_EQ(unfiltering->write(&d, dds::HANDLE_NIL), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+  }
+  // Every sample delivered to the twin's reader (or filtered out for it) and
+  // acknowledged; then one of its own from each writer.
+  ASSERT_EQ(filtering.get()->wait_for_acknowledgments(ToDuration(30s)), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+  ASSERT_EQ(unfiltering->wait_for_acknowledgments(ToDuration(30s)), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+  filtering.Write(Constant("arm0", "mine_a"));
+  msg::Disturbance mine_b = Constant("arm0", "mine_b");
+  ASSERT_EQ(unfiltering->write(&mine_b, dds::HANDLE_NIL), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+  TwinStatuses statuses(participant, "arm0");
+  ASSERT_TRUE(statuses.Await(std::chrono::steady_clock::now() + 20s, [](const msg::ServiceStatus& s) {
+    return s.active_disturbances() >= 2;
+  })) << "the twin holds " << (statuses.last() ? statuses.last()->active_disturbances() : 0) << " of its 2";
+  // The next periodic status, after any rejection the reader could report.
+  std::this_thread::sleep_for(1500ms);
+  statuses.Drain();
+  const msg::ServiceStatus& now = *statuses.last();
+  EXPECT_EQ(now.active_disturbances(), 2u);
+  EXPECT_EQ(now.disturbances_accepted(), 2u);
+  EXPECT_EQ(now.disturbances_rejected(), 0u);
+  EXPECT_EQ(now.rejections(), before.rejections()) << now.last_rejection().to_string();
 }
 
 }  // namespace

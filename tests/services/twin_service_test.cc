@@ -7,8 +7,10 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <gtest/gtest.h>
 
 #include "process.h"
@@ -218,6 +220,112 @@ TEST(TwinServiceTest, TwoTwinsInOneDomainDoNotSeeEachOthersCommands) {
   ASSERT_TRUE(AwaitStatus(client_a, [](const msg::ServiceStatus& s) { return s.step() >= 30; }));
   EXPECT_EQ(client_a.last_status().commands_accepted(), 30u);
   EXPECT_EQ(client_a.last_status().commands_rejected(), 0u);
+}
+
+// A writer that evaluates no content filter on its side, as another
+// vendor's: every sample goes to every reader, which filters on arrival.
+eprosima::fastdds::dds::DataWriter* WriterFilteringNothing(Participant& participant,
+                                                           eprosima::fastdds::dds::Topic* topic,
+                                                           const std::string& profile) {
+  eprosima::fastdds::dds::DataWriterQos qos;
+  participant.publisher()->get_datawriter_qos_from_profile(profile, qos);
+  qos.writer_resource_limits().reader_filters_allocation.maximum = 0;
+  return participant.publisher()->create_datawriter(topic, qos);
+}
+
+// A flood of commands, resets and disturbances for other ids (ids that
+// share a prefix with the twin's either way among them; valid samples that
+// would step, reset or push the arm, and hostile ones that would be
+// rejected), from armtwin's writers and from one that filters nothing on
+// its side, between the twin's own steps: the twin takes its own alone. Its
+// states are those of the twin in-process, bit for bit, and its status
+// counts its own inputs and nothing else. The same with its content filter
+// (the default) and without it (--no-content-filter: its own compare).
+TEST(TwinServiceTest, AFloodForOtherIdsLeavesTheTwinToItsOwnInputs) {
+  namespace dds = eprosima::fastdds::dds;
+  const std::string dir = TestDir();
+  for (const bool filtered : {true, false}) {
+    SCOPED_TRACE(filtered ? "content filter" : "--no-content-filter");
+    const std::string id = filtered ? "flood1" : "plain1";
+    Process twin = StartTwin(dir, 70, id, filtered ? std::vector<std::string>{}
+                                                   : std::vector<std::string>{"--no-content-filter"});
+    Participant participant(70, "test");
+    TwinClient client(participant, id, 10s);
+    CommandWriter commands(participant, kCommandTopic, "command_writer");
+    ResetWriter resets(participant, kResetTopic, "reset_writer");
+    DisturbanceWriter disturbances(participant, kDisturbanceTopic, "disturbance_writer");
+    dds::DataWriter* unfiltering =
+        WriterFilteringNothing(participant, participant.GetTopic<msg::JointCommandPubSubType>(kCommandTopic),
+                               "command_writer");
+    ASSERT_NE(unfiltering, nullptr);
+    client.WaitForTwin();
+    ASSERT_TRUE(commands.WaitForReaders(1, 10s));
+    ASSERT_TRUE(resets.WaitForReaders(1, 10s));
+    ASSERT_TRUE(disturbances.WaitForReaders(1, 10s));
+    dds::PublicationMatchedStatus match;
+    for (int i = 0; i < 1000 && match.current_count < 1; ++i) {
+      unfiltering->get_publication_matched_status(match);
+      std::this_thread::sleep_for(10ms);
+    }
+    ASSERT_GE(match.current_count, 1);
+
+    const msg::EpisodeReset reset = MakeReset(1);
+    client.Reset(reset);
+    sim::OdeTwin local{sim::ArmModel(), sim::TwinConfig()};
+    local.Reset(ToVector(reset.q0()), sim::Vector3::Zero());
+    const std::vector<std::string> others = {id.substr(0, id.size() - 1), id + "0", "other"};
+    constexpr int kSteps = 40;
+    for (int k = 0; k < kSteps; ++k) {
+      for (const std::string& other : others) {
+        commands.Write(MakeCommand(other, 1, k, {0.0, 0.5, 0.0}));
+        commands.Write(MakeCommand(other, 1, k, {kNaN, 0.0, 0.0}));
+        msg::JointCommand raw = MakeCommand(other, 1, k, {0.0, -0.5, 0.2});
+        ASSERT_EQ(unfiltering->write(&raw, dds::HANDLE_NIL), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+        if (k % 10 == 0) {
+          msg::EpisodeReset foreign_reset = MakeReset(99, sim::Vector3(0.4, 0.1, -0.2));
+          foreign_reset.twin_id(other);
+          resets.Write(foreign_reset);
+          msg::Disturbance push;
+          push.twin_id(other);
+          push.disturbance_id("push" + std::to_string(k));
+          push.kind(msg::DISTURBANCE_JOINT_TORQUE);
+          push.shape(msg::DISTURBANCE_CONSTANT);
+          push.end_step(-1);
+          push.values({0.0, 5.0, 0.0, 0.0, 0.0, 0.0});
+          disturbances.Write(push);
+          push.disturbance_id("absurd" + std::to_string(k));
+          push.values({0.0, 1e9, 0.0, 0.0, 0.0, 0.0});
+          disturbances.Write(push);
+        }
+      }
+      const sim::Vector3 tau(0.0, 0.3, 0.05);
+      sim::TwinInput input;
+      input.torque = tau;
+      const sim::TwinState& expected = local.Step(input);
+      const msg::JointState& got = client.Step(tau);
+      ASSERT_EQ(got.step(), k + 1);
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_EQ(got.q()[static_cast<std::size_t>(i)], expected.q(i)) << "step " << k;
+        ASSERT_EQ(got.qd()[static_cast<std::size_t>(i)], expected.qd(i)) << "step " << k;
+      }
+    }
+    // Its status after the last step and the next periodic one: its own
+    // reset and steps, and not one input of the flood, accepted or not.
+    ASSERT_TRUE(AwaitStatus(client, [](const msg::ServiceStatus& s) { return s.step() >= kSteps; }));
+    std::this_thread::sleep_for(1200ms);
+    AwaitStatus(client, [](const msg::ServiceStatus&) { return false; }, 100ms);
+    const msg::ServiceStatus& s = client.last_status();
+    EXPECT_EQ(s.episode(), 1u);
+    EXPECT_EQ(s.step(), kSteps);
+    EXPECT_EQ(s.commands_accepted(), static_cast<std::uint64_t>(kSteps));
+    EXPECT_EQ(s.commands_rejected(), 0u);
+    EXPECT_EQ(s.resets_accepted(), 1u);
+    EXPECT_EQ(s.resets_rejected(), 0u);
+    EXPECT_EQ(s.disturbances_accepted(), 0u);
+    EXPECT_EQ(s.disturbances_rejected(), 0u);
+    EXPECT_EQ(s.active_disturbances(), 0u);
+    EXPECT_EQ(s.rejections(), 0u) << s.last_rejection().to_string();
+  }
 }
 
 TEST(TwinServiceTest, ResetCarriesThePeriodAndTheDriftedModel) {
