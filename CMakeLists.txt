@@ -64,6 +64,7 @@ find_package(fastcdr 1 REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(Threads REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(util)

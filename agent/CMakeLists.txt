@@ -10,6 +10,7 @@ armtwin_library(agent
   environment.cc
   episode.cc
   evaluation.cc
+  fleet.cc
   goals.cc
   mlp.cc
   noise.cc
@@ -24,7 +25,7 @@ armtwin_library(agent
 )
 target_link_libraries(armtwin_agent
   PUBLIC Eigen3::Eigen armtwin_sim nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp)
+  PRIVATE yaml-cpp Threads::Threads)
 # The paper suite reads its scenario files from here unless installed ones
 # are found next to the executables (share/armtwin/scenarios).
 target_compile_definitions(armtwin_agent PRIVATE

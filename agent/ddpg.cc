@@ -72,8 +72,9 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
       critic1_adam_(critic1_.num_params(), static_cast<float>(config.critic_lr)),
       critic2_adam_(critic2_.num_params(), static_cast<float>(config.critic_lr)),
       buffer_(config.buffer_size, state_size, action_size),
-      ou_(action_size, config.ou_theta, OuSigma(config.ou_theta), 1.0),
-      gaussian_(action_size, 1.0) {
+      ou_(1, OrnsteinUhlenbeckNoise(action_size, config.ou_theta, OuSigma(config.ou_theta), 1.0)),
+      gaussian_(action_size, 1.0),
+      pending_(1) {
   Validate(config_, "ddpg");
   anchor_ = CheckedAnchor(config_.anchor, actor_.input_size(), std::move(anchor));
   if (action_scale_.size() != action_size || !(action_scale_.array() > 0.0f).all()) {
@@ -81,7 +82,23 @@ DdpgAgent::DdpgAgent(int state_size, int action_size, const Vector& action_scale
   }
 }
 
-Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
+int UpdatesDue(double updates_per_step, std::int64_t steps_before, std::int64_t steps_after) {
+  // A small slack keeps a product that should be an integer (3 × 0.1 …)
+  // from rounding down below it.
+  const auto due = [&](std::int64_t steps) {
+    return static_cast<std::int64_t>(std::floor(static_cast<double>(steps) * updates_per_step + 1e-9));
+  };
+  return static_cast<int>(due(steps_after) - due(steps_before));
+}
+
+void DdpgAgent::SetStreams(int streams) {
+  if (streams < 1) throw std::invalid_argument("streams must be at least 1, got " + std::to_string(streams));
+  ou_.assign(static_cast<std::size_t>(streams), ou_.front());
+  for (OrnsteinUhlenbeckNoise& n : ou_) n.Reset();
+  pending_.assign(static_cast<std::size_t>(streams), {});
+}
+
+Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng, int stream) {
   if (explore && buffer_.size() < config_.random_steps) {
     Vector a(action_size_);
     for (int i = 0; i < action_size_; ++i) {
@@ -98,16 +115,17 @@ Vector DdpgAgent::Act(const Vector& s, bool explore, Rng& rng) {
     a = a.cwiseMax(-action_scale_).cwiseMin(action_scale_);
   }
   if (explore && config_.noise_sigma > 0.0) {
-    const Vector& n = config_.noise == NoiseKind::kOu ? ou_.Sample(rng) : gaussian_.Sample(rng);
+    const Vector& n = config_.noise == NoiseKind::kOu ? ou_.at(static_cast<std::size_t>(stream)).Sample(rng)
+                                                      : gaussian_.Sample(rng);
     a += (static_cast<float>(config_.noise_sigma) * n).cwiseProduct(action_scale_);
     a = a.cwiseMax(-action_scale_).cwiseMin(action_scale_);
   }
   return a;
 }
 
-void DdpgAgent::BeginEpisode() {
-  ou_.Reset();
-  pending_.clear();
+void DdpgAgent::BeginEpisode(int stream) {
+  ou_.at(static_cast<std::size_t>(stream)).Reset();
+  pending_.at(static_cast<std::size_t>(stream)).clear();
 }
 
 void DdpgAgent::Store(const Pending& first, double reward, bool terminal, const Vector& s_next,
@@ -116,35 +134,36 @@ void DdpgAgent::Store(const Pending& first, double reward, bool terminal, const 
 }
 
 void DdpgAgent::Observe(const Vector& s, const Vector& a, double r, const Vector& s_next, bool terminal,
-                        bool episode_end) {
+                        bool episode_end, int stream) {
   const int n = config_.n_step;
   if (n == 1) {
     buffer_.Add(s, a, static_cast<float>(r), terminal, s_next, static_cast<float>(config_.gamma));
     return;
   }
-  pending_.push_back({s, a, r});
+  std::deque<Pending>& pending = pending_.at(static_cast<std::size_t>(stream));
+  pending.push_back({s, a, r});
   // Emits the transition from the oldest pending state: its n-step (or
   // shorter, at the end) discounted reward, bootstrapped from s_next.
   auto emit = [&]() {
     double ret = 0.0, g = 1.0;
-    for (const Pending& p : pending_) {
+    for (const Pending& p : pending) {
       ret += g * p.r;
       g *= config_.gamma;
     }
-    Store(pending_.front(), ret, terminal, s_next, g);
-    pending_.pop_front();
+    Store(pending.front(), ret, terminal, s_next, g);
+    pending.pop_front();
   };
   if (terminal || episode_end) {
-    while (!pending_.empty()) emit();
-  } else if (static_cast<int>(pending_.size()) == n) {
+    while (!pending.empty()) emit();
+  } else if (static_cast<int>(pending.size()) == n) {
     emit();
   }
 }
 
-UpdateStats DdpgAgent::Train(Rng& rng) {
+UpdateStats DdpgAgent::Train(Rng& rng, int updates) {
   UpdateStats stats;
   if (buffer_.size() < std::max<Eigen::Index>(config_.warmup_steps, config_.batch_size)) return stats;
-  for (int i = 0; i < config_.updates_per_step; ++i) stats = Update(rng);
+  for (int i = 0; i < updates; ++i) stats = Update(rng);
   return stats;
 }
 

@@ -63,8 +63,11 @@ struct DdpgConfig {
   /// holding the arm up takes most of joint 2's bound, which noise of 10 %
   /// around an untrained policy near zero never shows it. 0: none.
   int random_steps = 0;
-  /// Gradient updates per environment step.
-  int updates_per_step = 1;
+  /// Gradient updates per environment step, a fraction allowed: 0.5 runs
+  /// one update every other step. With N twins in lockstep, each lockstep
+  /// step (N env steps) runs N times this many (UpdatesDue), so the updates
+  /// per transition collected stay the same however many twins gather them.
+  double updates_per_step = 1.0;
   /// Gradient-norm clip (0: none).
   double grad_clip = 0.0;
   /// Exploration: ou (Ornstein–Uhlenbeck, DDPG's) or gaussian.
@@ -143,6 +146,12 @@ struct DdpgConfig {
 /// Throws std::invalid_argument naming the key (prefix + ".gamma", ...).
 void Validate(const DdpgConfig& config, const std::string& prefix);
 
+/// The gradient updates due when a run's env steps go from `steps_before`
+/// to `steps_after`, at `updates_per_step` per env step: ⌊after·x⌋ −
+/// ⌊before·x⌋, so a fraction spreads evenly and the count depends only on
+/// the steps (a resumed run continues the same sequence).
+int UpdatesDue(double updates_per_step, std::int64_t steps_before, std::int64_t steps_after);
+
 /// Figures of the last update, for logs.
 struct UpdateStats {
   float critic_loss = 0.0f;
@@ -166,21 +175,29 @@ class DdpgAgent {
             Rng& rng, std::vector<int> actor_inputs = {}, std::vector<int> anchor = {});
 
   /// π(s) (anchored: π(s) − π(s̄)), with exploration noise added when
-  /// `explore`, clipped to ±scale.
-  Vector Act(const Vector& s, bool explore, Rng& rng);
+  /// `explore`, clipped to ±scale. `stream` is the episode the action is
+  /// for (0 … streams() − 1): each has its own exploration noise.
+  Vector Act(const Vector& s, bool explore, Rng& rng, int stream = 0);
 
-  /// Starts an episode: resets the exploration noise and the n-step queue.
-  void BeginEpisode();
+  /// Episodes that run at once (one per twin of a vectorised training),
+  /// each a stream with its own exploration noise and n-step queue; 1
+  /// unless set. Resets them all.
+  void SetStreams(int streams);
+  int streams() const { return static_cast<int>(ou_.size()); }
 
-  /// Records a transition. `terminal`: the episode failed here (p = 1);
-  /// `episode_end`: the last transition of the episode (flushes the n-step
-  /// queue, bootstrapping unless terminal).
+  /// Starts an episode on `stream`: resets its exploration noise and its
+  /// n-step queue.
+  void BeginEpisode(int stream = 0);
+
+  /// Records a transition of `stream`'s episode. `terminal`: the episode
+  /// failed here (p = 1); `episode_end`: the last transition of the episode
+  /// (flushes the stream's n-step queue, bootstrapping unless terminal).
   void Observe(const Vector& s, const Vector& a, double r, const Vector& s_next, bool terminal,
-               bool episode_end);
+               bool episode_end, int stream = 0);
 
-  /// Runs `updates_per_step` updates once the buffer holds warmup_steps
-  /// transitions (and at least a batch). @return the last update's stats.
-  UpdateStats Train(Rng& rng);
+  /// Runs `updates` updates once the buffer holds warmup_steps transitions
+  /// (and at least a batch), none before. @return the last update's stats.
+  UpdateStats Train(Rng& rng, int updates);
 
   /// One update of the critic(s), and of the actor and targets when due.
   UpdateStats Update(Rng& rng);
@@ -197,7 +214,8 @@ class DdpgAgent {
   Adam& actor_optimizer() { return actor_adam_; }
   Adam& critic_optimizer(int i) { return i == 0 ? critic1_adam_ : critic2_adam_; }
   ReplayBuffer& buffer() { return buffer_; }
-  OrnsteinUhlenbeckNoise& ou_noise() { return ou_; }
+  /// Stream 0's Ornstein–Uhlenbeck state.
+  OrnsteinUhlenbeckNoise& ou_noise() { return ou_.front(); }
   void set_updates(std::int64_t n) { updates_ = n; }
 
  private:
@@ -234,9 +252,10 @@ class DdpgAgent {
   Mlp actor_, actor_target_, critic1_, critic1_target_, critic2_, critic2_target_;
   Adam actor_adam_, critic1_adam_, critic2_adam_;
   ReplayBuffer buffer_;
-  OrnsteinUhlenbeckNoise ou_;
+  // One per stream (SetStreams).
+  std::vector<OrnsteinUhlenbeckNoise> ou_;
   GaussianNoise gaussian_;
-  std::deque<Pending> pending_;
+  std::vector<std::deque<Pending>> pending_;
   std::int64_t updates_ = 0;
 
   // Preallocated work: batch, inputs, targets, gradients, workspaces.

@@ -26,6 +26,8 @@ struct EpisodeReport {
   /// Episodes trained so far in the run (1-based), and within the stage.
   int episode = 0;
   int stage_episode = 0;
+  /// Which twin of a vectorised training ran it (0 … twins − 1; 0 alone).
+  int twin = 0;
   /// Steps of this episode, and of the run so far.
   std::int64_t steps = 0;
   std::int64_t total_steps = 0;

@@ -54,10 +54,24 @@ void CheckOptions(const EvaluationSpec& spec) {
 
 }  // namespace
 
+InProcessProvider::InProcessProvider(std::size_t envs) : envs_(envs) {
+  if (envs < 1) throw std::invalid_argument("--envs must be at least 1");
+}
+
 Environment& InProcessProvider::Get(const sim::ArmModel& model, const sim::TwinConfig& config) {
-  env_.reset();
-  env_ = std::make_unique<InProcessEnvironment>(model, config);
-  return *env_;
+  fleet_.clear();
+  fleet_.push_back(std::make_unique<InProcessEnvironment>(model, config));
+  return *fleet_.front();
+}
+
+std::vector<Environment*> InProcessProvider::GetFleet(const sim::ArmModel& model, const sim::TwinConfig& config) {
+  fleet_.clear();
+  std::vector<Environment*> envs;
+  for (std::size_t k = 0; k < envs_; ++k) {
+    fleet_.push_back(std::make_unique<InProcessEnvironment>(model, config));
+    envs.push_back(fleet_.back().get());
+  }
+  return envs;
 }
 
 EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, const sim::Trajectory& trajectory,

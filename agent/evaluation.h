@@ -25,6 +25,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "agent/environment.h"
 #include "agent/episode.h"
@@ -40,17 +41,29 @@ namespace armtwin::agent {
 class EnvironmentProvider {
  public:
   virtual ~EnvironmentProvider() = default;
-  /// The environment for `model` and `config`; valid until the next Get.
+  /// The environment for `model` and `config` (a fleet's first twin);
+  /// valid until the next Get or GetFleet.
   virtual Environment& Get(const sim::ArmModel& model, const sim::TwinConfig& config) = 0;
+  /// Every twin of the provider's fleet (fleet_size() of them), the same
+  /// way; valid until the next Get or GetFleet.
+  virtual std::vector<Environment*> GetFleet(const sim::ArmModel& model, const sim::TwinConfig& config) {
+    return {&Get(model, config)};
+  }
+  /// How many twins GetFleet gives.
+  virtual std::size_t fleet_size() const { return 1; }
 };
 
-/// A fresh InProcessEnvironment at every Get.
+/// Fresh InProcessEnvironments at every Get (one) or GetFleet (`envs`).
 class InProcessProvider final : public EnvironmentProvider {
  public:
+  explicit InProcessProvider(std::size_t envs = 1);
   Environment& Get(const sim::ArmModel& model, const sim::TwinConfig& config) override;
+  std::vector<Environment*> GetFleet(const sim::ArmModel& model, const sim::TwinConfig& config) override;
+  std::size_t fleet_size() const override { return envs_; }
 
  private:
-  std::unique_ptr<InProcessEnvironment> env_;
+  std::size_t envs_;
+  std::vector<std::unique_ptr<InProcessEnvironment>> fleet_;
 };
 
 /// What to evaluate (agent_service evaluate's options).

@@ -58,7 +58,7 @@ void RunDirectory::AppendMetrics(const EpisodeReport& r, double wall_seconds) {
            << util::FormatDouble(r.return1) << ',' << util::FormatDouble(r.return2) << ',' << (r.terminated ? 1 : 0)
            << ',' << util::FormatDouble(r.seconds) << ',' << util::FormatDouble(wall_seconds) << ','
            << (r.evaluation_rmse >= 0.0 ? util::FormatDouble(r.evaluation_rmse) : std::string()) << ','
-           << r.evaluation_steps << '\n';
+           << r.evaluation_steps << ',' << r.twin << '\n';
   metrics_.flush();
   if (!metrics_) throw std::runtime_error("cannot append to '" + metrics() + "'");
 }

@@ -6,7 +6,14 @@
 ///   config.yaml      the config the run was made from (seed and --set
 ///                    values applied); a resumed run reads its
 ///                    checkpoint's copy instead
-///   metrics.csv      one row per training episode (kMetricsHeader)
+///   metrics.csv      one row per training episode (kMetricsHeader; twin:
+///                    which twin of a vectorised training ran it, 0 alone)
+///   timing.json      where the last process's training time went, at
+///                    its end: twins, wall_seconds, lockstep_steps,
+///                    env_steps, seconds {act, send, update, receive,
+///                    observe} (agent::TrainerTimes), updates {pair1, pair2}
+///   fleet.yaml       a vectorised training's twins (agent/fleet.h), with
+///                    their own scenarios in fleet/, read again on resume
 ///   checkpoint.ckpt  everything to resume (every checkpoint_every episodes
 ///                    and at the end)
 ///   policy.ckpt      the networks alone, written with checkpoint.ckpt
@@ -38,7 +45,7 @@ namespace armtwin::agent {
 /// metrics.csv's header: its columns, in order.
 inline constexpr char kMetricsHeader[] =
     "stage,episode,stage_episode,steps,total_steps,position_rmse_m,max_position_error_m,return1,return2,"
-    "terminated,episode_seconds,wall_seconds,evaluation_rmse_m,evaluation_steps";
+    "terminated,episode_seconds,wall_seconds,evaluation_rmse_m,evaluation_steps,twin";
 
 /// The files of one run.
 class RunDirectory {

@@ -1,11 +1,15 @@
 #include "agent/suite.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -116,18 +120,48 @@ std::string DefaultScenariosDir() {
 
 void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
               const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
-  const std::vector<SuiteCase> cases = SuiteByName(spec.suite);
+  RunSuite(spec, std::vector<EnvironmentProvider*>{&environments}, progress);
+}
+
+void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& twins,
+              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
+  if (twins.empty()) throw std::invalid_argument("the suite needs at least one twin");
+  std::vector<SuiteCase> cases = SuiteByName(spec.suite);
+  if (!spec.cases.empty()) {
+    for (const std::string& name : spec.cases) {
+      if (std::none_of(cases.begin(), cases.end(), [&](const SuiteCase& c) { return c.name == name; })) {
+        std::string names;
+        for (const SuiteCase& c : cases) names += (names.empty() ? "" : ", ") + c.name;
+        throw std::invalid_argument("--cases: the " + spec.suite + " suite has no case '" + name + "' (it has " +
+                                    names + ")");
+      }
+    }
+    cases.erase(std::remove_if(cases.begin(), cases.end(),
+                               [&](const SuiteCase& c) {
+                                 return std::find(spec.cases.begin(), spec.cases.end(), c.name) == spec.cases.end();
+                               }),
+                cases.end());
+  }
   const std::string scenarios_dir = spec.scenarios_dir.empty() ? DefaultScenariosDir() : spec.scenarios_dir;
   std::vector<std::string> controllers = sim::ControllerNames();
   if (!spec.policy.empty()) controllers.insert(controllers.begin(), "policy");
   fs::create_directories(fs::path(spec.out) / "scenarios");
   const auto start = Clock::now();
-  nlohmann::json results = nlohmann::json::array();
-  nlohmann::json largest_n = nlohmann::json::object();
-  for (const std::string& controller : controllers) largest_n[controller] = 0;
-  std::string environment;
-  bool checked_calm = false;
-  for (const SuiteCase& c : cases) {
+
+  // Every evaluation, in the suite's order: the cases' files are written
+  // and the options made here, before any twin runs.
+  struct Job {
+    std::size_t case_index;
+    std::string controller;
+    EvaluationSpec run;
+    std::pair<std::int64_t, std::int64_t> window{-1, -1};
+    nlohmann::json figures;
+    std::string environment;
+  };
+  std::vector<Job> jobs;
+  std::vector<nlohmann::json> entries;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const SuiteCase& c = cases[i];
     nlohmann::json entry = {{"name", c.name}, {"group", c.group}, {"trajectory", c.trajectory}};
     EvaluationSpec run;
     run.trajectory = c.trajectory;
@@ -144,60 +178,112 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
       if (c.measure_recovery) window = LastWindow(run.scenario);
     }
     if (c.mass_scale) entry["mass_scale"] = Triple(*c.mass_scale);
+    entries.push_back(entry);
     for (const std::string& controller : controllers) {
       run.controller = controller;
       run.policy = controller == "policy" ? spec.policy : std::string();
       run.gains_path = controller == "policy" ? std::string() : spec.gains_path;
       run.out = (fs::path(spec.out) / "cases" / c.name / controller).string();
-      if (!checked_calm) {
-        // Every case sets its own disturbances: the twin must start without any.
-        const EvaluationTwin twin = TwinOf(run);
-        environments.Get(twin.model, twin.config)
-            .AwaitHeldDisturbances(0, false,
-                                   "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
-        checked_calm = true;
-      }
-      std::vector<std::pair<std::int64_t, double>> errors;
-      const auto observe = [&](const TraceRow& row) {
-        errors.emplace_back(row.step, (row.p_desired - row.p_actual).norm());
-      };
-      const EvaluationResult result = Evaluate(run, environments, observe);
-      const EpisodeReport& r = result.report;
-      environment = result.environment;
-      nlohmann::json one = {{"position_rmse_m", r.position_rmse},
-                            {"max_position_error_m", r.max_position_error},
-                            {"steps", r.steps},
-                            {"terminated", r.terminated},
-                            {"limit_violation_steps", r.limit_violation_steps},
-                            {"first_limit_violation_step", r.first_limit_violation_step},
-                            {"max_joint_rate_rad_s", Triple(r.max_joint_rate)},
-                            {"dir", run.out}};
-      if (c.measure_recovery && window.second >= 0) {
-        const WindowFigures f = MeasureWindow(errors, window.first, window.second, kGoal);
-        one["peak_in_window_m"] = f.peak_in_window;
-        one["rmse_outside_window_m"] = f.rmse_outside_window;
-        one["recovery_points"] = f.recovery_points ? nlohmann::json(*f.recovery_points) : nlohmann::json(nullptr);
-      }
-      if (c.rmse_from_step >= 0) {
-        double sum_sq = 0.0;
-        std::int64_t n = 0;
-        for (const auto& [step, error] : errors) {
-          if (step < c.rmse_from_step) continue;
-          sum_sq += error * error;
-          ++n;
-        }
-        one["rmse_from_step_m"] = Rms(sum_sq, n);
-        one["rmse_from_step"] = c.rmse_from_step;
-      }
-      // Every N' <= N under the goal: the sweep runs in increasing N.
-      if (c.cycles > 0 && !r.terminated && r.position_rmse < kGoal && largest_n[controller].get<int>() == c.cycles - 1) {
-        largest_n[controller] = c.cycles;
-      }
-      entry["results"][controller] = one;
-      if (progress) progress(run, result);
+      jobs.push_back({i, controller, run, window, nullptr, ""});
     }
-    results.push_back(entry);
   }
+  // Every case sets its own disturbances: each twin must start without any.
+  const EvaluationTwin first = TwinOf(jobs.front().run);
+  for (EnvironmentProvider* twin : twins) {
+    twin->Get(first.model, first.config)
+        .AwaitHeldDisturbances(0, false,
+                               "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
+  }
+
+  const auto evaluate = [&](EnvironmentProvider& environments, Job& job) {
+    const SuiteCase& c = cases[job.case_index];
+    std::vector<std::pair<std::int64_t, double>> errors;
+    const auto observe = [&](const TraceRow& row) { errors.emplace_back(row.step, (row.p_desired - row.p_actual).norm()); };
+    const EvaluationResult result = Evaluate(job.run, environments, observe);
+    const EpisodeReport& r = result.report;
+    job.environment = result.environment;
+    nlohmann::json one = {{"position_rmse_m", r.position_rmse},
+                          {"max_position_error_m", r.max_position_error},
+                          {"steps", r.steps},
+                          {"terminated", r.terminated},
+                          {"limit_violation_steps", r.limit_violation_steps},
+                          {"first_limit_violation_step", r.first_limit_violation_step},
+                          {"max_joint_rate_rad_s", Triple(r.max_joint_rate)},
+                          {"dir", job.run.out}};
+    if (c.measure_recovery && job.window.second >= 0) {
+      const WindowFigures f = MeasureWindow(errors, job.window.first, job.window.second, kGoal);
+      one["peak_in_window_m"] = f.peak_in_window;
+      one["rmse_outside_window_m"] = f.rmse_outside_window;
+      one["recovery_points"] = f.recovery_points ? nlohmann::json(*f.recovery_points) : nlohmann::json(nullptr);
+    }
+    if (c.rmse_from_step >= 0) {
+      double sum_sq = 0.0;
+      std::int64_t n = 0;
+      for (const auto& [step, error] : errors) {
+        if (step < c.rmse_from_step) continue;
+        sum_sq += error * error;
+        ++n;
+      }
+      one["rmse_from_step_m"] = Rms(sum_sq, n);
+      one["rmse_from_step"] = c.rmse_from_step;
+    }
+    job.figures = std::move(one);
+    return result;
+  };
+
+  if (twins.size() == 1) {
+    for (Job& job : jobs) {
+      const EvaluationResult result = evaluate(*twins.front(), job);
+      if (progress) progress(job.run, result);
+    }
+  } else {
+    // One thread a twin, each taking the next job; the first error stops
+    // them all (each after its current evaluation) and is rethrown here.
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> failed{false};
+    std::exception_ptr error;
+    std::mutex mutex;
+    std::vector<std::thread> workers;
+    for (EnvironmentProvider* twin : twins) {
+      workers.emplace_back([&, twin] {
+        try {
+          for (std::size_t j = next++; j < jobs.size() && !failed.load(); j = next++) {
+            const EvaluationResult result = evaluate(*twin, jobs[j]);
+            const std::lock_guard<std::mutex> lock(mutex);
+            if (progress) progress(jobs[j].run, result);
+          }
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(mutex);
+          if (!error) error = std::current_exception();
+          failed = true;
+        }
+      });
+    }
+    for (std::thread& w : workers) w.join();
+    if (error) std::rethrow_exception(error);
+  }
+
+  // The results in the suite's order, whichever twin ran them.
+  nlohmann::json largest_n = nlohmann::json::object();
+  for (const std::string& controller : controllers) largest_n[controller] = 0;
+  std::vector<std::string> environments;
+  for (const Job& job : jobs) {
+    const SuiteCase& c = cases[job.case_index];
+    const nlohmann::json& one = job.figures;
+    // Every N' <= N under the goal: the sweep runs in increasing N.
+    if (c.cycles > 0 && !one["terminated"].get<bool>() && one["position_rmse_m"].get<double>() < kGoal &&
+        largest_n[job.controller].get<int>() == c.cycles - 1) {
+      largest_n[job.controller] = c.cycles;
+    }
+    entries[job.case_index]["results"][job.controller] = one;
+    if (std::find(environments.begin(), environments.end(), job.environment) == environments.end()) {
+      environments.push_back(job.environment);
+    }
+  }
+  std::string environment;
+  for (const std::string& e : environments) environment += (environment.empty() ? "" : "; ") + e;
+  nlohmann::json results = nlohmann::json::array();
+  for (nlohmann::json& entry : entries) results.push_back(std::move(entry));
   const nlohmann::json suite = {
       {"suite", spec.suite},
       {"policy", spec.policy},
@@ -210,7 +296,9 @@ void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
   util::AtomicFile out((fs::path(spec.out) / "suite.json").string());
   out.stream() << suite.dump(2) << "\n";
   out.Commit();
-  if (!spec.policy.empty()) WriteGoals(JudgeGoals(suite), (fs::path(spec.out) / "goals.json").string());
+  if (!spec.policy.empty() && spec.cases.empty()) {
+    WriteGoals(JudgeGoals(suite), (fs::path(spec.out) / "goals.json").string());
+  }
 }
 
 }  // namespace armtwin::agent

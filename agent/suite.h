@@ -103,6 +103,9 @@ struct SuiteSpec {
   std::string gains_path;
   /// Where the cases' scenario files are; empty: DefaultScenariosDir().
   std::string scenarios_dir;
+  /// Only these cases (their names), in the suite's order; empty: all. A
+  /// part of the suite judges no goals (goals.json needs every case).
+  std::vector<std::string> cases;
   /// Output directory.
   std::string out;
 };
@@ -113,6 +116,17 @@ struct SuiteSpec {
 /// hold no disturbance at the start (each case sets its own). `progress` is
 /// told of every evaluation as it ends.
 void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
+              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress = nullptr);
+
+/// The same spread over several twins, one provider each: a thread per
+/// twin takes the next evaluation (case × controller) in the suite's order
+/// until none is left. Every evaluation starts from its own reset and
+/// holds only its own disturbances, so which twin runs it changes nothing:
+/// suite.json (but its `environment`, which names every twin, and its wall
+/// time), goals.json and every case's trace.csv are those of a one-twin
+/// run. `progress` is called from one thread at a time, in the order the
+/// evaluations end.
+void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& twins,
               const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress = nullptr);
 
 }  // namespace armtwin::agent

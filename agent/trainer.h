@@ -215,15 +215,62 @@ sim::Vector3 CommandTorque(const TrainingConfig& config, const sim::Vector3& act
 /// it is positive, action_scale elsewhere, N·m.
 sim::Vector3 ActorScale(const TrainingConfig& config);
 
+/// One twin of a vectorised training: its environment, and the model
+/// options its episodes ask for (a twin that has drifted its own way; none:
+/// the twin as it is configured).
+struct FleetTwin {
+  Environment* env = nullptr;
+  std::optional<sim::ModelOptions> model_options;
+};
+
+/// Where the learner's time went, summed over the training steps of a
+/// run (checks aside), s. Over DDS `receive` is the wait for the twins'
+/// states that the updates did not hide; in-process `send` is the
+/// integration itself.
+struct TrainerTimes {
+  /// The actors' forward passes (with exploration) and the commands' make.
+  double act = 0.0;
+  /// Environment::Send of every twin of the lockstep step.
+  double send = 0.0;
+  /// The gradient updates.
+  double update = 0.0;
+  /// Environment::Receive of every twin.
+  double receive = 0.0;
+  /// Rewards, limits, and storing the transitions.
+  double observe = 0.0;
+  /// Lockstep steps, and the env steps they made (≤ twins × steps: a twin
+  /// whose episode has ended waits for the round's others).
+  std::int64_t lockstep_steps = 0;
+  std::int64_t env_steps = 0;
+};
+
 class Trainer {
  public:
   /// @param model the arm (for the reference trajectories' inverse
   ///   kinematics and the joint limits; never inside a policy).
   Trainer(const TrainingConfig& config, const sim::ArmModel& model, Environment& env);
+  /// A vectorised training over the twins of `fleet` (at least one) in lockstep: each
+  /// round starts one training episode on each twin (episodes numbered in
+  /// the twins' order), sends every twin its command, runs the updates
+  /// due for the env steps made (DdpgConfig::updates_per_step each), then
+  /// takes every twin's state; a twin whose episode ended waits for the
+  /// round's others. All transitions go to the same replay buffers. The
+  /// stage's checks run on the first twin, after the round. One twin is
+  /// exactly the one-environment trainer, bit for bit.
+  Trainer(const TrainingConfig& config, const sim::ArmModel& model, std::vector<FleetTwin> fleet);
 
   /// Trains one episode of the current stage and advances the stage when
-  /// its threshold or episode limit is reached.
+  /// its threshold or episode limit is reached. One twin only.
   EpisodeReport TrainEpisode();
+  /// One round: an episode on each twin at once (fewer when the stage's
+  /// episode limit is nearer), then the stage's check when one falls due
+  /// in the round (its figures in the report of the last episode it was
+  /// due at), and the stage's end when its threshold or limit is reached.
+  /// The reports are in the twins' order.
+  std::vector<EpisodeReport> TrainRound();
+  /// Twins in lockstep.
+  int twins() const { return static_cast<int>(twins_.size()); }
+  const TrainerTimes& times() const { return times_; }
 
   /// True when the last stage has ended.
   bool finished() const { return stage_ > 2; }
@@ -265,8 +312,13 @@ class Trainer {
   const sim::Trajectory& TrainingTrajectory(int stage);
 
  private:
-  // One training episode (exploring, learning); pair 2 acts in stage 2.
-  EpisodeReport RunEpisode(const sim::Trajectory& trajectory, bool pair2_acts);
+  // One training episode on each of the first paths.size() twins, in
+  // lockstep (exploring, learning); pair 2 acts in stage 2. Ids from
+  // first_id on.
+  std::vector<EpisodeReport> RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
+                                         std::uint32_t first_id);
+  // The stage's check of the policy alone, into `report`.
+  void RunCheck(int stage, EpisodeReport* report);
   // The first joint whose error is beyond config_.termination_error.
   std::optional<sim::LimitViolation> TrackingFailure(const sim::Vector3& joint_error) const;
   // Records why the current stage ended.
@@ -274,7 +326,8 @@ class Trainer {
 
   TrainingConfig config_;
   sim::ArmModel model_;
-  Environment& env_;
+  std::vector<FleetTwin> twins_;
+  Environment& env_;  // the first twin's: checks and Evaluate
   Rng rng_;
   std::unique_ptr<DdpgAgent> pair1_, pair2_;
   std::unique_ptr<sim::Trajectory> trajectory1_, trajectory2_;
@@ -287,6 +340,7 @@ class Trainer {
   int stage_episodes_ = 0;
   std::int64_t total_steps_ = 0;
   std::vector<StageEnding> stage_endings_;
+  TrainerTimes times_;
 };
 
 }  // namespace armtwin::agent

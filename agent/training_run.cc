@@ -2,7 +2,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
+
+#include <nlohmann/json.hpp>
 
 #include "agent/checkpoint.h"
 #include "agent/run_directory.h"
@@ -39,6 +42,23 @@ void Say(const std::function<void(const std::string&)>& hook, const std::string&
   if (hook) hook(text);
 }
 
+// timing.json: where this process's training time went (TrainerTimes).
+void SaveTiming(const std::string& path, Trainer& trainer, std::size_t twins, double wall_seconds) {
+  const TrainerTimes& t = trainer.times();
+  const nlohmann::json timing = {
+      {"twins", twins},
+      {"wall_seconds", wall_seconds},
+      {"lockstep_steps", t.lockstep_steps},
+      {"env_steps", t.env_steps},
+      {"seconds", {{"act", t.act}, {"send", t.send}, {"update", t.update}, {"receive", t.receive},
+                   {"observe", t.observe}}},
+      {"updates", {{"pair1", trainer.pair1().updates()}, {"pair2", trainer.pair2().updates()}}},
+  };
+  util::AtomicFile out(path);
+  out.stream() << timing.dump(2) << "\n";
+  out.Commit();
+}
+
 }  // namespace
 
 std::string ProgressLine(const EpisodeReport& r, const TrainingProgress& p) {
@@ -71,37 +91,72 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
   const std::string scenario_path = run.AdoptScenario(spec.scenario, spec.resume);
   std::vector<sim::NamedDisturbance> disturbances;
   if (!scenario_path.empty()) disturbances = sim::LoadScenario(scenario_path, model.max_disturbance);
-  Environment& env = environments.Get(model, twin_config);
-  env.HoldDisturbances(disturbances);
-  if (spec.wait_disturbances > 0) {
-    env.AwaitHeldDisturbances(static_cast<std::size_t>(spec.wait_disturbances), true, "--wait-disturbances");
+  const std::vector<Environment*> envs = environments.GetFleet(model, twin_config);
+  // The fleet's own settings: given, or on resume the run's.
+  std::vector<FleetMember> members = spec.fleet;
+  if (members.empty() && spec.resume && std::filesystem::exists(run.File("fleet.yaml"))) {
+    members = LoadFleet(run.File("fleet.yaml"));
   }
-  Say(hooks.info, "the twin holds " + std::to_string(env.held_disturbances()) + " disturbance(s)");
-  Trainer trainer(config, model, env);
+  if (!members.empty() && members.size() != envs.size()) {
+    throw std::invalid_argument("the fleet names " + std::to_string(members.size()) + " twins, the run has " +
+                                std::to_string(envs.size()));
+  }
+  if (members.empty()) members.resize(envs.size());
+  if (envs.size() > 1 || HasOwnSettings(members)) members = KeepFleet(run.dir(), members);
+  std::vector<std::vector<sim::NamedDisturbance>> held(envs.size());
+  std::vector<FleetTwin> fleet;
+  for (std::size_t k = 0; k < envs.size(); ++k) {
+    Environment& env = *envs[k];
+    held[k] = members[k].scenario.empty() ? disturbances : sim::LoadScenario(members[k].scenario, model.max_disturbance);
+    env.HoldDisturbances(held[k]);
+    if (spec.wait_disturbances > 0) {
+      env.AwaitHeldDisturbances(static_cast<std::size_t>(spec.wait_disturbances), true, "--wait-disturbances");
+    }
+    Say(hooks.info, "the " + env.Describe() + " holds " + std::to_string(env.held_disturbances()) +
+                        " disturbance(s)");
+    fleet.push_back({&env, members[k].ModelOptionsFor(model)});
+  }
+  Trainer trainer(config, model, fleet);
   if (spec.resume) {
     LoadCheckpoint(run.checkpoint(), trainer);
     Say(hooks.info, "resumed from " + run.checkpoint() + " at stage " + std::to_string(trainer.stage()) +
                         ", episode " + std::to_string(trainer.episodes()));
   }
-  Say(hooks.info, "training on the " + env.Describe() + " (" + sim::NameOf(config.mode) + " mode, seed " +
+  const std::string where = envs.size() == 1 ? "the " + envs.front()->Describe()
+                                             : std::to_string(envs.size()) + " twins in lockstep (" +
+                                                   envs.front()->Describe() + ", ...)";
+  Say(hooks.info, "training on " + where + " (" + sim::NameOf(config.mode) + " mode, seed " +
                       std::to_string(config.seed) + "), output in " + spec.out);
   double best_rmse = run.BestRmse(spec.resume);
   const auto start = Clock::now();
   std::int64_t steps_since_start = 0;
   int last_stage = trainer.stage();
   while (!trainer.finished() && !stop.load()) {
-    const EpisodeReport r = trainer.TrainEpisode();
-    steps_since_start += r.steps + r.evaluation_steps;
-    TrainingProgress progress;
-    progress.elapsed_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    progress.steps_per_second = static_cast<double>(steps_since_start) / std::max(progress.elapsed_seconds, 1e-9);
-    const StageConfig& sc = r.stage == 1 ? config.stage1 : config.stage2;
-    progress.remaining_seconds =
-        static_cast<double>(sc.max_episodes - r.stage_episode) * r.seconds +
-        (r.stage == 1 ? static_cast<double>(config.stage2.max_episodes) * r.seconds * 4 : 0.0);
-    run.AppendMetrics(r, progress.elapsed_seconds);
-    if (hooks.episode) hooks.episode(r, progress);
+    const int episodes_before = trainer.episodes();
+    const std::vector<EpisodeReport> round = trainer.TrainRound();
+    for (const EpisodeReport& r : round) {
+      steps_since_start += r.steps + r.evaluation_steps;
+      TrainingProgress progress;
+      progress.elapsed_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      progress.steps_per_second = static_cast<double>(steps_since_start) / std::max(progress.elapsed_seconds, 1e-9);
+      const StageConfig& sc = r.stage == 1 ? config.stage1 : config.stage2;
+      // A round's episodes share its time: each costs a share of it.
+      const double per_episode = r.seconds / static_cast<double>(round.size());
+      progress.remaining_seconds =
+          static_cast<double>(sc.max_episodes - r.stage_episode) * per_episode +
+          (r.stage == 1 ? static_cast<double>(config.stage2.max_episodes) * per_episode * 4 : 0.0);
+      run.AppendMetrics(r, progress.elapsed_seconds);
+      if (hooks.episode) hooks.episode(r, progress);
+      // A check that ended on a limit is no candidate, however small its error.
+      if (r.stage == kLastStage && r.stage_episode >= config.stage2.min_episodes && r.evaluation_rmse >= 0.0 &&
+          !r.evaluation_terminated && r.evaluation_rmse < best_rmse) {
+        best_rmse = r.evaluation_rmse;
+        run.SaveBest(trainer, config_text, r);
+      }
+    }
+    const EpisodeReport& r = round.back();
     if (trainer.stage() != last_stage) {
+      const StageConfig& sc = r.stage == 1 ? config.stage1 : config.stage2;
       if (trainer.stage_endings().back() == StageEnding::kThreshold) {
         Say(hooks.info, "stage " + std::to_string(last_stage) + " reached its threshold (" +
                             util::FormatDouble(sc.threshold * 1e3) + " mm) after " + std::to_string(r.stage_episode) + " episodes");
@@ -113,17 +168,18 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
       last_stage = trainer.stage();
       run.SaveStages(trainer, config);
     }
-    // A check that ended on a limit is no candidate, however small its error.
-    if (r.stage == kLastStage && r.stage_episode >= config.stage2.min_episodes && r.evaluation_rmse >= 0.0 &&
-        !r.evaluation_terminated && r.evaluation_rmse < best_rmse) {
-      best_rmse = r.evaluation_rmse;
-      run.SaveBest(trainer, config_text, r);
+    // Every checkpoint_every episodes: at the end of the round that reaches
+    // the next multiple (each round ends with every twin between episodes).
+    if (episodes_before / config.checkpoint_every != trainer.episodes() / config.checkpoint_every ||
+        trainer.finished()) {
+      run.SaveCheckpoints(trainer, config_text);
     }
-    if (r.episode % config.checkpoint_every == 0 || trainer.finished()) run.SaveCheckpoints(trainer, config_text);
   }
   run.SaveCheckpoints(trainer, config_text);
   run.SaveStages(trainer, config);
-  env.ReleaseDisturbances(disturbances);
+  SaveTiming(run.File("timing.json"), trainer, envs.size(),
+             std::chrono::duration<double>(Clock::now() - start).count());
+  for (std::size_t k = 0; k < envs.size(); ++k) envs[k]->ReleaseDisturbances(held[k]);
   if (stop.load()) {
     Say(hooks.info, "stopped by signal after episode " + std::to_string(trainer.episodes()) +
                         "; resume with --resume");

@@ -6,8 +6,9 @@
 /// disturbances it trains under; the sequential training episode after
 /// episode into a RunDirectory (metrics, checkpoints, the best policy, how
 /// each stage ended); until the last stage ends or `stop` is set. The
-/// environment comes from an EnvironmentProvider, so the same run trains
-/// in-process or over DDS.
+/// environments come from an EnvironmentProvider, so the same run trains
+/// in-process or over DDS, on one twin or on a fleet in lockstep (as many
+/// as the provider has: Trainer's vectorised rounds).
 
 #include <atomic>
 #include <cstdint>
@@ -18,6 +19,7 @@
 
 #include "agent/episode.h"
 #include "agent/evaluation.h"
+#include "agent/fleet.h"
 
 namespace armtwin::agent {
 
@@ -36,8 +38,13 @@ struct TrainingRunSpec {
   /// Disturbance scenario to train under; empty: on resume the run's own.
   std::string scenario;
   /// Start only once the twin holds at least this many disturbances
-  /// (published by others, e.g. disturbance_service).
+  /// (published by others, e.g. disturbance_service); each twin of a fleet.
   int wait_disturbances = 0;
+  /// A vectorised training's twins with their own scenarios and model
+  /// options (agent/fleet.h), one per twin of the provider's fleet, in
+  /// order; empty: plain twins (on resume, the run's fleet.yaml if it has
+  /// one).
+  std::vector<FleetMember> fleet;
 };
 
 /// Where a run stands after an episode.

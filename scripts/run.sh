@@ -48,6 +48,9 @@
 #   --no-install            do not run scripts/install-deps.sh (packages already there)
 #   --no-build              do not configure and build (binaries already in BUILD/bin)
 #   --external-services     use a twin (and loads) already on --domain; start none
+#   --twins N               a fleet: N twins arm0 ... arm{N-1} (each its own twin_service, the loads
+#                           published to each), trained on at once in lockstep (agent_service train
+#                           --twins) and the suite spread over them (default 1: twin arm0 alone)
 #   --wait S                seconds to wait for the twin (and its loads) to answer (default 60)
 #
 # Exit codes: 0 done; 4 --require-goals and a goal missed (the report is
@@ -72,6 +75,7 @@ build=1
 external=0
 wait_s=60
 twin=arm0
+twins_n=1
 
 die() { echo "run.sh: $*" >&2; exit 1; }
 need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
@@ -91,6 +95,7 @@ while [[ $# -gt 0 ]]; do
     --no-build) build=0 ;;
     --external-services) external=1 ;;
     --wait) need_value "$@"; wait_s=$2; shift ;;
+    --twins) need_value "$@"; twins_n=$2; shift ;;
     -h|--help) sed -n '2,/^set -euo pipefail$/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -100,6 +105,12 @@ done
 [[ "$domain" =~ ^[0-9]+$ && "$domain" -le 232 ]] || die "--domain must be a DDS domain id 0-232, got '$domain'"
 [[ -z "$seed" || "$seed" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$seed'"
 [[ "$wait_s" =~ ^[0-9]+$ && "$wait_s" -ge 1 ]] || die "--wait must be a whole number of seconds >= 1, got '$wait_s'"
+[[ "$twins_n" =~ ^[0-9]+$ && "$twins_n" -ge 1 && "$twins_n" -le 256 ]] ||
+  die "--twins must be a number of twins 1-256, got '$twins_n'"
+# The fleet's ids, and the same joined by commas for the agent's --twins.
+fleet=()
+for ((k = 0; k < twins_n; k++)); do fleet+=("arm$k"); done
+fleet_csv=$(IFS=,; echo "${fleet[*]}")
 if [[ -n "$policy" ]]; then
   [[ -f "$policy" ]] || die "--policy: no file '$policy'"
   [[ $quick -eq 0 ]] || die "--quick shortens training; with --policy there is none"
@@ -166,32 +177,36 @@ service() {
 # the name of the service we started that this waits on (its pid the last
 # in pids), which must not exit meanwhile; "" for services run elsewhere.
 await_twin() {
-  local moment=$1 min_active=$2 service=$3 pid="" rc=0
+  local moment=$1 min_active=$2 service=$3 pid="" rc=0 one
   [[ -z "$service" ]] || pid=${pids[-1]}
   mkdir -p "$out/status"
-  echo "run.sh: waiting up to $wait_s s for twin '$twin' on domain $domain with >= $min_active disturbance(s)"
-  "$bin/twinctl" wait --twin "$twin" --domain "$domain" --disturbances "$min_active" --timeout "$wait_s" \
-    >"$out/status/$moment.txt" 2> >(tee -a "$logs/wait.log" >&2) &
-  child=$!
-  while kill -0 "$child" 2>/dev/null; do
-    if [[ -n "$pid" ]] && ! kill -0 "$pid" 2>/dev/null; then
-      stop_pid "$child"
-      die "$service exited early; see $logs/$service.log"
-    fi
-    sleep 0.1
+  : >"$out/status/$moment.txt"
+  for one in "${fleet[@]}"; do
+    echo "run.sh: waiting up to $wait_s s for twin '$one' on domain $domain with >= $min_active disturbance(s)"
+    "$bin/twinctl" wait --twin "$one" --domain "$domain" --disturbances "$min_active" --timeout "$wait_s" \
+      >>"$out/status/$moment.txt" 2> >(tee -a "$logs/wait.log" >&2) &
+    child=$!
+    while kill -0 "$child" 2>/dev/null; do
+      if [[ -n "$pid" ]] && ! kill -0 "$pid" 2>/dev/null; then
+        stop_pid "$child"
+        die "$service exited early; see $logs/$service.log"
+      fi
+      sleep 0.1
+    done
+    rc=0
+    wait "$child" || rc=$?
+    child=""
+    local hint="is twin_service running there?"
+    [[ -z "$service" ]] || hint="see $logs/$service.log"
+    case $rc in
+      0) echo "run.sh: twin: $(tail -n 1 "$out/status/$moment.txt")" ;;
+      2) [[ -n "$service" ]] || hint="--external-services: $hint"
+         die "no twin '$one' answered on domain $domain within $wait_s s ($hint)" ;;
+      3) [[ -n "$service" ]] || hint="is disturbance_service publishing $train_scenario on domain $domain?"
+         die "twin '$one' holds fewer than $min_active disturbance(s) after $wait_s s ($hint)" ;;
+      *) die "twinctl wait failed (exit $rc); see $logs/wait.log" ;;
+    esac
   done
-  wait "$child" || rc=$?
-  child=""
-  local hint="is twin_service running there?"
-  [[ -z "$service" ]] || hint="see $logs/$service.log"
-  case $rc in
-    0) echo "run.sh: twin: $(cat "$out/status/$moment.txt")" ;;
-    2) [[ -n "$service" ]] || hint="--external-services: $hint"
-       die "no twin '$twin' answered on domain $domain within $wait_s s ($hint)" ;;
-    3) [[ -n "$service" ]] || hint="is disturbance_service publishing $train_scenario on domain $domain?"
-       die "twin '$twin' holds fewer than $min_active disturbance(s) after $wait_s s ($hint)" ;;
-    *) die "twinctl wait failed (exit $rc); see $logs/wait.log" ;;
-  esac
 }
 
 start=$(date +%s)
@@ -213,14 +228,19 @@ if [[ $external -eq 1 ]]; then
   [[ "$train_scenario" != none ]] || loads=0
   await_twin ready $loads ""
 else
-  service twin_service "$bin/twin_service" --twin "$twin" --domain "$domain" --mode lockstep
-  await_twin ready 0 twin_service
+  for one in "${fleet[@]}"; do
+    name=twin_service
+    [[ $twins_n -eq 1 ]] || name=twin_service_$one
+    service "$name" "$bin/twin_service" --twin "$one" --domain "$domain" --mode lockstep
+  done
+  await_twin ready 0 "$name"
 fi
 
 # --- 3. training over DDS, under disturbance_service's loads ---------------
 train_dir=$out/train
 if [[ -z "$policy" ]]; then
-  train_args=(train --config "$config" --twin "$twin" --domain "$domain" --out "$train_dir")
+  train_args=(train --config "$config" --domain "$domain" --out "$train_dir")
+  if [[ $twins_n -eq 1 ]]; then train_args+=(--twin "$twin"); else train_args+=(--twins "$fleet_csv"); fi
   [[ -z "$seed" ]] || train_args+=(--seed "$seed")
   for kv in ${sets[@]+"${sets[@]}"}; do train_args+=(--set "$kv"); done
   if [[ $quick -eq 1 ]]; then
@@ -229,7 +249,7 @@ if [[ -z "$policy" ]]; then
   fi
   if [[ "$train_scenario" != none ]]; then
     if [[ $external -eq 0 ]]; then
-      service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twin "$twin" \
+      service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twins "$fleet_csv" \
         --domain "$domain"
       await_twin train 1 disturbance_service
     else
@@ -248,13 +268,13 @@ fi
 if [[ "$train_scenario" != none && ( -d "$train_dir" || $external -eq 1 ) ]]; then
   # The suite sets its own disturbances: stop the service (ours), clear the twin.
   [[ $external -eq 1 ]] || stop_pid "${pids[-1]}"
-  step cancel "$bin/twinctl" cancel --twin "$twin" --all --domain "$domain"
+  for one in "${fleet[@]}"; do step cancel "$bin/twinctl" cancel --twin "$one" --all --domain "$domain"; done
 fi
 trained=$(date +%s)
 await_twin suite 0 ""
 
 # --- 4. the suite, over DDS ------------------------------------------------
-step suite "$bin/agent_service" evaluate --suite paper --policy "$policy" --twin "$twin" --domain "$domain" \
+step suite "$bin/agent_service" evaluate --suite paper --policy "$policy" --twins "$fleet_csv" --domain "$domain" \
   --out "$out/suite"
 evaluated=$(date +%s)
 # The policy's goals, judged from suite.json (goals.json beside it): exit 4
@@ -265,8 +285,10 @@ goals_rc=0
 
 # --- 5. the report -------------------------------------------------------
 report_args=("$out/suite")
-note="run.sh on domain $domain: build $((built - start)) s"
-[[ $external -eq 0 ]] || note="run.sh on domain $domain, services started elsewhere (--external-services, DDS transport ${ARMTWIN_TRANSPORT:-default}): build $((built - start)) s"
+where="on domain $domain"
+[[ $twins_n -eq 1 ]] || where="on domain $domain, $twins_n twins ($fleet_csv)"
+note="run.sh $where: build $((built - start)) s"
+[[ $external -eq 0 ]] || note="run.sh $where, services started elsewhere (--external-services, DDS transport ${ARMTWIN_TRANSPORT:-default}): build $((built - start)) s"
 if [[ -d "$train_dir" ]]; then
   report_args+=(--training "$train_dir")
   note+=", training $((trained - built)) s over DDS"

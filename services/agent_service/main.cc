@@ -1,9 +1,11 @@
 // agent_service: trains the two actor–critic pairs (Algorithm 1) against a
 // twin over DDS or in-process, and evaluates a trained policy or a baseline.
-//   agent_service train --config FILE --twin arm0 [--domain N] [--in-process] --out runs/NAME [--resume]
+//   agent_service train --config FILE (--twin arm0 | --twins arm0,arm1,... | --fleet FILE.yaml) [--domain N]
+//                       [--in-process [--envs N]] --out runs/NAME [--resume]
 //   agent_service evaluate [--controller policy|pd|pid|ctc|ctc-dob] [--policy runs/NAME/policy.ckpt] [--gains FILE.yaml]
 //                          (--trajectory NAME | --trajectory-file FILE.csv | --suite paper) [--twin-config FILE.yaml]
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
+//                          (--suite: also --twins arm0,arm1,... or --in-process --envs N, the cases spread over them)
 //   agent_service goals SUITE_DIR [--require]
 //   agent_service sweep SUITE_DIR... --out DIR
 // The work is agent/'s (training_run.h, evaluation.h, suite.h, goals.h,
@@ -13,6 +15,7 @@
 // stopped answering; 4 goals --require with a goal missed; 130 stopped by a
 // signal (train: resume with --resume).
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -26,6 +29,7 @@
 #include <spdlog/spdlog.h>
 
 #include "agent/evaluation.h"
+#include "agent/fleet.h"
 #include "agent/goals.h"
 #include "agent/suite.h"
 #include "agent/sweep.h"
@@ -47,40 +51,89 @@ struct Target {
   int domain = 0;
   bool in_process = false;
   double timeout = 10.0;
+  /// A fleet: DDS twin ids (--twins, or the fleet file's), or in-process
+  /// the number of twins (--envs); one twin when both are empty/0.
+  std::vector<std::string> twins;
+  int envs = 0;
+  /// The twins' own settings (--fleet).
+  std::string fleet_path;
+  std::vector<agent::FleetMember> fleet;
+
+  /// The DDS ids of the twins, in order: --twins, the fleet's, or --twin.
+  std::vector<std::string> Ids() const { return twins.empty() ? std::vector<std::string>{twin_id} : twins; }
+  /// How many twins: --envs in-process, else the ids.
+  std::size_t Size() const { return in_process ? static_cast<std::size_t>(std::max(envs, 1)) : Ids().size(); }
+  /// The id a twin's metrics carry: its DDS id; in-process the --twin id,
+  /// with "-K" for each of several.
+  std::string MetricsId(int twin) const {
+    if (!in_process) return Ids().at(static_cast<std::size_t>(twin));
+    return Size() == 1 ? twin_id : twin_id + "-" + std::to_string(twin);
+  }
 };
 
-// The one DDS twin of a command, created on first use and kept for the rest
+// The DDS twins of a command, created on first use and kept for the rest
 // (one discovery, however many evaluations).
 class DdsProvider final : public agent::EnvironmentProvider {
  public:
-  DdsProvider(Participant& participant, const Target& target) : participant_(participant), target_(target) {}
-  agent::Environment& Get(const sim::ArmModel&, const sim::TwinConfig& config) override {
-    if (!env_) {
-      env_ = std::make_unique<DdsEnvironment>(
-          participant_, target_.twin_id, std::chrono::milliseconds(static_cast<long>(target_.timeout * 1000)),
-          config.control_period);
-    }
-    return *env_;
+  /// `threaded`: one of a suite's twins, used from its own thread.
+  DdsProvider(Participant& participant, const Target& target, std::vector<std::string> ids, bool threaded = false)
+      : participant_(participant), target_(target), ids_(std::move(ids)), threaded_(threaded) {}
+  agent::Environment& Get(const sim::ArmModel& model, const sim::TwinConfig& config) override {
+    return *GetFleet(model, config).front();
   }
+  std::vector<agent::Environment*> GetFleet(const sim::ArmModel&, const sim::TwinConfig& config) override {
+    if (envs_.empty()) {
+      for (const std::string& id : ids_) {
+        envs_.push_back(std::make_unique<DdsEnvironment>(
+            participant_, id, std::chrono::milliseconds(static_cast<long>(target_.timeout * 1000)),
+            config.control_period));
+        // Made now, on this thread: a suite's threads then only use the
+        // participant's entities, never create one.
+        if (threaded_) envs_.back()->PrepareDisturbances();
+      }
+    }
+    std::vector<agent::Environment*> envs;
+    for (const auto& env : envs_) envs.push_back(env.get());
+    return envs;
+  }
+  std::size_t fleet_size() const override { return ids_.size(); }
 
  private:
   Participant& participant_;
   Target target_;
-  std::unique_ptr<DdsEnvironment> env_;
+  std::vector<std::string> ids_;
+  bool threaded_;
+  std::vector<std::unique_ptr<DdsEnvironment>> envs_;
 };
 
 // The participant exists in both modes: training metrics go to armtwin/metrics.
 struct Wiring {
   explicit Wiring(const Target& target)
-      : participant(target.domain, "agent_service:" + target.twin_id) {
+      : participant(target.domain, "agent_service:" + target.Ids().front()) {
     if (target.in_process) {
-      provider = std::make_unique<agent::InProcessProvider>();
+      provider = std::make_unique<agent::InProcessProvider>(target.Size());
     } else {
-      provider = std::make_unique<DdsProvider>(participant, target);
+      provider = std::make_unique<DdsProvider>(participant, target, target.Ids());
     }
+  }
+  /// One provider a twin, for a suite spread over them.
+  std::vector<agent::EnvironmentProvider*> PerTwin(const Target& target) {
+    if (target.Size() == 1) return {provider.get()};
+    std::vector<agent::EnvironmentProvider*> twins;
+    for (std::size_t k = 0; k < target.Size(); ++k) {
+      if (target.in_process) {
+        per_twin.push_back(std::make_unique<agent::InProcessProvider>());
+      } else {
+        per_twin.push_back(
+            std::make_unique<DdsProvider>(participant, target, std::vector{target.Ids()[k]}, true));
+      }
+      twins.push_back(per_twin.back().get());
+    }
+    return twins;
   }
   Participant participant;
   std::unique_ptr<agent::EnvironmentProvider> provider;
+  std::vector<std::unique_ptr<agent::EnvironmentProvider>> per_twin;
 };
 
 int Train(const agent::TrainingRunSpec& spec, const Target& target) {
@@ -93,7 +146,7 @@ int Train(const agent::TrainingRunSpec& spec, const Target& target) {
     std::printf("%s\n", agent::ProgressLine(r, p).c_str());
     std::fflush(stdout);
     msg::EpisodeMetrics m;
-    m.twin_id(target.twin_id);
+    m.twin_id(target.MetricsId(r.twin));
     m.stage(static_cast<std::uint32_t>(r.stage));
     m.episode(static_cast<std::uint32_t>(r.episode));
     m.steps(r.steps);
@@ -123,7 +176,7 @@ int Evaluate(const agent::EvaluationSpec& spec, const Target& target) {
 
 int Suite(const agent::SuiteSpec& spec, const Target& target) {
   Wiring wiring(target);
-  agent::RunSuite(spec, *wiring.provider, PrintEvaluation);
+  agent::RunSuite(spec, wiring.PerTwin(target), PrintEvaluation);
   std::printf("suite %s -> %s/suite.json\n", spec.suite.c_str(), spec.out.c_str());
   return 0;
 }
@@ -141,11 +194,47 @@ int Sweep(const std::vector<std::string>& suite_dirs, const std::string& out) {
   return 0;
 }
 
-void AddTargetOptions(CLI::App* command, Target* target, const char* in_process_help) {
-  command->add_option("--twin", target->twin_id, "twin id")->capture_default_str();
+void AddTargetOptions(CLI::App* command, Target* target, const char* in_process_help, const char* fleet_help) {
+  auto* twin = command->add_option("--twin", target->twin_id, "twin id")->capture_default_str();
   command->add_option("--domain", target->domain, "DDS domain id")->capture_default_str();
-  command->add_flag("--in-process", target->in_process, in_process_help);
+  auto* in_process = command->add_flag("--in-process", target->in_process, in_process_help);
   command->add_option("--timeout", target->timeout, "seconds to wait for the twin")->capture_default_str();
+  auto* twins = command->add_option("--twins", target->twins, fleet_help)->delimiter(',')->excludes(twin)->excludes(in_process);
+  command->add_option("--envs", target->envs, "with --in-process: this many in-process twins at once (as --twins)")
+      ->check(CLI::PositiveNumber)
+      ->needs(in_process)
+      ->excludes(twins);
+}
+
+// The fleet options' checks, and the fleet file read into `target`.
+void CheckTarget(Target* target, const std::string& command) {
+  if (!target->fleet_path.empty()) {
+    target->fleet = agent::LoadFleet(target->fleet_path);
+    if (target->in_process) {
+      if (target->envs > 0 && static_cast<std::size_t>(target->envs) != target->fleet.size()) {
+        throw std::invalid_argument(command + ": --envs " + std::to_string(target->envs) + " but the fleet file '" +
+                                    target->fleet_path + "' has " + std::to_string(target->fleet.size()) + " twins");
+      }
+      target->envs = static_cast<int>(target->fleet.size());
+    } else {
+      for (std::size_t k = 0; k < target->fleet.size(); ++k) {
+        if (target->fleet[k].id.empty()) {
+          throw std::invalid_argument(command + ": the fleet file '" + target->fleet_path + "': twins[" +
+                                      std::to_string(k) + "] has no id (each DDS twin needs one)");
+        }
+        target->twins.push_back(target->fleet[k].id);
+      }
+    }
+  }
+  if (target->in_process) return;
+  std::vector<std::string> seen;
+  for (const std::string& id : target->Ids()) {
+    sim::CheckId(id, target->twins.empty() ? "--twin" : "--twins");
+    if (std::find(seen.begin(), seen.end(), id) != seen.end()) {
+      throw std::invalid_argument(command + ": twin '" + id + "' is named twice");
+    }
+    seen.push_back(id);
+  }
 }
 
 int Run(int argc, char** argv) {
@@ -157,7 +246,14 @@ int Run(int argc, char** argv) {
   Target train_target, eval_target;
   CLI::App* train = app.add_subcommand("train", "train both actor-critic pairs (Algorithm 1)");
   train->add_option("--config", train_spec.config_path, "training config YAML (configs/tuned.yaml)");
-  AddTargetOptions(train, &train_target, "train against an in-process twin instead of DDS");
+  AddTargetOptions(train, &train_target, "train against an in-process twin instead of DDS",
+                   "train on these DDS twins at once, in lockstep (a vectorised environment)");
+  train
+      ->add_option("--fleet", train_target.fleet_path,
+                   "YAML of the twins, each with its id and its own scenario and model options (docs/fleet.md)")
+      ->excludes("--twins")
+      ->excludes("--twin")
+      ->excludes("--envs");
   train->add_option("--out", train_spec.out, "run directory (runs/NAME)")->required();
   auto* resume = train->add_flag("--resume", train_spec.resume, "continue from OUT/checkpoint.ckpt");
   train->add_option("--seed", train_spec.seed, "override the config's seed (the run's config.yaml records it)")
@@ -188,12 +284,18 @@ int Run(int argc, char** argv) {
   evaluate->add_option("--scenarios", suite_spec.scenarios_dir,
                        "--suite: the directory of the cases' scenario files (default: the installed or source scenarios/)")
       ->needs(suite);
+  evaluate
+      ->add_option("--cases", suite_spec.cases,
+                   "--suite: only these cases (comma-separated names, e.g. impulse,constant); no goals.json then")
+      ->delimiter(',')
+      ->needs(suite);
   auto* tr = evaluate->add_option("--trajectory", eval_spec.trajectory, "trajectory name (circle2d, helix3d, cycles:N...)");
   tr->excludes(suite);
   auto* tf = evaluate->add_option("--trajectory-file", eval_spec.trajectory_file, "CSV of t,x,y,z");
   tr->excludes(tf);
   evaluate->add_option("--scenario", eval_spec.scenario, "disturbance scenario YAML");
-  AddTargetOptions(evaluate, &eval_target, "evaluate on an in-process twin");
+  AddTargetOptions(evaluate, &eval_target, "evaluate on an in-process twin",
+                   "--suite: spread the cases over these DDS twins");
   evaluate->add_option("--out", eval_spec.out, "output directory")->required();
   std::string goals_dir;
   bool require_goals = false;
@@ -211,7 +313,8 @@ int Run(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S.%e] [agent_service] [%l] %v");
   if (*train) {
     if (train_spec.config_path.empty() && !train_spec.resume) throw std::invalid_argument("train: --config is required");
-    if (!train_target.in_process) sim::CheckId(train_target.twin_id, "--twin");
+    CheckTarget(&train_target, "train");
+    train_spec.fleet = train_target.fleet;
     if (train_target.in_process && train_spec.wait_disturbances > 0) {
       throw std::invalid_argument("train: --wait-disturbances is for a DDS twin, not --in-process");
     }
@@ -219,7 +322,10 @@ int Run(int argc, char** argv) {
   }
   if (*goals) return Goals(goals_dir, require_goals);
   if (*sweep) return Sweep(sweep_dirs, sweep_out);
-  if (!eval_target.in_process) sim::CheckId(eval_target.twin_id, "--twin");
+  CheckTarget(&eval_target, "evaluate");
+  if (suite_name.empty() && eval_target.Size() > 1) {
+    throw std::invalid_argument("evaluate: --twins and --envs are for --suite (one evaluation runs on one twin)");
+  }
   if (!suite_name.empty()) {
     if (!eval_spec.trajectory_file.empty() || !eval_spec.scenario.empty()) {
       throw std::invalid_argument("evaluate --suite: the suite sets the trajectories and scenarios itself");

@@ -44,6 +44,11 @@ class DdsEnvironment final : public agent::Environment {
   void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
   std::size_t held_disturbances() override;
 
+  /// Creates the disturbance writer now (else on first use): for an
+  /// environment used from another thread than its participant's, which
+  /// must not create entities concurrently.
+  void PrepareDisturbances() { disturbance_writer(); }
+
   TwinClient& client() { return client_; }
 
  private:

@@ -1,12 +1,13 @@
-// disturbance_service: publishes a scenario's disturbances to a twin,
-// reliably and transient-local, and keeps them available (a twin that
-// starts later still receives them) until stopped.
-//   disturbance_service --scenario FILE.yaml [--twin arm0] [--domain N] [--config FILE]
+// disturbance_service: publishes a scenario's disturbances to a twin (or to
+// each twin of a fleet), reliably and transient-local, and keeps them
+// available (a twin that starts later still receives them) until stopped.
+//   disturbance_service --scenario FILE.yaml [--twin arm0 | --twins arm0,arm1,...] [--domain N] [--config FILE]
 
 #include <chrono>
 #include <exception>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -24,35 +25,44 @@ int main(int argc, char** argv) {
   std::string scenario_path, twin_id = "arm0", config_path;
   int domain = 0;
   app.add_option("--scenario", scenario_path, "YAML file with a 'disturbances:' list")->required();
-  app.add_option("--twin", twin_id, "twin id the disturbances are for")->capture_default_str();
+  std::vector<std::string> twins;
+  auto* twin = app.add_option("--twin", twin_id, "twin id the disturbances are for")->capture_default_str();
+  app.add_option("--twins", twins, "several twins (comma-separated ids): each gets the whole scenario")
+      ->delimiter(',')
+      ->excludes(twin);
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--config", config_path, "YAML with an arm: section (for arm.max_disturbance)");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [disturbance_service] [%l] %v");
   try {
-    sim::CheckId(twin_id, "--twin");
+    if (twins.empty()) twins.push_back(twin_id);
+    for (const std::string& id : twins) sim::CheckId(id, twins.size() > 1 ? "--twins" : "--twin");
     const sim::ArmModel model = config_path.empty() ? sim::ArmModel{} : sim::LoadArmModel(config_path);
     const auto scenario = sim::LoadScenario(scenario_path, model.max_disturbance);
     services::InstallStopSignals();
-    services::Participant participant(domain, "disturbance_service:" + twin_id);
+    services::Participant participant(domain, "disturbance_service:" + twins.front());
     services::DisturbanceWriter writer(participant, services::kDisturbanceTopic, "disturbance_writer");
     services::StatusWriter status_writer(participant, services::kStatusTopic, "status_writer");
-    spdlog::info("scenario '{}' ({} disturbances) for twin '{}' on domain {}, QoS profiles {}",
-                 scenario_path, scenario.size(), twin_id, domain, services::LoadQosProfiles());
-    for (const auto& d : scenario) {
-      writer.Write(services::ToDisturbanceMessage(twin_id, d.id, d.profile));
-      spdlog::info("published '{}': {} {} values [{}] steps [{}, {})", d.id, sim::ToString(d.profile.target),
-                   sim::ToString(d.profile.shape), fmt::join(d.profile.values.data(), d.profile.values.data() + 6, ", "),
-                   d.profile.start_step,
-                   d.profile.end_step == sim::kOpenEnded ? std::string("end") : std::to_string(d.profile.end_step));
+    spdlog::info("scenario '{}' ({} disturbances) for twin(s) '{}' on domain {}, QoS profiles {}",
+                 scenario_path, scenario.size(), fmt::join(twins, "', '"), domain, services::LoadQosProfiles());
+    std::vector<msg::ServiceStatus> statuses;
+    for (const std::string& id : twins) {
+      for (const auto& d : scenario) {
+        writer.Write(services::ToDisturbanceMessage(id, d.id, d.profile));
+        spdlog::info("published '{}' for '{}': {} {} values [{}] steps [{}, {})", d.id, id,
+                     sim::ToString(d.profile.target), sim::ToString(d.profile.shape),
+                     fmt::join(d.profile.values.data(), d.profile.values.data() + 6, ", "), d.profile.start_step,
+                     d.profile.end_step == sim::kOpenEnded ? std::string("end") : std::to_string(d.profile.end_step));
+      }
+      msg::ServiceStatus status;
+      status.twin_id(id);
+      status.service("disturbance_service");
+      status.health(msg::HEALTH_OK);
+      status.disturbances_accepted(scenario.size());
+      status.active_disturbances(static_cast<std::uint32_t>(scenario.size()));
+      status_writer.Write(status);
+      statuses.push_back(status);
     }
-    msg::ServiceStatus status;
-    status.twin_id(twin_id);
-    status.service("disturbance_service");
-    status.health(msg::HEALTH_OK);
-    status.disturbances_accepted(scenario.size());
-    status.active_disturbances(static_cast<std::uint32_t>(scenario.size()));
-    status_writer.Write(status);
     int matched = 0;
     auto last_status = std::chrono::steady_clock::now();
     while (!services::StopRequested().load()) {
@@ -63,7 +73,7 @@ int main(int argc, char** argv) {
         matched = now_matched;
       }
       if (std::chrono::steady_clock::now() - last_status > std::chrono::seconds(1)) {
-        status_writer.Write(status);
+        for (const msg::ServiceStatus& status : statuses) status_writer.Write(status);
         last_status = std::chrono::steady_clock::now();
       }
     }

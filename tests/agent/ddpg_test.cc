@@ -60,7 +60,7 @@ double TrainToy(bool td3, int n_step, double* before) {
       const Vector a = agent.Act(s, true, rng);
       const float r = toy.Step(a(0));
       agent.Observe(s, a, r, Vector::Constant(1, toy.x), false, k == 24);
-      agent.Train(rng);
+      agent.Train(rng, 1);
     }
   }
   return GreedyError(agent, rng);
@@ -97,7 +97,7 @@ TEST(DdpgTest, SameSeedSameTraining) {
       const Vector s = Vector::Constant(2, static_cast<float>(std::sin(0.1 * k)));
       const Vector a = agent.Act(s, true, rng);
       agent.Observe(s, a, -std::abs(a(0)), s, false, false);
-      agent.Train(rng);
+      agent.Train(rng, 1);
     }
     return agent.actor().params();
   };
@@ -180,7 +180,7 @@ double AlternationAfterTraining(double smoothness) {
     const Vector s = Vector::Constant(1, x);
     const Vector a = agent.Act(s, true, rng);
     agent.Observe(s, a, -std::abs(a(0) - 0.5f * x), Vector::Constant(1, -x), false, false);
-    agent.Train(rng);
+    agent.Train(rng, 1);
     x = -x;
   }
   return std::abs(agent.Act(Vector::Constant(1, 1.0f), false, rng)(0) -
@@ -212,7 +212,7 @@ TEST(DdpgTest, TheActorSeesOnlyItsRows) {
     const Vector s{{x, 10.0f * x, -x}};
     const Vector a = agent.Act(s, true, rng);
     agent.Observe(s, a, -std::abs(a(0) - x), s, false, false);
-    agent.Train(rng);
+    agent.Train(rng, 1);
   }
   // Row 1 is hidden from the actor: changing it changes nothing.
   const Vector s{{0.2f, -3.0f, 0.4f}}, t{{0.2f, 7.0f, 0.4f}};
@@ -246,7 +246,7 @@ TEST(DdpgTest, AnchoredActorIsZeroOnTheReferenceAndLearnsItsCorrection) {
     const Vector s{{static_cast<float>(rng.Uniform(-1.0, 1.0)), static_cast<float>(rng.Uniform(-1.0, 1.0))}};
     const Vector a = agent.Act(s, true, rng);
     agent.Observe(s, a, -std::abs(a(0) + 0.8f * s(0)), s, true, true);
-    agent.Train(rng);
+    agent.Train(rng, 1);
   }
   for (float c : {-0.9f, 0.0f, 0.6f}) EXPECT_EQ(on_reference(c), 0.0f) << "c " << c;
   const double after = std::abs(agent.Act(Vector{{0.5f, 0.3f}}, false, rng)(0) + 0.4);
