@@ -52,6 +52,9 @@ void SetBodyPose(dBodyID body, const Eigen::Isometry3d& X_WL) {
 
 }  // namespace
 
+void OdeTwin::ThreadingDeleter::operator()(dxThreadingImplementation* impl) const {
+  dThreadingFreeImplementation(impl);
+}
 void OdeTwin::WorldDeleter::operator()(dxWorld* world) const { dWorldDestroy(world); }
 void OdeTwin::BodyDeleter::operator()(dxBody* body) const { dBodyDestroy(body); }
 void OdeTwin::JointDeleter::operator()(dxJoint* joint) const { dJointDestroy(joint); }
@@ -59,6 +62,9 @@ void OdeTwin::JointDeleter::operator()(dxJoint* joint) const { dJointDestroy(joi
 OdeTwin::OdeTwin(const ArmModel& model, const TwinConfig& config) : ArmTwin(model, config) {
   EnsureOdeReadyOnThisThread();
   world_.reset(dWorldCreate());
+  // A self-threaded implementation of the world's own: twins in different
+  // threads (a suite spread over in-process twins) then share nothing.
+  NewThreading();
   dWorldSetGravity(world_.get(), 0.0, 0.0, -model.gravity);
   // No automatic disabling: a resting arm must still respond to a torque.
   dWorldSetAutoDisableFlag(world_.get(), 0);
@@ -105,7 +111,12 @@ OdeTwin::OdeTwin(const ArmModel& model, const TwinConfig& config) : ArmTwin(mode
   Reset(state().q, state().qd);
 }
 
-OdeTwin::~OdeTwin() = default;
+OdeTwin::~OdeTwin() {
+  // ODE's order (its demos): stop the implementation, detach it from the
+  // world; the members then free the world and the implementation.
+  dThreadingImplementationShutdownProcessing(threading_.get());
+  dWorldSetStepThreadingImplementation(world_.get(), nullptr, nullptr);
+}
 
 Vector3 OdeTwin::TipPosition() const {
   dVector3 tip;
@@ -137,7 +148,20 @@ void OdeTwin::DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState*
     Integrate(tau, wrench_WE, next);
   } catch (const std::runtime_error&) {
     next->q.setConstant(std::nan(""));
+    // A step left by an exception leaves its job in the implementation's
+    // list, which ODE then refuses to free (an assertion): the world gets a
+    // fresh one, and the old one, a few hundred bytes, is let go unfreed.
+    dWorldSetStepThreadingImplementation(world_.get(), nullptr, nullptr);
+    threading_.release();
+    NewThreading();
   }
+}
+
+void OdeTwin::NewThreading() {
+  threading_.reset(dThreadingAllocateSelfThreadedImplementation());
+  if (!threading_) throw std::runtime_error("ODE: dThreadingAllocateSelfThreadedImplementation failed");
+  dWorldSetStepThreadingImplementation(world_.get(), dThreadingImplementationGetFunctions(threading_.get()),
+                                       threading_.get());
 }
 
 void OdeTwin::Integrate(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) {

@@ -13,6 +13,7 @@
 // ODE's handle types (dWorldID is dxWorld*, and so on), declared here so
 // that this header does not pull in ODE's.
 struct dxWorld;
+struct dxThreadingImplementation;
 struct dxBody;
 struct dxJoint;
 
@@ -33,6 +34,9 @@ class OdeTwin final : public ArmTwin {
   dxWorld* world() const { return world_.get(); }
 
  private:
+  struct ThreadingDeleter {
+    void operator()(dxThreadingImplementation* impl) const;
+  };
   struct WorldDeleter {
     void operator()(dxWorld* world) const;
   };
@@ -47,9 +51,14 @@ class OdeTwin final : public ArmTwin {
   void DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) override;
   void Integrate(const Vector3& tau, const Vector6& wrench_WE, TwinState* next);
   Vector3 TipPosition() const;
+  // Gives the world a threading implementation of its own (threading_).
+  void NewThreading();
 
   // Declared in destruction order reversed: joints go first, then bodies,
-  // then the world that holds them.
+  // then the world that holds them, then the world's own threading
+  // implementation (ODE's default one is shared by every world of the
+  // process, and not safe to step from two threads at once).
+  std::unique_ptr<dxThreadingImplementation, ThreadingDeleter> threading_;
   std::unique_ptr<dxWorld, WorldDeleter> world_;
   std::array<std::unique_ptr<dxBody, BodyDeleter>, kNumJoints> bodies_;
   std::array<std::unique_ptr<dxJoint, JointDeleter>, kNumJoints> joints_;

@@ -211,11 +211,7 @@ void CheckTarget(Target* target, const std::string& command) {
   if (!target->fleet_path.empty()) {
     target->fleet = agent::LoadFleet(target->fleet_path);
     if (target->in_process) {
-      if (target->envs > 0 && static_cast<std::size_t>(target->envs) != target->fleet.size()) {
-        throw std::invalid_argument(command + ": --envs " + std::to_string(target->envs) + " but the fleet file '" +
-                                    target->fleet_path + "' has " + std::to_string(target->fleet.size()) + " twins");
-      }
-      target->envs = static_cast<int>(target->fleet.size());
+      target->envs = static_cast<int>(target->fleet.size());  // --envs is refused beside --fleet
     } else {
       for (std::size_t k = 0; k < target->fleet.size(); ++k) {
         if (target->fleet[k].id.empty()) {

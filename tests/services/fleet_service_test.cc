@@ -101,13 +101,13 @@ TEST(FleetServiceTest, TrainingOnTwoTwinsOverDdsIsTwoInProcessTwinsBitForBit) {
   EXPECT_EQ(local, MetricsWithoutTimes(dir + "/dds/metrics.csv"));
   EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"))
       << "two twins over DDS and two in-process trained different policies";
-  // Both twins ran episodes: their own three training episodes each, armA
-  // also the checks.
-  for (const char* twin : {"armA", "armB"}) {
+  // Both twins ran episodes: each stage's three in rounds of two and one,
+  // so armA four (and stage 2's check), armB two.
+  for (const auto& [twin, episodes] : {std::pair<std::string, int>{"armA", 5}, {"armB", 2}}) {
     std::optional<TwinStatus> status;
     ASSERT_EQ(WaitForTwin(dir, 72, twin, 0, 60.0, &status, &out), 0) << out;
     ASSERT_TRUE(status.has_value()) << out;
-    EXPECT_GE(status->resets_accepted, 3) << twin;
+    EXPECT_EQ(status->resets_accepted, episodes) << twin;
     EXPECT_EQ(status->commands_rejected + status->resets_rejected, 0) << twin;
   }
 }
@@ -152,7 +152,7 @@ TEST(FleetServiceTest, EachTwinOfAFleetFileTrainsUnderItsOwnSettings) {
   EXPECT_EQ(status->disturbances_accepted, 0);
   ASSERT_EQ(WaitForTwin(dir, 73, "armD", 0, 60.0, &status, &out), 0) << out;
   ASSERT_TRUE(status.has_value()) << out;
-  EXPECT_EQ(status->disturbances_accepted, 1);
+  EXPECT_EQ(status->disturbances_accepted, 2);  // the loads, and their cancel at the end
   EXPECT_EQ(status->last_disturbance, "loads");
   EXPECT_EQ(status->active_disturbances, 0) << "released at the end";
   EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
@@ -224,7 +224,7 @@ TEST(FleetServiceTest, FleetOptionsAreCheckedWithTheProblemNamed) {
                        "twins[1] has no id"));
   EXPECT_TRUE(Contains(error({"train", "--config", config, "--in-process", "--envs", "3", "--fleet",
                               dir + "/fleet.yaml", "--out", dir + "/x"}),
-                       "--envs 3 but the fleet file"));
+                       "excludes"));
   EXPECT_TRUE(Contains(error({"evaluate", "--trajectory", "helix3d", "--controller", "pd", "--in-process", "--envs",
                               "2", "--out", dir + "/x"}),
                        "--twins and --envs are for --suite"));
