@@ -10,7 +10,8 @@
 #   test     runs the whole ctest suite (its default command);
 #   runtime  slim: the service binaries, the QoS profiles, configs,
 #            scenarios, models and the run/report scripts, and only the
-#            shared libraries and Python packages they need.
+#            shared libraries and Python packages they need, and the Fast
+#            DDS Discovery Server (fast-discovery-server, fastdds-tools).
 
 ARG BASE=debian:bookworm
 
@@ -39,6 +40,12 @@ FROM ${BASE} AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
 COPY scripts/install-deps.sh /tmp/install-deps.sh
 RUN /tmp/install-deps.sh --runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
+# The Fast DDS Discovery Server, fast-discovery-server (Debian's fastdds-tools,
+# 145 kB: it needs nothing the services do not), for the fleet's discovery
+# service (docker/compose.discovery.yaml). A layer of its own, so that the
+# packages above stay cached.
+RUN apt-get update -q && apt-get install -y -q --no-install-recommends fastdds-tools \
+ && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/armtwin
 COPY --from=build /src/armtwin/build/bin/twin_service /src/armtwin/build/bin/disturbance_service \
      /src/armtwin/build/bin/agent_service /src/armtwin/build/bin/twinctl /src/armtwin/build/bin/arm_sim bin/

@@ -76,9 +76,10 @@ add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
 
 # scripts/run.sh, the main job, end to end with real processes (domains
-# 111-113, 118, 119): a quick run, a failing one, an interrupted one, bad
-# options, --external-services with no twin, --require-goals on a quick run.
-foreach(case quick failure interrupt usage external require_goals)
+# 110-113, 118, 119): a quick run, a failing one, an interrupted one, bad
+# options, --external-services with no twin, --require-goals on a quick run,
+# a quick run on three twins.
+foreach(case quick failure interrupt usage external require_goals twins)
   add_test(NAME run_sh_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_sh_test.sh ${CMAKE_BINARY_DIR} ${case})
   set_tests_properties(run_sh_${case} PROPERTIES TIMEOUT 900)
 endforeach()

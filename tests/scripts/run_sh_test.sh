@@ -16,6 +16,10 @@
 #   usage      bad options are refused before anything starts.
 #   external   --external-services with no twin on the domain: a clear error
 #              within --wait seconds, nothing started.
+#   twins      `run.sh --quick --twins 3`: three twin services, the loads on
+#              each when training starts, a training on all three at once
+#              (metrics.csv's twin column), every twin's loads cancelled
+#              before the suite, the suite spread over the three.
 # Usage: run_sh_test.sh BUILD_DIR CASE...   (each case on its own DDS domain)
 set -uo pipefail
 
@@ -42,13 +46,13 @@ expect_all_stopped() {
   [[ -z "$left" ]] || { fail "processes left on domain $domain: $left"; pkill -KILL -f -- "--domain $domain( |$)"; }
 }
 
-# Field $2 of the twin status line in file $1 (twinctl's: "status  arm0
+# Field $2 of the twin status line in file $1 (its first; $3: of twin $3) (twinctl's: "status  arm0
 # twin_service ok lockstep episode E step S commands A/R rejected resets A/R
 # disturbances N active (A accepted, R rejected) missed M [last disturbance
 # 'ID']"): active, accepted, rejected, last (the last disturbance id), mode.
 status_field() {
   local line
-  line=$(grep -m1 '^status  ' "$1" 2>/dev/null) || return 0
+  line=$(grep -m1 "^status  ${3:-}" "$1" 2>/dev/null) || return 0
   case "$2" in
     active) sed -n 's/.* disturbances \([0-9]*\) active .*/\1/p' <<<"$line" ;;
     accepted) sed -n 's/.* active (\([0-9]*\) accepted, .*/\1/p' <<<"$line" ;;
@@ -136,6 +140,28 @@ for g in json.load(open(sys.argv[1]))["goals"]: print(g["id"], g["met"])' "$goal
   for c in impulse constant mismatch; do
     grep -qF "](figures/error_$c.png)" "$out/suite/report.md" || fail "the report has no error figure for $c"
   done
+}
+
+case_twins() {
+  local out=$work/twins domain=110 log=$work/twins.log rc=0 twin s
+  "$root/scripts/run.sh" --quick --twins 3 --no-install --no-build --build-dir "$build_dir" --domain $domain \
+    --out "$out" >"$log" 2>&1 || rc=$?
+  [[ $rc -eq 0 ]] || { fail "run.sh --quick --twins 3 exited $rc"; tail -n 30 "$log" >&2; }
+  for twin in arm0 arm1 arm2; do
+    s=$out/status/train.txt
+    [[ "$(status_field "$s" active "$twin ")" == 1 && "$(status_field "$s" last "$twin ")" == training_loads ]] \
+      || fail "twin $twin did not hold the loads when training started: $(cat "$s" 2>&1)"
+    s=$out/status/suite.txt
+    [[ "$(status_field "$s" active "$twin ")" == 0 && "$(status_field "$s" last "$twin ")" == "*" ]] \
+      || fail "twin $twin's loads were not cancelled before the suite: $(cat "$s" 2>&1)"
+    grep -q "'$twin'" "$out/suite/suite.json" || fail "the suite did not run on $twin"
+  done
+  local twins
+  twins=$(/usr/bin/python3 -c 'import csv, sys
+print(" ".join(sorted({r["twin"] for r in csv.DictReader(open(sys.argv[1]))})))' "$out/train/metrics.csv")
+  [[ "$twins" == "0 1 2" ]] || fail "metrics.csv's episodes are not from the three twins: '$twins'"
+  [[ -s "$out/suite/goals.json" ]] || fail "no goals.json"
+  expect_all_stopped "$out" $domain
 }
 
 case_require_goals() {
