@@ -157,6 +157,7 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
     std::pair<std::int64_t, std::int64_t> window{-1, -1};
     nlohmann::json figures;
     std::string environment;
+    std::size_t twin = 0;  // which of `twins` ran it
   };
   std::vector<Job> jobs;
   std::vector<nlohmann::json> entries;
@@ -244,11 +245,12 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
     std::exception_ptr error;
     std::mutex mutex;
     std::vector<std::thread> workers;
-    for (EnvironmentProvider* twin : twins) {
-      workers.emplace_back([&, twin] {
+    for (std::size_t t = 0; t < twins.size(); ++t) {
+      workers.emplace_back([&, t] {
         try {
           for (std::size_t j = next++; j < jobs.size() && !failed.load(); j = next++) {
-            const EvaluationResult result = evaluate(*twin, jobs[j]);
+            jobs[j].twin = t;
+            const EvaluationResult result = evaluate(*twins[t], jobs[j]);
             const std::lock_guard<std::mutex> lock(mutex);
             if (progress) progress(jobs[j].run, result);
           }
@@ -266,7 +268,8 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
   // The results in the suite's order, whichever twin ran them.
   nlohmann::json largest_n = nlohmann::json::object();
   for (const std::string& controller : controllers) largest_n[controller] = 0;
-  std::vector<std::string> environments;
+  // The twins that ran a job, in the twins' order.
+  std::vector<std::string> environments(twins.size());
   for (const Job& job : jobs) {
     const SuiteCase& c = cases[job.case_index];
     const nlohmann::json& one = job.figures;
@@ -276,12 +279,16 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
       largest_n[job.controller] = c.cycles;
     }
     entries[job.case_index]["results"][job.controller] = one;
-    if (std::find(environments.begin(), environments.end(), job.environment) == environments.end()) {
-      environments.push_back(job.environment);
-    }
+    environments[job.twin] = job.environment;
   }
+  // Each named once: in-process twins all describe themselves alike.
   std::string environment;
-  for (const std::string& e : environments) environment += (environment.empty() ? "" : "; ") + e;
+  std::vector<std::string> named;
+  for (const std::string& e : environments) {
+    if (e.empty() || std::find(named.begin(), named.end(), e) != named.end()) continue;
+    environment += (environment.empty() ? "" : "; ") + e;
+    named.push_back(e);
+  }
   nlohmann::json results = nlohmann::json::array();
   for (nlohmann::json& entry : entries) results.push_back(std::move(entry));
   const nlohmann::json suite = {

@@ -41,11 +41,11 @@ ENV DEBIAN_FRONTEND=noninteractive
 COPY scripts/install-deps.sh /tmp/install-deps.sh
 RUN /tmp/install-deps.sh --runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
 # The Fast DDS Discovery Server, fast-discovery-server (Debian's fastdds-tools,
-# 145 kB: it needs nothing the services do not), for the fleet's discovery
+# 148 kB: it needs nothing the services do not), for the fleet's discovery
 # service (docker/compose.discovery.yaml). A layer of its own, so that the
-# packages above stay cached.
+# packages above stay cached; apt-get clean keeps apt's caches out of it.
 RUN apt-get update -q && apt-get install -y -q --no-install-recommends fastdds-tools \
- && rm -rf /var/lib/apt/lists/*
+ && apt-get clean && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/armtwin
 COPY --from=build /src/armtwin/build/bin/twin_service /src/armtwin/build/bin/disturbance_service \
      /src/armtwin/build/bin/agent_service /src/armtwin/build/bin/twinctl /src/armtwin/build/bin/arm_sim bin/
