@@ -38,6 +38,7 @@ armtwin_test(agent/tracking_task_test armtwin_agent)
 armtwin_test(agent/ddpg_test armtwin_agent)
 armtwin_test(agent/episode_test armtwin_agent)
 armtwin_test(agent/suite_test armtwin_agent)
+armtwin_test(agent/fleet_test armtwin_agent)
 armtwin_test(agent/goals_test armtwin_agent)
 armtwin_test(agent/sweep_test armtwin_agent)
 armtwin_test(agent/trainer_test armtwin_agent)
@@ -59,6 +60,8 @@ add_dependencies(qos_limits_test twin_service disturbance_service twinctl)
 add_dependencies(twinctl_test twin_service twinctl arm_sim)
 armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
 add_dependencies(agent_service_test twin_service agent_service twinctl disturbance_service)
+armtwin_test(services/fleet_service_test nlohmann_json::nlohmann_json)
+add_dependencies(fleet_service_test twin_service agent_service twinctl)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)
@@ -80,9 +83,10 @@ add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
 
 # scripts/run.sh, the main job, end to end with real processes (domains
-# 111-113, 118, 119): a quick run, a failing one, an interrupted one, bad
-# options, --external-services with no twin, --require-goals on a quick run.
-foreach(case quick failure interrupt usage external require_goals)
+# 110-113, 118, 119): a quick run, a failing one, an interrupted one, bad
+# options, --external-services with no twin, --require-goals on a quick run,
+# a quick run on three twins.
+foreach(case quick failure interrupt usage external require_goals twins)
   add_test(NAME run_sh_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_sh_test.sh ${CMAKE_BINARY_DIR} ${case})
   set_tests_properties(run_sh_${case} PROPERTIES TIMEOUT 900)
 endforeach()
