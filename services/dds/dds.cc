@@ -159,7 +159,13 @@ std::string LoadQosProfiles() {
         throw std::runtime_error(std::string("FASTRTPS_DEFAULT_PROFILES_FILE='") + env +
                                  "' does not exist");
       }
-      dds::DomainParticipantFactory::get_instance();
+      // Fast DDS reads it when the factory first loads its profiles, which
+      // a profile lookup alone does not trigger: load them now, or the
+      // participant profile would not apply.
+      if (dds::DomainParticipantFactory::get_instance()->load_profiles() != ReturnCode_t::RETCODE_OK) {
+        throw std::runtime_error(std::string("cannot load the QoS profiles file FASTRTPS_DEFAULT_PROFILES_FILE='") +
+                                 env + "'");
+      }
       in_use = env;
       return;
     }
@@ -199,7 +205,10 @@ Participant::Participant(int domain, const std::string& name) : domain_(domain) 
   LoadQosProfiles();
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos = factory->get_default_participant_qos();
-  factory->get_participant_qos_from_profile("armtwin_participant", qos);
+  if (factory->get_participant_qos_from_profile("armtwin_participant", qos) != ReturnCode_t::RETCODE_OK) {
+    spdlog::warn("QoS profiles '{}' have no participant profile 'armtwin_participant': Fast DDS's defaults",
+                 LoadQosProfiles());
+  }
   qos.name(name);
   const Transport transport = TransportFromEnvironment();
   if (transport != Transport::kDefault) {
