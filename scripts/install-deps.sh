@@ -44,8 +44,11 @@ runtime_packages=(
 )
 # A container engine where no Docker engine runs: rootful podman, with runc
 # (see docker/podman/containers.conf), podman-compose, and debootstrap to make
-# the debian:bookworm base image where no registry is reachable.
-container_packages=(podman runc podman-compose debootstrap containernetworking-plugins iptables)
+# the debian:bookworm base image where no registry is reachable; the dnsname
+# plugin lets containers on a podman network find each other by service name
+# (docker/compose.discovery.yaml's ROS_DISCOVERY_SERVER=discovery:11811).
+container_packages=(podman runc podman-compose debootstrap containernetworking-plugins iptables
+  golang-github-containernetworking-plugin-dnsname)
 
 mode=build
 containers=0
