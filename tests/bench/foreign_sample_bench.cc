@@ -23,7 +23,11 @@
 //                                  [--paths unfiltered,filtered]
 //
 // CPU time is the sum over a process's threads of /proc/PID/task/TID/schedstat
-// (nanoseconds on the CPU). It starts its processes on DDS domains 210 (the
+// (nanoseconds on the CPU); wake-ups, counted the same way, are the threads'
+// voluntary context switches. Every process it starts, and this one, loads
+// the QoS profiles as every armtwin executable does, so
+// FASTRTPS_DEFAULT_PROFILES_FILE runs the comparison with other profiles (an
+// older armtwin_qos.xml, say). It starts its processes on DDS domains 210 (the
 // lone twin), 211 (unfiltered) and 212 (filtered) and stops every one of them,
 // also on Ctrl-C or failure.
 
