@@ -21,14 +21,14 @@ Every process it started is stopped at the end, also on Ctrl-C or failure.
 
 import argparse
 import os
-import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-TICKS = os.sysconf("SC_CLK_TCK")
+sys.path.insert(0, str(ROOT / "scripts"))
+from fleet_procs import cpu_seconds, stop  # noqa: E402
 
 
 def start_twins(bin_dir, domain, ids, log_dir):
@@ -38,19 +38,6 @@ def start_twins(bin_dir, domain, ids, log_dir):
         procs.append(subprocess.Popen([str(bin_dir / "twin_service"), "--twin", twin, "--domain", str(domain)],
                                       stdout=log, stderr=subprocess.STDOUT, start_new_session=True))
     return procs
-
-
-def stop(procs):
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-    deadline = time.monotonic() + 10
-    for p in procs:
-        try:
-            p.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
 
 
 def listed(bin_dir, domain, timeout):
@@ -64,11 +51,6 @@ def rss_kb(pid):
         if line.startswith("VmRSS:"):
             return int(line.split()[1])
     return 0
-
-
-def cpu_seconds(pid):
-    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICKS  # utime, stime
 
 
 def idle_cpu_share(procs, window):

@@ -43,21 +43,6 @@ std::string WriteConfig(const std::string& dir, const std::string& text = kConfi
   return dir + "/config.yaml";
 }
 
-// metrics.csv without its wall-time columns, episode_seconds and
-// wall_seconds (the 11th and 12th).
-std::string MetricsWithoutTimes(const std::string& path) {
-  std::istringstream in(ReadText(path));
-  std::string line, out;
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::string field, kept;
-    for (int i = 1; std::getline(fields, field, ','); ++i) {
-      if (i != 11 && i != 12) kept += field + ",";
-    }
-    out += kept + "\n";
-  }
-  return out;
-}
 
 // The episodes metrics.csv holds (its rows but the header; 0 when absent).
 int Episodes(const std::string& metrics_path) {

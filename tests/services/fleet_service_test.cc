@@ -37,20 +37,6 @@ stage1: {trajectory: circle2d, threshold: 0.00001, max_episodes: 3, points: 100}
 stage2: {trajectory: helix3d, threshold: 0.00001, max_episodes: 3, points: 300, evaluate_every: 2}
 )";
 
-// metrics.csv without its wall-time columns (the 11th and 12th).
-std::string MetricsWithoutTimes(const std::string& path) {
-  std::istringstream in(ReadText(path));
-  std::string line, out;
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::string field, kept;
-    for (int i = 1; std::getline(fields, field, ','); ++i) {
-      if (i != 11 && i != 12) kept += field + ",";
-    }
-    out += kept + "\n";
-  }
-  return out;
-}
 
 // suite.json without what names the twins or the time: the environment,
 // the wall time, and each result's directory (under OUT).

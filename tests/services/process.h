@@ -34,6 +34,23 @@ inline std::string ReadText(const std::string& path) {
   return text.str();
 }
 
+/// A run's metrics.csv without its wall-time columns, episode_seconds and
+/// wall_seconds (the 11th and 12th): what two runs of the same training
+/// share.
+inline std::string MetricsWithoutTimes(const std::string& path) {
+  std::istringstream in(ReadText(path));
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string field, kept;
+    for (int i = 1; std::getline(fields, field, ','); ++i) {
+      if (i != 11 && i != 12) kept += field + ",";
+    }
+    out += kept + "\n";
+  }
+  return out;
+}
+
 /// A child process running build/bin/<name> with `args`, stdout and stderr
 /// to `log_path`, and `env` ("NAME=VALUE" each) added to its environment.
 /// Stopped (SIGTERM, then SIGKILL) when destroyed.
