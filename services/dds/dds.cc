@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -182,17 +183,17 @@ std::string LoadQosProfiles() {
 Transport TransportFromEnvironment() {
   const char* env = std::getenv(kTransportVariable);
   const std::string value = env == nullptr ? "" : env;
-  if (value.empty() || value == "default") return Transport::kDefault;
-  if (value == "udp") return Transport::kUdp;
+  if (value.empty() || value == "default" || value == "udp") return Transport::kUdp;
   if (value == "shm") return Transport::kShm;
+  if (value == "builtin") return Transport::kBuiltin;
   throw std::invalid_argument(std::string(kTransportVariable) + "='" + value +
-                              "': expected default, udp or shm");
+                              "': expected default, udp, shm or builtin");
 }
 
 std::string ToString(Transport transport) {
   switch (transport) {
-    case Transport::kDefault: return "default (UDPv4 and shared memory)";
     case Transport::kUdp: return "udp (UDPv4 only)";
+    case Transport::kBuiltin: return "builtin (Fast DDS's UDPv4 and shared memory)";
     case Transport::kShm: return "shm (shared memory only)";
   }
   return "?";
@@ -211,7 +212,7 @@ Participant::Participant(int domain, const std::string& name) : domain_(domain) 
   }
   qos.name(name);
   const Transport transport = TransportFromEnvironment();
-  if (transport != Transport::kDefault) {
+  if (transport != Transport::kBuiltin) {
     namespace rtps = eprosima::fastdds::rtps;
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.clear();
@@ -220,6 +221,8 @@ Participant::Participant(int domain, const std::string& name) : domain_(domain) 
     } else {
       qos.transport().user_transports.push_back(std::make_shared<rtps::SharedMemTransportDescriptor>());
     }
+  }
+  if (std::getenv(kTransportVariable) != nullptr) {
     spdlog::info("DDS transport: {} ({})", ToString(transport), kTransportVariable);
   }
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos);
@@ -266,7 +269,40 @@ dds::ContentFilteredTopic* Participant::CreateTwinTopic(dds::Topic* topic, const
   return filtered;
 }
 
-dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string& profile) {
+void Matches::on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) {
+  Update(status.last_subscription_handle, status.current_count_change);
+}
+
+void Matches::on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& status) {
+  Update(status.last_publication_handle, status.current_count_change);
+}
+
+void Matches::Update(const dds::InstanceHandle_t& remote, int change) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = std::find(matched_.begin(), matched_.end(), remote);
+  if (change > 0 && it == matched_.end()) matched_.push_back(remote);
+  if (change < 0 && it != matched_.end()) matched_.erase(it);
+}
+
+bool Matches::WithParticipantOf(const dds::InstanceHandle_t& remote) const {
+  // An endpoint's handle is its GUID: the participant's 12-byte prefix,
+  // then the 4-byte entity id.
+  constexpr int kPrefixBytes = 12;
+  std::lock_guard<std::mutex> lock(mutex_);
+  return std::any_of(matched_.begin(), matched_.end(), [&](const dds::InstanceHandle_t& h) {
+    for (int i = 0; i < kPrefixBytes; ++i) {
+      if (h.value[i] != remote.value[i]) return false;
+    }
+    return true;
+  });
+}
+
+Matches* Participant::NewMatches() {
+  matches_.push_back(std::make_unique<Matches>());
+  return matches_.back().get();
+}
+
+dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string& profile, Matches* matches) {
   dds::DataWriterQos qos = publisher_->get_default_datawriter_qos();
   const bool found = publisher_->get_datawriter_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK;
   if (!found) {
@@ -277,17 +313,21 @@ dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string&
   // Not in the XML (Fast DDS 2.9 has no form of it): filter on this side for
   // every twin of a full domain, not Fast DDS's 32.
   qos.writer_resource_limits().reader_filters_allocation.maximum = kFilteredReadersPerWriter;
-  dds::DataWriter* writer = publisher_->create_datawriter(topic, qos);
+  // The listener is given at creation: a match may come before set_listener.
+  dds::DataWriter* writer = publisher_->create_datawriter(
+      topic, qos, matches, matches != nullptr ? dds::StatusMask::publication_matched() : dds::StatusMask::all());
   if (writer == nullptr) throw std::runtime_error("cannot create a writer for " + topic->get_name());
   return writer;
 }
 
-dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const std::string& profile) {
-  dds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile);
+dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const std::string& profile,
+                                          Matches* matches) {
+  const dds::StatusMask mask = matches != nullptr ? dds::StatusMask::subscription_matched() : dds::StatusMask::all();
+  dds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile, matches, mask);
   if (reader == nullptr) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
                  LoadQosProfiles(), topic->get_name());
-    reader = subscriber_->create_datareader(topic, dds::DATAREADER_QOS_DEFAULT);
+    reader = subscriber_->create_datareader(topic, dds::DATAREADER_QOS_DEFAULT, matches, mask);
   }
   if (reader == nullptr) throw std::runtime_error("cannot create a reader for " + topic->get_name());
   return reader;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -20,8 +21,10 @@
 #include <fastdds/dds/core/condition/StatusCondition.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
@@ -77,15 +80,50 @@ std::string LoadQosProfiles();
 
 /// The transports a participant uses, from the environment variable
 /// ARMTWIN_TRANSPORT (kTransportVariable):
-///   unset, "" or "default": Fast DDS's built-ins, UDPv4 and shared memory
-///     (shared memory between processes of one host and IPC namespace);
-///   "udp": UDPv4 only, for peers in separate containers or hosts;
-///   "shm": shared memory only (one host; containers need --ipc host).
+///   unset, "", "default" or "udp": UDPv4 only, on one host as between
+///     hosts and containers;
+///   "shm": shared memory only (one host; containers need --ipc host);
+///   "builtin": Fast DDS's built-ins, UDPv4 and shared memory.
 /// Throws std::invalid_argument naming the variable and its value otherwise.
-enum class Transport { kDefault, kUdp, kShm };
+///
+/// UDPv4 is the default, not Fast DDS's built-ins, because the shared-memory
+/// transport of Fast DDS 2.9 can stop a participant from hearing anyone:
+/// a message whose sender exited before it was read points into the
+/// sender's removed segment, and the port's listener retries it for ever
+/// (fixed in later Fast DDS releases). Many participants starting and
+/// stopping at once on one host (a fleet, the tests) hit it within minutes;
+/// on the loopback UDPv4 costs about the same per round trip
+/// (docs/protocol.md, "Transports").
+enum class Transport { kUdp, kShm, kBuiltin };
 inline constexpr const char* kTransportVariable = "ARMTWIN_TRANSPORT";
 Transport TransportFromEnvironment();
 std::string ToString(Transport transport);
+
+/// The remote endpoints one writer or reader is matched with, kept from its
+/// matched-status callbacks (Fast DDS 2.9 cannot list them: its
+/// get_matched_subscriptions is unsupported). A count of matches is not
+/// enough in a domain of many twins: a client's writer matched with some
+/// twin's reader says nothing of the twin it drives, and a sample written
+/// before that twin's reader matches is lost to it (the commands and resets
+/// are volatile). With this a client waits for the endpoints of the one
+/// participant it has heard from.
+class Matches : public eprosima::fastdds::dds::DataWriterListener,
+                public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter* writer,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& status) override;
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader* reader,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override;
+  /// Whether an endpoint of the participant that `remote` (the handle of
+  /// any of its endpoints, as a sample's publication_handle) belongs to
+  /// is matched: the two share the GUID prefix.
+  bool WithParticipantOf(const eprosima::fastdds::dds::InstanceHandle_t& remote) const;
+
+ private:
+  void Update(const eprosima::fastdds::dds::InstanceHandle_t& remote, int change);
+  mutable std::mutex mutex_;
+  std::vector<eprosima::fastdds::dds::InstanceHandle_t> matched_;
+};
 
 /// A DDS domain participant that owns its publisher, subscriber, topics,
 /// writers and readers; all are deleted with it.
@@ -116,13 +154,18 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return domain_; }
 
+  /// A Matches for one writer or reader, owned by the participant so that
+  /// it outlives the entity it listens to.
+  Matches* NewMatches();
+
   /// A data writer from the XML profile `profile` (Fast DDS defaults, with a
   /// warning, when the profiles file lacks it). Owned by the participant.
+  /// `matches`, when given, is kept up to date from the writer's first match.
   eprosima::fastdds::dds::DataWriter* CreateWriter(eprosima::fastdds::dds::Topic* topic,
-                                                   const std::string& profile);
+                                                   const std::string& profile, Matches* matches = nullptr);
   /// Same for a data reader, of a topic or a content-filtered topic.
   eprosima::fastdds::dds::DataReader* CreateReader(eprosima::fastdds::dds::TopicDescription* topic,
-                                                   const std::string& profile);
+                                                   const std::string& profile, Matches* matches = nullptr);
 
  private:
   eprosima::fastdds::dds::ContentFilteredTopic* CreateTwinTopic(eprosima::fastdds::dds::Topic* topic,
@@ -135,6 +178,8 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   // By their own name: the topic's and the twin id.
   std::map<std::string, eprosima::fastdds::dds::ContentFilteredTopic*> twin_topics_;
+  // Destroyed after the entities (the destructor deletes them first).
+  std::vector<std::unique_ptr<Matches>> matches_;
 };
 
 /// Why writing `sample` failed, in words: the topic, Fast DDS's return
@@ -154,7 +199,9 @@ template <typename T, typename PubSubType>
 class Writer {
  public:
   Writer(Participant& participant, const std::string& topic, const std::string& profile)
-      : writer_(participant.CreateWriter(participant.GetTopic<PubSubType>(topic), profile)), profile_(profile) {}
+      : matches_(participant.NewMatches()),
+        writer_(participant.CreateWriter(participant.GetTopic<PubSubType>(topic), profile, matches_)),
+        profile_(profile) {}
 
   /// Publishes `sample`; throws std::runtime_error when Fast DDS refuses,
   /// naming the topic, Fast DDS's reason and, when the writer is out of
@@ -170,12 +217,18 @@ class Writer {
     writer_->get_publication_matched_status(status);
     return status.current_count;
   }
+  /// Whether a reader of the participant `remote` belongs to is matched
+  /// (Matches::WithParticipantOf).
+  bool MatchedWithParticipantOf(const eprosima::fastdds::dds::InstanceHandle_t& remote) const {
+    return matches_->WithParticipantOf(remote);
+  }
   /// Waits until at least `count` readers match; false on timeout.
   bool WaitForReaders(int count, std::chrono::milliseconds timeout) const;
   eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
 
  private:
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+  Matches* matches_;
   eprosima::fastdds::dds::DataWriter* writer_;
   std::string profile_;
 };
@@ -191,7 +244,9 @@ class Reader {
   /// the id of what it takes.
   Reader(Participant& participant, const std::string& topic, const std::string& profile,
          const std::optional<std::string>& only_twin = std::nullopt)
-      : reader_(participant.CreateReader(Describe(participant, topic, only_twin), profile)), profile_(profile) {
+      : matches_(participant.NewMatches()),
+        reader_(participant.CreateReader(Describe(participant, topic, only_twin), profile, matches_)),
+        profile_(profile) {
     reader_->get_statuscondition().set_enabled_statuses(
         eprosima::fastdds::dds::StatusMask::data_available());
   }
@@ -212,6 +267,11 @@ class Reader {
     reader_->get_subscription_matched_status(status);
     return status.current_count;
   }
+  /// Whether a writer of the participant `remote` belongs to is matched
+  /// (Matches::WithParticipantOf).
+  bool MatchedWithParticipantOf(const eprosima::fastdds::dds::InstanceHandle_t& remote) const {
+    return matches_->WithParticipantOf(remote);
+  }
   /// Samples this reader rejected since the last call, at a resource limit,
   /// in words (RejectedSamples); empty when none.
   std::string Rejections() { return RejectedSamples(*reader_, profile_); }
@@ -226,6 +286,7 @@ class Reader {
     if (only_twin) return participant.GetTwinTopic<PubSubType>(topic, *only_twin);
     return participant.GetTopic<PubSubType>(topic);
   }
+  Matches* matches_;
   eprosima::fastdds::dds::DataReader* reader_;
   std::string profile_;
 };

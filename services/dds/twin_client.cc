@@ -52,25 +52,44 @@ bool TwinClient::DrainStatus(std::uint64_t* rejections_seen) {
 
 msg::ServiceStatus TwinClient::WaitForTwin() {
   const auto deadline = Clock::now() + timeout_;
-  bool seen = false;
+  // The participant of the twin's latest status: its endpoints are the
+  // ones to be matched with. A restarted twin is a new participant.
+  std::optional<dds::InstanceHandle_t> twin;
+  bool commands = false;
+  bool resets = false;
+  bool states = false;
   while (Clock::now() < deadline) {
     msg::ServiceStatus status;
-    while (statuses_.Take(&status)) {
+    dds::SampleInfo info;
+    while (statuses_.Take(&status, &info)) {
       if (status.twin_id().to_string() == twin_id_ && status.service().to_string() == kTwinServiceName) {
         last_status_ = status;
-        seen = true;
+        twin = info.publication_handle;
       }
     }
-    if (seen && commands_.MatchedReaders() > 0 && resets_.MatchedReaders() > 0 &&
-        states_.MatchedWriters() > 0) {
-      return last_status_;
+    if (twin) {
+      commands = commands_.MatchedWithParticipantOf(*twin);
+      resets = resets_.MatchedWithParticipantOf(*twin);
+      states = states_.MatchedWithParticipantOf(*twin);
+      if (commands && resets && states) return last_status_;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  throw TwinUnavailable("no twin '" + twin_id_ + "' answered on DDS domain " +
-                        std::to_string(participant_.domain()) + " within " +
-                        std::to_string(timeout_.count()) + " ms (is twin_service running with --twin " +
-                        twin_id_ + " --domain " + std::to_string(participant_.domain()) + "?)");
+  const std::string head = "no twin '" + twin_id_ + "' answered on DDS domain " +
+                           std::to_string(participant_.domain()) + " within " + std::to_string(timeout_.count()) +
+                           " ms: ";
+  if (!twin) {
+    throw TwinUnavailable(head + "no status of it was heard (is twin_service running with --twin " + twin_id_ +
+                          " --domain " + std::to_string(participant_.domain()) + "?)");
+  }
+  std::string missing;
+  const auto add = [&](bool matched, const char* what) {
+    if (!matched) missing += (missing.empty() ? "" : ", ") + std::string(what);
+  };
+  add(commands, "its command reader");
+  add(resets, "its reset reader");
+  add(states, "its state writer");
+  throw TwinUnavailable(head + "its status was heard but these did not match: " + missing);
 }
 
 const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_t step, const char* what) {
@@ -164,10 +183,12 @@ bool TwinStatuses::Await(Clock::time_point deadline, const std::function<bool(co
   dds::ConditionSeq active;
   while (true) {
     msg::ServiceStatus s;
+    dds::SampleInfo info;
     bool arrived = false;
-    while (reader_.Take(&s)) {
+    while (reader_.Take(&s, &info)) {
       if (s.twin_id().to_string() != twin_id_ || s.service().to_string() != kTwinServiceName) continue;
       last_ = s;
+      last_writer_ = info.publication_handle;
       arrived = true;
       if (done(s)) return true;
     }

@@ -66,12 +66,17 @@ class TwinStatuses {
 
   /// The latest status of the twin seen; none if it never answered.
   const std::optional<msg::ServiceStatus>& last() const { return last_; }
+  /// The writer of that status (its publication handle): with a writer's
+  /// or reader's MatchedWithParticipantOf, whether an endpoint of the
+  /// twin's own participant is matched.
+  const std::optional<eprosima::fastdds::dds::InstanceHandle_t>& last_writer() const { return last_writer_; }
 
  private:
   StatusReader reader_;
   std::string twin_id_;
   eprosima::fastdds::dds::WaitSet waitset_;
   std::optional<msg::ServiceStatus> last_;
+  std::optional<eprosima::fastdds::dds::InstanceHandle_t> last_writer_;
 };
 
 /// Drives one twin in lockstep.
@@ -81,9 +86,12 @@ class TwinClient {
   TwinClient(Participant& participant, std::string twin_id,
              std::chrono::milliseconds timeout = std::chrono::seconds(5));
 
-  /// Waits until the twin's status is seen and its command, reset and
-  /// state endpoints are matched. @throws TwinUnavailable naming the twin
-  /// and domain.
+  /// Waits until the twin's status is seen and the command and reset
+  /// readers and the state writer of the participant that sent it are
+  /// matched: the twin's own, not merely some twin's of the domain (a
+  /// command or reset sent before the twin's reader matches would never
+  /// reach it). @throws TwinUnavailable naming the twin, the domain and
+  /// what was missing.
   msg::ServiceStatus WaitForTwin();
 
   /// Sends `reset` (twin_id filled in) and waits for its step-0 state.

@@ -126,7 +126,12 @@ int SendDisturbance(const Common& c, const msg::Disturbance& d) {
   TwinStatuses twin(participant, c.twin_id);
   const std::string id = d.disturbance_id().to_string();
   const auto deadline = Clock::now() + c.Timeout();
-  if (!twin.Await(deadline, [&](const msg::ServiceStatus&) { return writer.MatchedReaders() > 0; })) {
+  // The twin's own disturbance reader, not some other twin's: the
+  // acknowledgement below is awaited from this twin.
+  const auto matched = [&](const msg::ServiceStatus&) {
+    return twin.last_writer() && writer.MatchedWithParticipantOf(*twin.last_writer());
+  };
+  if (!twin.Await(deadline, matched)) {
     if (!twin.last()) return NoTwin(c);
     std::cerr << "twinctl: twin '" << c.twin_id << "' on DDS domain " << c.domain
               << " answered, but its disturbance reader did not match within " << c.timeout << " s\n";

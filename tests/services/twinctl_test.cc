@@ -162,9 +162,10 @@ TEST(TwinctlTest, SaysPlainlyWhenNoTwinAnswers) {
 }
 
 // ARMTWIN_TRANSPORT picks the participant's transports: a replay over UDP
-// only, or over shared memory only, is the same as in-process; a twin on one
-// and a client on the other cannot hear each other, which shows the setting
-// really leaves the other transport out.
+// only, over shared memory only, or over Fast DDS's built-ins (both), is the
+// same as in-process; a twin on one and a client on the other cannot hear
+// each other, which shows the setting really leaves the other transport
+// out, and a twin on the built-ins hears a UDP client.
 struct TransportCase {
   std::string transport;
   std::string domain;
@@ -187,6 +188,14 @@ TEST_P(TransportTest, ReplayIsBitIdenticalToArmSim) {
   ASSERT_EQ(RunTool("arm_sim", {"--torques", dir + "/in.csv", "--out", dir + "/sim.csv"}, dir + "/sim.log", &out), 0)
       << out;
   EXPECT_EQ(ReadText(dir + "/dds.csv"), ReadText(dir + "/sim.csv"));
+  if (c.transport == "builtin") {
+    // UDPv4 is among the built-ins. (A shared-memory-only client does not
+    // find it: Fast DDS's built-in participant announces itself on UDPv4
+    // multicast only.)
+    EXPECT_EQ(WaitForTwin(dir, std::stoi(c.domain), "arm0", 0, 30.0, nullptr, &out, {"ARMTWIN_TRANSPORT=udp"}), 0)
+        << "a client on udp did not reach a twin on the built-ins: " << out;
+    return;
+  }
   // The twin uses that transport alone: a client on the other one does not
   // reach it.
   const std::string other = c.transport == "udp" ? "shm" : "udp";
@@ -195,7 +204,8 @@ TEST_P(TransportTest, ReplayIsBitIdenticalToArmSim) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Transports, TransportTest,
-                         ::testing::Values(TransportCase{"udp", "114"}, TransportCase{"shm", "115"}),
+                         ::testing::Values(TransportCase{"udp", "114"}, TransportCase{"shm", "115"},
+                                           TransportCase{"builtin", "128"}),
                          [](const auto& param_info) { return param_info.param.transport; });
 
 TEST(TwinctlTest, UdpOnlyAndShmOnlyParticipantsDoNotMeet) {
@@ -213,6 +223,11 @@ TEST(TwinctlTest, UdpOnlyAndShmOnlyParticipantsDoNotMeet) {
             0)
       << out;
   EXPECT_NE(out.find("arm0"), std::string::npos) << out;
+  // The default is UDPv4 only: without shared memory it does not meet it.
+  EXPECT_EQ(RunTool("twinctl", {"list", "--domain", "116", "--timeout", "3"}, dir + "/default.log", &out, 60000ms,
+                    {"ARMTWIN_TRANSPORT=default"}),
+            2)
+      << out;
 }
 
 TEST(TwinctlTest, RefusesAnUnknownTransportByName) {
@@ -221,7 +236,7 @@ TEST(TwinctlTest, RefusesAnUnknownTransportByName) {
   EXPECT_NE(RunTool("twinctl", {"list", "--domain", "117", "--timeout", "1"}, dir + "/list.log", &out, 60000ms,
                     {"ARMTWIN_TRANSPORT=tcp"}),
             0);
-  EXPECT_NE(out.find("ARMTWIN_TRANSPORT='tcp': expected default, udp or shm"), std::string::npos) << out;
+  EXPECT_NE(out.find("ARMTWIN_TRANSPORT='tcp': expected default, udp, shm or builtin"), std::string::npos) << out;
   Process twin("twin_service", {"--domain", "117"}, dir + "/twin.log", {"ARMTWIN_TRANSPORT=tcp"});
   ASSERT_TRUE(twin.WaitExit(10000ms)) << "twin_service kept running with a bad ARMTWIN_TRANSPORT";
   EXPECT_NE(twin.exit_code(), 0);

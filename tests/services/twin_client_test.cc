@@ -1,0 +1,113 @@
+// TwinClient::WaitForTwin in a domain of several twins (domain 78): it
+// returns only once the readers and the writer of the twin it drives are
+// matched, not when some other twin's are. A command or reset written
+// before the twin's own reader matches is lost to that twin (they are
+// volatile), so a client that went ahead on another twin's match would
+// wait for an answer that never comes.
+//
+// The twins here are bare participants on the armtwin topics, in this
+// process: "armA" with its command and reset readers and its state writer,
+// "armB" first without its readers (a twin_service still starting), then
+// with them. The behaviour of a whole twin_service is in twin_service_test.
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+
+namespace armtwin::services {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr int kDomain = 78;
+
+msg::ServiceStatus TwinStatus(const std::string& twin) {
+  msg::ServiceStatus status;
+  status.twin_id(twin);
+  status.service(kTwinServiceName);
+  status.health(msg::HEALTH_OK);
+  return status;
+}
+
+// The endpoints a twin_service of `twin` opens, on its own participant.
+struct BareTwin {
+  explicit BareTwin(const std::string& twin)
+      : participant(kDomain, "bare twin " + twin),
+        id(twin),
+        states(participant, kStateTopic, "state_writer"),
+        statuses(participant, kStatusTopic, "status_writer") {
+    statuses.Write(TwinStatus(id));
+  }
+  void OpenReaders() {
+    commands.emplace(participant, kCommandTopic, "command_reader", id);
+    resets.emplace(participant, kResetTopic, "reset_reader", id);
+  }
+  Participant participant;
+  std::string id;
+  StateWriter states;
+  StatusWriter statuses;
+  std::optional<CommandReader> commands;
+  std::optional<ResetReader> resets;
+};
+
+bool Eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return true;
+}
+
+TEST(TwinClientTest, WaitsForTheReadersOfItsOwnTwinNotAnothers) {
+  BareTwin a("armA");
+  a.OpenReaders();
+  BareTwin b("armB");
+  Participant client_participant(kDomain, "client");
+  TwinClient client(client_participant, "armB", 2000ms);
+  // The client's command writer is matched with armA's reader: a count of
+  // matched readers says "ready", for the wrong twin.
+  ASSERT_TRUE(Eventually([&] { return client.CommandReaders() > 0; }, 30s));
+  try {
+    client.WaitForTwin();
+    FAIL() << "WaitForTwin returned while armB had no command or reset reader";
+  } catch (const TwinUnavailable& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("its status was heard but these did not match: its command reader, its reset reader"),
+              std::string::npos)
+        << what;
+    EXPECT_EQ(what.find("state writer"), std::string::npos) << what;
+  }
+  // armB opens its readers: now the client is ready for it, and its status
+  // is armB's.
+  b.OpenReaders();
+  TwinClient ready(client_participant, "armB", 30000ms);
+  const msg::ServiceStatus status = ready.WaitForTwin();
+  EXPECT_EQ(status.twin_id().to_string(), "armB");
+}
+
+TEST(TwinClientTest, SaysWhenNoStatusOfTheTwinWasHeard) {
+  BareTwin a("armA");
+  a.OpenReaders();
+  Participant client_participant(kDomain, "client");
+  TwinClient client(client_participant, "armZ", 1000ms);
+  try {
+    client.WaitForTwin();
+    FAIL() << "WaitForTwin returned for a twin that does not exist";
+  } catch (const TwinUnavailable& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("no twin 'armZ' answered on DDS domain 78 within 1000 ms: no status of it was heard"),
+              std::string::npos)
+        << what;
+  }
+}
+
+}  // namespace
+}  // namespace armtwin::services
