@@ -6,6 +6,7 @@ where the time of an env step goes.
     scripts/bench-fleet-scaling.py                       # 1 2 4 8 twins, both modes, configs/default.yaml, seed 1
     scripts/bench-fleet-scaling.py --twins "1 4" --modes dds --updates "1 1/N" --seed 2
     scripts/bench-fleet-scaling.py --set stage1.max_episodes=50 --set stage2.max_episodes=2   # a smoke run
+    scripts/bench-fleet-scaling.py --summarize runs/fleet-s1 runs/fleet-s2 runs/fleet-s3   # median, worst over seeds
 
 Each configuration is a whole `agent_service train` (--twins over DDS, each
 twin its own lockstep twin_service on --domain; --in-process --envs N in
@@ -27,12 +28,19 @@ config's default, the same updates per transition however many twins) or
 Prints a markdown table and writes it, with the raw figures
 (bench.json), to --out. Every process it started is stopped at the end,
 also on Ctrl-C or failure.
+
+--summarize reads the bench.json of earlier runs (one directory per seed,
+say) and prints, for each mode, fleet size and update ratio, the median
+and the worst over them of the wall time and env steps to each stage's
+end, how many ended on their threshold, and the env steps per second.
 """
 
 import argparse
 import csv
 import json
+import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -70,12 +78,19 @@ def read_run(run):
     reached = {s["stage"]: s["reached_threshold"] for s in stages}
     train_steps = sum(int(r["steps"]) for r in rows)
     check_steps = sum(int(r["evaluation_steps"] or 0) for r in rows)
+    # Env steps (training and checks) up to the end of each stage.
+    stage_end_steps = {}
+    so_far = 0
+    for r in rows:
+        so_far += int(r["steps"]) + int(r["evaluation_steps"] or 0)
+        stage_end_steps[int(r["stage"])] = so_far
     episodes = {s: sum(1 for r in rows if int(r["stage"]) == s) for s in (1, 2)}
     return {
         "episodes": episodes,
         "train_steps": train_steps,
         "check_steps": check_steps,
         "stage_end_seconds": stage_end,
+        "stage_end_steps": stage_end_steps,
         "reached_threshold": reached,
         "timing": json.load(open(run / "timing.json")),
     }
@@ -129,7 +144,7 @@ def run_one(a, bin_dir, mode, n, updates, out):
     finally:
         stop(twins)
     figures = read_run(run)
-    figures.update({"mode": mode, "twins": n, "updates": updates, "updates_per_env_step": ratio, "wall_seconds": wall,
+    figures.update({"seed": a.seed, "mode": mode, "twins": n, "updates": updates, "updates_per_env_step": ratio, "wall_seconds": wall,
                     "learner_cpu_seconds": agent_cpu, "twins_cpu_seconds": twins_cpu - twins_cpu0})
     return figures
 
@@ -163,6 +178,53 @@ def table(results):
     return "\n".join(lines)
 
 
+def median(values):
+    v = sorted(values)
+    n = len(v)
+    return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
+
+
+def summarize(dirs):
+    groups = {}
+    for d in dirs:
+        bench = Path(d) / "bench.json"
+        if not bench.exists():
+            raise SystemExit(f"--summarize: no {bench}")
+        md = Path(d) / "bench.md"
+        seed = re.search(r"seed (\d+)", md.read_text()) if md.exists() else None
+        for r in json.loads(bench.read_text()):
+            if "seed" not in r and seed:
+                r["seed"] = int(seed.group(1))  # benched before bench.json kept the seed
+            run = Path(d) / f"{r['mode']}-{r['twins']}-{r['updates'].replace('/', 'per')}"
+            r.update(read_run(run))  # the stage ends in env steps, also for runs benched before they were kept
+            r["_dir"] = d
+            groups.setdefault((r["mode"], r["twins"], r["updates"]), []).append(r)
+    head = ("| mode | twins | updates per env step | runs | stage 1 threshold: wall, env steps (median; worst) "
+            "| stage 2 threshold: wall, env steps (median; worst) | on threshold (stage 1, 2) | env steps/s (median; worst) |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for (mode, n, updates), rs in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][1], kv[0][0] != "in-process")):
+        cells = []
+        for stage in (1, 2):
+            # A run whose stage ended on its episode limit never reached the
+            # threshold: it counts as infinitely late, and shows as "never".
+            wall, steps = [], []
+            for r in rs:
+                end = r["stage_end_seconds"].get(stage, r["stage_end_seconds"].get(str(stage)))
+                on = r["reached_threshold"].get(stage, r["reached_threshold"].get(str(stage)))
+                wall.append(end if end is not None and on else math.inf)
+                n_steps = r["stage_end_steps"].get(stage, r["stage_end_steps"].get(str(stage)))
+                steps.append(n_steps if n_steps is not None and on else math.inf)
+            show = lambda w, st: "never" if math.isinf(w) else f"{w:.0f} s, {st:,.0f}"  # noqa: E731
+            cells.append(f"{show(median(wall), median(steps))}; {show(max(wall), max(steps))}")
+        reached = [sum(1 for r in rs if r["reached_threshold"].get(stage, r["reached_threshold"].get(str(stage))))
+                   for stage in (1, 2)]
+        rates = [(r["train_steps"] + r["check_steps"]) / r["wall_seconds"] for r in rs]
+        seeds = ", ".join(str(r.get("seed", r["_dir"])) for r in rs)
+        lines.append(f"| {mode} | {n} | {updates} | {len(rs)} (seeds {seeds}) | {cells[0]} | {cells[1]} | "
+                     f"{reached[0]}/{len(rs)}, {reached[1]}/{len(rs)} | {median(rates):.0f}; {min(rates):.0f} |")
+    print("\n".join(lines))
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--twins", default="1 2 4 8", help="fleet sizes (default '1 2 4 8')")
@@ -175,8 +237,12 @@ def main():
     p.add_argument("--domain", type=int, default=160)
     p.add_argument("--build-dir", default="build")
     p.add_argument("--out", default="runs/bench-fleet-scaling")
+    p.add_argument("--summarize", nargs="+", metavar="DIR", help="summarize earlier runs' bench.json instead of running")
     a = p.parse_args()
     os.chdir(ROOT)
+    if a.summarize:
+        summarize(a.summarize)
+        return
     bin_dir = Path(a.build_dir).resolve() / "bin"
     for exe in ("agent_service", "twin_service", "twinctl"):
         if not (bin_dir / exe).exists():
