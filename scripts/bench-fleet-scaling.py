@@ -196,7 +196,7 @@ def summarize(dirs):
             if "seed" not in r and seed:
                 r["seed"] = int(seed.group(1))  # benched before bench.json kept the seed
             run = Path(d) / f"{r['mode']}-{r['twins']}-{r['updates'].replace('/', 'per')}"
-            r.update(read_run(run))  # the stage ends in env steps, also for runs benched before they were kept
+            r.update(read_run(run))  # int-keyed stage figures (JSON made the keys strings), and the env steps at each stage end
             r["_dir"] = d
             groups.setdefault((r["mode"], r["twins"], r["updates"]), []).append(r)
     head = ("| mode | twins | updates per env step | runs | stage 1 threshold: wall, env steps (median; worst) "
@@ -209,14 +209,14 @@ def summarize(dirs):
             # threshold: it counts as infinitely late, and shows as "never".
             wall, steps = [], []
             for r in rs:
-                end = r["stage_end_seconds"].get(stage, r["stage_end_seconds"].get(str(stage)))
-                on = r["reached_threshold"].get(stage, r["reached_threshold"].get(str(stage)))
+                end = r["stage_end_seconds"].get(stage)
+                on = r["reached_threshold"].get(stage)
                 wall.append(end if end is not None and on else math.inf)
-                n_steps = r["stage_end_steps"].get(stage, r["stage_end_steps"].get(str(stage)))
+                n_steps = r["stage_end_steps"].get(stage)
                 steps.append(n_steps if n_steps is not None and on else math.inf)
             show = lambda w, st: "never" if math.isinf(w) else f"{w:.0f} s, {st:,.0f}"  # noqa: E731
             cells.append(f"{show(median(wall), median(steps))}; {show(max(wall), max(steps))}")
-        reached = [sum(1 for r in rs if r["reached_threshold"].get(stage, r["reached_threshold"].get(str(stage))))
+        reached = [sum(1 for r in rs if r["reached_threshold"].get(stage))
                    for stage in (1, 2)]
         rates = [(r["train_steps"] + r["check_steps"]) / r["wall_seconds"] for r in rs]
         seeds = ", ".join(str(r.get("seed", r["_dir"])) for r in rs)

@@ -314,15 +314,15 @@ dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string&
   // every twin of a full domain, not Fast DDS's 32.
   qos.writer_resource_limits().reader_filters_allocation.maximum = kFilteredReadersPerWriter;
   // The listener is given at creation: a match may come before set_listener.
-  dds::DataWriter* writer = publisher_->create_datawriter(
-      topic, qos, matches, matches != nullptr ? dds::StatusMask::publication_matched() : dds::StatusMask::all());
+  dds::DataWriter* writer =
+      publisher_->create_datawriter(topic, qos, matches, dds::StatusMask::publication_matched());
   if (writer == nullptr) throw std::runtime_error("cannot create a writer for " + topic->get_name());
   return writer;
 }
 
 dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const std::string& profile,
                                           Matches* matches) {
-  const dds::StatusMask mask = matches != nullptr ? dds::StatusMask::subscription_matched() : dds::StatusMask::all();
+  const dds::StatusMask mask = dds::StatusMask::subscription_matched();
   dds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile, matches, mask);
   if (reader == nullptr) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,

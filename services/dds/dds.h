@@ -160,12 +160,13 @@ class Participant {
 
   /// A data writer from the XML profile `profile` (Fast DDS defaults, with a
   /// warning, when the profiles file lacks it). Owned by the participant.
-  /// `matches`, when given, is kept up to date from the writer's first match.
+  /// `matches` (from NewMatches) is kept up to date from the writer's first
+  /// match.
   eprosima::fastdds::dds::DataWriter* CreateWriter(eprosima::fastdds::dds::Topic* topic,
-                                                   const std::string& profile, Matches* matches = nullptr);
+                                                   const std::string& profile, Matches* matches);
   /// Same for a data reader, of a topic or a content-filtered topic.
   eprosima::fastdds::dds::DataReader* CreateReader(eprosima::fastdds::dds::TopicDescription* topic,
-                                                   const std::string& profile, Matches* matches = nullptr);
+                                                   const std::string& profile, Matches* matches);
 
  private:
   eprosima::fastdds::dds::ContentFilteredTopic* CreateTwinTopic(eprosima::fastdds::dds::Topic* topic,

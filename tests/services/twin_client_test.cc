@@ -66,6 +66,17 @@ bool Eventually(const std::function<bool()>& done, std::chrono::milliseconds tim
   return true;
 }
 
+// What WaitForTwin's TwinUnavailable says; a test failure if it returns.
+std::string Unavailable(TwinClient& client) {
+  try {
+    client.WaitForTwin();
+  } catch (const TwinUnavailable& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "WaitForTwin returned for twin '" << client.twin_id() << "'";
+  return "";
+}
+
 TEST(TwinClientTest, WaitsForTheReadersOfItsOwnTwinNotAnothers) {
   BareTwin a("armA");
   a.OpenReaders();
@@ -75,16 +86,11 @@ TEST(TwinClientTest, WaitsForTheReadersOfItsOwnTwinNotAnothers) {
   // The client's command writer is matched with armA's reader: a count of
   // matched readers says "ready", for the wrong twin.
   ASSERT_TRUE(Eventually([&] { return client.CommandReaders() > 0; }, 30s));
-  try {
-    client.WaitForTwin();
-    FAIL() << "WaitForTwin returned while armB had no command or reset reader";
-  } catch (const TwinUnavailable& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("its status was heard but these did not match: its command reader, its reset reader"),
-              std::string::npos)
-        << what;
-    EXPECT_EQ(what.find("state writer"), std::string::npos) << what;
-  }
+  const std::string what = Unavailable(client);
+  EXPECT_NE(what.find("its status was heard but these did not match: its command reader, its reset reader"),
+            std::string::npos)
+      << what;
+  EXPECT_EQ(what.find("state writer"), std::string::npos) << what;
   // armB opens its readers: now the client is ready for it, and its status
   // is armB's.
   b.OpenReaders();
@@ -98,15 +104,10 @@ TEST(TwinClientTest, SaysWhenNoStatusOfTheTwinWasHeard) {
   a.OpenReaders();
   Participant client_participant(kDomain, "client");
   TwinClient client(client_participant, "armZ", 1000ms);
-  try {
-    client.WaitForTwin();
-    FAIL() << "WaitForTwin returned for a twin that does not exist";
-  } catch (const TwinUnavailable& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("no twin 'armZ' answered on DDS domain 78 within 1000 ms: no status of it was heard"),
-              std::string::npos)
-        << what;
-  }
+  const std::string what = Unavailable(client);
+  EXPECT_NE(what.find("no twin 'armZ' answered on DDS domain 78 within 1000 ms: no status of it was heard"),
+            std::string::npos)
+      << what;
 }
 
 }  // namespace
