@@ -7,8 +7,10 @@
 /// The same seed and inputs give the same states through either, bit for
 /// bit, because both end in the same sim::TwinSession.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,14 @@ namespace armtwin::agent {
 /// What an episode starts with (sim/twin_session.h): its id, the initial
 /// state, the undisturbed flag, and the model options of a drifted twin.
 using EpisodeStart = sim::EpisodeStart;
+
+/// The environment's twin stopped answering (over DDS: no state within the
+/// timeout). Whatever the learner was doing with it is unfinished; the
+/// twin may come back (Environment::Reconnect).
+class EnvironmentLost : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// An arm to act on, one control period at a time.
 class Environment {
@@ -61,6 +71,17 @@ class Environment {
   virtual void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) = 0;
   /// How many disturbances the twin holds now.
   virtual std::size_t held_disturbances() = 0;
+
+  /// After an EnvironmentLost: waits until `deadline` for a twin to answer
+  /// again under the same id, holding the disturbances the lost one held,
+  /// so that the next Reset starts an episode as it would have. The episode
+  /// in progress is gone; start it again from its reset.
+  /// @throws EnvironmentLost when none does by `deadline` (and here, where
+  ///   an environment cannot lose its twin).
+  virtual void Reconnect(std::chrono::steady_clock::time_point deadline) {
+    (void)deadline;
+    throw EnvironmentLost(Describe() + " cannot reconnect");
+  }
 };
 
 /// A twin session in this process (the same code twin_service runs).

@@ -91,6 +91,11 @@ void ReplayBuffer::Add(const Eigen::Ref<const Vector>& s, const Eigen::Ref<const
   }
 
   const Eigen::Index j = storage_.head;
+  if (marked_ && j < storage_.size) {
+    overwritten_.push_back(Overwritten{j, storage_.states.col(j), storage_.actions.col(j),
+                                       storage_.next_states.col(j), storage_.rewards(j), storage_.terminals(j),
+                                       storage_.discounts(j)});
+  }
   storage_.states.col(j) = s;
   storage_.actions.col(j) = a;
   storage_.rewards(j) = r;
@@ -99,6 +104,43 @@ void ReplayBuffer::Add(const Eigen::Ref<const Vector>& s, const Eigen::Ref<const
   storage_.discounts(j) = discount;
   storage_.head = (j + 1) % capacity_;
   if (storage_.size < capacity_) ++storage_.size;
+}
+
+void ReplayBuffer::Mark() {
+  marked_ = true;
+  marked_head_ = storage_.head;
+  marked_size_ = storage_.size;
+  overwritten_.clear();
+}
+
+void ReplayBuffer::RollBack() {
+  if (!marked_) throw std::logic_error("ReplayBuffer::RollBack: no Mark() to roll back to");
+  // Newest first, so a slot overwritten twice ends as it was at the mark.
+  for (auto it = overwritten_.rbegin(); it != overwritten_.rend(); ++it) {
+    storage_.states.col(it->slot) = it->s;
+    storage_.actions.col(it->slot) = it->a;
+    storage_.next_states.col(it->slot) = it->s_next;
+    storage_.rewards(it->slot) = it->r;
+    storage_.terminals(it->slot) = it->terminal;
+    storage_.discounts(it->slot) = it->discount;
+  }
+  // Slots filled past the mark's size go back to zero, as never written.
+  for (Eigen::Index j = marked_size_; j < storage_.size; ++j) {
+    storage_.states.col(j).setZero();
+    storage_.actions.col(j).setZero();
+    storage_.next_states.col(j).setZero();
+    storage_.rewards(j) = 0.0f;
+    storage_.terminals(j) = 0.0f;
+    storage_.discounts(j) = 0.0f;
+  }
+  storage_.head = marked_head_;
+  storage_.size = marked_size_;
+  overwritten_.clear();
+}
+
+void ReplayBuffer::ClearMark() {
+  marked_ = false;
+  overwritten_.clear();
 }
 
 void ReplayBuffer::Sample(int batch_size, Rng& rng, Batch* batch) const {

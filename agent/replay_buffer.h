@@ -6,6 +6,8 @@
 /// Everything is allocated in the constructor; Add() of contiguous vectors
 /// and Sample() at an unchanged batch size do not allocate.
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "agent/rng.h"
@@ -117,11 +119,35 @@ class ReplayBuffer {
   ///   discount outside [0, 1]; the buffer is then unchanged.
   void Restore(Storage storage);
 
+  /// Starts recording what Add() changes, so that RollBack() can undo it:
+  /// the ring position, and each slot it overwrites once full (a copy of
+  /// the old transition, so the cost is one transition per Add, and only
+  /// while recording). A learner marks the start of a round of episodes and
+  /// rolls back the round's transitions when a twin was lost in it.
+  /// Marking again forgets the previous mark.
+  void Mark();
+  /// Puts the buffer back as it was at Mark(), bit for bit; the mark is
+  /// kept (a later RollBack returns there again). @throws std::logic_error
+  /// without a mark.
+  void RollBack();
+  /// Stops recording (Mark() starts again).
+  void ClearMark();
+
  private:
+  // One overwritten slot, as it was before.
+  struct Overwritten {
+    Eigen::Index slot;
+    Vector s, a, s_next;
+    float r, terminal, discount;
+  };
   Eigen::Index capacity_;
   int state_size_;
   int action_size_;
   Storage storage_;
+  bool marked_ = false;
+  Eigen::Index marked_head_ = 0;
+  Eigen::Index marked_size_ = 0;
+  std::vector<Overwritten> overwritten_;
 };
 
 }  // namespace armtwin::agent

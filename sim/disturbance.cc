@@ -116,13 +116,31 @@ void Validate(const DisturbanceProfile& profile) {
   if (profile.shape == DisturbanceShape::kRandomHold && profile.hold_steps < 1) {
     Invalid("hold_steps (" + std::to_string(profile.hold_steps) + ") must be >= 1 for random_hold");
   }
-  if (profile.shape != DisturbanceShape::kRandomHold && profile.hold_steps != 0) {
-    Invalid("hold_steps (" + std::to_string(profile.hold_steps) + ") is only for random_hold");
-  }
   if (profile.shape == DisturbanceShape::kSine && !(profile.frequency > 0.0)) {
     std::ostringstream msg;
     msg << "frequency (" << profile.frequency << " Hz) must be > 0 for a sine";
     Invalid(msg.str());
+  }
+  // One rule for the fields a shape does not use: they are 0, or the
+  // profile is rejected (a value there is a mistake, not a no-op).
+  const std::string shape = ToString(profile.shape);
+  const auto unused = [&shape](const std::string& field, const std::string& used_by) {
+    Invalid(field + " must be 0 for a " + shape + " disturbance (only " + used_by + " uses it)");
+  };
+  const bool sine = profile.shape == DisturbanceShape::kSine;
+  if (!sine && profile.frequency != 0.0) {
+    std::ostringstream field;
+    field << "frequency (" << profile.frequency << ")";
+    unused(field.str(), "sine");
+  }
+  if (!sine && profile.phase != 0.0) {
+    std::ostringstream field;
+    field << "phase (" << profile.phase << ")";
+    unused(field.str(), "sine");
+  }
+  if (!random && profile.seed != 0) unused("seed (" + std::to_string(profile.seed) + ")", "random or random_hold");
+  if (profile.shape != DisturbanceShape::kRandomHold && profile.hold_steps != 0) {
+    unused("hold_steps (" + std::to_string(profile.hold_steps) + ")", "random_hold");
   }
 }
 

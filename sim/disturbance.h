@@ -82,8 +82,10 @@ struct DisturbanceProfile {
 /// Throws std::invalid_argument naming the field when `profile` is invalid:
 /// a non-finite value or parameter, a negative start_step, end_step not
 /// after start_step, an impulse without end_step, a sine with frequency
-/// ≤ 0, a random bound < 0, a random_hold without hold_steps >= 1, or
-/// nonzero values 3–5 on a joint torque.
+/// ≤ 0, a random bound < 0, a random_hold without hold_steps >= 1, or a
+/// field its target or shape does not use that is not 0 (values 3–5 of a
+/// joint torque; frequency and phase but for a sine; seed but for random
+/// and random_hold; hold_steps but for random_hold).
 void Validate(const DisturbanceProfile& profile);
 
 /// Parses "constant", "impulse", "sine", "random", "random_hold"; throws

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace armtwin::services {
 namespace {
@@ -90,10 +92,19 @@ sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t curren
       msg << "duration " << m.duration() << " s must be in (0, " << kMaxNowDuration << "]";
       fail(msg.str());
     }
+    if (m.start_step() != 0 || m.end_step() != 0) {
+      fail("start_step (" + std::to_string(m.start_step()) + ") and end_step (" + std::to_string(m.end_step()) +
+           ") must be 0 for a `now` disturbance (its window is its duration)");
+    }
     p.start_step = current_step;
     p.end_step = current_step + static_cast<std::int64_t>(std::ceil(m.duration() / control_period - 1e-9));
     if (p.shape == sim::DisturbanceShape::kConstant) p.shape = sim::DisturbanceShape::kImpulse;
   } else {
+    if (m.duration() != 0.0) {
+      std::ostringstream msg;
+      msg << "duration (" << m.duration() << ") must be 0 unless `now` (a window in steps has no duration)";
+      fail(msg.str());
+    }
     if (m.start_step() < 0 || static_cast<double>(m.start_step()) > kMaxWindowStep) {
       fail("start_step " + std::to_string(m.start_step()) + " must be in [0, 1e9]");
     }
@@ -117,6 +128,29 @@ sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t curren
     fail(e.what());
   }
   return p;
+}
+
+void CheckCancel(const msg::Disturbance& m) {
+  const std::string id = m.disturbance_id().to_string();
+  std::vector<std::string> set;
+  if (m.kind() != msg::DisturbanceKind{}) set.push_back("kind");
+  if (m.shape() != msg::DisturbanceShape{}) set.push_back("shape");
+  for (std::size_t i = 0; i < m.values().size(); ++i) {
+    if (m.values()[i] != 0.0) set.push_back("values[" + std::to_string(i) + "]");
+  }
+  if (m.start_step() != 0) set.push_back("start_step");
+  if (m.end_step() != 0) set.push_back("end_step");
+  if (m.now()) set.push_back("now");
+  if (m.duration() != 0.0) set.push_back("duration");
+  if (m.frequency() != 0.0) set.push_back("frequency");
+  if (m.phase() != 0.0) set.push_back("phase");
+  if (m.seed() != 0) set.push_back("seed");
+  if (m.hold_steps() != 0) set.push_back("hold_steps");
+  if (set.empty()) return;
+  std::string fields;
+  for (const std::string& f : set) fields += (fields.empty() ? "" : ", ") + f;
+  throw std::invalid_argument("cancel of '" + id + "': a cancel names only its disturbance id; " + fields +
+                              (set.size() == 1 ? " is" : " are") + " not 0");
 }
 
 msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,

@@ -33,7 +33,13 @@ bool AllFinite(const msg::JointState& state);
 /// @throws std::invalid_argument naming the field for an unknown kind or
 ///   shape, non-finite or absurd values (beyond `max_disturbance`), or an
 ///   absurd window (start beyond 1e9 steps, end not after start, a `now`
-///   duration not in (0, 1e6] s).
+///   duration not in (0, 1e6] s), or a field it does not use that is not 0
+///   (a window in steps on a `now` disturbance, a duration on one without
+///   `now`; sim::Validate for the shape's fields).
+/// Throws std::invalid_argument naming the fields when a cancel sets any
+/// field but its ids and `cancel` (all must be 0).
+void CheckCancel(const msg::Disturbance& message);
+
 sim::DisturbanceProfile ToProfile(const msg::Disturbance& message, std::int64_t current_step,
                                   double control_period, double max_disturbance);
 

@@ -284,17 +284,20 @@ void Matches::Update(const dds::InstanceHandle_t& remote, int change) {
   if (change < 0 && it != matched_.end()) matched_.erase(it);
 }
 
-bool Matches::WithParticipantOf(const dds::InstanceHandle_t& remote) const {
+bool SameParticipant(const dds::InstanceHandle_t& a, const dds::InstanceHandle_t& b) {
   // An endpoint's handle is its GUID: the participant's 12-byte prefix,
   // then the 4-byte entity id.
   constexpr int kPrefixBytes = 12;
+  for (int i = 0; i < kPrefixBytes; ++i) {
+    if (a.value[i] != b.value[i]) return false;
+  }
+  return true;
+}
+
+bool Matches::WithParticipantOf(const dds::InstanceHandle_t& remote) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return std::any_of(matched_.begin(), matched_.end(), [&](const dds::InstanceHandle_t& h) {
-    for (int i = 0; i < kPrefixBytes; ++i) {
-      if (h.value[i] != remote.value[i]) return false;
-    }
-    return true;
-  });
+  return std::any_of(matched_.begin(), matched_.end(),
+                     [&](const dds::InstanceHandle_t& h) { return SameParticipant(h, remote); });
 }
 
 Matches* Participant::NewMatches() {

@@ -99,6 +99,11 @@ inline constexpr const char* kTransportVariable = "ARMTWIN_TRANSPORT";
 Transport TransportFromEnvironment();
 std::string ToString(Transport transport);
 
+/// Whether two endpoints (their handles: a sample's publication_handle, a
+/// match's) belong to one participant: they share the GUID prefix.
+bool SameParticipant(const eprosima::fastdds::dds::InstanceHandle_t& a,
+                     const eprosima::fastdds::dds::InstanceHandle_t& b);
+
 /// The remote endpoints one writer or reader is matched with, kept from its
 /// matched-status callbacks (Fast DDS 2.9 cannot list them: its
 /// get_matched_subscriptions is unsupported). A count of matches is not

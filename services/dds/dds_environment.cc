@@ -96,4 +96,18 @@ std::size_t DdsEnvironment::held_disturbances() {
   return statuses_.last()->active_disturbances();
 }
 
+void DdsEnvironment::Reconnect(std::chrono::steady_clock::time_point deadline) {
+  statuses_.Drain();
+  const std::size_t held = statuses_.last() ? statuses_.last()->active_disturbances() : 0;
+  client_.WaitForTwin(deadline);
+  const auto& twin = client_.twin();
+  const auto from_twin_holding = [&](const msg::ServiceStatus& s) {
+    const auto& writer = statuses_.last_writer();
+    return writer && SameParticipant(*writer, *twin) && s.active_disturbances() == held;
+  };
+  if (statuses_.Await(deadline, from_twin_holding)) return;
+  throw TwinUnavailable(fmt::format("twin '{}' answered again but holds {} disturbance(s), not the {} it held before",
+                                    client_.twin_id(), statuses_.last()->active_disturbances(), held));
+}
+
 }  // namespace armtwin::services

@@ -43,6 +43,11 @@ class DdsEnvironment final : public agent::Environment {
   /// Waits on the twin's status (TwinUnavailable at the timeout).
   void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
   std::size_t held_disturbances() override;
+  /// Waits for the twin's status, its endpoints matched (a restarted
+  /// twin_service is a new participant), and for it to hold as many
+  /// disturbances as the lost one did: the durable ones reach it as it
+  /// matches their writers. @throws TwinUnavailable at `deadline`.
+  void Reconnect(std::chrono::steady_clock::time_point deadline) override;
 
   /// Creates the disturbance writer now (else on first use): for an
   /// environment used from another thread than its participant's, which

@@ -50,8 +50,10 @@ bool TwinClient::DrainStatus(std::uint64_t* rejections_seen) {
   return rejected;
 }
 
-msg::ServiceStatus TwinClient::WaitForTwin() {
-  const auto deadline = Clock::now() + timeout_;
+msg::ServiceStatus TwinClient::WaitForTwin() { return WaitForTwin(Clock::now() + timeout_); }
+
+msg::ServiceStatus TwinClient::WaitForTwin(Clock::time_point deadline) {
+  const auto start = Clock::now();
   // The participant of the twin's latest status: its endpoints are the
   // ones to be matched with. A restarted twin is a new participant.
   std::optional<dds::InstanceHandle_t> twin;
@@ -71,12 +73,16 @@ msg::ServiceStatus TwinClient::WaitForTwin() {
       commands = commands_.MatchedWithParticipantOf(*twin);
       resets = resets_.MatchedWithParticipantOf(*twin);
       states = states_.MatchedWithParticipantOf(*twin);
-      if (commands && resets && states) return last_status_;
+      if (commands && resets && states) {
+        twin_ = twin;
+        return last_status_;
+      }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const std::string head = "no twin '" + twin_id_ + "' answered on DDS domain " +
-                           std::to_string(participant_.domain()) + " within " + std::to_string(timeout_.count()) +
+                           std::to_string(participant_.domain()) + " within " +
+                           std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - start).count()) +
                            " ms: ";
   if (!twin) {
     throw TwinUnavailable(head + "no status of it was heard (is twin_service running with --twin " + twin_id_ +
@@ -92,10 +98,17 @@ msg::ServiceStatus TwinClient::WaitForTwin() {
   throw TwinUnavailable(head + "its status was heard but these did not match: " + missing);
 }
 
-const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_t step, const char* what) {
+const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_t step, const char* what,
+                                              const std::vector<std::string>& own,
+                                              const std::function<void()>& repeat) {
   const auto deadline = Clock::now() + timeout_;
+  auto next_repeat = Clock::now() + kRepeatAfter;
   std::uint64_t rejections = last_status_.rejections();
   std::optional<Clock::time_point> rejected_at;
+  const auto is_own = [&own](const std::string& reason) {
+    return std::any_of(own.begin(), own.end(),
+                       [&reason](const std::string& prefix) { return reason.rfind(prefix, 0) == 0; });
+  };
   dds::ConditionSeq active;
   while (true) {
     msg::JointState state;
@@ -106,16 +119,25 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
         return last_state_;
       }
     }
-    if (DrainStatus(&rejections) && !rejected_at) rejected_at = Clock::now();
+    if (DrainStatus(&rejections) && !rejected_at && is_own(last_status_.last_rejection().to_string())) {
+      rejected_at = Clock::now();
+    }
     const auto now = Clock::now();
     if (rejected_at && now - *rejected_at > kRejectionGrace) {
       throw InputRejected(std::string(what) + " rejected by twin '" + twin_id_ +
                           "': " + last_status_.last_rejection().to_string());
     }
     if (now >= deadline) {
-      throw TwinUnavailable("twin '" + twin_id_ + "' did not answer the " + what + " (episode " +
+      std::string message = "twin '" + twin_id_ + "' did not answer the " + what + " (episode " +
                             std::to_string(episode) + ", step " + std::to_string(step) + ") within " +
-                            std::to_string(timeout_.count()) + " ms");
+                            std::to_string(timeout_.count()) + " ms";
+      const std::string last_rejection = last_status_.last_rejection().to_string();
+      if (!last_rejection.empty()) message += "; its last rejection: " + last_rejection;
+      throw TwinUnavailable(message);
+    }
+    if (now >= next_repeat) {
+      repeat();
+      next_repeat = now + kRepeatAfter;
     }
     waitset_.wait(active, ToDuration(std::chrono::milliseconds(20)));
   }
@@ -123,10 +145,12 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
 
 const msg::JointState& TwinClient::Reset(msg::EpisodeReset reset) {
   reset.twin_id(twin_id_);
-  resets_.Write(reset);
+  reset_ = reset;
+  resets_.Write(reset_);
   episode_ = reset.episode();
   awaiting_ = false;
-  return AwaitState(episode_, 0, "reset");
+  return AwaitState(episode_, 0, "reset", {"reset for episode " + std::to_string(episode_) + ":"},
+                    [this] { resets_.Write(reset_); });
 }
 
 const msg::JointState& TwinClient::Step(const sim::Vector3& torque) {
@@ -141,14 +165,21 @@ void TwinClient::Send(const sim::Vector3& torque) {
   command.episode(episode_);
   command.step(last_state_.step());
   command.torque(ToArray(torque));
-  commands_.Write(command);
+  command_ = command;
+  commands_.Write(command_);
   awaiting_ = true;
 }
 
 const msg::JointState& TwinClient::Receive() {
   if (!awaiting_) throw std::logic_error("TwinClient::Receive: no command was sent");
   awaiting_ = false;
-  return AwaitState(episode_, last_state_.step() + 1, "command");
+  const std::int64_t step = last_state_.step();
+  // The twin names the input it rejects: the command, or the step it failed
+  // to integrate (twin_server.cc, Reject).
+  return AwaitState(episode_, step + 1, "command",
+                    {"command (episode " + std::to_string(episode_) + ", step " + std::to_string(step) + ")",
+                     "step " + std::to_string(step) + ":"},
+                    [this] { commands_.Write(command_); });
 }
 
 void TwinClient::SendRaw(const msg::JointCommand& command) { commands_.Write(command); }

@@ -12,19 +12,22 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
+#include "agent/environment.h"
 #include "idl/armtwinPubSubTypes.h"
 #include "services/dds/dds.h"
 #include "sim/types.h"
 
 namespace armtwin::services {
 
-/// No twin answered within the timeout.
-class TwinUnavailable : public std::runtime_error {
+/// No twin answered within the timeout. An agent::EnvironmentLost, so that
+/// a learner can wait for the twin to come back (Environment::Reconnect).
+class TwinUnavailable : public agent::EnvironmentLost {
  public:
-  using std::runtime_error::runtime_error;
+  using agent::EnvironmentLost::EnvironmentLost;
 };
 
 /// The twin rejected the input; the message is the twin's reason.
@@ -45,6 +48,14 @@ using StateWriter = Writer<msg::JointState, msg::JointStatePubSubType>;
 using ResetReader = Reader<msg::EpisodeReset, msg::EpisodeResetPubSubType>;
 using MetricsWriter = Writer<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
 using MetricsReader = Reader<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
+
+/// How long a client waits for the answer to a reset or a command before it
+/// sends the very same sample again (docs/protocol.md, "Repeats"): the
+/// twin answers a repeat with its state and changes nothing. It bounds what
+/// a lost sample costs, which DDS reliability alone would repair only at
+/// the writer's next periodic heartbeat, and it covers a reader that
+/// matched the twin's state writer after the answer was sent.
+inline constexpr std::chrono::milliseconds kRepeatAfter(100);
 
 /// The service name twin_service puts in its status.
 inline constexpr char kTwinServiceName[] = "twin_service";
@@ -93,13 +104,22 @@ class TwinClient {
   /// reach it). @throws TwinUnavailable naming the twin, the domain and
   /// what was missing.
   msg::ServiceStatus WaitForTwin();
+  /// The same, waiting until `deadline` (a twin that comes back).
+  msg::ServiceStatus WaitForTwin(std::chrono::steady_clock::time_point deadline);
+  /// The status writer of the twin WaitForTwin found (none before): with
+  /// SameParticipant, whether a sample comes from that twin.
+  const std::optional<eprosima::fastdds::dds::InstanceHandle_t>& twin() const { return twin_; }
 
-  /// Sends `reset` (twin_id filled in) and waits for its step-0 state.
+  /// Sends `reset` (twin_id filled in) and waits for its step-0 state,
+  /// repeating the reset every kRepeatAfter until it comes.
   /// @throws TwinUnavailable on timeout, InputRejected when refused.
   const msg::JointState& Reset(msg::EpisodeReset reset);
 
   /// Commands `torque` (N·m) for the current step and waits for the next
-  /// state. @throws TwinUnavailable on timeout, InputRejected when refused.
+  /// state, repeating the command every kRepeatAfter until it comes.
+  /// @throws TwinUnavailable on timeout, InputRejected when the twin
+  /// rejected this input (its rejection names this episode and step; other
+  /// clients' rejected inputs do not end the wait).
   const msg::JointState& Step(const sim::Vector3& torque);
 
   /// Step in two halves: Send publishes the command for the current step,
@@ -129,8 +149,11 @@ class TwinClient {
   const std::string& twin_id() const { return twin_id_; }
 
  private:
-  // Waits for the state of (episode, step); throws as Reset/Step document.
-  const msg::JointState& AwaitState(std::uint32_t episode, std::int64_t step, const char* what);
+  // Waits for the state of (episode, step), calling `repeat` every
+  // kRepeatAfter; throws as Reset/Step document. A rejection is this
+  // input's when the twin's reason starts with one of `own`.
+  const msg::JointState& AwaitState(std::uint32_t episode, std::int64_t step, const char* what,
+                                    const std::vector<std::string>& own, const std::function<void()>& repeat);
   // Takes every pending status of this twin into last_status_; true if one
   // showed a new rejection.
   bool DrainStatus(std::uint64_t* rejections_seen);
@@ -146,6 +169,10 @@ class TwinClient {
   msg::ServiceStatus last_status_;
   msg::JointState last_state_;
   std::uint32_t episode_ = 0;
+  std::optional<eprosima::fastdds::dds::InstanceHandle_t> twin_;
+  // The last reset and command sent, for their repeats.
+  msg::EpisodeReset reset_;
+  msg::JointCommand command_;
   // A command was sent and its state not yet received.
   bool awaiting_ = false;
 };

@@ -18,6 +18,18 @@ using Clock = std::chrono::steady_clock;
 // How long a rejection or a missed deadline keeps the health "degraded".
 constexpr auto kDegradedFor = std::chrono::seconds(5);
 
+// Rejections publish the status at most this often; the latest one is
+// published when the interval is over.
+constexpr auto kRejectionStatusInterval = std::chrono::milliseconds(5);
+
+// The log shows at most this many rejections a second (then a count).
+constexpr auto kRejectionLogWindow = std::chrono::seconds(1);
+constexpr int kRejectionsLoggedPerWindow = 20;
+
+// How many of the episode's last commands a repeat is recognised for; an
+// older duplicate is rejected as stale.
+constexpr std::size_t kRepeatWindow = 1024;
+
 // Waking from a sleep takes tens to hundreds of microseconds on a shared
 // VM; the last stretch before a deadline is spun instead, at the cost of
 // that much CPU a period (2 % at 100 Hz, 15 % at 1 kHz).
@@ -83,7 +95,7 @@ void TwinServer::Run(const std::atomic<bool>& stop) {
 
 void TwinServer::ServeLockstepOnce() {
   dds::ConditionSeq active;
-  waitset_.wait(active, ToDuration(std::chrono::milliseconds(100)));
+  waitset_.wait(active, ToDuration(status_pending_ ? kRejectionStatusInterval : std::chrono::milliseconds(100)));
   DrainDisturbances();
   DrainResets();
   if (mode_ == msg::TWIN_MODE_LOCKSTEP) DrainCommands();
@@ -150,6 +162,16 @@ void TwinServer::DrainDisturbances() {
     const std::int64_t stamp = info.source_timestamp.to_ns();
     status_.last_disturbance_id(id);
     if (d.cancel()) {
+      try {
+        sim::CheckId(id, "disturbance id", true);
+        CheckCancel(d);
+      } catch (const std::invalid_argument& e) {
+        Reject("disturbance", e.what(), status_.disturbances_rejected());
+        continue;
+      }
+      // A cancel of an id not held is acknowledged all the same: it may be
+      // the durable record of a disturbance cancelled before this twin
+      // started, which the topic delivers to a late twin.
       if (id == "*") {
         session_.CancelAllBefore(stamp);
         spdlog::info("cancelled every disturbance published before this one");
@@ -184,16 +206,36 @@ bool TwinServer::DrainResets() {
     Reject("reset", lost, status_.resets_rejected());
   }
   msg::EpisodeReset reset;
-  while (resets_.Take(&reset)) {
+  dds::SampleInfo info;
+  while (resets_.Take(&reset, &info)) {
     if (reset.twin_id().to_string() != options_.twin_id) continue;
+    if (IsRepeatedReset(reset, info)) {
+      // The client did not hear the state that answered it; nothing changes.
+      if (mode_ == msg::TWIN_MODE_LOCKSTEP) PublishState();
+      continue;
+    }
     const std::uint64_t before = status_.resets_accepted();
-    ApplyReset(reset);
+    ApplyReset(reset, info);
     applied = applied || status_.resets_accepted() > before;
   }
   return applied;
 }
 
-void TwinServer::ApplyReset(const msg::EpisodeReset& reset) {
+bool TwinServer::IsRepeatedReset(const msg::EpisodeReset& reset, const dds::SampleInfo& info) const {
+  if (!episode_reset_ || !(reset == *episode_reset_)) return false;
+  if (!SameParticipant(info.publication_handle, episode_reset_writer_)) return false;
+  // Written after the client's first command of the episode: a restart.
+  return !first_command_ns_ || info.source_timestamp.to_ns() < *first_command_ns_;
+}
+
+bool TwinServer::IsRepeatedCommand(const msg::JointCommand& command) const {
+  if (!session_.has_episode() || command.episode() != session_.episode()) return false;
+  const std::int64_t step = command.step();
+  if (step < applied_first_ || step >= applied_first_ + static_cast<std::int64_t>(applied_.size())) return false;
+  return applied_[static_cast<std::size_t>(step - applied_first_)] == ToVector(command.torque());
+}
+
+void TwinServer::ApplyReset(const msg::EpisodeReset& reset, const dds::SampleInfo& info) {
   const std::string what = "reset for episode " + std::to_string(reset.episode());
   if (reset.mode() != msg::TWIN_MODE_LOCKSTEP && reset.mode() != msg::TWIN_MODE_REALTIME) {
     return Reject(what, "unknown mode " + std::to_string(static_cast<int>(reset.mode())),
@@ -205,7 +247,13 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset) {
   start.qd0 = ToVector(reset.qd0());
   start.undisturbed = reset.undisturbed();
   start.control_period = reset.control_period();
-  if (reset.use_model_options()) {
+  if (!reset.use_model_options()) {
+    const auto zero = [](const std::array<double, 3>& a) { return a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0; };
+    if (!zero(reset.mass_scale()) || !zero(reset.viscous_friction())) {
+      return Reject(what, "mass_scale and viscous_friction must be 0 unless use_model_options (they would not apply)",
+                    status_.resets_rejected());
+    }
+  } else {
     start.model_options = sim::ModelOptions{ToVector(reset.mass_scale()), ToVector(reset.viscous_friction())};
   }
   try {
@@ -215,6 +263,11 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset) {
   }
   mode_ = reset.mode();
   held_torque_.setZero();
+  episode_reset_ = reset;
+  episode_reset_writer_ = info.publication_handle;
+  first_command_ns_.reset();
+  applied_.clear();
+  applied_first_ = 0;
   ++status_.resets_accepted();
   PublishState();
   PublishStatus();
@@ -226,8 +279,15 @@ void TwinServer::DrainCommands() {
     Reject("command", lost, status_.commands_rejected());
   }
   msg::JointCommand command;
-  while (commands_.Take(&command)) {
+  dds::SampleInfo info;
+  while (commands_.Take(&command, &info)) {
     if (command.twin_id().to_string() != options_.twin_id) continue;
+    if (lockstep && IsRepeatedCommand(command)) {
+      // The client did not hear the state it produced: say it again. An
+      // older repeat (a late copy) was answered already.
+      if (command.step() + 1 == session_.state().step) PublishState();
+      continue;
+    }
     const sim::Vector3 torque = ToVector(command.torque());
     try {
       session_.CheckTorque(torque);
@@ -240,9 +300,17 @@ void TwinServer::DrainCommands() {
       continue;
     }
     ++status_.commands_accepted();
+    if (!first_command_ns_ && episode_reset_ && SameParticipant(info.publication_handle, episode_reset_writer_)) {
+      first_command_ns_ = info.source_timestamp.to_ns();
+    }
     if (!lockstep) {
       held_torque_ = torque;
     } else if (Step(torque)) {
+      applied_.push_back(torque);
+      if (applied_.size() > kRepeatWindow) {
+        applied_.pop_front();
+        ++applied_first_;
+      }
       PublishState();
     }
   }
@@ -279,8 +347,31 @@ void TwinServer::Reject(const std::string& what, const std::string& why, std::ui
   if (text.size() > 500) text.resize(500);
   status_.last_rejection(text);
   last_rejection_time_ = Clock::now();
-  spdlog::warn("rejected {}", text);
-  PublishStatus();
+  LogRejection(text);
+  if (last_rejection_time_ - last_status_time_ >= kRejectionStatusInterval) {
+    PublishStatus();
+  } else {
+    status_pending_ = true;
+  }
+}
+
+void TwinServer::LogRejection(const std::string& text) {
+  const auto now = Clock::now();
+  if (now - log_window_start_ >= kRejectionLogWindow) {
+    if (unlogged_rejections_ > 0) {
+      spdlog::warn("... and {} more rejected inputs (the log shows at most {} a second; the status counts all)",
+                   unlogged_rejections_, kRejectionsLoggedPerWindow);
+    }
+    log_window_start_ = now;
+    logged_rejections_ = 0;
+    unlogged_rejections_ = 0;
+  }
+  if (logged_rejections_ < kRejectionsLoggedPerWindow) {
+    ++logged_rejections_;
+    spdlog::warn("rejected {}", text);
+  } else {
+    ++unlogged_rejections_;
+  }
 }
 
 void TwinServer::PublishStatus() {
@@ -292,10 +383,12 @@ void TwinServer::PublishStatus() {
   status_.active_disturbances(static_cast<std::uint32_t>(session_.held_disturbances()));
   statuses_.Write(status_);
   last_status_time_ = now;
+  status_pending_ = false;
 }
 
 void TwinServer::MaybePublishStatus() {
-  if (Clock::now() - last_status_time_ >= options_.status_period) PublishStatus();
+  const auto since = Clock::now() - last_status_time_;
+  if (since >= options_.status_period || (status_pending_ && since >= kRejectionStatusInterval)) PublishStatus();
 }
 
 }  // namespace armtwin::services

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -60,7 +61,15 @@ class TwinServer {
   // Lockstep: each accepted command advances the twin one period and
   // publishes the state. Realtime: the latest accepted command is held.
   void DrainCommands();
-  void ApplyReset(const msg::EpisodeReset& reset);
+  void ApplyReset(const msg::EpisodeReset& reset, const eprosima::fastdds::dds::SampleInfo& info);
+  // A client's repeat of the reset that started the current episode
+  // (docs/protocol.md, "Repeats"): same content and participant, written
+  // before that participant's first command of the episode.
+  bool IsRepeatedReset(const msg::EpisodeReset& reset, const eprosima::fastdds::dds::SampleInfo& info) const;
+  // Lockstep: a repeat of a command already applied in this episode (same
+  // step and torque); the state it produced is published again when it was
+  // the last one.
+  bool IsRepeatedCommand(const msg::JointCommand& command) const;
   // Integrates one period under `torque` and the held disturbances; false
   // (and a rejection on the status) when the twin refused.
   bool Step(const sim::Vector3& torque);
@@ -70,7 +79,12 @@ class TwinServer {
   // Counts a rejected input in `counter` and in the total, says why on the
   // status (published) and in the log.
   void Reject(const std::string& what, const std::string& why, std::uint64_t& counter);
+  // Logs a rejection, at most kRejectionsLoggedPerWindow a second, then
+  // how many more there were.
+  void LogRejection(const std::string& text);
   void PublishStatus();
+  // Publishes the status when it is due: the periodic one, or one held back
+  // by the rejection rate limit.
   void MaybePublishStatus();
 
   TwinServerOptions options_;
@@ -94,6 +108,25 @@ class TwinServer {
   bool tick_started_ = false;
   // Realtime: the twin holds a state not yet published (due at next_tick_).
   bool state_ready_ = false;
+  // A rejection's status not yet published (at most one per
+  // kRejectionStatusInterval, so that a flood of bad input cannot make the
+  // twin flood the status topic).
+  bool status_pending_ = false;
+  std::chrono::steady_clock::time_point log_window_start_;
+  int logged_rejections_ = 0;
+  std::uint64_t unlogged_rejections_ = 0;
+
+  // What tells a repeat from new input. The reset that started the current
+  // episode and its writer; the source time of the first command of the
+  // episode from that writer's participant (none yet: every identical reset
+  // from it is a repeat).
+  std::optional<msg::EpisodeReset> episode_reset_;
+  eprosima::fastdds::dds::InstanceHandle_t episode_reset_writer_;
+  std::optional<std::int64_t> first_command_ns_;
+  // Lockstep: the torques applied at steps [applied_first_, current step)
+  // of the episode, the last kRepeatWindow of them.
+  std::deque<sim::Vector3> applied_;
+  std::int64_t applied_first_ = 0;
 };
 
 }  // namespace armtwin::services

@@ -462,5 +462,32 @@ TEST(ReplayBufferTest, RestoreRejectsInconsistentStorageNamingTheField) {
   EXPECT_EQ(buffer.head(), 3);
 }
 
+// A round rolled back leaves the buffer as it was at its mark, bit for bit,
+// whether the round only filled free slots, wrapped over old ones, or
+// overwrote a slot twice.
+TEST(ReplayBufferTest, RollBackRestoresTheBufferAsItWasAtTheMark) {
+  constexpr int kCapacity = 5;
+  for (const int before : {0, 2, 5, 7}) {
+    for (const int during : {1, 3, 6, 11}) {
+      ReplayBuffer buffer(kCapacity, kStateSize, kActionSize);
+      for (int k = 0; k < before; ++k) AddTransition(&buffer, k);
+      const ReplayBuffer::Storage at_mark = buffer.storage();
+      buffer.Mark();
+      for (int k = 0; k < during; ++k) AddTransition(&buffer, 100 + k);
+      buffer.RollBack();
+      EXPECT_TRUE(SameStorage(buffer.storage(), at_mark)) << before << " then " << during;
+      // The mark holds: the same round again, rolled back again.
+      for (int k = 0; k < during; ++k) AddTransition(&buffer, 200 + k);
+      buffer.RollBack();
+      EXPECT_TRUE(SameStorage(buffer.storage(), at_mark)) << before << " then " << during << ", twice";
+    }
+  }
+  ReplayBuffer unmarked(kCapacity, kStateSize, kActionSize);
+  EXPECT_THROW(unmarked.RollBack(), std::logic_error);
+  unmarked.Mark();
+  unmarked.ClearMark();
+  EXPECT_THROW(unmarked.RollBack(), std::logic_error);
+}
+
 }  // namespace
 }  // namespace armtwin::agent

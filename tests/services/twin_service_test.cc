@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <string>
 #include <thread>
@@ -107,7 +108,12 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   bad_reset.mass_scale({1.0, -1.0, 1.0});
   client.SendRaw(bad_reset);
   expect_rejected("arm.mass_scale[1]");
-  expected_reset_rejections += 3;
+  // Model options without use_model_options would not apply.
+  bad_reset.use_model_options(false);
+  bad_reset.mass_scale({1.0, 1.0, 1.0});
+  client.SendRaw(bad_reset);
+  expect_rejected("unless use_model_options");
+  expected_reset_rejections += 4;
 
   client.Reset(MakeReset(7));
   client.Step(sim::Vector3(0.0, 0.3, 0.05));
@@ -161,6 +167,26 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   bad_disturbances.push_back({disturbance("forever"), "duration"});
   bad_disturbances.back().first.now(true);
   bad_disturbances.back().first.duration(1e12);
+  // Fields that do not apply must be 0, for every shape and flag.
+  bad_disturbances.push_back({disturbance("tuned"), "frequency"});
+  bad_disturbances.back().first.frequency(2.0);
+  bad_disturbances.push_back({disturbance("phased"), "phase"});
+  bad_disturbances.back().first.phase(0.5);
+  bad_disturbances.push_back({disturbance("seeded"), "seed"});
+  bad_disturbances.back().first.seed(3);
+  bad_disturbances.push_back({disturbance("held"), "hold_steps"});
+  bad_disturbances.back().first.hold_steps(4);
+  bad_disturbances.push_back({disturbance("lasting"), "duration"});
+  bad_disturbances.back().first.duration(0.5);
+  bad_disturbances.push_back({disturbance("windowed"), "start_step"});
+  bad_disturbances.back().first.now(true);
+  bad_disturbances.back().first.duration(0.5);
+  bad_disturbances.push_back({disturbance("cancelled"), "a cancel names only"});
+  bad_disturbances.back().first.cancel(true);
+  msg::Disturbance nameless_cancel;
+  nameless_cancel.twin_id("arm0");
+  nameless_cancel.cancel(true);
+  bad_disturbances.push_back({nameless_cancel, "disturbance id"});
   bad_disturbances.push_back({disturbance("bad id!"), "disturbance id"});
   bad_disturbances.push_back({disturbance("kind"), "unknown kind"});
   bad_disturbances.back().first.kind(static_cast<msg::DisturbanceKind>(7));
@@ -191,6 +217,88 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
     ++seen;
   }
   EXPECT_GT(seen, 15);
+  EXPECT_EQ(twin.Stop(SIGINT), 0) << twin.log();
+}
+
+// A client that missed the twin's answer (its state reader matched late, or
+// the sample was lost) sends the same reset or command again: the twin
+// answers with its state and changes nothing. The answers here are lost for
+// certain: they are sent before this participant has a state reader.
+TEST(TwinServiceTest, RepeatsAreAnsweredAndChangeNothing) {
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 79);
+  Participant participant(79, "test");
+  ResetWriter resets(participant, kResetTopic, "reset_writer");
+  CommandWriter commands(participant, kCommandTopic, "command_writer");
+  TwinStatuses statuses(participant, "arm0");
+  const auto await = [&](const std::function<bool(const msg::ServiceStatus&)>& done) {
+    return statuses.Await(std::chrono::steady_clock::now() + 10s, done);
+  };
+  ASSERT_TRUE(await([&](const msg::ServiceStatus&) {
+    return resets.MatchedWithParticipantOf(*statuses.last_writer()) &&
+           commands.MatchedWithParticipantOf(*statuses.last_writer());
+  }));
+  msg::EpisodeReset reset = MakeReset(5);
+  reset.twin_id("arm0");
+  resets.Write(reset);
+  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.resets_accepted() == 1 && s.episode() == 5; }));
+  const std::array<double, 3> torque{0.1, 0.4, -0.2};
+  commands.Write(MakeCommand("arm0", 5, 0, torque));
+  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.commands_accepted() == 1 && s.step() == 1; }));
+
+  // Now a reader: the repeat of the command for step 0 brings state 1.
+  StateReader states(participant, kStateTopic, "state_reader", std::string("arm0"));
+  ASSERT_TRUE(await([&](const msg::ServiceStatus&) { return states.MatchedWithParticipantOf(*statuses.last_writer()); }));
+  const auto next_state = [&](msg::JointState* state) {
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (states.Take(state)) return true;
+      std::this_thread::sleep_for(5ms);
+    }
+    return false;
+  };
+  msg::JointState state;
+  // The twin's state writer may match this reader a little after the reader
+  // matched it: repeat until the answer comes, as a client does.
+  bool answered = false;
+  for (int i = 0; i < 50 && !answered; ++i) {
+    commands.Write(MakeCommand("arm0", 5, 0, torque));
+    answered = next_state(&state);
+  }
+  ASSERT_TRUE(answered) << twin.log();
+  EXPECT_EQ(state.episode(), 5u);
+  EXPECT_EQ(state.step(), 1);
+  // It is the state the command produced: the same as a fresh twin's.
+  sim::OdeTwin reference(sim::ArmModel{}, sim::TwinConfig{});
+  reference.Reset(ToVector(reset.q0()), sim::Vector3::Zero());
+  sim::TwinInput input;
+  input.torque = ToVector(torque);
+  EXPECT_EQ(ToVector(state.q()), reference.Step(input).q);
+
+  // A repeat of the reset after the first command is a restart, not a
+  // repeat; and one with another torque for step 0 is a stale command.
+  commands.Write(MakeCommand("arm0", 5, 0, {0.0, 0.0, 0.0}));
+  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.commands_rejected() == 1; }));
+  EXPECT_NE(statuses.last()->last_rejection().to_string().find("stale"), std::string::npos)
+      << statuses.last()->last_rejection().to_string();
+  while (states.Take(&state)) {
+  }
+  resets.Write(reset);
+  ASSERT_TRUE(next_state(&state));
+  EXPECT_EQ(state.step(), 0);
+  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.resets_accepted() == 2 && s.step() == 0; }));
+  // Before any command of the new episode, the same reset is a repeat: the
+  // twin answers with step 0 and counts no new reset.
+  resets.Write(reset);
+  ASSERT_TRUE(next_state(&state));
+  EXPECT_EQ(state.step(), 0);
+  commands.Write(MakeCommand("arm0", 5, 0, torque));
+  ASSERT_TRUE(next_state(&state));
+  EXPECT_EQ(state.step(), 1);
+  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.commands_accepted() == 2 && s.step() == 1; }));
+  EXPECT_EQ(statuses.last()->resets_accepted(), 2u);
+  EXPECT_EQ(statuses.last()->commands_rejected(), 1u);
+  EXPECT_EQ(statuses.last()->resets_rejected(), 0u);
   EXPECT_EQ(twin.Stop(SIGINT), 0) << twin.log();
 }
 
