@@ -25,6 +25,8 @@ build_packages=(
   libeigen3-dev libode-dev
   # DDS: fastrtps, fastcdr, the fastdds CLI and the IDL compiler (Java)
   libfastrtps-dev libfastcdr-dev fastdds-tools fastddsgen default-jre-headless
+  # a second DDS vendor for the interop test (tests/interop): Cyclone DDS's C library and idlc
+  cyclonedds-dev cyclonedds-tools
   # CLI, config, logging, JSON
   libcli11-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev
   # tests and benchmarks (pgrep and ps for the process tests)

@@ -110,3 +110,4 @@ set_tests_properties(example_custom_controller PROPERTIES TIMEOUT 300)
 # Needs root and iproute2/iptables; skipped (exit 77) without them.
 add_test(NAME netns_discovery_server COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/netns_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(netns_discovery_server PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+add_subdirectory(interop)  # other DDS vendors' clients (domains 129-131)
