@@ -82,7 +82,7 @@ msg::ServiceStatus TwinClient::WaitForTwin(Clock::time_point deadline) {
   }
   const std::string head = "no twin '" + twin_id_ + "' answered on DDS domain " +
                            std::to_string(participant_.domain()) + " within " +
-                           std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - start).count()) +
+                           std::to_string(std::chrono::round<std::chrono::milliseconds>(deadline - start).count()) +
                            " ms: ";
   if (!twin) {
     throw TwinUnavailable(head + "no status of it was heard (is twin_service running with --twin " + twin_id_ +

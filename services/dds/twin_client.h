@@ -54,8 +54,10 @@ using MetricsReader = Reader<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>
 /// twin answers a repeat with its state and changes nothing. It bounds what
 /// a lost sample costs, which DDS reliability alone would repair only at
 /// the writer's next periodic heartbeat, and it covers a reader that
-/// matched the twin's state writer after the answer was sent.
-inline constexpr std::chrono::milliseconds kRepeatAfter(100);
+/// matched the twin's state writer after the answer was sent. A lockstep
+/// round trip takes well under a millisecond; a repeat that was not needed
+/// costs one sample and one state.
+inline constexpr std::chrono::milliseconds kRepeatAfter(20);
 
 /// The service name twin_service puts in its status.
 inline constexpr char kTwinServiceName[] = "twin_service";

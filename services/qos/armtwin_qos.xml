@@ -5,8 +5,15 @@
   should define the same profile names (a missing one falls back to Fast
   DDS's defaults, with a warning in the log).
 
-  command / state / reset: reliable, keep-last, volatile: lockstep needs every
-    sample, and a sample from before a process started means nothing to it.
+  command / state / reset: keep-last, volatile (a sample from before a
+    process started means nothing to it). Their writers are reliable, their
+    readers best effort: lockstep is made reliable by the client, which
+    repeats an unanswered reset or command, and the twin, which answers a
+    repeat with its state (docs/protocol.md, "Repeats"). A reliable reader
+    would deliver a repeat only after the sample lost before it, which DDS
+    repairs at the writer's next periodic heartbeat, seconds later; a best
+    effort one delivers it at once. A reliable reader of another client
+    still matches these writers.
   disturbance: reliable and transient-local, one sample per instance (twin id,
     disturbance id), so a twin that starts later still receives it.
   status: reliable, transient-local, the last one per (twin, service): a
@@ -79,7 +86,7 @@
     </data_writer>
     <data_reader profile_name="command_reader">
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
@@ -99,7 +106,7 @@
     </data_writer>
     <data_reader profile_name="state_reader">
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
@@ -119,7 +126,7 @@
     </data_writer>
     <data_reader profile_name="reset_reader">
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>

@@ -121,6 +121,7 @@ class Process {
     if (!exited_) ::kill(pid_, signal);
   }
   int exit_code() const { return code_; }
+  pid_t pid() const { return pid_; }
   std::string log() const { return ReadText(log_path_); }
 
  private:
