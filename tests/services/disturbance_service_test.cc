@@ -4,6 +4,7 @@
 #include <fstream>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -90,6 +91,49 @@ TEST(DisturbanceServiceTest, ScenarioReachesALateTwinAndActsExactlyInItsWindow) 
     }
   }
   EXPECT_EQ(service.Stop(SIGINT), 0) << service.log();
+}
+
+// The rule for a disturbance whose publisher is gone, the same for every
+// publisher: the twin keeps it until it is cancelled or replaced (or, for a
+// `now` one, until its episode ends); its writer's leaving changes nothing.
+// disturbance_service killed with SIGKILL: past the twin's lease on it
+// (10 s), the twin still holds and applies its load, and a cancel from
+// anyone else removes it. Domain 100.
+TEST(DisturbanceServiceTest, AKilledPublishersDisturbancesStayUntilCancelled) {
+  const std::string dir = TestDir();
+  std::ofstream(dir + "/scenario.yaml") << R"(disturbances:
+  - id: steady
+    kind: joint_torque
+    values: [0, 0.05, 0]
+)";
+  Process twin("twin_service", {"--domain", "100"}, dir + "/twin.log");
+  Process service("disturbance_service", {"--scenario", dir + "/scenario.yaml", "--domain", "100"},
+                  dir + "/disturbance.log");
+  std::string out;
+  ASSERT_EQ(armtwin::testing::WaitForTwin(dir, 100, "arm0", 1, 60.0, nullptr, &out), 0) << out << twin.log();
+  service.Stop(SIGKILL);
+  // Fast DDS gives up a silent participant after its lease (10 s): by then
+  // the twin's disturbance reader has no writer left.
+  std::this_thread::sleep_for(12s);
+  Participant participant(100, "test");
+  TwinClient client(participant, "arm0", 10s);
+  client.WaitForTwin();
+  EXPECT_EQ(client.last_status().active_disturbances(), 1u);
+  msg::EpisodeReset reset;
+  reset.episode(1);
+  reset.q0(ToArray(sim::Vector3(0.0, 0.3, -0.8)));
+  client.Reset(reset);
+  EXPECT_TRUE(armtwin::testing::CompareMatrices(ToVector(client.Step(sim::Vector3::Zero()).disturbance_torque()),
+                                                sim::Vector3(0, 0.05, 0), 0.0));
+  ASSERT_EQ(armtwin::testing::RunTool("twinctl", {"cancel", "--domain", "100", "--twin", "arm0", "--id", "steady"},
+                                      dir + "/cancel.log", &out),
+            0)
+      << out;
+  reset.episode(2);
+  client.Reset(reset);
+  EXPECT_EQ(ToVector(client.Step(sim::Vector3::Zero()).disturbance_torque()).norm(), 0.0);
+  EXPECT_EQ(client.last_status().active_disturbances(), 0u);
+  EXPECT_EQ(twin.Stop(SIGINT), 0) << twin.log();
 }
 
 TEST(DisturbanceServiceTest, MalformedScenarioNamesTheEntryAndKey) {
