@@ -72,6 +72,9 @@ class Environment {
   /// How many disturbances the twin holds now.
   virtual std::size_t held_disturbances() = 0;
 
+  /// Whether the twin can stop answering (EnvironmentLost): one in another
+  /// process can, one in this process cannot.
+  virtual bool can_be_lost() const { return false; }
   /// After an EnvironmentLost: waits until `deadline` for a twin to answer
   /// again under the same id, holding the disturbances the lost one held,
   /// so that the next Reset starts an episode as it would have. The episode

@@ -48,6 +48,7 @@ class DdsEnvironment final : public agent::Environment {
   /// disturbances as the lost one did: the durable ones reach it as it
   /// matches their writers. @throws TwinUnavailable at `deadline`.
   void Reconnect(std::chrono::steady_clock::time_point deadline) override;
+  bool can_be_lost() const override { return true; }
 
   /// Creates the disturbance writer now (else on first use): for an
   /// environment used from another thread than its participant's, which

@@ -34,11 +34,17 @@ TwinClient::TwinClient(Participant& participant, std::string twin_id, std::chron
   waitset_.attach_condition(statuses_.condition());
 }
 
-bool TwinClient::DrainStatus(std::uint64_t* rejections_seen) {
+bool TwinClient::DrainStatus(std::uint64_t* rejections_seen, bool* other_twin) {
   bool rejected = false;
   msg::ServiceStatus status;
-  while (statuses_.Take(&status)) {
+  dds::SampleInfo info;
+  while (statuses_.Take(&status, &info)) {
     if (status.twin_id().to_string() != twin_id_ || status.service().to_string() != kTwinServiceName) {
+      continue;
+    }
+    if (twin_ && !SameParticipant(info.publication_handle, *twin_)) {
+      // Another twin_service under this id: the one found was restarted.
+      if (other_twin != nullptr) *other_twin = true;
       continue;
     }
     if (rejections_seen != nullptr && status.rejections() > *rejections_seen) {
@@ -109,19 +115,32 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
     return std::any_of(own.begin(), own.end(),
                        [&reason](const std::string& prefix) { return reason.rfind(prefix, 0) == 0; });
   };
+  // A twin_service that is not the one found answers under its id: the
+  // twin was restarted, and with it went the episode in progress (a new
+  // twin may even accept a repeated reset before it holds the
+  // disturbances the old one held).
+  const auto restarted = [&] {
+    return TwinUnavailable("twin '" + twin_id_ + "' was restarted: a new twin_service answers under its id, so the " +
+                           what + " (episode " + std::to_string(episode) + ", step " + std::to_string(step) +
+                           ") and the episode it belongs to are lost");
+  };
   dds::ConditionSeq active;
   while (true) {
     msg::JointState state;
-    while (states_.Take(&state)) {
+    dds::SampleInfo info;
+    while (states_.Take(&state, &info)) {
       if (state.twin_id().to_string() == twin_id_ && state.episode() == episode && state.step() == step) {
+        if (twin_ && !SameParticipant(info.publication_handle, *twin_)) throw restarted();
         last_state_ = state;
         DrainStatus(&rejections);
         return last_state_;
       }
     }
-    if (DrainStatus(&rejections) && !rejected_at && is_own(last_status_.last_rejection().to_string())) {
+    bool other_twin = false;
+    if (DrainStatus(&rejections, &other_twin) && !rejected_at && is_own(last_status_.last_rejection().to_string())) {
       rejected_at = Clock::now();
     }
+    if (other_twin) throw restarted();
     const auto now = Clock::now();
     if (rejected_at && now - *rejected_at > kRejectionGrace) {
       throw InputRejected(std::string(what) + " rejected by twin '" + twin_id_ +

@@ -23,7 +23,9 @@
 
 namespace armtwin::services {
 
-/// No twin answered within the timeout. An agent::EnvironmentLost, so that
+/// No twin answered within the timeout, or the twin was restarted in the
+/// middle of an episode (another twin_service answers under its id). An
+/// agent::EnvironmentLost, so that
 /// a learner can wait for the twin to come back (Environment::Reconnect).
 class TwinUnavailable : public agent::EnvironmentLost {
  public:
@@ -157,8 +159,9 @@ class TwinClient {
   const msg::JointState& AwaitState(std::uint32_t episode, std::int64_t step, const char* what,
                                     const std::vector<std::string>& own, const std::function<void()>& repeat);
   // Takes every pending status of this twin into last_status_; true if one
-  // showed a new rejection.
-  bool DrainStatus(std::uint64_t* rejections_seen);
+  // showed a new rejection. A status of another participant under the twin's
+  // id (a restarted twin) is skipped, and sets *other_twin.
+  bool DrainStatus(std::uint64_t* rejections_seen, bool* other_twin = nullptr);
 
   Participant& participant_;
   std::string twin_id_;
