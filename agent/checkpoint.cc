@@ -209,8 +209,13 @@ std::string ReadPayload(const std::string& path) {
   if (!in) throw CheckpointError("checkpoint '" + path + "': cannot open");
   std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::size_t header = sizeof(kMagic) + sizeof(std::uint32_t) + 2 * sizeof(std::uint64_t);
-  if (all.size() < header || std::memcmp(all.data(), kMagic, sizeof(kMagic)) != 0) {
+  if (all.empty()) throw CheckpointError("checkpoint '" + path + "': empty file");
+  if (all.size() < sizeof(kMagic) || std::memcmp(all.data(), kMagic, sizeof(kMagic)) != 0) {
     throw CheckpointError("checkpoint '" + path + "': not an armtwin checkpoint");
+  }
+  if (all.size() < header) {
+    throw CheckpointError("checkpoint '" + path + "': truncated: " + std::to_string(all.size()) +
+                          " bytes, shorter than its " + std::to_string(header) + "-byte header");
   }
   std::uint32_t version = 0;
   std::uint64_t length = 0, checksum = 0;
@@ -221,9 +226,19 @@ std::string ReadPayload(const std::string& path) {
     throw CheckpointError("checkpoint '" + path + "': format version " + std::to_string(version) +
                           ", this build reads version " + std::to_string(kCheckpointVersion));
   }
-  if (all.size() - header != length) throw CheckpointError("checkpoint '" + path + "': truncated");
+  // A torn write shows as a short file; a flipped byte anywhere, the length
+  // field's included, as a length or checksum mismatch.
+  const std::uint64_t have = all.size() - header;
+  if (have != length) {
+    throw CheckpointError("checkpoint '" + path + "': " + (have < length ? "truncated" : "longer than its header says") +
+                          ": the header gives a payload of " + std::to_string(length) + " bytes, the file holds " +
+                          std::to_string(have));
+  }
   std::string payload = all.substr(header);
-  if (Fnv1a64(payload) != checksum) throw CheckpointError("checkpoint '" + path + "': checksum mismatch (corrupt)");
+  if (Fnv1a64(payload) != checksum) {
+    throw CheckpointError("checkpoint '" + path + "': checksum mismatch (corrupt): the header's FNV-1a-64 is " +
+                          std::to_string(checksum) + ", the payload's " + std::to_string(Fnv1a64(payload)));
+  }
   return payload;
 }
 

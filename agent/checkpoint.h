@@ -4,9 +4,11 @@
 /// Checkpoints of a training run: both pairs' actors, critics and targets,
 /// their Adam states, replay buffers and exploration noise, the run's
 /// generator and progress, and the config text it was started with. A
-/// versioned binary format with a checksum, written to a temporary file and
-/// renamed, so that killing the process at any moment leaves either the old
-/// checkpoint or the new one, never a torn file.
+/// versioned binary format with a checksum, written through util::AtomicFile
+/// (a synced temporary renamed over the file), so that killing the process
+/// at any moment leaves either the old checkpoint or the new one, never a
+/// torn file; and a file torn or corrupted some other way is refused on
+/// load, never half read.
 ///
 /// Layout (little-endian): "ARMTWIN\0CKPT" magic (12 bytes), format version
 /// (u32), payload length (u64), FNV-1a-64 checksum of the payload (u64),
@@ -23,8 +25,10 @@ namespace armtwin::agent {
 /// The format version this build writes and reads.
 inline constexpr std::uint32_t kCheckpointVersion = 1;
 
-/// A checkpoint that cannot be used: not a checkpoint, another version,
-/// corrupt (checksum), truncated, or for another network shape.
+/// A checkpoint that cannot be used: empty, not a checkpoint, another
+/// version, truncated or longer than its header says (the payload length),
+/// corrupt (the checksum), or for another network shape. The message names
+/// the file and what is wrong.
 class CheckpointError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

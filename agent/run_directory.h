@@ -31,8 +31,19 @@
 ///                    max_episodes}, in order; written at every stage's
 ///                    end and when the run stops
 ///
-/// Every file is written whole or not at all (util::AtomicFile); metrics.csv
-/// is appended a flushed row at a time.
+/// After a crash. Every file but metrics.csv is written whole or not at all
+/// (util::AtomicFile: a synced temporary renamed over it), so a process
+/// killed at any moment, even while writing a checkpoint, leaves each file
+/// with its old content or its new. metrics.csv is appended a flushed row an
+/// episode and synced before each checkpoint, so that it holds at least the
+/// rows the checkpoint covers. The rule on resume (Resume): the directory is
+/// brought back to its checkpoint. metrics.csv keeps its header and the rows
+/// of the episodes the checkpoint covers, and drops every row after them,
+/// a torn last line included: the resumed run trains those episodes again
+/// and writes their rows again, so no episode is missing or written twice.
+/// best.ckpt and best.json stay only as a pair whose check the checkpoint
+/// covers; policy.ckpt and stages.json are written again from the
+/// checkpoint; the temporaries a killed writer left are removed.
 
 #include <fstream>
 #include <string>
@@ -65,10 +76,30 @@ class RunDirectory {
   std::string stages() const { return File("stages.json"); }
 
   /// A fresh run in a possibly used directory: nothing of an old run may
-  /// pass for this one's. Drops best.ckpt, best.json, stages.json and
-  /// (unless the run has a scenario of its own) scenario.yaml, writes
-  /// config.yaml and the metrics header.
+  /// pass for this one's, not even after this one is killed before its first
+  /// checkpoint. Drops checkpoint.ckpt, policy.ckpt, best.ckpt, best.json,
+  /// stages.json, timing.json, fleet.yaml, (unless the run has a scenario of
+  /// its own) scenario.yaml and stale temporaries; writes config.yaml and the
+  /// metrics header.
   void StartFresh(const std::string& config_text, bool has_scenario);
+
+  /// What Resume changed.
+  struct Resumed {
+    /// metrics.csv rows past the checkpoint (or torn), dropped.
+    int dropped_metrics_rows = 0;
+    /// best.ckpt and best.json were dropped: not a pair, or from a check
+    /// after the checkpoint.
+    bool dropped_best = false;
+    /// Temporaries of killed writers, removed.
+    int removed_temporaries = 0;
+  };
+
+  /// A resumed run, `trainer` just restored from checkpoint.ckpt (built from
+  /// `config_text`, `config`): brings the directory back to that checkpoint
+  /// by the rule above, before anything else is written. Idempotent, so a
+  /// process killed in the middle of it is resumed the same way.
+  /// @throws std::runtime_error naming metrics.csv when it has no header.
+  Resumed Resume(Trainer& trainer, const std::string& config_text, const TrainingConfig& config);
 
   /// The scenario file the run trains under: `given`, copied into the run as
   /// scenario.yaml; else, on resume, the run's own scenario.yaml if there is
@@ -89,10 +120,15 @@ class RunDirectory {
   /// `config`'s thresholds and limits.
   void SaveStages(const Trainer& trainer, const TrainingConfig& config);
 
-  /// Writes checkpoint.ckpt and policy.ckpt.
+  /// Syncs metrics.csv, then writes checkpoint.ckpt and policy.ckpt (in
+  /// that order: policy.ckpt is never ahead of checkpoint.ckpt).
   void SaveCheckpoints(Trainer& trainer, const std::string& config_text);
 
  private:
+  /// Cuts metrics.csv back to its header and the rows of episodes 1 to
+  /// `episodes`; returns how many rows were dropped.
+  int KeepMetricsUpTo(int episodes);
+
   std::string dir_;
   std::ofstream metrics_;
 };

@@ -119,8 +119,18 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
   Trainer trainer(config, model, fleet);
   if (spec.resume) {
     LoadCheckpoint(run.checkpoint(), trainer);
+    // The run directory as the checkpoint left it (RunDirectory::Resume): the
+    // episodes after it are trained again, and their metrics rows with them.
+    const RunDirectory::Resumed resumed = run.Resume(trainer, config_text, config);
     Say(hooks.info, "resumed from " + run.checkpoint() + " at stage " + std::to_string(trainer.stage()) +
                         ", episode " + std::to_string(trainer.episodes()));
+    if (resumed.dropped_metrics_rows > 0) {
+      Say(hooks.info, "dropped " + std::to_string(resumed.dropped_metrics_rows) + " row(s) of " + run.metrics() +
+                          " past the checkpoint; those episodes are trained again");
+    }
+    if (resumed.dropped_best) {
+      Say(hooks.info, "dropped best.ckpt and best.json: not a pair from a check the checkpoint covers");
+    }
   }
   const std::string where = envs.size() == 1 ? "the " + envs.front()->Describe()
                                              : std::to_string(envs.size()) + " twins in lockstep (" +

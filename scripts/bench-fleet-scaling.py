@@ -49,7 +49,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
-from fleet_procs import cpu_seconds, stop  # noqa: E402
+from fleet_procs import cpu_seconds, stop, write_atomic  # noqa: E402
 
 
 def wait_for(bin_dir, domain, twin, log):
@@ -259,11 +259,11 @@ def main():
                 if mode not in ("in-process", "dds"):
                     raise SystemExit(f"--modes: '{mode}' is neither in-process nor dds")
                 results.append(run_one(a, bin_dir, mode, n, updates, out))
-                (out / "bench.json").write_text(json.dumps(results, indent=2) + "\n")
+                write_atomic(out / "bench.json", json.dumps(results, indent=2) + "\n")
     text = table(results)
     header = (f"config {a.config}, seed {a.seed}, scenario {a.scenario}, sets {a.set or 'none'}; "
               f"{os.cpu_count()} cores\n\n")
-    (out / "bench.md").write_text(header + text + "\n")
+    write_atomic(out / "bench.md", header + text + "\n")
     print(header + text)
 
 

@@ -1,5 +1,6 @@
 """Process helpers of the fleet benchmarks (bench-fleet-idle.py,
-bench-fleet-scaling.py): stopping what they started, reading CPU time."""
+bench-fleet-scaling.py): stopping what they started, reading CPU time,
+writing a results file whole or not at all."""
 
 import os
 import signal
@@ -31,3 +32,21 @@ def cpu_seconds(pid):
     except OSError:
         return 0.0
     return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def write_atomic(path, text):
+    """Writes `text` to `path` as util::AtomicFile does: a temporary beside it
+    (NAME.tmp.PID), synced, renamed over it, the directory synced; a benchmark
+    killed at any moment leaves the previous file whole."""
+    path = Path(path)
+    tmp = path.with_name(f"{path.name}.tmp.{os.getpid()}")
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    fd = os.open(path.parent, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

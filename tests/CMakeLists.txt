@@ -43,6 +43,7 @@ armtwin_test(agent/goals_test armtwin_agent)
 armtwin_test(agent/sweep_test armtwin_agent)
 armtwin_test(agent/trainer_test armtwin_agent)
 armtwin_test(agent/checkpoint_test armtwin_agent)
+armtwin_test(agent/run_directory_test armtwin_agent)
 armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
 
@@ -97,6 +98,13 @@ endforeach()
 # checked against each seed's own files.
 add_test(NAME seed_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/seed_sweep_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(seed_sweep PROPERTIES TIMEOUT 600)
+
+# agent_service survives SIGKILL: a small in-process training killed twenty
+# times at seeded random moments (several during a checkpoint write) and
+# resumed; every checkpoint loads, and the run ends as an uninterrupted one
+# (domains 132-133).
+add_test(NAME agent_kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/kill_resume_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(agent_kill_resume PROPERTIES TIMEOUT 900)
 
 # cmake --install, then examples/custom_controller built against the
 # installed package alone (find_package(armtwin)) and run.

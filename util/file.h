@@ -2,7 +2,8 @@
 
 /// @file
 /// Files as armtwin reads and writes them: a whole text file at once, and
-/// an output that appears under its name complete or not at all.
+/// an output that appears under its name complete or not at all, even if
+/// the process is killed or the machine loses power while writing it.
 
 #include <fstream>
 #include <optional>
@@ -14,13 +15,16 @@ namespace armtwin::util {
 /// path when it cannot be read.
 std::string ReadTextFile(const std::string& path);
 
-/// A file written under a temporary name and renamed over `path` on
-/// Commit(); if destroyed without Commit() (an exception, an early return)
-/// the temporary is removed and `path` is untouched.
+/// A file written under a temporary name beside `path` (path + ".tmp.<pid>")
+/// and, on Commit(), synced, renamed over `path` and made durable by syncing
+/// the directory: after a crash at any moment `path` holds its old content or
+/// the new one, whole. If destroyed without Commit() (an exception, an early
+/// return) the temporary is removed and `path` is untouched; a process killed
+/// before Commit() leaves the temporary (RemoveStaleTemporaries).
 class AtomicFile {
  public:
-  /// Opens `path` + ".tmp.<pid>" for writing; throws std::runtime_error
-  /// naming the path when it cannot.
+  /// Opens the temporary for writing; throws std::runtime_error naming the
+  /// path when it cannot.
   explicit AtomicFile(std::string path);
   ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
@@ -28,8 +32,9 @@ class AtomicFile {
 
   /// The stream to write to.
   std::ofstream& stream() { return out_; }
-  /// Flushes, checks the stream, and renames the file into place; throws
-  /// std::runtime_error naming the path on any failure.
+  /// Flushes and checks the stream, syncs the temporary, renames it into
+  /// place and syncs the directory; throws std::runtime_error naming the
+  /// path on any failure.
   void Commit();
 
  private:
@@ -38,6 +43,20 @@ class AtomicFile {
   std::ofstream out_;
   bool committed_ = false;
 };
+
+/// Whether a file name (no directory) is an AtomicFile temporary,
+/// NAME.tmp.<pid>; its writer's process id in `pid` when it is.
+bool IsAtomicTemporary(const std::string& file_name, long* pid = nullptr);
+
+/// Removes the AtomicFile temporaries directly in `dir` whose writer is no
+/// longer running: what a process killed while writing leaves behind. A
+/// missing `dir` has none. @return how many were removed.
+int RemoveStaleTemporaries(const std::string& dir);
+
+/// Syncs an existing file's content to the disk (fsync), e.g. an appended
+/// log before a file that refers to it is written; throws
+/// std::runtime_error naming the path on failure.
+void SyncFile(const std::string& path);
 
 /// The directory of the running executable (/proc/self/exe), or nothing
 /// where it cannot be told: where installed data is looked for.

@@ -1,13 +1,18 @@
 #include "agent/checkpoint.h"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "agent/environment.h"
 #include "agent/training_config.h"
 #include "test_util.h"
+#include "util/file.h"
 
 namespace armtwin::agent {
 namespace {
@@ -111,6 +116,101 @@ TEST(CheckpointTest, CorruptTruncatedAndForeignFilesAreRefused) {
   wide_config.replace(wide_config.find("pair1: {"), 8, "pair1: {hidden: [32, 32], ");
   Trainer wide(ParseTrainingConfig(wide_config), Loose(), env);
   EXPECT_THROW(LoadCheckpoint(dir + "/good.ckpt", wide), CheckpointError);
+}
+
+// What a crash can leave: a file cut short at any point, or one byte changed
+// anywhere (the header's fields included). Each is refused on load, with an
+// error naming the file and what is wrong; none is half read.
+TEST(CheckpointTest, TruncatedOrFlippedFilesAreRefusedNamingTheFault) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer t(config, Loose(), env);
+  t.TrainEpisode();
+  const std::string path = dir + "/run.ckpt";
+  SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
+  const std::string good = Bytes(path);
+  const std::size_t header = 12 + 4 + 8 + 8;
+  ASSERT_GT(good.size(), header + 1000);
+  // The message for `bytes` written to `path`, or "" when it was accepted.
+  auto refusal = [&](const std::string& bytes) -> std::string {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    Trainer target(config, Loose(), env);
+    try {
+      LoadCheckpoint(path, target);
+      return "";
+    } catch (const CheckpointError& e) {
+      return e.what();
+    }
+  };
+  auto contains = [](const std::string& text, const std::string& needle) {
+    return text.find(needle) != std::string::npos;
+  };
+  std::vector<std::size_t> cuts = {0, 5, 12, 20, header - 1, header, header + 1, good.size() / 2, good.size() - 1};
+  for (std::size_t cut : cuts) {
+    const std::string why = refusal(good.substr(0, cut));
+    EXPECT_TRUE(contains(why, "'" + path + "'")) << "cut at " << cut << ": " << why;
+    EXPECT_TRUE(cut < 12 ? contains(why, "empty") || contains(why, "not an armtwin checkpoint")
+                         : contains(why, "truncated"))
+        << "cut at " << cut << ": " << why;
+  }
+  // Every byte of the header after the magic, and bytes spread over the
+  // payload, each with one bit flipped.
+  std::vector<std::size_t> flips;
+  for (std::size_t i = 12; i < header; ++i) flips.push_back(i);
+  for (std::size_t i = header; i < good.size(); i += good.size() / 97) flips.push_back(i);
+  flips.push_back(good.size() - 1);
+  for (std::size_t i : flips) {
+    std::string bytes = good;
+    bytes[i] = static_cast<char>(bytes[i] ^ 0x01);
+    const std::string why = refusal(bytes);
+    const char* expected = i < 16 ? "format version" : i < 24 ? "payload of" : "checksum mismatch";
+    EXPECT_TRUE(contains(why, expected)) << "byte " << i << " flipped: '" << why << "', expected '" << expected << "'";
+    EXPECT_TRUE(contains(why, "'" + path + "'")) << why;
+  }
+  // The same bytes, whole again, load.
+  EXPECT_EQ(refusal(good), "");
+}
+
+// A SaveCheckpoint killed while writing leaves its temporary beside the
+// checkpoint: loading reads the checkpoint alone, the next save replaces it,
+// and a new run's start removes the temporary once its writer is gone.
+TEST(CheckpointTest, ALeftoverTemporaryDoesNotConfuseLoading) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer t(config, Loose(), env);
+  t.TrainEpisode();
+  const std::string path = dir + "/checkpoint.ckpt";
+  SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
+  const std::string good = Bytes(path);
+  // A process that is gone: a child that has exited and been reaped.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);
+  const std::string dead = path + ".tmp." + std::to_string(child);
+  const std::string live = path + ".tmp." + std::to_string(::getpid());
+  std::ofstream(dead, std::ios::binary) << good.substr(0, good.size() / 3);
+  std::ofstream(live, std::ios::binary) << "half";
+
+  Trainer loaded(config, Loose(), env);
+  LoadCheckpoint(path, loaded);
+  EXPECT_EQ(loaded.episodes(), 1);
+  EXPECT_THROW(LoadCheckpoint(dead, loaded), CheckpointError);
+  // The next save writes over this process's own leftover and renames it.
+  t.TrainEpisode();
+  SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
+  EXPECT_FALSE(fs::exists(live));
+  Trainer later(config, Loose(), env);
+  LoadCheckpoint(path, later);
+  EXPECT_EQ(later.episodes(), 2);
+  // Only the dead writer's temporary is stale.
+  std::ofstream(live, std::ios::binary) << "half";
+  EXPECT_EQ(util::RemoveStaleTemporaries(dir), 1);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(path));
 }
 
 TEST(CheckpointTest, PolicyFilesHoldNoReplay) {

@@ -1,5 +1,8 @@
 #include "util/file.h"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -33,6 +36,40 @@ TEST(AtomicFileTest, AppearsOnlyOnCommit) {
   std::getline(in, line);
   EXPECT_EQ(line, "whole");
   EXPECT_THROW(AtomicFile("/nonexistent-dir/x.csv"), std::runtime_error);
+}
+
+TEST(AtomicFileTest, OnlyTheTemporariesOfEndedWritersAreStale) {
+  long pid = 0;
+  EXPECT_TRUE(IsAtomicTemporary("checkpoint.ckpt.tmp.4242", &pid));
+  EXPECT_EQ(pid, 4242);
+  for (const char* name : {"checkpoint.ckpt", "x.tmp", "x.tmp.", "x.tmp.12a", ".tmp.12", "x.tmp.-3", "x.tmp.0"}) {
+    EXPECT_FALSE(IsAtomicTemporary(name)) << name;
+  }
+  const std::string dir = ::testing::TempDir() + "/stale_temporaries";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // A writer that has ended: a child that exited and was reaped.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);
+  const std::string dead = dir + "/a.csv.tmp." + std::to_string(child);
+  const std::string live = dir + "/a.csv.tmp." + std::to_string(::getpid());
+  const std::string plain = dir + "/notes.tmp";
+  for (const std::string& path : {dead, live, plain}) std::ofstream(path) << "x";
+  EXPECT_EQ(RemoveStaleTemporaries(dir), 1);
+  EXPECT_FALSE(std::filesystem::exists(dead));
+  EXPECT_TRUE(std::filesystem::exists(live));
+  EXPECT_TRUE(std::filesystem::exists(plain));
+  EXPECT_EQ(RemoveStaleTemporaries(dir + "/missing"), 0);
+  // A committed file leaves no temporary of its own.
+  {
+    AtomicFile file(dir + "/b.csv");
+    file.stream() << "b\n";
+    file.Commit();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/b.csv.tmp." + std::to_string(::getpid())));
+  EXPECT_EQ(ReadTextFile(dir + "/b.csv"), "b\n");
 }
 
 TEST(FileTest, ReadTextFileReadsItWholeOrSaysWhichFile) {
