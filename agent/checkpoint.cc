@@ -161,7 +161,9 @@ void PutPair(Writer& w, DdpgAgent& pair, CheckpointKind kind) {
   w.PutFloats(st.discounts.data(), static_cast<std::uint64_t>(size));
 }
 
-void GetPair(Reader& r, DdpgAgent& pair, const char* name) {
+// With `restore_buffer` false the buffer's part is read and checked but the
+// pair's buffer is left as it is.
+void GetPair(Reader& r, DdpgAgent& pair, const char* name, bool restore_buffer = true) {
   pair.set_updates(r.Get<std::int64_t>());
   GetNet(r, pair.actor(), name);
   GetNet(r, pair.actor_target(), name);
@@ -196,6 +198,7 @@ void GetPair(Reader& r, DdpgAgent& pair, const char* name) {
   get_entries(&st.terminals, "terminals");
   r.GetColumns(&st.next_states, "next states");
   get_entries(&st.discounts, "discounts");
+  if (!restore_buffer) return;
   try {
     buffer.Restore(std::move(st));
   } catch (const std::exception& e) {
@@ -242,10 +245,8 @@ std::string ReadPayload(const std::string& path) {
   return payload;
 }
 
-}  // namespace
-
-void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string& config_text,
-                    CheckpointKind kind) {
+// The payload of a checkpoint of `trainer`.
+std::string EncodePayload(Trainer& trainer, const std::string& config_text, CheckpointKind kind) {
   Writer w;
   w.Put<std::uint32_t>(kind == CheckpointKind::kFull ? 0u : 1u);
   w.PutString(config_text);
@@ -260,8 +261,17 @@ void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string
   w.PutString(rng.str());
   PutPair(w, trainer.pair1(), kind);
   PutPair(w, trainer.pair2(), kind);
+  return w.bytes();
+}
 
-  const std::string& payload = w.bytes();
+// Restores a payload into `trainer`; `where` names it in errors.
+void DecodePayload(const std::string& payload, const std::string& where, Trainer& trainer, bool restore_buffers);
+
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string& config_text,
+                    CheckpointKind kind) {
+  const std::string payload = EncodePayload(trainer, config_text, kind);
   util::AtomicFile file(path);
   std::ofstream& out = file.stream();
   out.write(kMagic, sizeof(kMagic));
@@ -282,8 +292,19 @@ std::string ReadCheckpointConfig(const std::string& path) {
 }
 
 void LoadCheckpoint(const std::string& path, Trainer& trainer) {
-  const std::string payload = ReadPayload(path);
-  Reader r(payload, path);
+  DecodePayload(ReadPayload(path), path, trainer, true);
+}
+
+std::string SaveTrainerState(Trainer& trainer) { return EncodePayload(trainer, "", CheckpointKind::kPolicy); }
+
+void RestoreTrainerState(const std::string& state, Trainer& trainer) {
+  DecodePayload(state, "the trainer's saved state", trainer, false);
+}
+
+namespace {
+
+void DecodePayload(const std::string& payload, const std::string& where, Trainer& trainer, bool restore_buffers) {
+  Reader r(payload, where);
   r.Get<std::uint32_t>();  // kind: a policy file simply holds empty buffers
   r.GetString();           // config, read by ReadCheckpointConfig
   const auto stage = r.Get<std::int64_t>();
@@ -301,11 +322,13 @@ void LoadCheckpoint(const std::string& path, Trainer& trainer) {
   std::istringstream rng(r.GetString());
   trainer.rng().Load(rng);
   if (!rng) r.Fail("generator state unreadable");
-  GetPair(r, trainer.pair1(), "pair1");
-  GetPair(r, trainer.pair2(), "pair2");
+  GetPair(r, trainer.pair1(), "pair1", restore_buffers);
+  GetPair(r, trainer.pair2(), "pair2", restore_buffers);
   if (!r.at_end()) r.Fail("trailing bytes");
   trainer.RestoreProgress(static_cast<int>(stage), static_cast<int>(episodes), static_cast<int>(stage_episodes),
                           total_steps, stage_endings);
 }
+
+}  // namespace
 
 }  // namespace armtwin::agent

@@ -56,4 +56,12 @@ std::string ReadCheckpointConfig(const std::string& path);
 /// @throws CheckpointError naming the path and what is wrong.
 void LoadCheckpoint(const std::string& path, Trainer& trainer);
 
+/// The trainer's state but its replay buffers, in memory (a policy
+/// checkpoint's payload): with ReplayBuffer::Mark, what a learner keeps to
+/// undo a round of episodes, as when a twin was lost in it.
+std::string SaveTrainerState(Trainer& trainer);
+/// Restores SaveTrainerState's result into the trainer it came from (the
+/// replay buffers are left as they are). @throws CheckpointError.
+void RestoreTrainerState(const std::string& state, Trainer& trainer);
+
 }  // namespace armtwin::agent

@@ -1,8 +1,10 @@
 #include "agent/training_run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -41,6 +43,34 @@ std::string Millimetres(double metres) {
 void Say(const std::function<void(const std::string&)>& hook, const std::string& text) {
   if (hook) hook(text);
 }
+
+// What a round of episodes changes in the learner, kept while the round
+// runs so that it can be undone: the networks, optimisers, generator and
+// progress (SaveTrainerState) and the replay buffers (ReplayBuffer::Mark).
+// Undone, the round runs again exactly as it first would have.
+class RoundMark {
+ public:
+  explicit RoundMark(Trainer& trainer) : trainer_(trainer), state_(SaveTrainerState(trainer)) {
+    trainer_.pair1().buffer().Mark();
+    trainer_.pair2().buffer().Mark();
+  }
+  ~RoundMark() {
+    trainer_.pair1().buffer().ClearMark();
+    trainer_.pair2().buffer().ClearMark();
+  }
+  RoundMark(const RoundMark&) = delete;
+  RoundMark& operator=(const RoundMark&) = delete;
+
+  void RollBack() {
+    RestoreTrainerState(state_, trainer_);
+    trainer_.pair1().buffer().RollBack();
+    trainer_.pair2().buffer().RollBack();
+  }
+
+ private:
+  Trainer& trainer_;
+  std::string state_;
+};
 
 // timing.json: where this process's training time went (TrainerTimes).
 void SaveTiming(const std::string& path, Trainer& trainer, std::size_t twins, double wall_seconds) {
@@ -141,9 +171,30 @@ TrainingOutcome RunTraining(const TrainingRunSpec& spec, EnvironmentProvider& en
   const auto start = Clock::now();
   std::int64_t steps_since_start = 0;
   int last_stage = trainer.stage();
+  const bool reconnect = spec.reconnect_timeout > 0.0 &&
+                         std::any_of(envs.begin(), envs.end(), [](const Environment* e) { return e->can_be_lost(); });
   while (!trainer.finished() && !stop.load()) {
     const int episodes_before = trainer.episodes();
-    const std::vector<EpisodeReport> round = trainer.TrainRound();
+    std::vector<EpisodeReport> round;
+    {
+      // Only a twin that can be lost (over DDS) needs the round kept.
+      std::optional<RoundMark> mark;
+      if (reconnect) mark.emplace(trainer);
+      try {
+        round = trainer.TrainRound();
+      } catch (const EnvironmentLost& e) {
+        if (!reconnect) throw;
+        Say(hooks.warn, std::string("lost a twin: ") + e.what() + "; waiting up to " +
+                            util::FormatDouble(spec.reconnect_timeout) + " s for it to answer again");
+        const auto deadline =
+            Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(spec.reconnect_timeout));
+        for (Environment* env : envs) env->Reconnect(deadline);
+        mark->RollBack();
+        Say(hooks.warn, "the twin answers again; episode " + std::to_string(trainer.episodes() + 1) +
+                            " starts again from its reset (the interrupted round's transitions are dropped)");
+        continue;
+      }
+    }
     for (const EpisodeReport& r : round) {
       steps_since_start += r.steps + r.evaluation_steps;
       TrainingProgress progress;

@@ -45,6 +45,11 @@ struct TrainingRunSpec {
   /// order; empty: plain twins (on resume, the run's fleet.yaml if it has
   /// one).
   std::vector<FleetMember> fleet;
+  /// When a twin stops answering (EnvironmentLost), how long to wait for it
+  /// to answer again, s; the round of episodes it broke is then undone (its
+  /// transitions dropped, the learner as it was before the round) and run
+  /// again from its resets. 0: give up at once (the error propagates).
+  double reconnect_timeout = 60.0;
 };
 
 /// Where a run stands after an episode.
@@ -62,7 +67,8 @@ struct TrainingProgress {
 struct TrainingHooks {
   /// Plain messages (the run's start, stage endings, the end).
   std::function<void(const std::string&)> info;
-  /// A stage that ended on its episode limit, not its threshold.
+  /// A stage that ended on its episode limit, not its threshold; a twin lost
+  /// and waited for.
   std::function<void(const std::string&)> warn;
   /// After every episode (progress lines, metrics topics).
   std::function<void(const EpisodeReport&, const TrainingProgress&)> episode;

@@ -64,6 +64,11 @@ armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
 add_dependencies(agent_service_test twin_service agent_service twinctl disturbance_service)
 armtwin_test(services/fleet_service_test nlohmann_json::nlohmann_json)
 add_dependencies(fleet_service_test twin_service agent_service twinctl)
+# A hostile client (flood_client) floods a twin while an evaluation runs.
+add_executable(flood_client services/flood_client.cc)
+target_link_libraries(flood_client PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
+armtwin_test(services/flood_test armtwin_dds)
+add_dependencies(flood_test twin_service agent_service twinctl flood_client)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)

@@ -259,6 +259,12 @@ int Run(int argc, char** argv) {
       ->excludes(resume);
   train->add_option("--scenario", train_spec.scenario,
                     "disturbance scenario YAML to train under (in-process: applied; DDS: published to the twin)");
+  train
+      ->add_option("--reconnect-timeout", train_spec.reconnect_timeout,
+                   "DDS: when a twin stops answering, wait this many seconds for it to answer again, then run the "
+                   "interrupted episodes again from their resets (0: exit 2 at once)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   train->add_option("--wait-disturbances", train_spec.wait_disturbances,
                     "DDS: start only once the twin holds at least N disturbances (e.g. disturbance_service's)")
       ->check(CLI::NonNegativeNumber);

@@ -297,7 +297,9 @@ TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
   auto twin = std::make_unique<Process>("twin_service", std::vector<std::string>{"--domain", "96", "--config", config},
                                         dir + "/twin.log");
   ASSERT_EQ(WaitForTwin(dir, 96), 0) << twin->log();
-  Process agent("agent_service", {"train", "--config", config, "--domain", "96", "--timeout", "2", "--out", dir + "/run"},
+  Process agent("agent_service",
+                {"train", "--config", config, "--domain", "96", "--timeout", "2", "--reconnect-timeout", "1", "--out",
+                 dir + "/run"},
                 dir + "/agent.log");
   // Kill the twin once training is under way: an episode is in metrics.csv.
   for (const auto deadline = std::chrono::steady_clock::now() + 120s;
@@ -309,6 +311,7 @@ TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
   ASSERT_TRUE(agent.WaitExit(15000ms)) << agent.log();
   EXPECT_EQ(agent.exit_code(), 2) << agent.log();
   EXPECT_NE(agent.log().find("did not answer"), std::string::npos) << agent.log();
+  EXPECT_NE(agent.log().find("waiting up to 1 s"), std::string::npos) << agent.log();
   EXPECT_NE(agent.log().find("nothing was trained on a stale state"), std::string::npos);
   // And with no twin at all it says so up front.
   std::string out;
@@ -317,6 +320,67 @@ TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
                     dir + "/none.log", &out),
             2);
   EXPECT_NE(out.find("no twin 'arm0' answered on DDS domain 97"), std::string::npos) << out;
+}
+
+// twin_service killed (SIGKILL) in the middle of stage 2 and a new one
+// started: the agent waits for it, runs the interrupted episode again from
+// its reset with the learner as it was before it, and ends with the policy
+// of a training that was never interrupted, bit for bit (the in-process one:
+// over DDS they are the same). Domains 80 (DDS) and 86 (in-process).
+TEST(AgentServiceTest, TrainingGoesOnWhenItsTwinIsRestarted) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 40, points: 400");
+  constexpr int kEpisodes = 42;
+  const std::string config = WriteConfig(dir, text);
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--domain", "86", "--out",
+                                      dir + "/local"},
+                    dir + "/local.log", &out),
+            0)
+      << out;
+  const std::vector<std::string> twin_args = {"--domain", "80", "--config", config};
+  auto twin = std::make_unique<Process>("twin_service", twin_args, dir + "/twin1.log");
+  ASSERT_EQ(WaitForTwin(dir, 80), 0) << twin->log();
+  Process agent("agent_service",
+                {"train", "--config", config, "--domain", "80", "--timeout", "2", "--reconnect-timeout", "60", "--out",
+                 dir + "/dds"},
+                dir + "/agent.log");
+  // Kill the twin once stage 2 is under way: a stage-2 episode is in metrics.csv.
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       agent.running() && LastLine(dir + "/dds/metrics.csv").substr(0, 2) != "2," &&
+       std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_EQ(LastLine(dir + "/dds/metrics.csv").substr(0, 2), "2,") << agent.log();
+  // A little later, in the middle of the next episode (they last about 0.1 s).
+  std::this_thread::sleep_for(40ms);
+  const int episodes_at_kill = Episodes(dir + "/dds/metrics.csv");
+  ASSERT_LT(episodes_at_kill, kEpisodes - 5) << "the training was nearly over before the twin could be killed";
+  twin->Stop(SIGKILL);
+  std::this_thread::sleep_for(500ms);
+  twin = std::make_unique<Process>("twin_service", twin_args, dir + "/twin2.log");
+  ASSERT_TRUE(agent.WaitExit(120000ms)) << agent.log();
+  ASSERT_EQ(agent.exit_code(), 0) << agent.log();
+  EXPECT_NE(agent.log().find("lost a twin"), std::string::npos) << agent.log();
+  // The new twin trained the rest: the interrupted episode again and those after it.
+  std::optional<TwinStatus> status;
+  ASSERT_EQ(WaitForTwin(dir, 80, "arm0", 0, 60.0, &status, &out), 0) << out;
+  ASSERT_TRUE(status.has_value());
+  // (Another episode may have ended between the count and the kill.)
+  EXPECT_GE(status->resets_accepted, kEpisodes - episodes_at_kill - 1) << out;
+  EXPECT_LE(status->resets_accepted, kEpisodes - episodes_at_kill) << out;
+  EXPECT_EQ(status->resets_rejected + status->commands_rejected, 0) << out;
+  EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
+  EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"))
+      << "the training interrupted by the twin's restart ended elsewhere than an uninterrupted one";
+  // And its policy evaluates as any other.
+  ASSERT_EQ(RunTool("agent_service", {"evaluate", "--policy", dir + "/dds/policy.ckpt", "--trajectory", "helix3d",
+                                      "--domain", "80", "--out", dir + "/eval"},
+                    dir + "/eval.log", &out),
+            0)
+      << out;
+  EXPECT_TRUE(fs::exists(dir + "/eval/trace.csv"));
 }
 
 // The classical baselines run through the same evaluation as a policy: over
