@@ -88,6 +88,7 @@ add_dependencies(foreign_sample_bench twin_service)
 
 add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
+target_compile_definitions(agent_bench PRIVATE ARMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # scripts/run.sh, the main job, end to end with real processes (domains
 # 110-113, 118, 119): a quick run, a failing one, an interrupted one, bad

@@ -4,11 +4,21 @@
 // this kind of machine: RLtools (OpenBLAS, fast-math) critic 68 us + actor
 // 56 us at minibatch 100; the goal is a whole update <= 100 us on one core.
 //
+// BM_KeepRound: what a DDS training pays per round of episodes to be able
+// to undo it when its twin is lost (agent/training_run.cc, RoundMark): the
+// trainer's state saved (SaveTrainerState, configs/default.yaml's networks)
+// and both replay buffers marked. Compare it with the updates of one
+// episode: ~2000 steps x 2 pairs x BM_DdpgUpdate at minibatch 100.
+//
 //   build/bin/agent_bench [--benchmark_repetitions=3]
 
 #include <benchmark/benchmark.h>
 
+#include "agent/checkpoint.h"
 #include "agent/ddpg.h"
+#include "agent/environment.h"
+#include "agent/trainer.h"
+#include "agent/training_config.h"
 
 namespace armtwin::agent {
 namespace {
@@ -39,6 +49,20 @@ void BM_DdpgUpdate(benchmark::State& state) {
   state.SetLabel(config.td3 ? "td3" : "ddpg");
 }
 BENCHMARK(BM_DdpgUpdate)->ArgsProduct({{64, 100, 256}, {0, 1}})->Unit(benchmark::kMicrosecond);
+
+void BM_KeepRound(benchmark::State& state) {
+  const TrainingConfig config = LoadTrainingConfig(std::string(ARMTWIN_SOURCE_DIR) + "/configs/default.yaml");
+  const sim::ArmModel model;
+  InProcessEnvironment env(model, sim::TwinConfig{});
+  Trainer trainer(config, model, env);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(SaveTrainerState(trainer).size());
+    trainer.pair1().buffer().Mark();
+    trainer.pair2().buffer().Mark();
+  }
+  state.SetLabel(std::to_string(SaveTrainerState(trainer).size()) + " bytes");
+}
+BENCHMARK(BM_KeepRound)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace armtwin::agent
