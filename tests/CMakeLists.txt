@@ -124,4 +124,12 @@ set_tests_properties(example_custom_controller PROPERTIES TIMEOUT 300)
 # Needs root and iproute2/iptables; skipped (exit 77) without them.
 add_test(NAME netns_discovery_server COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/netns_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(netns_discovery_server PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# Lockstep through packet loss: two network namespaces on one veth pair, UDP
+# only, 0-20 % of the datagrams dropped both ways (domains 134-135); a replay
+# equals arm_sim's and a short training the in-process one, bit for bit.
+# Needs root and iproute2/iptables; skipped (exit 77) without them.
+add_test(NAME netns_packet_loss COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/loss_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(netns_packet_loss PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+
 add_subdirectory(interop)  # other DDS vendors' clients (domains 129-131)
