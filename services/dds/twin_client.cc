@@ -158,7 +158,9 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
       repeat();
       next_repeat = now + kRepeatAfter;
     }
-    waitset_.wait(active, ToDuration(std::chrono::milliseconds(20)));
+    // Until the next repeat is due (the wait ends at once when data comes).
+    const auto until_repeat = std::chrono::ceil<std::chrono::milliseconds>(next_repeat - Clock::now());
+    waitset_.wait(active, ToDuration(std::clamp(until_repeat, std::chrono::milliseconds(1), kRepeatAfter)));
   }
 }
 
