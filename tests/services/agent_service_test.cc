@@ -370,7 +370,12 @@ TEST(AgentServiceTest, TrainingGoesOnWhenItsTwinIsRestarted) {
   // (Another episode may have ended between the count and the kill.)
   EXPECT_GE(status->resets_accepted, kEpisodes - episodes_at_kill - 1) << out;
   EXPECT_LE(status->resets_accepted, kEpisodes - episodes_at_kill) << out;
-  EXPECT_EQ(status->resets_rejected + status->commands_rejected, 0) << out;
+  // Nothing of the training's was refused; the only rejections may be the
+  // repeats of the lost episode's command that reached the new twin before
+  // the agent saw it was new (it has no episode yet).
+  EXPECT_EQ(status->resets_rejected, 0) << out;
+  if (status->commands_rejected > 0) EXPECT_NE(out.find("no episode yet"), std::string::npos) << out;
+  EXPECT_LE(status->commands_rejected, 100) << out;
   EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
   EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"))
       << "the training interrupted by the twin's restart ended elsewhere than an uninterrupted one";
