@@ -238,13 +238,24 @@ TEST(TwinServiceTest, RepeatsAreAnsweredAndChangeNothing) {
     return resets.MatchedWithParticipantOf(*statuses.last_writer()) &&
            commands.MatchedWithParticipantOf(*statuses.last_writer());
   }));
+  // Matched on this side does not mean matched on the twin's: like any
+  // client, write again until the twin's status shows the input taken
+  // (these repeats are repeats too, and count once).
+  const auto until = [&](const std::function<void()>& write,
+                         const std::function<bool(const msg::ServiceStatus&)>& done) {
+    for (int i = 0; i < 50; ++i) {
+      write();
+      if (statuses.Await(std::chrono::steady_clock::now() + 200ms, done)) return true;
+    }
+    return false;
+  };
   msg::EpisodeReset reset = MakeReset(5);
   reset.twin_id("arm0");
-  resets.Write(reset);
-  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.resets_accepted() == 1 && s.episode() == 5; }));
+  ASSERT_TRUE(until([&] { resets.Write(reset); },
+                    [](const msg::ServiceStatus& s) { return s.resets_accepted() == 1 && s.episode() == 5; }));
   const std::array<double, 3> torque{0.1, 0.4, -0.2};
-  commands.Write(MakeCommand("arm0", 5, 0, torque));
-  ASSERT_TRUE(await([](const msg::ServiceStatus& s) { return s.commands_accepted() == 1 && s.step() == 1; }));
+  ASSERT_TRUE(until([&] { commands.Write(MakeCommand("arm0", 5, 0, torque)); },
+                    [](const msg::ServiceStatus& s) { return s.commands_accepted() == 1 && s.step() == 1; }));
 
   // Now a reader: the repeat of the command for step 0 brings state 1.
   StateReader states(participant, kStateTopic, "state_reader", std::string("arm0"));
