@@ -92,9 +92,24 @@ void ReplayBuffer::Add(const Eigen::Ref<const Vector>& s, const Eigen::Ref<const
 
   const Eigen::Index j = storage_.head;
   if (marked_ && j < storage_.size) {
-    overwritten_.push_back(Overwritten{j, storage_.states.col(j), storage_.actions.col(j),
-                                       storage_.next_states.col(j), storage_.rewards(j), storage_.terminals(j),
-                                       storage_.discounts(j)});
+    const auto i = static_cast<Eigen::Index>(overwritten_slots_.size());
+    if (i == overwritten_.states.cols()) {
+      // Room doubles: amortised, and kept for the next mark.
+      const Eigen::Index room = std::max<Eigen::Index>(64, 2 * i);
+      overwritten_.states.conservativeResize(state_size_, room);
+      overwritten_.actions.conservativeResize(action_size_, room);
+      overwritten_.next_states.conservativeResize(state_size_, room);
+      overwritten_.rewards.conservativeResize(room);
+      overwritten_.terminals.conservativeResize(room);
+      overwritten_.discounts.conservativeResize(room);
+    }
+    overwritten_.states.col(i) = storage_.states.col(j);
+    overwritten_.actions.col(i) = storage_.actions.col(j);
+    overwritten_.next_states.col(i) = storage_.next_states.col(j);
+    overwritten_.rewards(i) = storage_.rewards(j);
+    overwritten_.terminals(i) = storage_.terminals(j);
+    overwritten_.discounts(i) = storage_.discounts(j);
+    overwritten_slots_.push_back(j);
   }
   storage_.states.col(j) = s;
   storage_.actions.col(j) = a;
@@ -110,19 +125,20 @@ void ReplayBuffer::Mark() {
   marked_ = true;
   marked_head_ = storage_.head;
   marked_size_ = storage_.size;
-  overwritten_.clear();
+  overwritten_slots_.clear();
 }
 
 void ReplayBuffer::RollBack() {
   if (!marked_) throw std::logic_error("ReplayBuffer::RollBack: no Mark() to roll back to");
   // Newest first, so a slot overwritten twice ends as it was at the mark.
-  for (auto it = overwritten_.rbegin(); it != overwritten_.rend(); ++it) {
-    storage_.states.col(it->slot) = it->s;
-    storage_.actions.col(it->slot) = it->a;
-    storage_.next_states.col(it->slot) = it->s_next;
-    storage_.rewards(it->slot) = it->r;
-    storage_.terminals(it->slot) = it->terminal;
-    storage_.discounts(it->slot) = it->discount;
+  for (auto i = static_cast<Eigen::Index>(overwritten_slots_.size()) - 1; i >= 0; --i) {
+    const Eigen::Index j = overwritten_slots_[static_cast<std::size_t>(i)];
+    storage_.states.col(j) = overwritten_.states.col(i);
+    storage_.actions.col(j) = overwritten_.actions.col(i);
+    storage_.next_states.col(j) = overwritten_.next_states.col(i);
+    storage_.rewards(j) = overwritten_.rewards(i);
+    storage_.terminals(j) = overwritten_.terminals(i);
+    storage_.discounts(j) = overwritten_.discounts(i);
   }
   // Slots filled past the mark's size go back to zero, as never written.
   for (Eigen::Index j = marked_size_; j < storage_.size; ++j) {
@@ -135,12 +151,12 @@ void ReplayBuffer::RollBack() {
   }
   storage_.head = marked_head_;
   storage_.size = marked_size_;
-  overwritten_.clear();
+  overwritten_slots_.clear();
 }
 
 void ReplayBuffer::ClearMark() {
   marked_ = false;
-  overwritten_.clear();
+  overwritten_slots_.clear();
 }
 
 void ReplayBuffer::Sample(int batch_size, Rng& rng, Batch* batch) const {

@@ -122,7 +122,8 @@ class ReplayBuffer {
   /// Starts recording what Add() changes, so that RollBack() can undo it:
   /// the ring position, and each slot it overwrites once full (a copy of
   /// the old transition, so the cost is one transition per Add, and only
-  /// while recording). A learner marks the start of a round of episodes and
+  /// while recording; the record's room is kept from mark to mark, so Add
+  /// allocates only when a round overwrites more than any before it). A learner marks the start of a round of episodes and
   /// rolls back the round's transitions when a twin was lost in it.
   /// Marking again forgets the previous mark.
   void Mark();
@@ -134,12 +135,6 @@ class ReplayBuffer {
   void ClearMark();
 
  private:
-  // One overwritten slot, as it was before.
-  struct Overwritten {
-    Eigen::Index slot;
-    Vector s, a, s_next;
-    float r, terminal, discount;
-  };
   Eigen::Index capacity_;
   int state_size_;
   int action_size_;
@@ -147,7 +142,11 @@ class ReplayBuffer {
   bool marked_ = false;
   Eigen::Index marked_head_ = 0;
   Eigen::Index marked_size_ = 0;
-  std::vector<Overwritten> overwritten_;
+  // The slots overwritten since the mark, in order, and their old contents:
+  // entry i of `overwritten_` (as a Storage, columns [0, overwritten_slots_
+  // size)) held slot overwritten_slots_[i].
+  Storage overwritten_;
+  std::vector<Eigen::Index> overwritten_slots_;
 };
 
 }  // namespace armtwin::agent

@@ -231,8 +231,10 @@ bool TwinServer::IsRepeatedReset(const msg::EpisodeReset& reset, const dds::Samp
 bool TwinServer::IsRepeatedCommand(const msg::JointCommand& command) const {
   if (!session_.has_episode() || command.episode() != session_.episode()) return false;
   const std::int64_t step = command.step();
-  if (step < applied_first_ || step >= applied_first_ + static_cast<std::int64_t>(applied_.size())) return false;
-  return applied_[static_cast<std::size_t>(step - applied_first_)] == ToVector(command.torque());
+  // applied_ ends at the current step: its first entry is that many before.
+  const std::int64_t first = session_.state().step - static_cast<std::int64_t>(applied_.size());
+  if (step < first || step >= session_.state().step) return false;
+  return applied_[static_cast<std::size_t>(step - first)] == ToVector(command.torque());
 }
 
 void TwinServer::ApplyReset(const msg::EpisodeReset& reset, const dds::SampleInfo& info) {
@@ -267,7 +269,6 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset, const dds::SampleInf
   episode_reset_writer_ = info.publication_handle;
   first_command_ns_.reset();
   applied_.clear();
-  applied_first_ = 0;
   ++status_.resets_accepted();
   PublishState();
   PublishStatus();
@@ -307,10 +308,7 @@ void TwinServer::DrainCommands() {
       held_torque_ = torque;
     } else if (Step(torque)) {
       applied_.push_back(torque);
-      if (applied_.size() > kRepeatWindow) {
-        applied_.pop_front();
-        ++applied_first_;
-      }
+      if (applied_.size() > kRepeatWindow) applied_.pop_front();
       PublishState();
     }
   }

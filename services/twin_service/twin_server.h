@@ -123,10 +123,9 @@ class TwinServer {
   std::optional<msg::EpisodeReset> episode_reset_;
   eprosima::fastdds::dds::InstanceHandle_t episode_reset_writer_;
   std::optional<std::int64_t> first_command_ns_;
-  // Lockstep: the torques applied at steps [applied_first_, current step)
-  // of the episode, the last kRepeatWindow of them.
+  // Lockstep: the torques applied at the episode's last steps, up to the
+  // current one (the last kRepeatWindow of them).
   std::deque<sim::Vector3> applied_;
-  std::int64_t applied_first_ = 0;
 };
 
 }  // namespace armtwin::services
