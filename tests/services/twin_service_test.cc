@@ -90,16 +90,30 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
     rejections = status->rejections();
   };
 
+  // The twin's command and reset readers are best effort, and matched on
+  // this side is not matched on the twin's: the first command and the first
+  // reset are written, as a client must, until the twin answers them (each
+  // copy that reaches it is rejected and counted; the counts are taken once
+  // the valid episode below has shown every earlier input handled).
+  const auto write_until_rejected = [&](const std::function<void()>& write, const std::string& needle) {
+    for (int i = 0; i < 150; ++i) {
+      write();
+      const auto status = client.WaitForRejection(rejections, 20ms);
+      if (!status.has_value()) continue;
+      rejections = status->rejections();
+      EXPECT_NE(status->last_rejection().to_string().find(needle), std::string::npos)
+          << status->last_rejection().to_string();
+      return;
+    }
+    ADD_FAILURE() << "no rejection for " << needle;
+  };
   // Before any reset.
-  client.SendRaw(MakeCommand("arm0", 1, 0, {0, 0, 0}));
-  expect_rejected("send a reset first");
-  ++expected_command_rejections;
+  write_until_rejected([&] { client.SendRaw(MakeCommand("arm0", 1, 0, {0, 0, 0})); }, "send a reset first");
   // Resets with non-finite or out-of-range values.
   msg::EpisodeReset bad_reset = MakeReset(1);
   bad_reset.twin_id("arm0");
   bad_reset.q0({0.0, kNaN, 0.0});
-  client.SendRaw(bad_reset);
-  expect_rejected("not finite");
+  write_until_rejected([&] { client.SendRaw(bad_reset); }, "not finite");
   bad_reset.q0({0.0, 0.0, 3.1});
   client.SendRaw(bad_reset);
   expect_rejected("joint limits");
@@ -113,11 +127,19 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   bad_reset.mass_scale({1.0, 1.0, 1.0});
   client.SendRaw(bad_reset);
   expect_rejected("unless use_model_options");
-  expected_reset_rejections += 4;
 
   client.Reset(MakeReset(7));
   client.Step(sim::Vector3(0.0, 0.3, 0.05));
   const std::int64_t step = client.last_state().step();
+  // That reset and command came by the writers of every earlier one, which
+  // the twin's readers take in order (a late older sample is dropped): a
+  // status of this step counts all of them, the first ones' copies too.
+  ASSERT_TRUE(AwaitStatus(client, [&](const msg::ServiceStatus& s) { return s.episode() == 7 && s.step() >= step; }));
+  expected_command_rejections = static_cast<int>(client.last_status().commands_rejected());
+  expected_reset_rejections = static_cast<int>(client.last_status().resets_rejected());
+  EXPECT_GE(expected_command_rejections, 1);
+  EXPECT_GE(expected_reset_rejections, 4);
+  rejections = client.last_status().rejections();
 
   // A stream of bad commands, each answered by a rejection, each followed
   // by a valid step that the twin still takes.
@@ -491,29 +513,33 @@ TEST(TwinServiceTest, RealtimeModeRunsOnTheClockAndHoldsTheCommand) {
   StatusReader statuses(participant, kStatusTopic, "status_reader");
   CommandWriter commands(participant, kCommandTopic, "command_writer");
   ASSERT_TRUE(commands.WaitForReaders(1, 30000ms));
-  // Hold a torque that keeps the arm up where it starts hanging: one
-  // command, never repeated.
-  commands.Write(MakeCommand("arm0", 0, 0, {0.0, 0.2, 0.0}));
+  // Hold a torque that keeps the arm up where it starts hanging. The
+  // twin's command reader is best effort and may match this writer after
+  // this side has matched it, so the command is written, as a client must,
+  // until a state shows it applied; never again after that.
+  const msg::JointCommand hold = MakeCommand("arm0", 0, 0, {0.0, 0.2, 0.0});
   // Takes states as they come (the reader keeps only the last 64) until
-  // `done`, or 30 s; the states taken.
-  auto take_states = [&](auto done) {
+  // `done`, or 30 s, calling `each_wait` every 10 ms; the states taken.
+  auto take_states = [&](auto done, auto each_wait) {
     std::vector<msg::JointState> got;
     msg::JointState s;
     const auto deadline = std::chrono::steady_clock::now() + 30000ms;
     while (!done(got) && std::chrono::steady_clock::now() < deadline) {
+      each_wait();
       std::this_thread::sleep_for(10ms);
       while (states.Take(&s)) got.push_back(s);
     }
     return got;
   };
+  const auto nothing = [] {};
   // The command arrives (before it, the twin holds zero torque).
-  const auto before = take_states([](const std::vector<msg::JointState>& got) {
-    return !got.empty() && got.back().applied_torque()[1] == 0.2;
-  });
+  const auto before = take_states(
+      [](const std::vector<msg::JointState>& got) { return !got.empty() && got.back().applied_torque()[1] == 0.2; },
+      [&] { commands.Write(hold); });
   ASSERT_FALSE(before.empty()) << "no state from the realtime twin";
   ASSERT_EQ(before.back().applied_torque()[1], 0.2) << "the command never took effect";
   // Then 100 more periods, with no further command.
-  const auto held = take_states([](const std::vector<msg::JointState>& got) { return got.size() >= 100; });
+  const auto held = take_states([](const std::vector<msg::JointState>& got) { return got.size() >= 100; }, nothing);
   ASSERT_GE(held.size(), 100u);
   EXPECT_GT(held.front().step(), before.back().step());
   for (std::size_t k = 0; k < held.size(); ++k) {
@@ -544,9 +570,9 @@ TEST(TwinServiceTest, RealtimeModeRunsOnTheClockAndHoldsTheCommand) {
   }
   EXPECT_TRUE(counted) << "a 300 ms pause of a 10 ms loop missed no deadline; the count is " << missed;
   const std::int64_t paused_at = held.back().step();
-  const auto after = take_states([&](const std::vector<msg::JointState>& got) {
-    return !got.empty() && got.back().step() > paused_at + 10;
-  });
+  const auto after = take_states(
+      [&](const std::vector<msg::JointState>& got) { return !got.empty() && got.back().step() > paused_at + 10; },
+      nothing);
   ASSERT_FALSE(after.empty());
   EXPECT_GT(after.back().step(), paused_at + 10);
   EXPECT_DOUBLE_EQ(after.back().applied_torque()[1], 0.2);
