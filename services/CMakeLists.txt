@@ -10,6 +10,7 @@ configure_file(qos/armtwin_qos.xml ${CMAKE_BINARY_DIR}/share/armtwin/armtwin_qos
 add_library(armtwin_dds
   dds/convert.cc
   dds/dds.cc
+  dds/security.cc
   dds/twin_client.cc
 )
 add_library(armtwin::dds ALIAS armtwin_dds)

@@ -62,6 +62,8 @@ add_dependencies(qos_limits_test twin_service disturbance_service twinctl)
 add_dependencies(twinctl_test twin_service twinctl arm_sim)
 armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
 add_dependencies(agent_service_test twin_service agent_service twinctl disturbance_service)
+armtwin_test(services/security_test armtwin_dds nlohmann_json::nlohmann_json)
+add_dependencies(security_test twin_service agent_service twinctl disturbance_service)
 armtwin_test(services/fleet_service_test nlohmann_json::nlohmann_json)
 add_dependencies(fleet_service_test twin_service agent_service twinctl)
 # A hostile client (flood_client) floods a twin while an evaluation runs.

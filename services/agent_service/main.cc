@@ -6,6 +6,7 @@
 //                          (--trajectory NAME | --trajectory-file FILE.csv | --suite paper) [--twin-config FILE.yaml]
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 //                          (--suite: also --twins arm0,arm1,... or --in-process --envs N, the cases spread over them)
+//   train and evaluate also take [--timeout S] [--security DIR] (docs/security.md)
 //   agent_service goals SUITE_DIR [--require]
 //   agent_service sweep SUITE_DIR... --out DIR
 // The work is agent/'s (training_run.h, evaluation.h, suite.h, goals.h,
@@ -58,6 +59,8 @@ struct Target {
   /// The twins' own settings (--fleet).
   std::string fleet_path;
   std::vector<agent::FleetMember> fleet;
+  /// --security DIR (else ARMTWIN_SECURITY): the agent role's files.
+  std::string security;
 
   /// The DDS ids of the twins, in order: --twins, the fleet's, or --twin.
   std::vector<std::string> Ids() const { return twins.empty() ? std::vector<std::string>{twin_id} : twins; }
@@ -199,6 +202,8 @@ void AddTargetOptions(CLI::App* command, Target* target, const char* in_process_
   command->add_option("--domain", target->domain, "DDS domain id")->capture_default_str();
   auto* in_process = command->add_flag("--in-process", target->in_process, in_process_help);
   command->add_option("--timeout", target->timeout, "seconds to wait for the twin")->capture_default_str();
+  command->add_option("--security", target->security,
+                      "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the agent role");
   auto* twins = command->add_option("--twins", target->twins, fleet_help)->delimiter(',')->excludes(twin)->excludes(in_process);
   command->add_option("--envs", target->envs, "with --in-process: this many in-process twins at once (as --twins)")
       ->check(CLI::PositiveNumber)
@@ -206,8 +211,13 @@ void AddTargetOptions(CLI::App* command, Target* target, const char* in_process_
       ->excludes(twins);
 }
 
-// The fleet options' checks, and the fleet file read into `target`.
+// The fleet options' checks, the fleet file read into `target`, and the
+// security its participant joins with.
 void CheckTarget(Target* target, const std::string& command) {
+  SetProcessSecurity(SecurityFor(Role::kAgent, target->security));
+  if (const auto& security = ProcessSecurity()) {
+    spdlog::info("DDS Security on: the agent role's files in '{}'", security->dir);
+  }
   if (!target->fleet_path.empty()) {
     target->fleet = agent::LoadFleet(target->fleet_path);
     if (target->in_process) {

@@ -13,6 +13,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/IContentFilter.hpp>
 #include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -199,7 +200,8 @@ std::string ToString(Transport transport) {
   return "?";
 }
 
-Participant::Participant(int domain, const std::string& name) : domain_(domain) {
+Participant::Participant(int domain, const std::string& name, const std::optional<Security>& security)
+    : domain_(domain), security_(security) {
   if (domain < 0 || domain > 232) {
     throw std::invalid_argument("--domain " + std::to_string(domain) + ": a DDS domain id is 0 to 232");
   }
@@ -225,7 +227,15 @@ Participant::Participant(int domain, const std::string& name) : domain_(domain) 
   if (std::getenv(kTransportVariable) != nullptr) {
     spdlog::info("DDS transport: {} ({})", ToString(transport), kTransportVariable);
   }
+  if (security_) ApplySecurity(*security_, qos);
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos);
+  if (participant_ == nullptr && security_) {
+    throw std::runtime_error("cannot create a secured DDS participant on domain " + std::to_string(domain) +
+                             " with the " + ToString(security_->role) + " role's files in '" + security_->dir +
+                             "': Fast DDS refused them (its log above says why: a certificate not signed by "
+                             "ca.pem, or expired; permissions or governance not signed by ca.pem, for another "
+                             "subject, expired, or not granting this domain)");
+  }
   if (participant_ == nullptr) {
     throw std::runtime_error("cannot create a DDS participant on domain " + std::to_string(domain));
   }
@@ -319,21 +329,43 @@ dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string&
   // The listener is given at creation: a match may come before set_listener.
   dds::DataWriter* writer =
       publisher_->create_datawriter(topic, qos, matches, dds::StatusMask::publication_matched());
-  if (writer == nullptr) throw std::runtime_error("cannot create a writer for " + topic->get_name());
+  if (writer == nullptr) Refused("a DDS writer", topic->get_name(), "publish");
   return writer;
 }
 
 dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const std::string& profile,
                                           Matches* matches) {
   const dds::StatusMask mask = dds::StatusMask::subscription_matched();
-  dds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile, matches, mask);
-  if (reader == nullptr) {
+  dds::DataReaderQos qos = subscriber_->get_default_datareader_qos();
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
                  LoadQosProfiles(), topic->get_name());
-    reader = subscriber_->create_datareader(topic, dds::DATAREADER_QOS_DEFAULT, matches, mask);
+    qos = subscriber_->get_default_datareader_qos();
   }
-  if (reader == nullptr) throw std::runtime_error("cannot create a reader for " + topic->get_name());
+  dds::DataReader* reader = subscriber_->create_datareader(topic, qos, matches, mask);
+  if (reader == nullptr) {
+    const std::string name = topic->get_name();
+    // A filtered topic's name is "TOPIC [filter]"; its permissions are TOPIC's.
+    Refused("a DDS reader", name.substr(0, name.find(' ')), "subscribe to");
+  }
   return reader;
+}
+
+void Participant::Refused(const std::string& what, const std::string& topic, const std::string& action) const {
+  const std::string text = "cannot create " + what + " for " + topic;
+  if (!security_) throw std::runtime_error(text);
+  const bool allowed = action == "publish"        ? security_->MayPublish(topic)
+                       : action == "subscribe to" ? security_->MaySubscribe(topic)
+                                                  : security_->MayPublish(topic) || security_->MaySubscribe(topic);
+  if (allowed) {
+    throw std::runtime_error(text + ": refused by DDS Security, though the " + ToString(security_->role) +
+                             " role may " + action + " it: the files in '" + security_->dir +
+                             "' may not be for domain " + std::to_string(domain_) +
+                             " (scripts/make-pki.sh --domains), or have expired; Fast DDS's log above says which");
+  }
+  throw AccessDenied(text + ": refused by DDS Security, the " + ToString(security_->role) + " role may not " +
+                     action + " it (its permissions, " + security_->permissions() + ", say: it " +
+                     security_->Grants() + ")");
 }
 
 namespace {

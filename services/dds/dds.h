@@ -31,6 +31,8 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "services/dds/security.h"
+
 namespace armtwin::services {
 
 /// Topic names: the contract (docs/protocol.md).
@@ -130,15 +132,25 @@ class Matches : public eprosima::fastdds::dds::DataWriterListener,
   std::vector<eprosima::fastdds::dds::InstanceHandle_t> matched_;
 };
 
+/// An entity DDS Security refused: the participant's role may not publish
+/// or subscribe to the topic (docs/security.md). The message names the role,
+/// the topic and what the role may do.
+class AccessDenied : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// A DDS domain participant that owns its publisher, subscriber, topics,
 /// writers and readers; all are deleted with it.
 class Participant {
  public:
   /// Joins `domain` (0–232) as `name`, on the transports
-  /// TransportFromEnvironment() names. Throws std::runtime_error when the
-  /// participant cannot be created, std::invalid_argument for a bad domain
-  /// or ARMTWIN_TRANSPORT value.
-  Participant(int domain, const std::string& name);
+  /// TransportFromEnvironment() names, secured with `security`'s files
+  /// when given (docs/security.md; by default the process's). Throws
+  /// std::runtime_error when the participant cannot be created,
+  /// std::invalid_argument for a bad domain or ARMTWIN_TRANSPORT value.
+  Participant(int domain, const std::string& name,
+              const std::optional<Security>& security = ProcessSecurity());
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -158,6 +170,8 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return domain_; }
+  /// The security it joined with; none on an open domain.
+  const std::optional<Security>& security() const { return security_; }
 
   /// A Matches for one writer or reader, owned by the participant so that
   /// it outlives the entity it listens to.
@@ -177,7 +191,14 @@ class Participant {
   eprosima::fastdds::dds::ContentFilteredTopic* CreateTwinTopic(eprosima::fastdds::dds::Topic* topic,
                                                                const std::string& twin_id);
 
+  // Throws why the entity `what` ("a DDS writer", "a DDS reader", "the DDS
+  // topic") of `topic` could not be created: AccessDenied, saying what the
+  // role may do, when its permissions do not allow `action` on it, else
+  // std::runtime_error.
+  [[noreturn]] void Refused(const std::string& what, const std::string& topic, const std::string& action) const;
+
   int domain_;
+  std::optional<Security> security_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -317,7 +338,7 @@ eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
   type.register_type(participant_);
   eprosima::fastdds::dds::Topic* topic = participant_->create_topic(
       name, type.get_type_name(), eprosima::fastdds::dds::TOPIC_QOS_DEFAULT);
-  if (topic == nullptr) throw std::runtime_error("cannot create DDS topic '" + name + "'");
+  if (topic == nullptr) Refused("the DDS topic", name, "use");
   topics_.emplace(name, topic);
   return topic;
 }

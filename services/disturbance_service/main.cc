@@ -2,9 +2,13 @@
 // each twin of a fleet), reliably and transient-local, and keeps them
 // available (a twin that starts later still receives them) until stopped.
 //   disturbance_service --scenario FILE.yaml [--twin arm0 | --twins arm0,arm1,...] [--domain N] [--config FILE]
+//                       [--security DIR]
+// Secured, it joins as the injector role, which publishes disturbances only:
+// it then publishes no status of its own.
 
 #include <chrono>
 #include <exception>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -32,9 +36,13 @@ int main(int argc, char** argv) {
       ->excludes(twin);
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--config", config_path, "YAML with an arm: section (for arm.max_disturbance)");
+  std::string security_dir;
+  app.add_option("--security", security_dir,
+                 "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the injector role");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [disturbance_service] [%l] %v");
   try {
+    services::SetProcessSecurity(services::SecurityFor(services::Role::kInjector, security_dir));
     if (twins.empty()) twins.push_back(twin_id);
     for (const std::string& id : twins) sim::CheckId(id, twins.size() > 1 ? "--twins" : "--twin");
     const sim::ArmModel model = config_path.empty() ? sim::ArmModel{} : sim::LoadArmModel(config_path);
@@ -42,9 +50,18 @@ int main(int argc, char** argv) {
     services::InstallStopSignals();
     services::Participant participant(domain, "disturbance_service:" + twins.front());
     services::DisturbanceWriter writer(participant, services::kDisturbanceTopic, "disturbance_writer");
-    services::StatusWriter status_writer(participant, services::kStatusTopic, "status_writer");
-    spdlog::info("scenario '{}' ({} disturbances) for twin(s) '{}' on domain {}, QoS profiles {}",
-                 scenario_path, scenario.size(), fmt::join(twins, "', '"), domain, services::LoadQosProfiles());
+    // The injector role may publish disturbances only: a secured service
+    // publishes no status (the twins' statuses show what they hold).
+    const auto& security = services::ProcessSecurity();
+    std::optional<services::StatusWriter> status_writer;
+    if (!security || security->MayPublish(services::kStatusTopic)) {
+      status_writer.emplace(participant, services::kStatusTopic, "status_writer");
+    }
+    spdlog::info("scenario '{}' ({} disturbances) for twin(s) '{}' on domain {}, QoS profiles {}, {}", scenario_path,
+                 scenario.size(), fmt::join(twins, "', '"), domain, services::LoadQosProfiles(),
+                 security ? "DDS Security on (the injector role's files in '" + security->dir +
+                                "'; no status of its own)"
+                          : std::string("DDS Security off"));
     std::vector<msg::ServiceStatus> statuses;
     for (const std::string& id : twins) {
       for (const auto& d : scenario) {
@@ -60,7 +77,7 @@ int main(int argc, char** argv) {
       status.health(msg::HEALTH_OK);
       status.disturbances_accepted(scenario.size());
       status.active_disturbances(static_cast<std::uint32_t>(scenario.size()));
-      status_writer.Write(status);
+      if (status_writer) status_writer->Write(status);
       statuses.push_back(status);
     }
     int matched = 0;
@@ -73,7 +90,9 @@ int main(int argc, char** argv) {
         matched = now_matched;
       }
       if (std::chrono::steady_clock::now() - last_status > std::chrono::seconds(1)) {
-        for (const msg::ServiceStatus& status : statuses) status_writer.Write(status);
+        if (status_writer) {
+          for (const msg::ServiceStatus& status : statuses) status_writer->Write(status);
+        }
         last_status = std::chrono::steady_clock::now();
       }
     }

@@ -1,6 +1,6 @@
 // twin_service: one ODE twin of the arm on Fast DDS.
 //   twin_service [--twin arm0] [--domain N] [--mode lockstep|realtime] [--config FILE]
-//                [--no-content-filter]
+//                [--no-content-filter] [--security DIR]
 
 #include <exception>
 #include <string>
@@ -31,9 +31,13 @@ int main(int argc, char** argv) {
   app.add_flag("--no-content-filter", no_content_filter,
                "take every twin's commands, resets and disturbances and drop the others' after reading them "
                "(the path before content filtering; for benchmarks, docs/results.md)");
+  std::string security_dir;
+  app.add_option("--security", security_dir,
+                 "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the twin role");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [twin_service] [%l] %v");
   try {
+    services::SetProcessSecurity(services::SecurityFor(services::Role::kTwin, security_dir));
     if (!config_path.empty()) {
       options.model = sim::LoadArmModel(config_path);
       options.config = sim::LoadTwinConfig(config_path);
@@ -43,11 +47,14 @@ int main(int argc, char** argv) {
     sim::CheckId(options.twin_id, "--twin");
     services::InstallStopSignals();
     services::TwinServer server(options);
-    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}, {}",
+    const auto& security = services::ProcessSecurity();
+    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}, {}, {}",
                  options.twin_id, options.domain, services::ToString(options.mode),
                  options.config.control_period, options.config.ode_step, services::LoadQosProfiles(),
                  options.content_filter ? "content filter on the twin id"
-                                        : "no content filter (every twin's samples taken)");
+                                        : "no content filter (every twin's samples taken)",
+                 security ? "DDS Security on (the twin role's files in '" + security->dir + "')"
+                          : std::string("DDS Security off"));
     server.Run(services::StopRequested());
     spdlog::info("stopped");
     return 0;

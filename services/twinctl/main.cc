@@ -9,9 +9,14 @@
 // Every subcommand takes --domain N and --timeout S, waits for its peers up
 // to the timeout, and says plainly when no twin answers.
 //
+// Every subcommand also takes --security DIR (or ARMTWIN_SECURITY) and
+// --role R: on a secured domain it joins as an observer, unless told
+// --role injector (disturb, cancel) or --role agent (replay).
+//
 // Exit codes: 0 done; 1 bad input, or the twin rejected it; 2 no twin
 // answered (or it did not acknowledge); 3 (wait) the twin answered but did
-// not reach what was awaited within the timeout.
+// not reach what was awaited within the timeout; 4 DDS Security refused it
+// (the role may not publish what the subcommand publishes).
 
 #include <unistd.h>
 
@@ -52,10 +57,25 @@ struct Common {
   std::string twin_id = "arm0";
   int domain = 0;
   double timeout = 5.0;  // s
+  std::string security;  // --security DIR, else ARMTWIN_SECURITY
+  std::string role = "observer";
   std::chrono::milliseconds Timeout() const {
     return std::chrono::milliseconds(static_cast<long>(timeout * 1000.0));
   }
 };
+
+void AddSecurity(CLI::App* sub, Common* c) {
+  sub->add_option("--security", c->security,
+                  "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY)");
+  sub->add_option("--role", c->role,
+                  "with security: the role whose files to use (disturb and cancel need injector, replay agent)")
+      ->check(CLI::IsMember({"observer", "injector", "agent", "twin"}))
+      ->capture_default_str();
+}
+
+// Joins the subcommand's participants with the security it names (none
+// without --security or ARMTWIN_SECURITY).
+void UseSecurity(const Common& c) { SetProcessSecurity(SecurityFor(ParseRole(c.role, "--role"), c.security)); }
 
 void AddCommon(CLI::App* sub, Common* c, bool twin_optional = false) {
   sub->add_option("--twin", c->twin_id, twin_optional ? "only this twin (default: all)" : "twin id")
@@ -64,6 +84,7 @@ void AddCommon(CLI::App* sub, Common* c, bool twin_optional = false) {
   sub->add_option("--timeout", c->timeout, "seconds to wait for the twin")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  AddSecurity(sub, c);
 }
 
 std::string Format(const std::array<double, 3>& a) {
@@ -122,7 +143,13 @@ int NoTwin(const Common& c) {
 // acknowledge it in its status. Returns the exit code.
 int SendDisturbance(const Common& c, const msg::Disturbance& d) {
   Participant participant(c.domain, "twinctl");
-  DisturbanceWriter writer(participant, kDisturbanceTopic, "disturbance_writer");
+  std::optional<DisturbanceWriter> made;
+  try {
+    made.emplace(participant, kDisturbanceTopic, "disturbance_writer");
+  } catch (const AccessDenied& e) {
+    throw AccessDenied(std::string(e.what()) + "; disturb and cancel need --role injector");
+  }
+  DisturbanceWriter& writer = *made;
   TwinStatuses twin(participant, c.twin_id);
   const std::string id = d.disturbance_id().to_string();
   const auto deadline = Clock::now() + c.Timeout();
@@ -183,7 +210,13 @@ int Replay(const Common& c, const std::string& torques_path, const std::string& 
   const sim::Vector3 q0 = ParseVector3(q0_text, "--q0", sim::HangingPose());
   const sim::Vector3 qd0 = ParseVector3(qd0_text, "--qd0", sim::Vector3::Zero());
   Participant participant(c.domain, "twinctl");
-  TwinClient client(participant, c.twin_id, c.Timeout());
+  std::optional<TwinClient> made;
+  try {
+    made.emplace(participant, c.twin_id, c.Timeout());
+  } catch (const AccessDenied& e) {
+    throw AccessDenied(std::string(e.what()) + "; replay needs --role agent");
+  }
+  TwinClient& client = *made;
   client.WaitForTwin();
   msg::EpisodeReset reset;
   // Without --episode: an id of the tools' range, apart from training's.
@@ -323,6 +356,7 @@ int Run(int argc, char** argv) {
   CLI::App* list = app.add_subcommand("list", "list the twins that answer");
   list->add_option("--domain", list_common.domain, "DDS domain id")->capture_default_str();
   list->add_option("--timeout", list_common.timeout, "seconds to listen")->capture_default_str();
+  AddSecurity(list, &list_common);
 
   Common wait_common;
   std::uint32_t wait_disturbances = 0;
@@ -333,6 +367,11 @@ int Run(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
+  for (const auto& [sub, common] : {std::pair{disturb, &disturb_common}, {cancel, &cancel_common},
+                                    {replay, &replay_common}, {watch, &watch_common}, {list, &list_common},
+                                    {wait, &wait_common}}) {
+    if (*sub) UseSecurity(*common);
+  }
 
   if (*disturb) {
     if (joint_torque.empty() == ee_wrench.empty()) {
@@ -425,6 +464,9 @@ int main(int argc, char** argv) {
   } catch (const armtwin::services::TwinUnavailable& e) {
     std::cerr << "twinctl: " << e.what() << "\n";
     return 2;
+  } catch (const armtwin::services::AccessDenied& e) {
+    std::cerr << "twinctl: " << e.what() << "\n";
+    return 4;
   } catch (const std::exception& e) {
     std::cerr << "twinctl: error: " << e.what() << "\n";
     return 1;

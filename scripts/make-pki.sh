@@ -1,0 +1,184 @@
+#!/usr/bin/env bash
+# make-pki.sh: the DDS Security files of one armtwin domain (docs/security.md).
+#
+#   scripts/make-pki.sh DIR [--domains MIN-MAX] [--days N] [--renew]
+#
+# Makes, with openssl, in DIR:
+#   ca.pem                 the CA: identity CA and permissions CA of the domain
+#   private/ca.key         its private key (keep it off the hosts: see --renew)
+#   governance.xml/.p7s    the domain's rules, signed by the CA: discovery,
+#                          liveliness and data encrypted, every topic's readers
+#                          and writers checked, unauthenticated participants refused
+#   ROLE/cert.pem          for each ROLE of twin, agent, injector, observer: its
+#   ROLE/key.pem           identity (subject "CN=armtwin ROLE,O=armtwin"), its
+#   ROLE/permissions.xml   key, and what it may publish and subscribe to, signed
+#   ROLE/permissions.p7s   by the CA
+#
+# --domains MIN-MAX  the domain ids the files are for (default 0-232)
+# --days N           how long the identities and permissions are valid (default 365)
+# --renew            DIR exists: keep its CA and issue every role's identity,
+#                    permissions and the governance again (rotation)
+#
+# Nothing half-made is left as if complete: the files are made in a temporary
+# directory and moved into place only when all of them are there.
+set -euo pipefail
+
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+
+dir=""
+domains="0-232"
+days=365
+renew=0
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --domains) domains="${2:?--domains needs MIN-MAX}"; shift 2 ;;
+    --days) days="${2:?--days needs a number}"; shift 2 ;;
+    --renew) renew=1; shift ;;
+    -h|--help) usage; exit 0 ;;
+    -*) echo "make-pki.sh: unknown option '$1'" >&2; usage >&2; exit 1 ;;
+    *)
+      if [[ -n "$dir" ]]; then echo "make-pki.sh: one DIR only, got '$dir' and '$1'" >&2; exit 1; fi
+      dir="$1"; shift ;;
+  esac
+done
+[[ -n "$dir" ]] || { echo "make-pki.sh: give the directory to make (DIR)" >&2; usage >&2; exit 1; }
+command -v openssl >/dev/null || { echo "make-pki.sh: openssl is not installed (scripts/install-deps.sh)" >&2; exit 1; }
+if ! [[ "$domains" =~ ^([0-9]+)-([0-9]+)$ ]] || (( BASH_REMATCH[1] > BASH_REMATCH[2] || BASH_REMATCH[2] > 232 )); then
+  echo "make-pki.sh: --domains '$domains': expected MIN-MAX with 0 <= MIN <= MAX <= 232" >&2; exit 1
+fi
+domain_min="${BASH_REMATCH[1]}"
+domain_max="${BASH_REMATCH[2]}"
+if ! [[ "$days" =~ ^[0-9]+$ ]] || (( days < 1 )); then
+  echo "make-pki.sh: --days '$days': expected a whole number of days, at least 1" >&2; exit 1
+fi
+if (( renew )); then
+  [[ -f "$dir/ca.pem" && -f "$dir/private/ca.key" ]] ||
+    { echo "make-pki.sh: --renew: '$dir' has no ca.pem and private/ca.key to keep" >&2; exit 1; }
+elif [[ -e "$dir" && -n "$(ls -A "$dir" 2>/dev/null)" ]]; then
+  echo "make-pki.sh: '$dir' exists and is not empty; give a new directory, or --renew to keep its CA" >&2
+  exit 1
+fi
+
+parent="$(dirname "$dir")"
+mkdir -p "$parent"
+work="$(mktemp -d "$parent/.make-pki.XXXXXX")"
+trap 'rm -rf "$work"' EXIT
+umask 077
+mkdir -p "$work/private"
+
+# Keys: ECDSA on P-256, certificates signed with SHA-256 (PKI-DH's
+# ECDSA-SHA256 identities).
+new_key() { openssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:P-256 -out "$1" 2>/dev/null; }
+
+if (( renew )); then
+  cp "$dir/ca.pem" "$work/ca.pem"
+  cp "$dir/private/ca.key" "$work/private/ca.key"
+else
+  new_key "$work/private/ca.key"
+  # The CA lives ten times as long as what it signs, at least ten years.
+  ca_days=$(( days * 10 > 3650 ? days * 10 : 3650 ))
+  openssl req -x509 -new -key "$work/private/ca.key" -sha256 -days "$ca_days" \
+    -subj "/O=armtwin/CN=armtwin CA" -out "$work/ca.pem" \
+    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,keyCertSign,cRLSign,digitalSignature" 2>/dev/null
+fi
+
+# Signs $1 (XML) into $2 (S/MIME, as DDS Security reads it) with the CA.
+sign() {
+  openssl smime -sign -in "$1" -text -out "$2" -signer "$work/ca.pem" -inkey "$work/private/ca.key" 2>/dev/null
+}
+
+not_before="$(date -u +%Y-%m-%dT%H:%M:%S)"
+not_after="$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)"
+domain_xml="<domains><id_range><min>$domain_min</min><max>$domain_max</max></id_range></domains>"
+
+cat >"$work/governance.xml" <<EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- armtwin's domain rules (docs/security.md), made by scripts/make-pki.sh. -->
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      $domain_xml
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+EOF
+sign "$work/governance.xml" "$work/governance.p7s"
+
+# topics WORD...: <topic> elements, "armtwin/WORD" each.
+topics() { local t; for t in "$@"; do printf '<topic>armtwin/%s</topic>' "$t"; done; }
+
+# role NAME "PUBLISHED TOPICS" "SUBSCRIBED TOPICS"
+role() {
+  local name="$1" publish="$2" subscribe="$3" out="$work/$1"
+  mkdir -p "$out"
+  new_key "$out/key.pem"
+  openssl req -new -key "$out/key.pem" -subj "/O=armtwin/CN=armtwin $name" -out "$out/cert.csr" 2>/dev/null
+  openssl x509 -req -in "$out/cert.csr" -CA "$work/ca.pem" -CAkey "$work/private/ca.key" -CAcreateserial \
+    -CAserial "$work/private/ca.srl" -sha256 -days "$days" -out "$out/cert.pem" 2>/dev/null
+  rm -f "$out/cert.csr"
+  local rules=""
+  # shellcheck disable=SC2086
+  [[ -n "$publish" ]] && rules+="<publish><topics>$(topics $publish)</topics></publish>"
+  # shellcheck disable=SC2086
+  [[ -n "$subscribe" ]] && rules+="<subscribe><topics>$(topics $subscribe)</topics></subscribe>"
+  cat >"$out/permissions.xml" <<EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- What armtwin's $name role may do (docs/security.md), made by scripts/make-pki.sh. -->
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="armtwin_$name">
+      <subject_name>CN=armtwin $name,O=armtwin</subject_name>
+      <validity><not_before>$not_before</not_before><not_after>$not_after</not_after></validity>
+      <allow_rule>
+        $domain_xml
+        $rules
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+EOF
+  sign "$out/permissions.xml" "$out/permissions.p7s"
+}
+
+# The roles: what each publishes, then what it subscribes to.
+role twin "state status" "command reset disturbance"
+# The agent holds its scenario's disturbances on the twin itself.
+role agent "command reset metrics disturbance" "state status"
+role injector "disturbance" "state status"
+role observer "" "state status metrics disturbance command reset"
+
+# Readable by the services that use them, the keys by their owner only.
+chmod 0644 "$work/ca.pem" "$work"/governance.* "$work"/*/cert.pem "$work"/*/permissions.*
+chmod 0755 "$work" "$work"/twin "$work"/agent "$work"/injector "$work"/observer
+if (( renew )); then
+  # Keep the old files beside, until the new are in place.
+  old="$dir.old.$$"
+  mv "$dir" "$old"
+  mv "$work" "$dir"
+  rm -rf "$old"
+else
+  rmdir "$dir" 2>/dev/null || true
+  mv "$work" "$dir"
+fi
+trap - EXIT
+echo "make-pki.sh: made the DDS Security files of domains $domain_min-$domain_max in '$dir'" \
+  "(roles twin, agent, injector, observer; valid until $not_after UTC)"

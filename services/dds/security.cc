@@ -1,0 +1,124 @@
+#include "services/dds/security.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
+
+#include "services/dds/dds.h"
+
+namespace armtwin::services {
+namespace {
+
+struct Grant {
+  std::vector<std::string> publish, subscribe;
+};
+
+// The lists scripts/make-pki.sh writes into each role's permissions.
+Grant GrantOf(Role role) {
+  switch (role) {
+    case Role::kTwin: return {{kStateTopic, kStatusTopic}, {kCommandTopic, kResetTopic, kDisturbanceTopic}};
+    case Role::kAgent:
+      return {{kCommandTopic, kResetTopic, kMetricsTopic, kDisturbanceTopic}, {kStateTopic, kStatusTopic}};
+    case Role::kInjector: return {{kDisturbanceTopic}, {kStateTopic, kStatusTopic}};
+    case Role::kObserver:
+      return {{}, {kStateTopic, kStatusTopic, kMetricsTopic, kDisturbanceTopic, kCommandTopic, kResetTopic}};
+  }
+  return {};
+}
+
+std::string Join(const std::vector<std::string>& items) {
+  if (items.empty()) return "nothing";
+  std::string text;
+  for (const std::string& item : items) text += (text.empty() ? "" : ", ") + item;
+  return text;
+}
+
+std::optional<Security>& TheProcessSecurity() {
+  static std::optional<Security> security;
+  return security;
+}
+
+std::string FileUri(const std::string& path) { return "file://" + std::filesystem::absolute(path).string(); }
+
+}  // namespace
+
+std::string ToString(Role role) {
+  switch (role) {
+    case Role::kTwin: return "twin";
+    case Role::kAgent: return "agent";
+    case Role::kInjector: return "injector";
+    case Role::kObserver: return "observer";
+  }
+  return "?";
+}
+
+Role ParseRole(const std::string& text, const std::string& option) {
+  for (Role role : {Role::kTwin, Role::kAgent, Role::kInjector, Role::kObserver}) {
+    if (text == ToString(role)) return role;
+  }
+  throw std::invalid_argument(option + " '" + text + "': expected twin, agent, injector or observer");
+}
+
+std::string Security::Grants() const {
+  const Grant grant = GrantOf(role);
+  return "publishes " + Join(grant.publish) + "; subscribes to " + Join(grant.subscribe);
+}
+
+bool Security::MayPublish(const std::string& topic) const {
+  const Grant grant = GrantOf(role);
+  return std::find(grant.publish.begin(), grant.publish.end(), topic) != grant.publish.end();
+}
+
+bool Security::MaySubscribe(const std::string& topic) const {
+  const Grant grant = GrantOf(role);
+  return std::find(grant.subscribe.begin(), grant.subscribe.end(), topic) != grant.subscribe.end();
+}
+
+std::optional<Security> SecurityFor(Role role, const std::string& flag) {
+  std::string dir = flag, option = "--security";
+  if (dir.empty()) {
+    const char* env = std::getenv(kSecurityVariable);
+    if (env == nullptr || *env == '\0') return std::nullopt;
+    dir = env;
+    option = kSecurityVariable;
+  }
+  Security security{dir, role};
+  if (!std::filesystem::is_directory(dir)) {
+    throw std::invalid_argument(option + " '" + dir +
+                                "': not a directory (make one with scripts/make-pki.sh DIR, docs/security.md)");
+  }
+  for (const std::string& file :
+       {security.ca(), security.governance(), security.certificate(), security.private_key(), security.permissions()}) {
+    if (!std::filesystem::is_regular_file(file) || ::access(file.c_str(), R_OK) != 0) {
+      throw std::invalid_argument(option + " '" + dir + "': the " + ToString(role) + " role needs '" + file +
+                                  "', which is missing or unreadable (scripts/make-pki.sh makes it)");
+    }
+  }
+  return security;
+}
+
+void SetProcessSecurity(const std::optional<Security>& security) { TheProcessSecurity() = security; }
+
+const std::optional<Security>& ProcessSecurity() { return TheProcessSecurity(); }
+
+void ApplySecurity(const Security& security, eprosima::fastdds::dds::DomainParticipantQos& qos) {
+  auto& properties = qos.properties().properties();
+  const auto set = [&](const std::string& name, const std::string& value) {
+    properties.emplace_back(name, value);
+  };
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set("dds.sec.auth.builtin.PKI-DH.identity_ca", FileUri(security.ca()));
+  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", FileUri(security.certificate()));
+  set("dds.sec.auth.builtin.PKI-DH.private_key", FileUri(security.private_key()));
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set("dds.sec.access.builtin.Access-Permissions.permissions_ca", FileUri(security.ca()));
+  set("dds.sec.access.builtin.Access-Permissions.governance", FileUri(security.governance()));
+  set("dds.sec.access.builtin.Access-Permissions.permissions", FileUri(security.permissions()));
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
+}  // namespace armtwin::services

@@ -1,0 +1,70 @@
+#pragma once
+
+/// @file
+/// DDS Security for armtwin's participants (docs/security.md): which role's
+/// files a participant uses, and the Fast DDS properties that turn on
+/// authentication (PKI-DH), access control (permissions) and cryptography
+/// (AES-GCM-GMAC) with them. Without a security directory nothing changes.
+
+#include <optional>
+#include <string>
+
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
+namespace armtwin::services {
+
+/// The roles of a secured domain, each with its own identity and
+/// permissions (scripts/make-pki.sh):
+///   twin      publishes state and status; subscribes to command, reset and
+///             disturbance;
+///   agent     publishes command, reset, metrics and disturbance (its
+///             scenario's); subscribes to state and status;
+///   injector  publishes disturbance; subscribes to state and status;
+///   observer  publishes nothing; subscribes to every armtwin topic.
+enum class Role { kTwin, kAgent, kInjector, kObserver };
+std::string ToString(Role role);
+/// "twin", "agent", "injector" or "observer"; throws std::invalid_argument
+/// naming `option` otherwise.
+Role ParseRole(const std::string& text, const std::string& option);
+
+/// A security directory (scripts/make-pki.sh's layout) and the role whose
+/// files a participant uses from it.
+struct Security {
+  std::string dir;
+  Role role = Role::kObserver;
+
+  std::string ca() const { return dir + "/ca.pem"; }
+  std::string governance() const { return dir + "/governance.p7s"; }
+  std::string role_dir() const { return dir + "/" + ToString(role); }
+  std::string certificate() const { return role_dir() + "/cert.pem"; }
+  std::string private_key() const { return role_dir() + "/key.pem"; }
+  std::string permissions() const { return role_dir() + "/permissions.p7s"; }
+  /// What the role may do, in words (for errors): "publishes ...; subscribes to ...".
+  std::string Grants() const;
+  /// Whether the role's permissions let it publish `topic`, or subscribe
+  /// to it (the lists make-pki.sh writes).
+  bool MayPublish(const std::string& topic) const;
+  bool MaySubscribe(const std::string& topic) const;
+};
+
+/// The environment variable that gives the security directory when no
+/// --security flag does.
+inline constexpr const char* kSecurityVariable = "ARMTWIN_SECURITY";
+
+/// The security an executable of `role` runs with: `flag` (its --security
+/// value) if given, else ARMTWIN_SECURITY, else none. Checks that each file
+/// the role needs is there and readable; throws std::invalid_argument naming
+/// the option and the missing file (and how to make them) otherwise.
+std::optional<Security> SecurityFor(Role role, const std::string& flag);
+
+/// The security every Participant of this process uses unless given its
+/// own (none until an executable sets it).
+void SetProcessSecurity(const std::optional<Security>& security);
+const std::optional<Security>& ProcessSecurity();
+
+/// Adds to `qos` the properties that make the participant authenticate with
+/// `security`'s identity, enforce its governance and permissions, and
+/// encrypt as the governance says.
+void ApplySecurity(const Security& security, eprosima::fastdds::dds::DomainParticipantQos& qos);
+
+}  // namespace armtwin::services
