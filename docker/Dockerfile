@@ -54,7 +54,7 @@ COPY config config/
 COPY configs configs/
 COPY scenarios scenarios/
 COPY models models/
-COPY scripts/run.sh scripts/report.py scripts/training-cost.py scripts/
+COPY scripts/run.sh scripts/report.py scripts/training-cost.py scripts/make-pki.sh scripts/
 ENV PATH=/opt/armtwin/bin:/opt/armtwin/scripts:${PATH}
 # The commit the image was built from, for the report (there is no .git in
 # the image); last, so that a new commit rebuilds nothing else.

@@ -33,6 +33,8 @@ build_packages=(
   libgtest-dev libgmock-dev libbenchmark-dev procps
   # the network-namespace test (several "hosts" on one machine, no multicast)
   iproute2 iptables
+  # DDS Security's CA, identities and signed permissions (scripts/make-pki.sh)
+  openssl
   # report figures
   python3 python3-matplotlib
 )
@@ -42,7 +44,7 @@ build_packages=(
 # through pythran, g++ (172 packages instead of 110).
 runtime_packages=(
   libfastrtps2.9 libfastcdr1 libode8 libspdlog1.10 libyaml-cpp0.7
-  python3 python3-matplotlib python3-munkres procps
+  python3 python3-matplotlib python3-munkres procps openssl
 )
 # A container engine where no Docker engine runs: rootful podman, with runc
 # (see docker/podman/containers.conf), podman-compose, and debootstrap to make

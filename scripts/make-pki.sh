@@ -18,22 +18,29 @@
 # --days N           how long the identities and permissions are valid (default 365)
 # --renew            DIR exists: keep its CA and issue every role's identity,
 #                    permissions and the governance again (rotation)
+# --no-payload-encryption
+#                    encrypt each message once, as a whole (submessage protection,
+#                    which covers the payload), not the payload a second time
+#                    inside it: cheaper, and the same on the wire to an attacker;
+#                    only a relay that stores payloads would then hold them in clear
 #
 # Nothing half-made is left as if complete: the files are made in a temporary
 # directory and moved into place only when all of them are there.
 set -euo pipefail
 
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 
 dir=""
 domains="0-232"
 days=365
 renew=0
+data_protection=ENCRYPT
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --domains) domains="${2:?--domains needs MIN-MAX}"; shift 2 ;;
     --days) days="${2:?--days needs a number}"; shift 2 ;;
     --renew) renew=1; shift ;;
+    --no-payload-encryption) data_protection=NONE; shift ;;
     -h|--help) usage; exit 0 ;;
     -*) echo "make-pki.sh: unknown option '$1'" >&2; usage >&2; exit 1 ;;
     *)
@@ -112,7 +119,7 @@ cat >"$work/governance.xml" <<EOF
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
+          <data_protection_kind>$data_protection</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>

@@ -52,6 +52,8 @@
 #                           published to each), trained on at once in lockstep (agent_service train
 #                           --twins) and the suite spread over them (default 1: twin arm0 alone)
 #   --wait S                seconds to wait for the twin (and its loads) to answer (default 60)
+#   --security DIR          a secured domain (docs/security.md): every service joins with its role's
+#                           files in DIR (scripts/make-pki.sh DIR makes them); default $ARMTWIN_SECURITY
 #
 # Exit codes: 0 done; 4 --require-goals and a goal missed (the report is
 # written); 130 interrupted; 1 any other failure (the step and its log named).
@@ -76,6 +78,7 @@ external=0
 wait_s=60
 twin=arm0
 twins_n=1
+security=${ARMTWIN_SECURITY:-}
 
 die() { echo "run.sh: $*" >&2; exit 1; }
 need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
@@ -96,6 +99,7 @@ while [[ $# -gt 0 ]]; do
     --external-services) external=1 ;;
     --wait) need_value "$@"; wait_s=$2; shift ;;
     --twins) need_value "$@"; twins_n=$2; shift ;;
+    --security) need_value "$@"; security=$2; shift ;;
     -h|--help) sed -n '2,/^set -euo pipefail$/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -111,6 +115,12 @@ done
 fleet=()
 for ((k = 0; k < twins_n; k++)); do fleet+=("arm$k"); done
 fleet_csv=$(IFS=,; echo "${fleet[*]}")
+if [[ -n "$security" ]]; then
+  [[ -f "$security/ca.pem" ]] || die "--security: '$security' holds no ca.pem (make it with scripts/make-pki.sh DIR)"
+  security=$(cd "$security" && pwd)
+  # Every service this script starts reads it, each as its own role.
+  export ARMTWIN_SECURITY="$security"
+fi
 if [[ -n "$policy" ]]; then
   [[ -f "$policy" ]] || die "--policy: no file '$policy'"
   [[ $quick -eq 0 ]] || die "--quick shortens training; with --policy there is none"
@@ -268,7 +278,7 @@ fi
 if [[ "$train_scenario" != none && ( -d "$train_dir" || $external -eq 1 ) ]]; then
   # The suite sets its own disturbances: stop the service (ours), clear the twin.
   [[ $external -eq 1 ]] || stop_pid "${pids[-1]}"
-  for one in "${fleet[@]}"; do step cancel "$bin/twinctl" cancel --twin "$one" --all --domain "$domain"; done
+  for one in "${fleet[@]}"; do step cancel "$bin/twinctl" cancel --twin "$one" --all --domain "$domain" --role injector; done
 fi
 trained=$(date +%s)
 await_twin suite 0 ""

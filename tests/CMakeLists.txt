@@ -80,6 +80,7 @@ add_test(NAME sim_bench_runs COMMAND sim_bench --benchmark_min_time=0.001)
 
 add_executable(dds_bench bench/dds_bench.cc)
 target_link_libraries(dds_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
+target_compile_definitions(dds_bench PRIVATE ARMTWIN_MAKE_PKI="${PROJECT_SOURCE_DIR}/scripts/make-pki.sh")
 add_dependencies(dds_bench twin_service)
 
 # What a twin pays for other twins' samples: 64 twin_service processes in

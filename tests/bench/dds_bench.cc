@@ -5,12 +5,18 @@
 //     integrate one period -> state), and one period's integration measured
 //     in-process, so that  lockstep p50 / (ping-pong p50 + integration p50)
 //     is a ratio from the same run (goal <= 1.3);
-//  3. realtime mode at 100 Hz and 1 kHz: the achieved rate and the p99
+//  3. the same lockstep round trip on a domain secured with DDS Security
+//     (docs/security.md: authenticated, access-controlled, discovery and
+//     data encrypted), as a ratio to the open one from the same run;
+//  4. realtime mode at 100 Hz and 1 kHz: the achieved rate and the p99
 //     jitter of the state stream (goal at 1 kHz: < 200 us).
 //
-//   build/bin/dds_bench [--round-trips N] [--realtime-seconds S]
+//   build/bin/dds_bench [--round-trips N] [--realtime-seconds S] [--security DIR]
 //
-// It starts its own processes on DDS domains 200-203 and stops them.
+// The secured domain uses DIR's files (scripts/make-pki.sh DIR); without
+// DIR it makes two temporary sets with that script, its default and one
+// --no-payload-encryption, and measures both. It starts its own processes on DDS
+// domains 200-205 and stops them.
 
 #include <signal.h>
 #include <fcntl.h>
@@ -20,8 +26,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -46,6 +55,8 @@ constexpr int kPingDomain = 200;
 constexpr int kLockstepDomain = 201;
 constexpr int kRealtime100Domain = 202;
 constexpr int kRealtime1kDomain = 203;
+constexpr int kSecuredLockstepDomain = 204;
+constexpr int kLeanSecuredLockstepDomain = 205;
 // Round trips per block of the interleaved measurement.
 constexpr int kBlock = 250;
 
@@ -162,11 +173,14 @@ class PingPong {
 };
 
 // Lockstep round trips through twin_service, holding the arm near a pose.
+// Secured: both sides with `security`'s files, the twin as the twin role and
+// this side as the agent.
 class Lockstep {
  public:
-  Lockstep()
-      : twin_({BinDir() + "/twin_service", "--domain", std::to_string(kLockstepDomain)}),
-        participant_(kLockstepDomain, "dds_bench_lockstep"),
+  explicit Lockstep(int domain, const std::optional<Security>& security = std::nullopt)
+      : twin_(TwinArgs(domain, security)),
+        participant_(domain, "dds_bench_lockstep",
+                     security ? std::optional<Security>(Security{security->dir, Role::kAgent}) : std::nullopt),
         client_(participant_, "arm0", 10s) {
     client_.WaitForTwin();
     reset_.q0({0.0, 0.3, -0.8});
@@ -183,6 +197,11 @@ class Lockstep {
   }
 
  private:
+  static std::vector<std::string> TwinArgs(int domain, const std::optional<Security>& security) {
+    std::vector<std::string> args = {BinDir() + "/twin_service", "--domain", std::to_string(domain)};
+    if (security) args.insert(args.end(), {"--security", security->dir});
+    return args;
+  }
   void NewEpisode() {
     reset_.episode(reset_.episode() + 1);
     client_.Reset(reset_);
@@ -277,34 +296,80 @@ int Main(int argc, char** argv) {
   app.add_option("--round-trips", round_trips, "round trips per measurement")->capture_default_str();
   app.add_option("--realtime-seconds", realtime_seconds, "seconds of each realtime run")->capture_default_str();
   app.add_option("--pong", pong_domain, "(internal) run as the pong process on this domain");
+  std::string security_dir;
+  app.add_option("--security", security_dir,
+                 "DDS Security files for the secured round trip (default: a temporary set, scripts/make-pki.sh)");
   CLI11_PARSE(app, argc, argv);
   if (pong_domain >= 0) return Pong(pong_domain);
+  // Without --security: make-pki.sh's default files, and its files with
+  // --no-payload-encryption for a second secured figure.
+  std::string temporary, lean_dir;
+  if (security_dir.empty()) {
+    temporary = "/tmp/dds_bench_pki_" + std::to_string(::getpid());
+    const std::string make = std::string("bash '") + ARMTWIN_MAKE_PKI + "' '" + temporary;
+    if (std::system((make + "/full' > /dev/null").c_str()) != 0 ||
+        std::system((make + "/lean' --no-payload-encryption > /dev/null").c_str()) != 0) {
+      std::filesystem::remove_all(temporary);
+      throw std::runtime_error("scripts/make-pki.sh failed: give --security DIR");
+    }
+    security_dir = temporary + "/full";
+    lean_dir = temporary + "/lean";
+  }
+  // Removed on every exit from here.
+  struct Remove {
+    std::string dir;
+    ~Remove() {
+      if (!dir.empty()) std::filesystem::remove_all(dir);
+    }
+  } remove_temporary{temporary};
+  const std::optional<Security> security = SecurityFor(Role::kTwin, security_dir);
 
   std::printf("dds_bench: %d round trips each, realtime runs of %.1f s\n", round_trips, realtime_seconds);
-  std::printf("(the three round-trip measurements run interleaved, in blocks of %d, so that they share\n"
+  std::printf("(the round-trip measurements run interleaved, in blocks of %d, so that they share\n"
               " whatever else the machine is doing)\n\n", kBlock);
   PingPong ping_pong;
-  Lockstep lockstep_client;
+  Lockstep lockstep_client(kLockstepDomain);
+  Lockstep secured_client(kSecuredLockstepDomain, security);
+  std::unique_ptr<Lockstep> lean_client;
+  if (!lean_dir.empty()) {
+    lean_client = std::make_unique<Lockstep>(kLeanSecuredLockstepDomain, SecurityFor(Role::kTwin, lean_dir));
+  }
   Integration integration_run;
   std::this_thread::sleep_for(300ms);
   // Warm-up, not recorded.
-  std::vector<double> ping_us, integration_us, lockstep_us, ignored;
+  std::vector<double> ping_us, integration_us, lockstep_us, secured_us, lean_us, ignored;
   ping_pong.Measure(kBlock, &ignored);
   lockstep_client.Measure(kBlock, &ignored);
+  secured_client.Measure(kBlock, &ignored);
+  if (lean_client) lean_client->Measure(kBlock, &ignored);
   for (int done = 0; done < round_trips; done += kBlock) {
     ping_pong.Measure(kBlock, &ping_us);
     integration_run.Measure(kBlock, &integration_us);
     lockstep_client.Measure(kBlock, &lockstep_us);
+    secured_client.Measure(kBlock, &secured_us);
+    if (lean_client) lean_client->Measure(kBlock, &lean_us);
   }
   const Percentiles ping = Summarise(ping_us);
   const Percentiles integration = Summarise(integration_us);
   const Percentiles lockstep = Summarise(lockstep_us);
+  const Percentiles secured = Summarise(secured_us);
   Print("raw DDS ping-pong (command -> state)", ping);
   Print("one control period integrated in-process", integration);
   Print("lockstep step through twin_service", lockstep);
+  Print("lockstep step, DDS Security on", secured);
   const double floor = ping.p50 + integration.p50;
-  std::printf("\nlockstep p50 / (ping-pong p50 + integration p50) = %.1f / (%.1f + %.1f) = %.3f (goal <= 1.3)\n\n",
+  std::printf("\nlockstep p50 / (ping-pong p50 + integration p50) = %.1f / (%.1f + %.1f) = %.3f (goal <= 1.3)\n",
               lockstep.p50, ping.p50, integration.p50, lockstep.p50 / floor);
+  std::printf("secured lockstep / open lockstep: p50 %.1f / %.1f = %.3f, p99 %.1f / %.1f = %.3f\n", secured.p50,
+              lockstep.p50, secured.p50 / lockstep.p50, secured.p99, lockstep.p99, secured.p99 / lockstep.p99);
+  if (lean_client) {
+    const Percentiles lean = Summarise(lean_us);
+    Print("lockstep step, security, one encryption", lean);
+    std::printf("secured lockstep without payload encryption / open lockstep: p50 %.1f / %.1f = %.3f, "
+                "p99 %.1f / %.1f = %.3f\n", lean.p50, lockstep.p50, lean.p50 / lockstep.p50, lean.p99, lockstep.p99,
+                lean.p99 / lockstep.p99);
+  }
+  std::printf("\n");
 
   for (const auto& [domain, period] : {std::pair<int, double>{kRealtime100Domain, 0.01}, {kRealtime1kDomain, 0.001}}) {
     const RealtimeResult r = Realtime(domain, period, realtime_seconds);
