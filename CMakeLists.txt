@@ -60,6 +60,8 @@ find_package(yaml-cpp 0.7 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode>=0.16)
+# twin_view's HTTP server (Debian's libcpp-httplib-dev, a compiled library).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 find_package(fastcdr 1 REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_package(spdlog 1.10 REQUIRED)

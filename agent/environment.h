@@ -16,6 +16,7 @@
 
 #include "sim/arm_model.h"
 #include "sim/scenario.h"
+#include "sim/trajectory.h"
 #include "sim/twin.h"
 #include "sim/twin_session.h"
 #include "sim/types.h"
@@ -71,6 +72,15 @@ class Environment {
   virtual void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) = 0;
   /// How many disturbances the twin holds now.
   virtual std::size_t held_disturbances() = 0;
+
+  /// Tells whoever listens (a viewer, a logger) the path episode `episode`
+  /// will track, before its Reset. The twin does not need it, and nothing
+  /// depends on it being heard. Nothing by default; over DDS it is
+  /// published on armtwin/reference.
+  virtual void AnnouncePath(std::uint32_t episode, const sim::Trajectory& trajectory) {
+    (void)episode;
+    (void)trajectory;
+  }
 
   /// Whether the twin can stop answering (EnvironmentLost): one in another
   /// process can, one in this process cannot.

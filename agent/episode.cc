@@ -39,6 +39,7 @@ EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const 
                             const std::function<void(const TraceRow&)>& trace, AtLimits at_limits) {
   const auto start_time = Clock::now();
   TrackingTask task(task_config, trajectory);
+  env.AnnouncePath(start.episode, trajectory);
   sim::TwinState state = env.Reset(StartOf(trajectory, start));
   task.Begin(state);
   EpisodeReport report;

@@ -286,6 +286,7 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
     EpisodeStart start;
     start.episode = first_id + static_cast<std::uint32_t>(k);
     start.model_options = twins_[k].model_options;
+    twins_[k].env->AnnouncePath(start.episode, *paths[k]);
     tasks[k]->Begin(twins_[k].env->Reset(StartOf(*paths[k], start)));
     pair1_->BeginEpisode(static_cast<int>(k));
     pair2_->BeginEpisode(static_cast<int>(k));

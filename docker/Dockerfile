@@ -48,8 +48,10 @@ RUN apt-get update -q && apt-get install -y -q --no-install-recommends fastdds-t
  && apt-get clean && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/armtwin
 COPY --from=build /src/armtwin/build/bin/twin_service /src/armtwin/build/bin/disturbance_service \
-     /src/armtwin/build/bin/agent_service /src/armtwin/build/bin/twinctl /src/armtwin/build/bin/arm_sim bin/
+     /src/armtwin/build/bin/agent_service /src/armtwin/build/bin/twinctl /src/armtwin/build/bin/arm_sim \
+     /src/armtwin/build/bin/twin_view bin/
 COPY --from=build /src/armtwin/build/share/armtwin/armtwin_qos.xml share/armtwin/
+COPY --from=build /src/armtwin/build/share/armtwin/twin_view share/armtwin/twin_view/
 COPY config config/
 COPY configs configs/
 COPY scenarios scenarios/

@@ -35,6 +35,9 @@ build_packages=(
   iproute2 iptables
   # DDS Security's CA, identities and signed permissions (scripts/make-pki.sh)
   openssl
+  # twin_view: its HTTP server, three.js for the page, and the browser test's
+  # headless Chromium driven over the DevTools protocol
+  libcpp-httplib-dev libjs-three chromium python3-websocket
   # report figures
   python3 python3-matplotlib
 )
@@ -45,6 +48,7 @@ build_packages=(
 runtime_packages=(
   libfastrtps2.9 libfastcdr1 libode8 libspdlog1.10 libyaml-cpp0.7
   python3 python3-matplotlib python3-munkres procps openssl
+  libcpp-httplib0.11 libjs-three
 )
 # A container engine where no Docker engine runs: rootful podman, with runc
 # (see docker/podman/containers.conf), podman-compose, and debootstrap to make

@@ -169,9 +169,9 @@ EOF
 # The roles: what each publishes, then what it subscribes to.
 role twin "state status" "command reset disturbance"
 # The agent holds its scenario's disturbances on the twin itself.
-role agent "command reset metrics disturbance" "state status"
+role agent "command reset metrics disturbance reference" "state status"
 role injector "disturbance" "state status"
-role observer "" "state status metrics disturbance command reset"
+role observer "" "state status metrics disturbance command reset reference"
 
 # Readable by the services that use them, the keys by their owner only.
 chmod 0644 "$work/ca.pem" "$work"/governance.* "$work"/*/cert.pem "$work"/*/permissions.*

@@ -52,6 +52,8 @@
 #                           published to each), trained on at once in lockstep (agent_service train
 #                           --twins) and the suite spread over them (default 1: twin arm0 alone)
 #   --wait S                seconds to wait for the twin (and its loads) to answer (default 60)
+#   --view                  start twin_view beside the run and print its address: every twin of the
+#                           run live in a browser (docs/twin_view.md); --view-port N (default 8080)
 #   --security DIR          a secured domain (docs/security.md): every service joins with its role's
 #                           files in DIR (scripts/make-pki.sh DIR makes them); default $ARMTWIN_SECURITY
 #
@@ -79,6 +81,8 @@ wait_s=60
 twin=arm0
 twins_n=1
 security=${ARMTWIN_SECURITY:-}
+view=0
+view_port=8080
 
 die() { echo "run.sh: $*" >&2; exit 1; }
 need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
@@ -100,6 +104,8 @@ while [[ $# -gt 0 ]]; do
     --wait) need_value "$@"; wait_s=$2; shift ;;
     --twins) need_value "$@"; twins_n=$2; shift ;;
     --security) need_value "$@"; security=$2; shift ;;
+    --view) view=1 ;;
+    --view-port) need_value "$@"; view_port=$2; shift ;;
     -h|--help) sed -n '2,/^set -euo pipefail$/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -107,6 +113,8 @@ while [[ $# -gt 0 ]]; do
 done
 
 [[ "$domain" =~ ^[0-9]+$ && "$domain" -le 232 ]] || die "--domain must be a DDS domain id 0-232, got '$domain'"
+[[ "$view_port" =~ ^[0-9]+$ && "$view_port" -ge 1 && "$view_port" -le 65535 ]] ||
+  die "--view-port must be a TCP port 1-65535, got '$view_port'"
 [[ -z "$seed" || "$seed" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$seed'"
 [[ "$wait_s" =~ ^[0-9]+$ && "$wait_s" -ge 1 ]] || die "--wait must be a whole number of seconds >= 1, got '$wait_s'"
 [[ "$twins_n" =~ ^[0-9]+$ && "$twins_n" -ge 1 && "$twins_n" -le 256 ]] ||
@@ -224,9 +232,14 @@ start=$(date +%s)
 if [[ $install -eq 1 ]]; then step install scripts/install-deps.sh; fi
 if [[ $build -eq 1 ]]; then
   step configure cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release
-  step build cmake --build "$build_dir" -j"${JOBS:-2}" --target twin_service disturbance_service agent_service twinctl
+  view_target=()
+  [[ $view -eq 0 ]] || view_target=(twin_view)
+  step build cmake --build "$build_dir" -j"${JOBS:-2}" --target twin_service disturbance_service agent_service twinctl \
+    ${view_target[@]+"${view_target[@]}"}
 fi
-for exe in twin_service disturbance_service agent_service twinctl; do
+exes=(twin_service disturbance_service agent_service twinctl)
+[[ $view -eq 0 ]] || exes+=(twin_view)
+for exe in "${exes[@]}"; do
   [[ -x "$bin/$exe" ]] || die "no $bin/$exe: build first (or drop --no-build)"
 done
 built=$(date +%s)
@@ -244,6 +257,18 @@ else
     service "$name" "$bin/twin_service" --twin "$one" --domain "$domain" --mode lockstep
   done
   await_twin ready 0 "$name"
+fi
+
+# --- the view, beside the run ----------------------------------------------
+if [[ $view -eq 1 ]]; then
+  service twin_view "$bin/twin_view" --domain "$domain" --port "$view_port"
+  # Its address once it serves (it exits at once if the port is taken).
+  for _ in $(seq 100); do
+    (exec 3<>"/dev/tcp/127.0.0.1/$view_port") 2>/dev/null && break
+    kill -0 "${pids[-1]}" 2>/dev/null || die "twin_view did not start; see $logs/twin_view.log"
+    sleep 0.1
+  done
+  echo "run.sh: view: http://127.0.0.1:$view_port/ (every twin of domain $domain, live; docs/twin_view.md)"
 fi
 
 # --- 3. training over DDS, under disturbance_service's loads ---------------

@@ -39,5 +39,14 @@ target_link_libraries(disturbance_service PRIVATE armtwin_dds CLI11::CLI11 spdlo
 add_executable(twinctl twinctl/main.cc)
 target_link_libraries(twinctl PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
 
+add_executable(twin_view twin_view/main.cc twin_view/twin_view.cc)
+target_compile_definitions(twin_view PRIVATE
+  ARMTWIN_TWIN_VIEW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/twin_view/web")
+target_link_libraries(twin_view PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
+  PkgConfig::HTTPLIB armtwin_warnings)
+# The page, next to the executables (twin_view serves it from there).
+configure_file(twin_view/web/index.html ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/index.html COPYONLY)
+configure_file(twin_view/web/app.js ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/app.js COPYONLY)
+
 add_executable(agent_service agent_service/main.cc)
 target_link_libraries(agent_service PRIVATE armtwin_dds_environment CLI11::CLI11 spdlog::spdlog armtwin_warnings)

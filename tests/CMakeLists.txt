@@ -135,4 +135,12 @@ set_tests_properties(netns_discovery_server PROPERTIES TIMEOUT 300 SKIP_RETURN_C
 add_test(NAME netns_packet_loss COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/loss_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(netns_packet_loss PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
+# twin_view in a real browser: eight realtime twins, twin_view and headless
+# Chromium driven over the DevTools protocol (domain 107); the screenshot is
+# build/twin_view_browser/twin_view.png. Skipped (exit 77) without Chromium.
+add_test(NAME twin_view_browser
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/twin_view_browser_test.py
+                 --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --domain 107 --out ${CMAKE_BINARY_DIR}/twin_view_browser)
+set_tests_properties(twin_view_browser PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 add_subdirectory(interop)  # other DDS vendors' clients (domains 129-131)

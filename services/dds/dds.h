@@ -42,6 +42,7 @@ inline constexpr char kResetTopic[] = "armtwin/reset";
 inline constexpr char kDisturbanceTopic[] = "armtwin/disturbance";
 inline constexpr char kStatusTopic[] = "armtwin/status";
 inline constexpr char kMetricsTopic[] = "armtwin/metrics";
+inline constexpr char kReferenceTopic[] = "armtwin/reference";
 
 /// Content filtering on the twin id (docs/protocol.md, "Filtering"). A
 /// reader of one twin's samples (Reader with `only_twin`) reads a

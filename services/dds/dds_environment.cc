@@ -1,6 +1,9 @@
 #include "services/dds/dds_environment.h"
 
+#include <algorithm>
+
 #include <spdlog/fmt/fmt.h>
+#include <spdlog/spdlog.h>
 
 #include "services/dds/convert.h"
 
@@ -45,6 +48,37 @@ sim::TwinState DdsEnvironment::Receive() { return FromStateMessage(client_.Recei
 
 std::string DdsEnvironment::Describe() const {
   return "DDS twin '" + client_.twin_id() + "' on domain " + std::to_string(participant_.domain());
+}
+
+ReferenceWriter* DdsEnvironment::reference_writer() {
+  if (!references_ && !references_refused_) {
+    try {
+      references_ = std::make_unique<ReferenceWriter>(participant_, kReferenceTopic, "reference_writer");
+    } catch (const AccessDenied& e) {
+      // Security files made before the topic existed: the path is for
+      // viewers only, so the run goes on without it.
+      spdlog::warn("{}; the episodes' paths are not published (make the files again with scripts/make-pki.sh)",
+                   e.what());
+      references_refused_ = true;
+    }
+  }
+  return references_.get();
+}
+
+void DdsEnvironment::AnnouncePath(std::uint32_t episode, const sim::Trajectory& trajectory) {
+  if (reference_writer() == nullptr) return;
+  msg::TrackingReference reference;
+  reference.twin_id(client_.twin_id());
+  reference.episode(episode);
+  reference.trajectory(trajectory.name().substr(0, 64));
+  const std::size_t n = std::min(trajectory.points().size(), kMaxReferencePoints);
+  std::vector<double>& p = reference.p_desired();
+  p.reserve(3 * n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const sim::Vector3& point = trajectory.points()[k].p_WE;
+    p.insert(p.end(), {point(0), point(1), point(2)});
+  }
+  if (ReferenceWriter* writer = reference_writer()) writer->Write(reference);
 }
 
 DisturbanceWriter& DdsEnvironment::disturbance_writer() {

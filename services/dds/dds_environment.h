@@ -49,16 +49,24 @@ class DdsEnvironment final : public agent::Environment {
   /// matches their writers. @throws TwinUnavailable at `deadline`.
   void Reconnect(std::chrono::steady_clock::time_point deadline) override;
   bool can_be_lost() const override { return true; }
+  /// Publishes the path on armtwin/reference (its first kMaxReferencePoints
+  /// points).
+  void AnnouncePath(std::uint32_t episode, const sim::Trajectory& trajectory) override;
 
-  /// Creates the disturbance writer now (else on first use): for an
-  /// environment used from another thread than its participant's, which
-  /// must not create entities concurrently.
-  void PrepareDisturbances() { disturbance_writer(); }
+  /// Creates the disturbance and reference writers now (else on first use):
+  /// for an environment used from another thread than its participant's,
+  /// which must not create entities concurrently.
+  void PrepareDisturbances() {
+    disturbance_writer();
+    reference_writer();
+  }
 
   TwinClient& client() { return client_; }
 
  private:
   DisturbanceWriter& disturbance_writer();
+  // Null when DDS Security refuses the topic to this participant.
+  ReferenceWriter* reference_writer();
 
   Participant& participant_;
   TwinClient client_;
@@ -68,6 +76,8 @@ class DdsEnvironment final : public agent::Environment {
   double period_;
   // Created on first use: an agent that never disturbs publishes nothing.
   std::unique_ptr<DisturbanceWriter> disturbances_;
+  std::unique_ptr<ReferenceWriter> references_;
+  bool references_refused_ = false;
   // What the twin held before the last HoldDisturbances.
   std::size_t held_before_ = 0;
 };

@@ -22,10 +22,12 @@ Grant GrantOf(Role role) {
   switch (role) {
     case Role::kTwin: return {{kStateTopic, kStatusTopic}, {kCommandTopic, kResetTopic, kDisturbanceTopic}};
     case Role::kAgent:
-      return {{kCommandTopic, kResetTopic, kMetricsTopic, kDisturbanceTopic}, {kStateTopic, kStatusTopic}};
+      return {{kCommandTopic, kResetTopic, kMetricsTopic, kDisturbanceTopic, kReferenceTopic},
+              {kStateTopic, kStatusTopic}};
     case Role::kInjector: return {{kDisturbanceTopic}, {kStateTopic, kStatusTopic}};
     case Role::kObserver:
-      return {{}, {kStateTopic, kStatusTopic, kMetricsTopic, kDisturbanceTopic, kCommandTopic, kResetTopic}};
+      return {{},
+              {kStateTopic, kStatusTopic, kMetricsTopic, kDisturbanceTopic, kCommandTopic, kResetTopic, kReferenceTopic}};
   }
   return {};
 }

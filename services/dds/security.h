@@ -17,8 +17,8 @@ namespace armtwin::services {
 /// permissions (scripts/make-pki.sh):
 ///   twin      publishes state and status; subscribes to command, reset and
 ///             disturbance;
-///   agent     publishes command, reset, metrics and disturbance (its
-///             scenario's); subscribes to state and status;
+///   agent     publishes command, reset, metrics, disturbance (its
+///             scenario's) and reference; subscribes to state and status;
 ///   injector  publishes disturbance; subscribes to state and status;
 ///   observer  publishes nothing; subscribes to every armtwin topic.
 enum class Role { kTwin, kAgent, kInjector, kObserver };

@@ -50,6 +50,10 @@ using StateWriter = Writer<msg::JointState, msg::JointStatePubSubType>;
 using ResetReader = Reader<msg::EpisodeReset, msg::EpisodeResetPubSubType>;
 using MetricsWriter = Writer<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
 using MetricsReader = Reader<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
+using ReferenceWriter = Writer<msg::TrackingReference, msg::TrackingReferencePubSubType>;
+using ReferenceReader = Reader<msg::TrackingReference, msg::TrackingReferencePubSubType>;
+/// The points a TrackingReference holds at most (the IDL's bound / 3).
+inline constexpr std::size_t kMaxReferencePoints = 20000;
 
 /// How long a client waits for the answer to a reset or a command before it
 /// sends the very same sample again (docs/protocol.md, "Repeats"): the

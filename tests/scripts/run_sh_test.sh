@@ -19,7 +19,9 @@
 #   twins      `run.sh --quick --twins 3`: three twin services, the loads on
 #              each when training starts, a training on all three at once
 #              (metrics.csv's twin column), every twin's loads cancelled
-#              before the suite, the suite spread over the three.
+#              before the suite, the suite spread over the three; with
+#              --view, twin_view beside them, its address printed, and it
+#              listing the three twins (its /api/twins) while they train.
 # Usage: run_sh_test.sh BUILD_DIR CASE...   (each case on its own DDS domain)
 set -uo pipefail
 
@@ -143,10 +145,24 @@ for g in json.load(open(sys.argv[1]))["goals"]: print(g["id"], g["met"])' "$goal
 }
 
 case_twins() {
-  local out=$work/twins domain=110 log=$work/twins.log rc=0 twin s
-  "$root/scripts/run.sh" --quick --twins 3 --no-install --no-build --build-dir "$build_dir" --domain $domain \
-    --out "$out" >"$log" 2>&1 || rc=$?
+  local out=$work/twins domain=110 log=$work/twins.log rc=0 twin s port listed=""
+  port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+  "$root/scripts/run.sh" --quick --twins 3 --view --view-port "$port" --no-install --no-build --build-dir "$build_dir" \
+    --domain $domain --out "$out" >"$log" 2>&1 &
+  local run=$!
+  # While it runs, the view lists the three twins.
+  for _ in $(seq 600); do
+    listed=$(/usr/bin/python3 -c 'import json, sys, urllib.request
+print(" ".join(t["id"] for t in json.load(urllib.request.urlopen(sys.argv[1], timeout=2))["twins"]))' \
+      "http://127.0.0.1:$port/api/twins" 2>/dev/null) || listed=""
+    [[ "$listed" == "arm0 arm1 arm2" ]] && break
+    kill -0 $run 2>/dev/null || break
+    sleep 0.2
+  done
+  [[ "$listed" == "arm0 arm1 arm2" ]] || fail "twin_view (--view) did not list the three twins: '$listed'"
+  wait $run || rc=$?
   [[ $rc -eq 0 ]] || { fail "run.sh --quick --twins 3 exited $rc"; tail -n 30 "$log" >&2; }
+  grep -q "^run.sh: view: http://127.0.0.1:$port/ " "$log" || fail "run.sh --view did not print the view's address"
   for twin in arm0 arm1 arm2; do
     s=$out/status/train.txt
     [[ "$(status_field "$s" active "$twin ")" == 1 && "$(status_field "$s" last "$twin ")" == training_loads ]] \

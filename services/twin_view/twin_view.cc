@@ -1,0 +1,343 @@
+#include "services/twin_view/twin_view.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+
+#include "services/dds/convert.h"
+#include "sim/arm_kinematics.h"
+#include "sim/disturbance.h"
+#include "sim/id.h"
+
+namespace armtwin::services {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::unique_ptr<Participant> InjectorParticipant(int domain) {
+  const auto& security = ProcessSecurity();
+  if (!security) return nullptr;
+  return std::make_unique<Participant>(domain, "twin_view:injector", Security{security->dir, Role::kInjector});
+}
+
+std::optional<Security> AsObserver() {
+  const auto& security = ProcessSecurity();
+  if (!security) return std::nullopt;
+  return Security{security->dir, Role::kObserver};
+}
+
+const char* HealthName(msg::Health h) {
+  switch (h) {
+    case msg::HEALTH_OK: return "ok";
+    case msg::HEALTH_DEGRADED: return "degraded";
+    default: return "error";
+  }
+}
+
+const char* ShapeName(msg::DisturbanceShape shape) {
+  switch (shape) {
+    case msg::DISTURBANCE_CONSTANT: return "constant";
+    case msg::DISTURBANCE_IMPULSE: return "impulse";
+    case msg::DISTURBANCE_SINE: return "sine";
+    case msg::DISTURBANCE_RANDOM: return "random";
+    case msg::DISTURBANCE_RANDOM_HOLD: return "random_hold";
+  }
+  return "unknown";
+}
+
+json Array(const std::array<double, 3>& a) { return json::array({a[0], a[1], a[2]}); }
+
+// A field of the page's JSON: present and of the type asked, else a
+// refusal naming it.
+template <typename T>
+T Field(const json& body, const char* name) {
+  if (!body.is_object() || !body.contains(name)) throw std::invalid_argument(std::string(name) + ": missing");
+  try {
+    return body.at(name).get<T>();
+  } catch (const json::exception&) {
+    throw std::invalid_argument(std::string(name) + ": not the right type (" + body.at(name).dump() + ")");
+  }
+}
+
+double FiniteNumber(const json& value, const std::string& name) {
+  if (!value.is_number()) throw std::invalid_argument(name + ": '" + value.dump() + "' is not a number");
+  const double x = value.get<double>();
+  if (!std::isfinite(x)) throw std::invalid_argument(name + ": not finite");
+  return x;
+}
+
+std::int64_t WholeStep(const json& body, const char* name) {
+  const double x = FiniteNumber(Field<json>(body, name), name);
+  if (x != std::floor(x) || std::abs(x) > 1e15) throw std::invalid_argument(std::string(name) + ": not a whole step");
+  return static_cast<std::int64_t>(x);
+}
+
+}  // namespace
+
+TwinView::TwinView(const TwinViewOptions& options)
+    : options_(options),
+      observer_(options.domain, "twin_view", AsObserver()),
+      injector_(InjectorParticipant(options.domain)),
+      statuses_(observer_, kStatusTopic, "status_reader"),
+      states_(observer_, kStateTopic, "state_reader"),
+      metrics_(observer_, kMetricsTopic, "metrics_reader"),
+      disturbances_(observer_, kDisturbanceTopic, "disturbance_reader"),
+      references_(observer_, kReferenceTopic, "reference_reader"),
+      writer_(injector_ ? *injector_ : observer_, kDisturbanceTopic, "disturbance_writer") {}
+
+void TwinView::Run(const std::atomic<bool>& stop) {
+  dds::WaitSet waitset;
+  waitset.attach_condition(statuses_.condition());
+  waitset.attach_condition(states_.condition());
+  waitset.attach_condition(metrics_.condition());
+  waitset.attach_condition(disturbances_.condition());
+  waitset.attach_condition(references_.condition());
+  dds::ConditionSeq active;
+  while (!stop.load()) {
+    waitset.wait(active, ToDuration(std::chrono::milliseconds(100)));
+    Take();
+  }
+}
+
+TwinView::Twin& TwinView::TwinOf(const std::string& id) { return twins_[id]; }
+
+void TwinView::Take() {
+  msg::ServiceStatus status;
+  while (statuses_.Take(&status)) {
+    if (status.service().to_string() != kTwinServiceName) continue;
+    std::lock_guard<std::mutex> lock(mutex_);
+    Twin& twin = TwinOf(status.twin_id().to_string());
+    twin.status = status;
+    twin.status_time = Clock::now();
+  }
+  msg::JointState state;
+  while (states_.Take(&state)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Twin& twin = TwinOf(state.twin_id().to_string());
+    twin.state = state;
+    ++twin.state_seq;
+  }
+  msg::EpisodeMetrics m;
+  while (metrics_.Take(&m)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Twin& twin = TwinOf(m.twin_id().to_string());
+    twin.metrics.push_back(m);
+    while (twin.metrics.size() > options_.max_metrics) twin.metrics.pop_front();
+  }
+  msg::TrackingReference reference;
+  while (references_.Take(&reference)) {
+    if (reference.p_desired().size() % 3 != 0) continue;  // not a path
+    std::lock_guard<std::mutex> lock(mutex_);
+    Twin& twin = TwinOf(reference.twin_id().to_string());
+    twin.reference = reference;
+    ++twin.reference_seq;
+  }
+  msg::Disturbance d;
+  while (disturbances_.Take(&d)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Twin& twin = TwinOf(d.twin_id().to_string());
+    const std::string id = d.disturbance_id().to_string();
+    if (d.cancel()) {
+      if (id == "*") {
+        twin.disturbances.clear();
+      } else {
+        twin.disturbances.erase(id);
+      }
+      continue;
+    }
+    twin.disturbances[id] = Held{d, twin.state ? twin.state->t() : 0.0};
+  }
+}
+
+json TwinView::JointPositions(const sim::ArmModel& model, const sim::Vector3& q) {
+  const double l1 = model.link_length(0), l2 = model.link_length(1);
+  const double r2 = l2 * std::cos(q(1));
+  const sim::Vector3 elbow(r2 * std::cos(q(0)), r2 * std::sin(q(0)), l1 + l2 * std::sin(q(1)));
+  const sim::Vector3 tip = sim::ForwardKinematics(model, q);
+  return json::array({json::array({0.0, 0.0, 0.0}), json::array({0.0, 0.0, l1}),
+                      json::array({elbow(0), elbow(1), elbow(2)}), json::array({tip(0), tip(1), tip(2)})});
+}
+
+json TwinView::Twins() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  json list = json::array();
+  const auto now = Clock::now();
+  for (const auto& [id, twin] : twins_) {
+    if (!twin.status) continue;
+    const msg::ServiceStatus& s = *twin.status;
+    list.push_back({
+        {"id", id},
+        {"health", HealthName(s.health())},
+        {"mode", ToString(s.mode())},
+        {"episode", s.episode()},
+        {"step", s.step()},
+        {"commands_accepted", s.commands_accepted()},
+        {"commands_rejected", s.commands_rejected()},
+        {"resets_accepted", s.resets_accepted()},
+        {"resets_rejected", s.resets_rejected()},
+        {"disturbances_active", s.active_disturbances()},
+        {"disturbances_accepted", s.disturbances_accepted()},
+        {"disturbances_rejected", s.disturbances_rejected()},
+        {"missed_deadlines", s.missed_deadlines()},
+        {"last_rejection", s.last_rejection().to_string()},
+        {"last_disturbance", s.last_disturbance_id().to_string()},
+        {"age_s", std::chrono::duration<double>(now - twin.status_time).count()},
+    });
+  }
+  return {{"twins", list}};
+}
+
+std::optional<json> TwinView::StateAfter(const std::string& id, std::uint64_t* seq) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = twins_.find(id);
+  if (it == twins_.end() || !it->second.state || it->second.state_seq == *seq) return std::nullopt;
+  *seq = it->second.state_seq;
+  const msg::JointState& s = *it->second.state;
+  // Point k of the episode's announced path is the desired tip at step k.
+  json reference = nullptr, error = nullptr;
+  const auto& path = it->second.reference;
+  if (path && path->episode() == s.episode() && s.step() >= 0 &&
+      3 * static_cast<std::size_t>(s.step()) + 2 < path->p_desired().size()) {
+    const double* p = path->p_desired().data() + 3 * s.step();
+    reference = json::array({p[0], p[1], p[2]});
+    error = std::sqrt(std::pow(s.p_WE()[0] - p[0], 2) + std::pow(s.p_WE()[1] - p[1], 2) +
+                      std::pow(s.p_WE()[2] - p[2], 2));
+  }
+  return json{
+      {"twin", id},
+      {"episode", s.episode()},
+      {"step", s.step()},
+      {"t", s.t()},
+      {"q", Array(s.q())},
+      {"joints", JointPositions(options_.model, ToVector(s.q()))},
+      {"p_WE", Array(s.p_WE())},
+      {"tau", Array(s.applied_torque())},
+      {"disturbance_torque", Array(s.disturbance_torque())},
+      {"limit", s.limit_violated()},
+      {"reference", reference},
+      {"error_m", error},
+  };
+}
+
+json TwinView::Disturbances(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  json list = json::array();
+  const auto it = twins_.find(id);
+  if (it == twins_.end()) return {{"twin", id}, {"disturbances", list}};
+  const Twin& twin = it->second;
+  const std::int64_t step = twin.state ? twin.state->step() : 0;
+  const double t = twin.state ? twin.state->t() : 0.0;
+  for (const auto& [name, held] : twin.disturbances) {
+    const msg::Disturbance& d = held.message;
+    const bool active = d.now() ? t < held.received_t + d.duration()
+                                : step >= d.start_step() && (d.end_step() < 0 || step < d.end_step());
+    const auto& v = d.values();
+    list.push_back({
+        {"id", name},
+        {"kind", d.kind() == msg::DISTURBANCE_EE_WRENCH ? "ee_wrench" : "joint_torque"},
+        {"shape", ShapeName(d.shape())},
+        {"values", json::array({v[0], v[1], v[2], v[3], v[4], v[5]})},
+        {"start_step", d.start_step()},
+        {"end_step", d.end_step()},
+        {"now", d.now()},
+        {"duration", d.duration()},
+        {"active", active},
+    });
+  }
+  return {{"twin", id}, {"disturbances", list}};
+}
+
+json TwinView::Metrics(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  json list = json::array();
+  const auto it = twins_.find(id);
+  if (it != twins_.end()) {
+    for (const msg::EpisodeMetrics& m : it->second.metrics) {
+      list.push_back({{"stage", m.stage()},
+                      {"episode", m.episode()},
+                      {"rmse_m", m.position_rmse()},
+                      {"return", m.episode_return()},
+                      {"steps", m.steps()}});
+    }
+  }
+  return {{"twin", id}, {"episodes", list}};
+}
+
+std::optional<json> TwinView::ReferenceAfter(const std::string& id, std::uint64_t* seq) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = twins_.find(id);
+  if (it == twins_.end() || !it->second.reference || it->second.reference_seq == *seq) return std::nullopt;
+  *seq = it->second.reference_seq;
+  const msg::TrackingReference& r = *it->second.reference;
+  json points = json::array();
+  for (std::size_t k = 0; k + 2 < r.p_desired().size(); k += 3) {
+    points.push_back(json::array({r.p_desired()[k], r.p_desired()[k + 1], r.p_desired()[k + 2]}));
+  }
+  return json{{"twin", id}, {"episode", r.episode()}, {"trajectory", r.trajectory().to_string()}, {"points", points}};
+}
+
+std::string TwinView::Disturb(const json& body) {
+  const std::string twin = Field<std::string>(body, "twin");
+  sim::CheckId(twin, "twin");
+  const std::string id = Field<std::string>(body, "id");
+  sim::CheckId(id, "id");
+  const std::string kind = Field<std::string>(body, "kind");
+  msg::Disturbance d;
+  d.twin_id(twin);
+  d.disturbance_id(id);
+  std::size_t count = 0;
+  if (kind == "joint_torque") {
+    d.kind(msg::DISTURBANCE_JOINT_TORQUE);
+    count = 3;
+  } else if (kind == "ee_wrench") {
+    d.kind(msg::DISTURBANCE_EE_WRENCH);
+    count = 6;
+  } else {
+    throw std::invalid_argument("kind: '" + kind + "' is not joint_torque or ee_wrench");
+  }
+  const json values = Field<json>(body, "values");
+  if (!values.is_array() || values.size() != count) {
+    throw std::invalid_argument("values: " + kind + " needs " + std::to_string(count) + " numbers");
+  }
+  std::array<double, 6> v{};
+  for (std::size_t i = 0; i < count; ++i) v[i] = FiniteNumber(values[i], "values[" + std::to_string(i) + "]");
+  d.values(v);
+  bool bounded = true;
+  if (Field<bool>(body, "now")) {
+    d.now(true);
+    d.duration(FiniteNumber(Field<json>(body, "duration"), "duration"));
+  } else {
+    d.start_step(WholeStep(body, "start_step"));
+    d.end_step(WholeStep(body, "end_step"));
+    bounded = d.end_step() != sim::kOpenEnded;
+  }
+  sim::DisturbanceProfile shape;
+  shape.shape = bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant;
+  d.shape(ToDisturbanceMessage("", "", shape).shape());
+  // The twin's own check, so that the page hears of a bad window or an
+  // absurd magnitude at once (the twin would reject it all the same).
+  ToProfile(d, 0, 0.01, options_.model.max_disturbance);
+  writer_.Write(d);
+  return id;
+}
+
+std::string TwinView::Cancel(const json& body) {
+  const std::string twin = Field<std::string>(body, "twin");
+  sim::CheckId(twin, "twin");
+  const bool all = body.contains("all") && Field<bool>(body, "all");
+  const std::string id = all ? "*" : Field<std::string>(body, "id");
+  sim::CheckId(id, "id", true);
+  msg::Disturbance d;
+  d.twin_id(twin);
+  d.disturbance_id(id);
+  d.cancel(true);
+  CheckCancel(d);
+  writer_.Write(d);
+  return id;
+}
+
+}  // namespace armtwin::services

@@ -1,0 +1,101 @@
+#pragma once
+
+/// @file
+/// twin_view's DDS side: every twin of a domain as a browser page needs it
+/// (docs/twin_view.md). It reads the statuses, states, metrics and
+/// disturbances of every twin, keeps the latest of each, and publishes the
+/// disturbances the page's form sends, validated like the twin validates
+/// them. Thread-safe: one thread runs Run(), the HTTP threads read.
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "services/dds/dds.h"
+#include "services/dds/twin_client.h"
+#include "sim/arm_model.h"
+
+namespace armtwin::services {
+
+struct TwinViewOptions {
+  int domain = 0;
+  /// The arm the twins run (for the joint positions drawn, and the
+  /// disturbance bound the form is checked against).
+  sim::ArmModel model;
+  /// Episodes of metrics kept per twin, and tip positions of the trace.
+  std::size_t max_metrics = 2000;
+};
+
+class TwinView {
+ public:
+  /// Joins `options.domain`: as the observer role, and as the injector for
+  /// the form, when the process runs secured (ProcessSecurity()).
+  explicit TwinView(const TwinViewOptions& options);
+
+  /// Takes the DDS samples as they come, until `stop`.
+  void Run(const std::atomic<bool>& stop);
+
+  /// Every twin that published a status, as the page's list wants it.
+  nlohmann::json Twins() const;
+  /// The latest state of `twin` if it is newer than `*seq` (updated), as the
+  /// page draws it: joint positions, tip, torques, the reference and the
+  /// error when the agent publishes one.
+  std::optional<nlohmann::json> StateAfter(const std::string& twin, std::uint64_t* seq) const;
+  /// The disturbances published for `twin` and not cancelled.
+  nlohmann::json Disturbances(const std::string& twin) const;
+  /// Its training episodes from armtwin/metrics.
+  nlohmann::json Metrics(const std::string& twin) const;
+  /// The path its agent announced (armtwin/reference) if newer than
+  /// `*seq` (updated).
+  std::optional<nlohmann::json> ReferenceAfter(const std::string& twin, std::uint64_t* seq) const;
+
+  /// Publishes the disturbance (or cancel) `body` describes, the page's
+  /// JSON; throws std::invalid_argument naming the field when it is not
+  /// one the twin would take.
+  std::string Disturb(const nlohmann::json& body);
+  std::string Cancel(const nlohmann::json& body);
+
+  /// The joint positions of the arm at `q`: base, shoulder (joint 2),
+  /// elbow (joint 3), tip; world frame, m.
+  static nlohmann::json JointPositions(const sim::ArmModel& model, const sim::Vector3& q);
+
+ private:
+  struct Held {
+    msg::Disturbance message;
+    double received_t = 0.0;  // the twin's time (state t) when it came
+  };
+  struct Twin {
+    std::optional<msg::ServiceStatus> status;
+    std::chrono::steady_clock::time_point status_time;
+    std::optional<msg::JointState> state;
+    std::uint64_t state_seq = 0;
+    std::map<std::string, Held> disturbances;
+    std::deque<msg::EpisodeMetrics> metrics;
+    std::optional<msg::TrackingReference> reference;
+    std::uint64_t reference_seq = 0;
+  };
+
+  void Take();
+  Twin& TwinOf(const std::string& id);  // under mutex_
+
+  TwinViewOptions options_;
+  Participant observer_;
+  std::unique_ptr<Participant> injector_;  // secured: its own identity
+  StatusReader statuses_;
+  StateReader states_;
+  MetricsReader metrics_;
+  DisturbanceReader disturbances_;
+  ReferenceReader references_;
+  DisturbanceWriter writer_;
+  mutable std::mutex mutex_;
+  std::map<std::string, Twin> twins_;
+};
+
+}  // namespace armtwin::services
