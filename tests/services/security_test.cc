@@ -2,7 +2,7 @@
 // evaluate exactly as open ones do; a participant without an identity of the
 // domain's CA sees no twin and changes nothing; an observer watches but may
 // not disturb; every role's files come from scripts/make-pki.sh. Real
-// processes, each test on its own DDS domain (101–107).
+// processes, each test on its own DDS domain (101–106).
 
 #include <cstdlib>
 #include <fstream>
@@ -21,6 +21,15 @@
 #include "services/dds/security.h"
 #include "sim/disturbance.h"
 #include "test_util.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+// Last: it includes <resolv.h>, whose macro _res would rewrite Eigen's
+// parameters of that name in any header after it.
+#include <httplib.h>
 
 namespace armtwin::testing {
 namespace {
@@ -282,6 +291,66 @@ TEST(SecurityTest, AnObserverWatchesButOnlyAnInjectorDisturbs) {
   EXPECT_EQ(status->last_disturbance, "load") << out;
   EXPECT_TRUE(Contains(loads.log(), "no status of its own")) << loads.log();
   EXPECT_EQ(loads.Stop(SIGTERM), 0) << loads.log();
+}
+
+// A TCP port free on the loopback now.
+int FreePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t size = sizeof(address);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&address), size);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size);
+  ::close(fd);
+  return ntohs(address.sin_port);
+}
+
+// The twins a twin_view lists (its /api/twins), waiting up to `timeout`
+// for it to list at least one; nothing if it never answered.
+std::optional<std::vector<std::string>> Listed(int port, std::chrono::milliseconds timeout) {
+  httplib::Client client("127.0.0.1", port);
+  std::optional<std::vector<std::string>> ids;
+  for (const auto deadline = std::chrono::steady_clock::now() + timeout;
+       (!ids || ids->empty()) && std::chrono::steady_clock::now() < deadline; std::this_thread::sleep_for(100ms)) {
+    const auto res = client.Get("/api/twins");
+    if (!res) continue;  // not serving yet
+    EXPECT_EQ(res->status, 200) << res->body;
+    const nlohmann::json listed = nlohmann::json::parse(res->body);
+    ids.emplace();
+    for (const auto& twin : listed.at("twins")) ids->push_back(twin.at("id"));
+  }
+  return ids;
+}
+
+// twin_view on a secured domain reads as an observer and sends its form's
+// disturbances as an injector; an open one sees no twin.
+TEST(SecurityTest, TwinViewReadsAsAnObserverAndInjectsAsAnInjector) {
+  const std::string dir = TestDir();
+  ASSERT_EQ(MakePki(dir + "/pki"), 0);
+  Process twin("twin_service", {"--domain", "106", "--mode", "realtime", "--security", dir + "/pki"},
+               dir + "/twin.log");
+  const int secured_port = FreePort();
+  Process view("twin_view", {"--domain", "106", "--port", std::to_string(secured_port), "--security", dir + "/pki"},
+               dir + "/view.log");
+  EXPECT_EQ(Listed(secured_port, 30s), std::optional(std::vector<std::string>{"arm0"})) << view.log();
+  httplib::Client client("127.0.0.1", secured_port);
+  const auto res = client.Post("/api/disturb",
+                               R"({"twin":"arm0","id":"viewpoke","kind":"ee_wrench","values":[0,0,-1,0,0,0],)"
+                               R"("now":true,"duration":1})",
+                               "application/json");
+  ASSERT_TRUE(res) << view.log();
+  EXPECT_EQ(res->status, 200) << res->body;
+  std::string out;
+  const std::optional<TwinStatus> status = SecuredStatus(dir, 106, dir + "/pki", 1, &out);
+  ASSERT_TRUE(status.has_value()) << out;
+  EXPECT_EQ(status->last_disturbance, "viewpoke") << out;
+
+  const int open_port = FreePort();
+  Process open_view("twin_view", {"--domain", "106", "--port", std::to_string(open_port)}, dir + "/open_view.log");
+  const auto open_listed = Listed(open_port, 5s);
+  ASSERT_TRUE(open_listed.has_value()) << "the open twin_view never answered: " << open_view.log();
+  EXPECT_TRUE(open_listed->empty()) << "an open twin_view found a secured twin";
 }
 
 }  // namespace

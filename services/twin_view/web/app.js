@@ -323,7 +323,7 @@ function buildScene(box, renderer) {
   const scene = new THREE.Scene();
   const camera = new THREE.PerspectiveCamera(45, 1, 0.01, 50);
   camera.up.set(0, 0, 1);                       // world z up; set before the controls
-  camera.position.set(1.1, -1.3, 0.9);
+  camera.position.set(0.55, -0.65, 0.4);          // the arm spans about 0.3 m
   const controls = new THREE.OrbitControls(camera, renderer.domElement);
   controls.target.set(0, 0, 0.3);
   controls.update();
