@@ -69,14 +69,9 @@ sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t curren
     case msg::DISTURBANCE_EE_WRENCH: p.target = sim::DisturbanceTarget::kEndEffectorWrench; break;
     default: fail("unknown kind " + std::to_string(static_cast<int>(m.kind())));
   }
-  switch (m.shape()) {
-    case msg::DISTURBANCE_CONSTANT: p.shape = sim::DisturbanceShape::kConstant; break;
-    case msg::DISTURBANCE_IMPULSE: p.shape = sim::DisturbanceShape::kImpulse; break;
-    case msg::DISTURBANCE_SINE: p.shape = sim::DisturbanceShape::kSine; break;
-    case msg::DISTURBANCE_RANDOM: p.shape = sim::DisturbanceShape::kRandom; break;
-    case msg::DISTURBANCE_RANDOM_HOLD: p.shape = sim::DisturbanceShape::kRandomHold; break;
-    default: fail("unknown shape " + std::to_string(static_cast<int>(m.shape())));
-  }
+  const std::optional<sim::DisturbanceShape> shape = FromShapeMessage(m.shape());
+  if (!shape) fail("unknown shape " + std::to_string(static_cast<int>(m.shape())));
+  p.shape = *shape;
   for (int i = 0; i < 6; ++i) {
     const double v = m.values()[static_cast<std::size_t>(i)];
     if (!std::isfinite(v) || std::abs(v) > max_disturbance) {
@@ -160,13 +155,7 @@ msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::str
   m.disturbance_id(id);
   m.kind(p.target == sim::DisturbanceTarget::kJointTorque ? msg::DISTURBANCE_JOINT_TORQUE
                                                           : msg::DISTURBANCE_EE_WRENCH);
-  switch (p.shape) {
-    case sim::DisturbanceShape::kConstant: m.shape(msg::DISTURBANCE_CONSTANT); break;
-    case sim::DisturbanceShape::kImpulse: m.shape(msg::DISTURBANCE_IMPULSE); break;
-    case sim::DisturbanceShape::kSine: m.shape(msg::DISTURBANCE_SINE); break;
-    case sim::DisturbanceShape::kRandom: m.shape(msg::DISTURBANCE_RANDOM); break;
-    case sim::DisturbanceShape::kRandomHold: m.shape(msg::DISTURBANCE_RANDOM_HOLD); break;
-  }
+  m.shape(ToShapeMessage(p.shape));
   std::array<double, 6> values{};
   for (int i = 0; i < 6; ++i) values[static_cast<std::size_t>(i)] = p.values(i);
   m.values(values);
@@ -182,8 +171,38 @@ msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::str
   return m;
 }
 
+std::optional<sim::DisturbanceShape> FromShapeMessage(msg::DisturbanceShape shape) {
+  switch (shape) {
+    case msg::DISTURBANCE_CONSTANT: return sim::DisturbanceShape::kConstant;
+    case msg::DISTURBANCE_IMPULSE: return sim::DisturbanceShape::kImpulse;
+    case msg::DISTURBANCE_SINE: return sim::DisturbanceShape::kSine;
+    case msg::DISTURBANCE_RANDOM: return sim::DisturbanceShape::kRandom;
+    case msg::DISTURBANCE_RANDOM_HOLD: return sim::DisturbanceShape::kRandomHold;
+  }
+  return std::nullopt;
+}
+
+msg::DisturbanceShape ToShapeMessage(sim::DisturbanceShape shape) {
+  switch (shape) {
+    case sim::DisturbanceShape::kConstant: return msg::DISTURBANCE_CONSTANT;
+    case sim::DisturbanceShape::kImpulse: return msg::DISTURBANCE_IMPULSE;
+    case sim::DisturbanceShape::kSine: return msg::DISTURBANCE_SINE;
+    case sim::DisturbanceShape::kRandom: return msg::DISTURBANCE_RANDOM;
+    case sim::DisturbanceShape::kRandomHold: return msg::DISTURBANCE_RANDOM_HOLD;
+  }
+  return msg::DISTURBANCE_CONSTANT;
+}
+
 std::string ToString(msg::TwinMode mode) {
   return mode == msg::TWIN_MODE_REALTIME ? "realtime" : "lockstep";
+}
+
+std::string ToString(msg::Health health) {
+  switch (health) {
+    case msg::HEALTH_OK: return "ok";
+    case msg::HEALTH_DEGRADED: return "degraded";
+    default: return "error";
+  }
 }
 
 }  // namespace armtwin::services

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "idl/armtwin.h"
@@ -47,7 +48,14 @@ sim::DisturbanceProfile ToProfile(const msg::Disturbance& message, std::int64_t 
 msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,
                                       const sim::DisturbanceProfile& profile);
 
+/// A disturbance shape in the message's terms and back; nothing for a
+/// value the IDL does not define.
+std::optional<sim::DisturbanceShape> FromShapeMessage(msg::DisturbanceShape shape);
+msg::DisturbanceShape ToShapeMessage(sim::DisturbanceShape shape);
+
 /// "lockstep" or "realtime".
 std::string ToString(msg::TwinMode mode);
+/// "ok", "degraded" or "error".
+std::string ToString(msg::Health health);
 
 }  // namespace armtwin::services

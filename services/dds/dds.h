@@ -171,8 +171,6 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return domain_; }
-  /// The security it joined with; none on an open domain.
-  const std::optional<Security>& security() const { return security_; }
 
   /// A Matches for one writer or reader, owned by the participant so that
   /// it outlives the entity it listens to.

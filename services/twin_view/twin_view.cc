@@ -30,23 +30,9 @@ std::optional<Security> AsObserver() {
   return Security{security->dir, Role::kObserver};
 }
 
-const char* HealthName(msg::Health h) {
-  switch (h) {
-    case msg::HEALTH_OK: return "ok";
-    case msg::HEALTH_DEGRADED: return "degraded";
-    default: return "error";
-  }
-}
-
-const char* ShapeName(msg::DisturbanceShape shape) {
-  switch (shape) {
-    case msg::DISTURBANCE_CONSTANT: return "constant";
-    case msg::DISTURBANCE_IMPULSE: return "impulse";
-    case msg::DISTURBANCE_SINE: return "sine";
-    case msg::DISTURBANCE_RANDOM: return "random";
-    case msg::DISTURBANCE_RANDOM_HOLD: return "random_hold";
-  }
-  return "unknown";
+std::string ShapeName(msg::DisturbanceShape shape) {
+  const std::optional<sim::DisturbanceShape> known = FromShapeMessage(shape);
+  return known ? sim::ToString(*known) : "unknown";
 }
 
 json Array(const std::array<double, 3>& a) { return json::array({a[0], a[1], a[2]}); }
@@ -103,28 +89,26 @@ void TwinView::Run(const std::atomic<bool>& stop) {
   }
 }
 
-TwinView::Twin& TwinView::TwinOf(const std::string& id) { return twins_[id]; }
-
 void TwinView::Take() {
   msg::ServiceStatus status;
   while (statuses_.Take(&status)) {
     if (status.service().to_string() != kTwinServiceName) continue;
     std::lock_guard<std::mutex> lock(mutex_);
-    Twin& twin = TwinOf(status.twin_id().to_string());
+    Twin& twin = twins_[status.twin_id().to_string()];
     twin.status = status;
     twin.status_time = Clock::now();
   }
   msg::JointState state;
   while (states_.Take(&state)) {
     std::lock_guard<std::mutex> lock(mutex_);
-    Twin& twin = TwinOf(state.twin_id().to_string());
+    Twin& twin = twins_[state.twin_id().to_string()];
     twin.state = state;
     ++twin.state_seq;
   }
   msg::EpisodeMetrics m;
   while (metrics_.Take(&m)) {
     std::lock_guard<std::mutex> lock(mutex_);
-    Twin& twin = TwinOf(m.twin_id().to_string());
+    Twin& twin = twins_[m.twin_id().to_string()];
     twin.metrics.push_back(m);
     while (twin.metrics.size() > options_.max_metrics) twin.metrics.pop_front();
   }
@@ -132,14 +116,14 @@ void TwinView::Take() {
   while (references_.Take(&reference)) {
     if (reference.p_desired().size() % 3 != 0) continue;  // not a path
     std::lock_guard<std::mutex> lock(mutex_);
-    Twin& twin = TwinOf(reference.twin_id().to_string());
+    Twin& twin = twins_[reference.twin_id().to_string()];
     twin.reference = reference;
     ++twin.reference_seq;
   }
   msg::Disturbance d;
   while (disturbances_.Take(&d)) {
     std::lock_guard<std::mutex> lock(mutex_);
-    Twin& twin = TwinOf(d.twin_id().to_string());
+    Twin& twin = twins_[d.twin_id().to_string()];
     const std::string id = d.disturbance_id().to_string();
     if (d.cancel()) {
       if (id == "*") {
@@ -171,7 +155,7 @@ json TwinView::Twins() const {
     const msg::ServiceStatus& s = *twin.status;
     list.push_back({
         {"id", id},
-        {"health", HealthName(s.health())},
+        {"health", ToString(s.health())},
         {"mode", ToString(s.mode())},
         {"episode", s.episode()},
         {"step", s.step()},
@@ -315,9 +299,7 @@ std::string TwinView::Disturb(const json& body) {
     d.end_step(WholeStep(body, "end_step"));
     bounded = d.end_step() != sim::kOpenEnded;
   }
-  sim::DisturbanceProfile shape;
-  shape.shape = bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant;
-  d.shape(ToDisturbanceMessage("", "", shape).shape());
+  d.shape(ToShapeMessage(bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant));
   // The twin's own check, so that the page hears of a bad window or an
   // absurd magnitude at once (the twin would reject it all the same).
   ToProfile(d, 0, 0.01, options_.model.max_disturbance);

@@ -83,7 +83,6 @@ class TwinView {
   };
 
   void Take();
-  Twin& TwinOf(const std::string& id);  // under mutex_
 
   TwinViewOptions options_;
   Participant observer_;

@@ -93,18 +93,10 @@ std::string Format(const std::array<double, 3>& a) {
   return text;
 }
 
-const char* HealthName(msg::Health h) {
-  switch (h) {
-    case msg::HEALTH_OK: return "ok";
-    case msg::HEALTH_DEGRADED: return "degraded";
-    default: return "error";
-  }
-}
-
 std::string Describe(const msg::ServiceStatus& s) {
   std::ostringstream out;
   out << "status  " << s.twin_id().to_string() << " " << s.service().to_string() << " "
-      << HealthName(s.health()) << " " << ToString(s.mode()) << " episode " << s.episode() << " step "
+      << ToString(s.health()) << " " << ToString(s.mode()) << " episode " << s.episode() << " step "
       << s.step() << " commands " << s.commands_accepted() << "/" << s.commands_rejected() << " rejected"
       << " resets " << s.resets_accepted() << "/" << s.resets_rejected() << " disturbances "
       << s.active_disturbances() << " active (" << s.disturbances_accepted() << " accepted, "
@@ -292,7 +284,7 @@ int List(const Common& c) {
   std::printf("%-20s %-9s %-9s %10s %10s %8s\n", "twin", "mode", "health", "episode", "step", "active");
   for (const auto& [id, st] : twins) {
     std::printf("%-20s %-9s %-9s %10u %10lld %8u\n", id.c_str(), ToString(st.mode()).c_str(),
-                HealthName(st.health()), st.episode(), static_cast<long long>(st.step()),
+                ToString(st.health()).c_str(), st.episode(), static_cast<long long>(st.step()),
                 st.active_disturbances());
   }
   return 0;
@@ -421,9 +413,7 @@ int Run(int argc, char** argv) {
     const sim::DisturbanceShape s =
         shape.empty() ? (bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant)
                       : sim::ParseDisturbanceShape(shape);
-    sim::DisturbanceProfile profile;
-    profile.shape = s;
-    d.shape(ToDisturbanceMessage("", "", profile).shape());
+    d.shape(ToShapeMessage(s));
     d.frequency(frequency);
     d.phase(phase);
     d.seed(seed);
