@@ -54,6 +54,11 @@ class Environment {
   /// Exactly one Receive follows each Send.
   virtual void Send(const sim::Vector3& torque) = 0;
   virtual sim::TwinState Receive() = 0;
+  /// A twin on the wall clock (realtime, deploy): true when a state newer
+  /// than the one Receive last gave has already arrived, so that a command
+  /// for that one would answer an old state; then the caller may Receive
+  /// without a Send. Never for a lockstep environment.
+  virtual bool Behind() { return false; }
   /// Seconds per Step().
   virtual double control_period() const = 0;
   /// One line for logs ("in-process ODE twin", "DDS twin 'arm0' on domain 0").

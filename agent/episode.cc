@@ -15,6 +15,7 @@ TraceRow MakeTraceRow(const sim::Trajectory& trajectory, const TrackingTask& tas
   row.joint_error = task.joint_error();
   row.torque = state.applied_torque;
   row.disturbance = state.disturbance_torque;
+  row.command = state.command;
   return row;
 }
 
@@ -44,7 +45,10 @@ EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const 
   task.Begin(state);
   EpisodeReport report;
   while (!task.done()) {
-    state = env.Step(act(task, state));
+    // A realtime environment that already holds a newer state skips this
+    // one: a command for it would answer an old state (deploy, docs/deploy.md).
+    if (!env.Behind()) env.Send(act(task, state));
+    state = env.Receive();
     task.Advance(state);
     if (trace) trace(MakeTraceRow(trajectory, task, state));
     ++report.steps;

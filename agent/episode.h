@@ -75,6 +75,8 @@ struct TraceRow {
   sim::Vector3 joint_error = sim::Vector3::Zero();
   sim::Vector3 torque = sim::Vector3::Zero();
   sim::Vector3 disturbance = sim::Vector3::Zero();
+  /// The command the period applied, as a deployed twin reports it.
+  sim::CommandTiming command;
 };
 
 /// What acts in a deterministic episode: the joint torque (N·m) for the

@@ -1,5 +1,6 @@
 #include "agent/evaluation.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <stdexcept>
@@ -26,7 +27,31 @@ using Clock = std::chrono::steady_clock;
 
 constexpr char kTraceHeader[] = "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,tau1,tau2,tau3,dist1,dist2,dist3";
 
-void WriteTraceRow(std::ostream& t, const TraceRow& row) {
+constexpr char kDeployedColumns[] = ",command_step,command_latency_s,command_stale";
+
+// The command timing a deployed evaluation adds: over its rows, and the
+// percentiles of the latencies known.
+struct DeployedFigures {
+  std::vector<double> latencies;
+  std::int64_t stale = 0;
+  std::int64_t rows = 0;
+  std::int64_t last_step = 0;
+
+  void Add(const TraceRow& row) {
+    if (row.command.latency >= 0.0) latencies.push_back(row.command.latency);
+    if (row.command.stale) ++stale;
+    ++rows;
+    last_step = row.step;
+  }
+  double Percentile(double q) {
+    if (latencies.empty()) return -1.0;
+    std::sort(latencies.begin(), latencies.end());
+    const auto at = std::min(latencies.size() - 1, static_cast<std::size_t>(q * static_cast<double>(latencies.size())));
+    return latencies[at];
+  }
+};
+
+void WriteTraceRow(std::ostream& t, const TraceRow& row, bool deployed) {
   t << row.step;
   for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
     for (int i = 0; i < 3; ++i) t << ',' << util::FormatDouble((*v)(i));
@@ -34,6 +59,10 @@ void WriteTraceRow(std::ostream& t, const TraceRow& row) {
   t << ',' << util::FormatDouble((row.p_desired - row.p_actual).norm());
   for (const sim::Vector3* v : {&row.joint_error, &row.torque, &row.disturbance}) {
     for (int i = 0; i < 3; ++i) t << ',' << util::FormatDouble((*v)(i));
+  }
+  if (deployed) {
+    t << ',' << row.command.step << ',' << util::FormatDouble(row.command.latency) << ','
+      << (row.command.stale ? 1 : 0);
   }
   t << '\n';
 }
@@ -125,10 +154,12 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
                                          : sim::LoadTrajectoryCsv(model, spec.trajectory_file, options);
   fs::create_directories(spec.out);
   util::AtomicFile trace((fs::path(spec.out) / "trace.csv").string());
-  trace.stream() << kTraceHeader << "\n";
+  trace.stream() << kTraceHeader << (spec.deployed ? kDeployedColumns : "") << "\n";
+  DeployedFigures deployed;
   const auto start_time = Clock::now();
   const auto write_row = [&](const TraceRow& row) {
-    WriteTraceRow(trace.stream(), row);
+    WriteTraceRow(trace.stream(), row, spec.deployed);
+    deployed.Add(row);
     if (observe) observe(row);
   };
   EvaluationResult result;
@@ -146,7 +177,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   result.trajectory = trajectory.name();
   result.environment = env.Describe();
   const EpisodeReport& r = result.report;
-  const nlohmann::json summary = {
+  nlohmann::json summary = {
       {"position_rmse_m", r.position_rmse},
       {"max_position_error_m", r.max_position_error},
       {"steps", r.steps},
@@ -163,6 +194,17 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
       {"mass_scale", {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)}},
       {"wall_seconds", std::chrono::duration<double>(Clock::now() - start_time).count()},
   };
+  if (spec.deployed) {
+    summary["deployed"] = true;
+    summary["control_period_s"] = env.control_period();
+    summary["agent_delay_s"] = spec.agent_delay;
+    summary["command_latency_p50_s"] = deployed.Percentile(0.50);
+    summary["command_latency_p99_s"] = deployed.Percentile(0.99);
+    summary["command_latency_max_s"] = deployed.Percentile(1.0);
+    summary["stale_periods"] = deployed.stale;
+    // Every state of the trajectory is a row, unless it never arrived.
+    summary["states_missed"] = deployed.last_step - deployed.rows;
+  }
   util::AtomicFile out((fs::path(spec.out) / "summary.json").string());
   out.stream() << summary.dump(2) << "\n";
   out.Commit();

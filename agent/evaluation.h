@@ -18,6 +18,15 @@
 ///                     scenario, environment, controller, policy,
 ///                     mass_scale, wall_seconds
 ///
+/// A deployment (EvaluationSpec::deployed: a policy against a realtime twin,
+/// agent_service deploy) adds to each trace row the command the period
+/// applied: command_step (the state it answered), command_latency_s (that
+/// state written -> the command received by the twin, s; -1 when unknown)
+/// and command_stale (1 when the period held an older command); and to the
+/// summary: deployed, control_period_s, agent_delay_s,
+/// command_latency_p50_s, command_latency_p99_s, command_latency_max_s,
+/// stale_periods, states_missed (states that never reached the agent).
+///
 /// The environment is asked for through an EnvironmentProvider, so the same
 /// code evaluates in-process and against a twin over DDS.
 
@@ -89,6 +98,11 @@ struct EvaluationSpec {
   std::optional<sim::Vector3> mass_scale;
   /// Output directory.
   std::string out;
+  /// The environment is a realtime twin (deploy): the files gain the
+  /// command timing, and `agent_delay` (s) is the delay a test added to
+  /// each command, reported.
+  bool deployed = false;
+  double agent_delay = 0.0;
 };
 
 /// The arm and integration an evaluation asks its environment for, and

@@ -25,3 +25,13 @@ arm:
 twin:
   control_period: 0.01                 # s, one trajectory point a period
   ode_step: 0.00025                    # s, must divide control_period
+  # Realtime mode (twin_service --mode realtime): how the process keeps
+  # time. The first three are asked of Linux at start-up, and the log says
+  # what was granted and what refused (docs/deploy.md).
+  realtime:
+    priority: 0                        # SCHED_FIFO priority 1-99; 0: the normal scheduler
+    lock_memory: false                 # mlockall: no page fault stalls a period
+    cpu: -1                            # pin the process to this CPU; -1: any
+    wake_ahead: 0.00015                # s, spun before each deadline instead of slept
+    command_deadline: 0.5              # fraction of the period after a state is written by
+                                       # which its command must arrive, else the period is stale

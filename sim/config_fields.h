@@ -106,6 +106,8 @@ class Range {
   static Range ClosedOpen(double lo, double hi, const char* unit = "") { return Range(lo, false, hi, true, unit); }
   /// (lo, hi].
   static Range OpenClosed(double lo, double hi, const char* unit = "") { return Range(lo, true, hi, false, unit); }
+  /// (lo, hi).
+  static Range Open(double lo, double hi, const char* unit = "") { return Range(lo, true, hi, true, unit); }
   /// [lo, hi].
   static Range Closed(double lo, double hi, const char* unit = "") { return Range(lo, false, hi, false, unit); }
 

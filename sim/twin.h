@@ -22,6 +22,39 @@ namespace armtwin::sim {
 inline Vector3 HangingPose() { return Vector3(0.0, -M_PI / 2.0, 0.0); }
 
 /// How a twin integrates. One per twin; loaded from the `twin:` section.
+/// How a twin_service process runs on the clock (the `twin.realtime:` keys).
+/// The scheduler, memory and CPU settings are asked of Linux when the
+/// process starts (util/realtime.h), each granted or refused with a log
+/// line; the timing ones shape the realtime loop. The simulation itself
+/// never reads them.
+struct RealtimeSettings {
+  /// SCHED_FIFO priority, 1 (lowest) to 99; 0 keeps the normal scheduler.
+  int priority = 0;
+  /// Lock the process's memory (mlockall), so that no page fault stalls a
+  /// period.
+  bool lock_memory = false;
+  /// Pin the process to this CPU; -1 lets it run on any.
+  int cpu = -1;
+  /// How long before each deadline the loop stops sleeping and spins, s:
+  /// waking from a sleep takes tens to hundreds of microseconds on a shared
+  /// machine, so the last stretch is spun, at that much CPU a period.
+  double wake_ahead = 150e-6;
+  /// When in a period the twin takes the command for it, as a fraction of
+  /// the period after the state that began it was written: the command
+  /// answering that state must have arrived by then, else the period holds
+  /// the previous command (a stale period).
+  double command_deadline = 0.5;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("priority", &priority, Range::Closed(0, 99));
+    a->Visit("lock_memory", &lock_memory);
+    a->Visit("cpu", &cpu, Range::AtLeast(-1));
+    a->Visit("wake_ahead", &wake_ahead, Range::ClosedOpen(0.0, 0.1, "s"));
+    a->Visit("command_deadline", &command_deadline, Range::Open(0.0, 1.0, "of the period"));
+  }
+};
+
 struct TwinConfig {
   /// Control period in s: the twin advances this much per Step().
   double control_period = 0.01;
@@ -31,6 +64,8 @@ struct TwinConfig {
   /// of 0.5–1 rad per joint, 0.5 ms gave up to 0.44 mm at the tip, beyond
   /// the 0.4 mm bound docs/architecture.md sets; 0.25 ms halves that (tests/sim/ode_twin_test).
   double ode_step = 0.00025;
+  /// The realtime loop's settings (realtime mode; twin_service only).
+  RealtimeSettings realtime;
 
   /// Integration steps per control period (control_period / ode_step).
   int Substeps() const;
@@ -43,6 +78,7 @@ struct TwinConfig {
     const std::string period = ShowValue(control_period);
     a->Visit("ode_step", &ode_step,
              Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + period + "]"));
+    a->Section("realtime", &realtime);
   }
 };
 
@@ -76,6 +112,18 @@ struct TwinInput {
 /// and disturbance_torque describe the last control period, so right after
 /// a reset (step 0) there is none: they are zero and HasLastPeriod() is
 /// false. A controller or observer that uses them must check it.
+/// What a twin on DDS says of the command a period applied (JointState's
+/// command_* fields, docs/deploy.md); a twin in-process leaves the defaults.
+struct CommandTiming {
+  /// The state the command answered (its `step`); -1: none.
+  std::int64_t step = -1;
+  /// State written -> command received, s, on the twin's clock; -1: unknown.
+  double latency = -1.0;
+  /// Realtime: the command answering the period's first state missed the
+  /// deadline and an older one was held.
+  bool stale = false;
+};
+
 struct TwinState {
   /// Control steps since the last reset.
   std::int64_t step = 0;
@@ -96,6 +144,8 @@ struct TwinState {
   /// The last period's external disturbance expressed as joint torque,
   /// τ_d + Jᵀ(q) w at the period's start, in N·m. (dim 3)
   Vector3 disturbance_torque = Vector3::Zero();
+  /// The last period's command, as a twin on DDS reports it.
+  CommandTiming command;
 
   /// True when qdd, applied_torque and disturbance_torque describe a period
   /// (every state but the one a reset gives).

@@ -6,7 +6,11 @@
 //                          (--trajectory NAME | --trajectory-file FILE.csv | --suite paper) [--twin-config FILE.yaml]
 //                          [--scenario FILE.yaml] [--twin arm0 | --in-process] [--domain N] --out DIR
 //                          (--suite: also --twins arm0,arm1,... or --in-process --envs N, the cases spread over them)
-//   train and evaluate also take [--timeout S] [--security DIR] (docs/security.md)
+//   agent_service deploy [--controller policy|pd|pid|ctc|ctc-dob] [--policy P] [--gains FILE.yaml]
+//                        (--trajectory NAME | --trajectory-file FILE.csv) [--twin-config FILE.yaml]
+//                        [--scenario FILE.yaml] --twin ID [--domain N] --out DIR [--agent-delay S]
+//                        (against a realtime twin, on its clock: docs/deploy.md)
+//   train, evaluate and deploy also take [--timeout S] [--security DIR] (docs/security.md)
 //   agent_service goals SUITE_DIR [--require]
 //   agent_service sweep SUITE_DIR... --out DIR
 // The work is agent/'s (training_run.h, evaluation.h, suite.h, goals.h,
@@ -18,6 +22,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -27,6 +32,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include "agent/evaluation.h"
@@ -35,10 +41,12 @@
 #include "agent/suite.h"
 #include "agent/sweep.h"
 #include "agent/training_run.h"
+#include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/dds/dds_environment.h"
 #include "services/dds/twin_client.h"
 #include "sim/id.h"
+#include "util/file.h"
 
 namespace armtwin::services {
 namespace {
@@ -81,6 +89,10 @@ class DdsProvider final : public agent::EnvironmentProvider {
   /// `threaded`: one of a suite's twins, used from its own thread.
   DdsProvider(Participant& participant, const Target& target, std::vector<std::string> ids, bool threaded = false)
       : participant_(participant), target_(target), ids_(std::move(ids)), threaded_(threaded) {}
+  /// Deploy: the twins are realtime ones (DdsEnvironment::SetRealtime).
+  void SetRealtime(std::chrono::microseconds agent_delay) { realtime_delay_ = agent_delay; }
+  /// The first twin's environment, once Get made it.
+  DdsEnvironment* first() { return envs_.empty() ? nullptr : envs_.front().get(); }
   agent::Environment& Get(const sim::ArmModel& model, const sim::TwinConfig& config) override {
     return *GetFleet(model, config).front();
   }
@@ -93,6 +105,7 @@ class DdsProvider final : public agent::EnvironmentProvider {
         // Made now, on this thread: a suite's threads then only use the
         // participant's entities, never create one.
         if (threaded_) envs_.back()->PrepareDisturbances();
+        if (realtime_delay_) envs_.back()->SetRealtime(*realtime_delay_);
       }
     }
     std::vector<agent::Environment*> envs;
@@ -106,6 +119,7 @@ class DdsProvider final : public agent::EnvironmentProvider {
   Target target_;
   std::vector<std::string> ids_;
   bool threaded_;
+  std::optional<std::chrono::microseconds> realtime_delay_;
   std::vector<std::unique_ptr<DdsEnvironment>> envs_;
 };
 
@@ -174,6 +188,31 @@ void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationR
 int Evaluate(const agent::EvaluationSpec& spec, const Target& target) {
   Wiring wiring(target);
   PrintEvaluation(spec, agent::Evaluate(spec, *wiring.provider));
+  return 0;
+}
+
+// The policy or controller against a realtime twin, on its clock. The
+// twin is left at rest: reset to the hanging pose, which needs no torque,
+// rather than holding the last command of the trajectory.
+int Deploy(const agent::EvaluationSpec& spec, const Target& target) {
+  Participant participant(target.domain, "agent_service:" + target.twin_id);
+  DdsProvider provider(participant, target, {target.twin_id});
+  provider.SetRealtime(std::chrono::microseconds(static_cast<long long>(std::llround(spec.agent_delay * 1e6))));
+  InstallStopSignals();
+  const agent::EvaluationResult result = agent::Evaluate(spec, provider);
+  if (DdsEnvironment* env = provider.first()) {
+    msg::EpisodeReset rest;
+    rest.twin_id(target.twin_id);
+    rest.mode(msg::TWIN_MODE_REALTIME);
+    rest.q0(ToArray(sim::EpisodeStart{}.q0));
+    env->client().SendRaw(rest);
+  }
+  PrintEvaluation(spec, result);
+  const nlohmann::json summary = nlohmann::json::parse(util::ReadTextFile(spec.out + "/summary.json"));
+  std::printf("deploy: command latency p50 %.3f ms, p99 %.3f ms; %lld stale periods, %lld states missed\n",
+              summary["command_latency_p50_s"].get<double>() * 1e3, summary["command_latency_p99_s"].get<double>() * 1e3,
+              summary["stale_periods"].get<long long>(), summary["states_missed"].get<long long>());
+  std::fflush(stdout);
   return 0;
 }
 
@@ -309,6 +348,35 @@ int Run(int argc, char** argv) {
   AddTargetOptions(evaluate, &eval_target, "evaluate on an in-process twin",
                    "--suite: spread the cases over these DDS twins");
   evaluate->add_option("--out", eval_spec.out, "output directory")->required();
+  agent::EvaluationSpec deploy_spec;
+  deploy_spec.deployed = true;
+  Target deploy_target;
+  CLI::App* deploy = app.add_subcommand(
+      "deploy", "run a policy or a baseline against a realtime twin on its clock (zero-order hold, docs/deploy.md)");
+  deploy
+      ->add_option("--controller", deploy_spec.controller,
+                   "policy (a trained one), pd, pid, ctc or ctc-dob, as for evaluate")
+      ->check(CLI::IsMember({"policy", "pd", "pid", "ctc", "ctc-dob"}))
+      ->capture_default_str();
+  deploy->add_option("--policy", deploy_spec.policy, "policy file (runs/NAME/policy.ckpt), for --controller policy");
+  deploy->add_option("--gains", deploy_spec.gains_path, "YAML with a controller: section (the baselines' gains)");
+  deploy->add_option("--twin-config", deploy_spec.twin_config_path,
+                     "YAML with arm: and twin: sections for the trajectory (default: the policy's own)");
+  auto* dtr = deploy->add_option("--trajectory", deploy_spec.trajectory, "trajectory name (circle2d, helix3d, ...)");
+  dtr->excludes(deploy->add_option("--trajectory-file", deploy_spec.trajectory_file, "CSV of t,x,y,z"));
+  deploy->add_option("--scenario", deploy_spec.scenario, "disturbance scenario YAML");
+  deploy->add_option("--twin", deploy_target.twin_id, "the realtime twin's id")->required();
+  deploy->add_option("--domain", deploy_target.domain, "DDS domain id")->capture_default_str();
+  deploy->add_option("--timeout", deploy_target.timeout, "seconds to wait for the twin, and for each state")
+      ->capture_default_str();
+  deploy->add_option("--security", deploy_target.security,
+                     "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the agent role");
+  deploy->add_option("--out", deploy_spec.out, "output directory")->required();
+  deploy
+      ->add_option("--agent-delay", deploy_spec.agent_delay,
+                   "for testing: wait this many seconds before sending each command, as a slower agent would")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
   std::string goals_dir;
   bool require_goals = false;
   CLI::App* goals = app.add_subcommand("goals", "judge a suite's policy against its goals (writes DIR/goals.json)");
@@ -334,6 +402,10 @@ int Run(int argc, char** argv) {
   }
   if (*goals) return Goals(goals_dir, require_goals);
   if (*sweep) return Sweep(sweep_dirs, sweep_out);
+  if (*deploy) {
+    CheckTarget(&deploy_target, "deploy");
+    return Deploy(deploy_spec, deploy_target);
+  }
   CheckTarget(&eval_target, "evaluate");
   if (suite_name.empty() && eval_target.Size() > 1) {
     throw std::invalid_argument("evaluate: --twins and --envs are for --suite (one evaluation runs on one twin)");

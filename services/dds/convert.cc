@@ -37,6 +37,9 @@ msg::JointState ToStateMessage(const std::string& twin_id, std::uint32_t episode
   m.disturbance_torque(ToArray(state.disturbance_torque));
   m.limit_violated(limit_violated);
   m.mode(mode);
+  m.command_step(state.command.step);
+  m.command_latency(state.command.latency);
+  m.command_stale(state.command.stale);
   return m;
 }
 
@@ -50,12 +53,14 @@ sim::TwinState FromStateMessage(const msg::JointState& m) {
   s.p_WE = ToVector(m.p_WE());
   s.applied_torque = ToVector(m.applied_torque());
   s.disturbance_torque = ToVector(m.disturbance_torque());
+  s.command = {m.command_step(), m.command_latency(), m.command_stale()};
   return s;
 }
 
 bool AllFinite(const msg::JointState& m) {
   return std::isfinite(m.t()) && Finite(m.q()) && Finite(m.qd()) && Finite(m.qdd()) &&
-         Finite(m.p_WE()) && Finite(m.applied_torque()) && Finite(m.disturbance_torque());
+         Finite(m.p_WE()) && Finite(m.applied_torque()) && Finite(m.disturbance_torque()) &&
+         std::isfinite(m.command_latency());
 }
 
 sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t current_step,

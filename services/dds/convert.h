@@ -19,10 +19,11 @@ namespace armtwin::services {
 inline sim::Vector3 ToVector(const std::array<double, 3>& a) { return sim::Vector3(a[0], a[1], a[2]); }
 inline std::array<double, 3> ToArray(const sim::Vector3& v) { return {v(0), v(1), v(2)}; }
 
-/// A twin state as a message.
+/// A twin state as a message (state.command gives the command_* fields).
 msg::JointState ToStateMessage(const std::string& twin_id, std::uint32_t episode,
                                const sim::TwinState& state, bool limit_violated, msg::TwinMode mode);
-/// A state message as a twin state (the fields TwinState has).
+/// A state message as a twin state (the fields TwinState has, the command's
+/// timing too).
 sim::TwinState FromStateMessage(const msg::JointState& state);
 
 /// True when every number in the state message is finite.

@@ -1,6 +1,7 @@
 #include "services/dds/dds_environment.h"
 
 #include <algorithm>
+#include <thread>
 
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
@@ -42,12 +43,15 @@ sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
   return FromStateMessage(client_.Reset(reset));
 }
 
-void DdsEnvironment::Send(const sim::Vector3& torque) { client_.Send(torque); }
+void DdsEnvironment::Send(const sim::Vector3& torque) {
+  if (agent_delay_.count() > 0) std::this_thread::sleep_for(agent_delay_);
+  client_.Send(torque);
+}
 
 sim::TwinState DdsEnvironment::Receive() { return FromStateMessage(client_.Receive()); }
 
 std::string DdsEnvironment::Describe() const {
-  return "DDS twin '" + client_.twin_id() + "' on domain " + std::to_string(participant_.domain());
+  return std::string(client_.realtime() ? "realtime " : "") + "DDS twin '" + client_.twin_id() + "' on domain " + std::to_string(participant_.domain());
 }
 
 ReferenceWriter* DdsEnvironment::reference_writer() {
@@ -102,6 +106,11 @@ void DdsEnvironment::HoldDisturbances(const std::vector<sim::NamedDisturbance>& 
 
 void DdsEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
   if (scenario.empty()) return;
+  // What the twin holds now, less these: more than before HoldDisturbances
+  // when someone held another in the meantime (twinctl disturb --now, which
+  // lasts until the episode ends).
+  const std::size_t held = held_disturbances();
+  const std::size_t after = held > scenario.size() ? std::max(held_before_, held - scenario.size()) : held_before_;
   for (const auto& d : scenario) {
     msg::Disturbance cancel;
     cancel.twin_id(client_.twin_id());
@@ -109,7 +118,11 @@ void DdsEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDisturbance
     cancel.cancel(true);
     disturbance_writer().Write(cancel);
   }
-  AwaitHeldDisturbances(held_before_, false, "withdrawing the scenario");
+  const auto done = [after](const msg::ServiceStatus& s) { return s.active_disturbances() <= after; };
+  if (statuses_.Await(std::chrono::steady_clock::now() + timeout_, done)) return;
+  throw TwinUnavailable(fmt::format("withdrawing the scenario: the twin holds {} disturbance(s) after {} s, expected "
+                                    "at most {}", held_disturbances(), std::chrono::duration<double>(timeout_).count(),
+                                    after));
 }
 
 void DdsEnvironment::AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) {

@@ -38,7 +38,8 @@ class DdsEnvironment final : public agent::Environment {
   /// twin has accepted them all.
   void HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
   /// Publishes a cancel for each, and waits until the twin holds as many as
-  /// it did before they were held.
+  /// it did before they were held, or, when others were held meanwhile (by
+  /// hand, `twinctl disturb --now`), as many less these.
   void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
   /// Waits on the twin's status (TwinUnavailable at the timeout).
   void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
@@ -52,6 +53,17 @@ class DdsEnvironment final : public agent::Environment {
   /// Publishes the path on armtwin/reference (its first kMaxReferencePoints
   /// points).
   void AnnouncePath(std::uint32_t episode, const sim::Trajectory& trajectory) override;
+
+  /// Deploys against a realtime twin instead (docs/deploy.md): resets ask
+  /// for realtime mode, each command is sent at once for the latest state,
+  /// and Behind() says when a newer state already waits. `agent_delay`
+  /// (testing) holds each command that long before it is sent, as a slower
+  /// agent would.
+  void SetRealtime(std::chrono::microseconds agent_delay = std::chrono::microseconds(0)) {
+    client_.SetRealtime(true);
+    agent_delay_ = agent_delay;
+  }
+  bool Behind() override { return client_.realtime() && client_.StateWaiting(); }
 
   /// Creates the disturbance and reference writers now (else on first use):
   /// for an environment used from another thread than its participant's,
@@ -78,6 +90,7 @@ class DdsEnvironment final : public agent::Environment {
   std::unique_ptr<DisturbanceWriter> disturbances_;
   std::unique_ptr<ReferenceWriter> references_;
   bool references_refused_ = false;
+  std::chrono::microseconds agent_delay_{0};
   // What the twin held before the last HoldDisturbances.
   std::size_t held_before_ = 0;
 };

@@ -129,7 +129,7 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
     msg::JointState state;
     dds::SampleInfo info;
     while (states_.Take(&state, &info)) {
-      if (state.twin_id().to_string() == twin_id_ && state.episode() == episode && state.step() == step) {
+      if (state.twin_id().to_string() == twin_id_ && state.episode() == episode && Answers(state, step)) {
         if (twin_ && !SameParticipant(info.publication_handle, *twin_)) throw restarted();
         last_state_ = state;
         DrainStatus(&rejections);
@@ -164,8 +164,20 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
   }
 }
 
+bool TwinClient::Answers(const msg::JointState& state, std::int64_t step) const {
+  if (!realtime_) return state.step() == step;
+  if (step > 0) return state.step() >= step;
+  // A reset's answer: its step 0, or, when that one was lost, one of the
+  // next states before any command of the episode. A state of an earlier
+  // episode under the same id (a deploy run twice) has had commands.
+  return state.step() == 0 || (state.command_step() < 0 && state.step() < kRealtimeResetWindow);
+}
+
+bool TwinClient::StateWaiting() const { return states_.get()->get_unread_count() > 0; }
+
 const msg::JointState& TwinClient::Reset(msg::EpisodeReset reset) {
   reset.twin_id(twin_id_);
+  if (realtime_) reset.mode(msg::TWIN_MODE_REALTIME);
   reset_ = reset;
   resets_.Write(reset_);
   episode_ = reset.episode();
@@ -180,7 +192,7 @@ const msg::JointState& TwinClient::Step(const sim::Vector3& torque) {
 }
 
 void TwinClient::Send(const sim::Vector3& torque) {
-  if (awaiting_) throw std::logic_error("TwinClient::Send: the previous command's state was not received");
+  if (awaiting_ && !realtime_) throw std::logic_error("TwinClient::Send: the previous command's state was not received");
   msg::JointCommand command;
   command.twin_id(twin_id_);
   command.episode(episode_);
@@ -192,6 +204,13 @@ void TwinClient::Send(const sim::Vector3& torque) {
 }
 
 const msg::JointState& TwinClient::Receive() {
+  if (realtime_) {
+    // The twin publishes every period, commanded or not, and never answers a
+    // repeat: the next state that comes.
+    awaiting_ = false;
+    const std::int64_t step = last_state_.step();
+    return AwaitState(episode_, step + 1, "period (no realtime state came)", {}, [] {});
+  }
   if (!awaiting_) throw std::logic_error("TwinClient::Receive: no command was sent");
   awaiting_ = false;
   const std::int64_t step = last_state_.step();

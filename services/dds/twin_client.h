@@ -98,7 +98,11 @@ class TwinStatuses {
   std::optional<eprosima::fastdds::dds::InstanceHandle_t> last_writer_;
 };
 
-/// Drives one twin in lockstep.
+/// How many periods after a realtime reset its answer may come, when its
+/// step-0 state was lost (TwinClient::Reset).
+inline constexpr std::int64_t kRealtimeResetWindow = 50;
+
+/// Drives one twin in lockstep, or follows a realtime one (SetRealtime).
 class TwinClient {
  public:
   /// @param timeout how long to wait for the twin, and for each state.
@@ -136,6 +140,17 @@ class TwinClient {
   void Send(const sim::Vector3& torque);
   const msg::JointState& Receive();
 
+  /// Realtime (docs/deploy.md): resets ask for realtime mode and are
+  /// answered by their step 0 (or, if it was lost, a later state of the
+  /// episode before any command); Send writes the command for the latest
+  /// state at once; Receive, with or without a Send, gives the next state
+  /// the twin publishes (the first of the episode after the last one
+  /// received; a lost one is skipped). Nothing is repeated: the twin keeps
+  /// time and holds the last command.
+  void SetRealtime(bool realtime) { realtime_ = realtime; }
+  bool realtime() const { return realtime_; }
+  /// True when a state has arrived that Receive has not given yet.
+  bool StateWaiting() const;
   /// Sends a raw command (any episode, step, values) without waiting: for
   /// tests of the twin's input checks.
   void SendRaw(const msg::JointCommand& command);
@@ -162,6 +177,9 @@ class TwinClient {
   // input's when the twin's reason starts with one of `own`.
   const msg::JointState& AwaitState(std::uint32_t episode, std::int64_t step, const char* what,
                                     const std::vector<std::string>& own, const std::function<void()>& repeat);
+  // Whether `state` (of the awaited episode) answers the wait for `step`:
+  // that step in lockstep; in realtime that one or a later one.
+  bool Answers(const msg::JointState& state, std::int64_t step) const;
   // Takes every pending status of this twin into last_status_; true if one
   // showed a new rejection. A status of another participant under the twin's
   // id (a restarted twin) is skipped, and sets *other_twin.
@@ -184,6 +202,7 @@ class TwinClient {
   msg::JointCommand command_;
   // A command was sent and its state not yet received.
   bool awaiting_ = false;
+  bool realtime_ = false;
 };
 
 }  // namespace armtwin::services

@@ -1,8 +1,10 @@
 // twin_service: one ODE twin of the arm on Fast DDS.
 //   twin_service [--twin arm0] [--domain N] [--mode lockstep|realtime] [--config FILE]
 //                [--no-content-filter] [--security DIR]
+//                [--realtime-priority N] [--lock-memory] [--cpu N] [--wake-ahead S] [--command-deadline F]
 
 #include <exception>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +16,7 @@
 #include "sim/id.h"
 #include "sim/arm_model.h"
 #include "sim/twin.h"
+#include "util/realtime.h"
 
 int main(int argc, char** argv) {
   using namespace armtwin;
@@ -34,6 +37,20 @@ int main(int argc, char** argv) {
   std::string security_dir;
   app.add_option("--security", security_dir,
                  "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the twin role");
+  // The realtime settings (twin.realtime in the config); a flag given
+  // overrides the config's key.
+  std::optional<int> priority, cpu;
+  std::optional<double> wake_ahead, command_deadline;
+  bool lock_memory = false;
+  app.add_option("--realtime-priority", priority,
+                 "SCHED_FIFO priority 1-99 for the whole process (twin.realtime.priority; 0: the normal scheduler)");
+  app.add_flag("--lock-memory", lock_memory, "lock the process's memory, mlockall (twin.realtime.lock_memory)");
+  app.add_option("--cpu", cpu, "pin the process to this CPU (twin.realtime.cpu; -1: any)");
+  app.add_option("--wake-ahead", wake_ahead,
+                 "s before each realtime deadline spun instead of slept (twin.realtime.wake_ahead)");
+  app.add_option("--command-deadline", command_deadline,
+                 "when in a realtime period its command must have arrived, as a fraction of the period after its "
+                 "state was written (twin.realtime.command_deadline)");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [twin_service] [%l] %v");
   try {
@@ -42,15 +59,37 @@ int main(int argc, char** argv) {
       options.model = sim::LoadArmModel(config_path);
       options.config = sim::LoadTwinConfig(config_path);
     }
+    sim::RealtimeSettings& rt = options.config.realtime;
+    if (priority) rt.priority = *priority;
+    if (lock_memory) rt.lock_memory = true;
+    if (cpu) rt.cpu = *cpu;
+    if (wake_ahead) rt.wake_ahead = *wake_ahead;
+    if (command_deadline) rt.command_deadline = *command_deadline;
+    sim::Validate(options.config);
+    // Before the participant exists: its threads inherit the scheduler and
+    // the CPU.
+    const util::RealtimeReport granted = util::ApplyRealtime({rt.priority, rt.lock_memory, rt.cpu});
+    if (granted.outcomes.empty()) {
+      spdlog::info("realtime settings: none asked for (twin.realtime: priority 0, lock_memory false, cpu -1): "
+                   "the normal scheduler, memory pageable, any CPU");
+    }
+    for (const util::RealtimeOutcome& outcome : granted.outcomes) {
+      if (outcome.granted) {
+        spdlog::info("realtime settings: {}", outcome.text);
+      } else {
+        spdlog::warn("realtime settings: {}", outcome.text);
+      }
+    }
     options.mode = mode == "realtime" ? msg::TWIN_MODE_REALTIME : msg::TWIN_MODE_LOCKSTEP;
     options.content_filter = !no_content_filter;
     sim::CheckId(options.twin_id, "--twin");
     services::InstallStopSignals();
     services::TwinServer server(options);
     const auto& security = services::ProcessSecurity();
-    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, QoS profiles {}, {}, {}",
+    spdlog::info("twin '{}' on domain {}, {} mode, control period {} s, ODE step {} s, command deadline {} of the "
+                 "period, QoS profiles {}, {}, {}",
                  options.twin_id, options.domain, services::ToString(options.mode),
-                 options.config.control_period, options.config.ode_step, services::LoadQosProfiles(),
+                 options.config.control_period, options.config.ode_step, rt.command_deadline, services::LoadQosProfiles(),
                  options.content_filter ? "content filter on the twin id"
                                         : "no content filter (every twin's samples taken)",
                  security ? "DDS Security on (the twin role's files in '" + security->dir + "')"

@@ -30,15 +30,12 @@ constexpr int kRejectionsLoggedPerWindow = 20;
 // older duplicate is rejected as stale.
 constexpr std::size_t kRepeatWindow = 1024;
 
-// Waking from a sleep takes tens to hundreds of microseconds on a shared
-// VM; the last stretch before a deadline is spun instead, at the cost of
-// that much CPU a period (2 % at 100 Hz, 15 % at 1 kHz).
-constexpr auto kSpinBeforeDeadline = std::chrono::microseconds(150);
-
 // Waits until `when` on CLOCK_MONOTONIC (steady_clock's clock on Linux):
-// an absolute sleep (no drift) to shortly before, then a spin.
-void SleepUntil(Clock::time_point when) {
-  const auto wake = when - kSpinBeforeDeadline;
+// an absolute sleep (no drift) to `wake_ahead` before, then a spin. Waking
+// from a sleep takes tens to hundreds of microseconds on a shared VM; the
+// spin costs that much CPU a period (150 us: 1.5 % at 100 Hz, 15 % at 1 kHz).
+void SleepUntil(Clock::time_point when, Clock::duration wake_ahead) {
+  const auto wake = when - wake_ahead;
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(wake.time_since_epoch()).count();
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(ns / 1000000000);
@@ -49,6 +46,13 @@ void SleepUntil(Clock::time_point when) {
   }
   while (Clock::now() < when) {
   }
+}
+
+// The wall-clock time in ns, the clock of DDS source and reception
+// timestamps.
+std::int64_t WallNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 // The id the twin's readers filter on (none: they take every sample).
@@ -75,6 +79,7 @@ TwinServer::TwinServer(const TwinServerOptions& options)
   waitset_.attach_condition(disturbances_.condition());
   status_.twin_id(options_.twin_id);
   status_.service(kTwinServiceName);
+  sim::Validate(options_.config);
   // Realtime starts running at once, from the hanging pose (episode 0).
   if (mode_ == msg::TWIN_MODE_REALTIME) session_.Reset(sim::EpisodeStart{});
   last_rejection_time_ = Clock::now() - kDegradedFor;
@@ -103,45 +108,71 @@ void TwinServer::ServeLockstepOnce() {
 }
 
 void TwinServer::ServeRealtimeTick() {
+  const sim::RealtimeSettings& rt = options_.config.realtime;
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(session_.config().control_period));
+  const auto to_deadline = std::chrono::duration_cast<Clock::duration>(period * rt.command_deadline);
+  const auto wake_ahead =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rt.wake_ahead));
   if (!tick_started_) {
-    // Linux lets a sleeping thread wake up to 50 µs late by default (timer
+    // Linux lets a sleeping thread wake up to 50 us late by default (timer
     // slack); at 1 kHz that is jitter, so ask for none.
     prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-    next_tick_ = Clock::now() + period;
+    // The current state (a reset's step 0, just written) begins a period now.
+    tick_ = Clock::now();
     tick_started_ = true;
-    state_ready_ = AdvanceRealtime();
   }
-  // The state integrated over the period that ends now is published now:
-  // its timing does not depend on how long the integration took, and the
-  // period used the command held at its start (causal zero-order hold).
-  SleepUntil(next_tick_);
-  if (state_ready_) PublishState();
+  // The command deadline: the command answering the state written at tick_
+  // is taken now, and acts over the whole period in simulated time, as a
+  // drive in cyclic synchronous mode latches its set-point; a later one
+  // waits for the next period (this one holds the older command: stale).
+  SleepUntil(tick_ + to_deadline, wake_ahead);
   DrainDisturbances();
   if (DrainResets()) {
     // The reset published step 0; the clock restarts from it.
     tick_started_ = false;
     return;
   }
-  state_ready_ = AdvanceRealtime();
+  const bool ready = AdvanceRealtime();
   MaybePublishStatus();
-  next_tick_ += period;
+  // The state is published at the period's end, whenever the integration
+  // finished: its timing does not depend on how long that took.
+  auto publish_at = tick_ + period;
   const auto now = Clock::now();
-  if (now > next_tick_) {
-    // Overran the next period: count it, and skip the periods already gone
-    // rather than bursting to catch up (the hold is on the wall clock).
-    while (next_tick_ <= now) {
+  if (now > publish_at) {
+    // Overran the period: count the periods gone and skip them rather than
+    // burst to catch up (the hold is on the wall clock).
+    while (publish_at < now) {
       ++status_.missed_deadlines();
-      next_tick_ += period;
+      publish_at += period;
     }
     last_rejection_time_ = now;
   }
+  SleepUntil(publish_at, wake_ahead);
+  if (ready) PublishState();
+  tick_ = publish_at;
 }
 
 bool TwinServer::AdvanceRealtime() {
   DrainCommands();
-  return Step(held_torque_);
+  const std::int64_t step = session_.state().step;
+  // Fresh when the command held answers the state that begins this period.
+  sim::CommandTiming timing = held_command_;
+  timing.stale = held_command_.step != step;
+  if (!Step(held_torque_)) return false;
+  last_command_ = timing;
+  if (timing.stale) ++status_.stale_periods();
+  return true;
+}
+
+double TwinServer::LatencyOf(const msg::JointCommand& command, const dds::SampleInfo& info) const {
+  if (!session_.has_episode() || command.episode() != session_.episode() || command.step() < 0) return -1.0;
+  const WrittenState& written = written_[static_cast<std::size_t>(command.step()) % written_.size()];
+  if (written.step != command.step()) return -1.0;
+  // Fast DDS stamps a sample as it arrives; a vendor that does not is
+  // measured when the twin takes it.
+  const std::int64_t received = info.reception_timestamp.to_ns() > 0 ? info.reception_timestamp.to_ns() : WallNs();
+  return static_cast<double>(received - written.ns) * 1e-9;
 }
 
 void TwinServer::DrainDisturbances() {
@@ -265,6 +296,9 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset, const dds::SampleInf
   }
   mode_ = reset.mode();
   held_torque_.setZero();
+  held_command_ = {};
+  last_command_ = {};
+  for (WrittenState& w : written_) w = {};
   episode_reset_ = reset;
   episode_reset_writer_ = info.publication_handle;
   first_command_ns_.reset();
@@ -304,9 +338,14 @@ void TwinServer::DrainCommands() {
     if (!first_command_ns_ && episode_reset_ && SameParticipant(info.publication_handle, episode_reset_writer_)) {
       first_command_ns_ = info.source_timestamp.to_ns();
     }
+    const double latency = LatencyOf(command, info);
+    const bool this_episode = session_.has_episode() && command.episode() == session_.episode();
+    const sim::CommandTiming timing{this_episode ? command.step() : -1, latency, false};
     if (!lockstep) {
       held_torque_ = torque;
+      held_command_ = timing;
     } else if (Step(torque)) {
+      last_command_ = timing;
       applied_.push_back(torque);
       if (applied_.size() > kRepeatWindow) applied_.pop_front();
       PublishState();
@@ -326,7 +365,8 @@ bool TwinServer::Step(const sim::Vector3& torque) {
 }
 
 void TwinServer::PublishState() {
-  const sim::TwinState& s = session_.state();
+  sim::TwinState s = session_.state();
+  s.command = s.step > 0 ? last_command_ : sim::CommandTiming{};
   const msg::JointState message = ToStateMessage(options_.twin_id, session_.episode(), s,
                                                  sim::JointLimitViolation(session_.model(), s).has_value(), mode_);
   // The twin restores its state rather than keep a non-finite one, so this
@@ -335,6 +375,10 @@ void TwinServer::PublishState() {
     spdlog::error("refusing to publish a non-finite state at step {}", s.step);
     return;
   }
+  // The first write of a step is the one a command's latency counts from
+  // (a lockstep repeat writes it again).
+  WrittenState& written = written_[static_cast<std::size_t>(s.step) % written_.size()];
+  if (written.step != s.step) written = {s.step, WallNs()};
   states_.Write(message);
 }
 

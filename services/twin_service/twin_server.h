@@ -6,6 +6,7 @@
 /// checks; this class is the I/O around it: samples in, session calls,
 /// samples and status out.
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -75,6 +76,9 @@ class TwinServer {
   bool Step(const sim::Vector3& torque);
   // Realtime: takes the latest command and integrates the next period.
   bool AdvanceRealtime();
+  // The command's latency, s: from the first write of the state it answers
+  // to its reception; -1 when that state is not among the last written.
+  double LatencyOf(const msg::JointCommand& command, const eprosima::fastdds::dds::SampleInfo& info) const;
   void PublishState();
   // Counts a rejected input in `counter` and in the total, says why on the
   // status (published) and in the log.
@@ -100,14 +104,24 @@ class TwinServer {
   msg::TwinMode mode_;
   // Realtime: the torque held until the next command (zero-order hold).
   sim::Vector3 held_torque_ = sim::Vector3::Zero();
+  // The held command's step and latency (realtime), and what the last
+  // period applied, for the state's command_* fields.
+  sim::CommandTiming held_command_;
+  sim::CommandTiming last_command_;
+  // When each of the episode's last states was first written (wall clock,
+  // ns), by step modulo the size.
+  struct WrittenState {
+    std::int64_t step = -1;
+    std::int64_t ns = 0;
+  };
+  std::array<WrittenState, 1024> written_{};
 
   msg::ServiceStatus status_;
   std::chrono::steady_clock::time_point last_status_time_;
   std::chrono::steady_clock::time_point last_rejection_time_;
-  std::chrono::steady_clock::time_point next_tick_;
+  // Realtime: when the current state was due (the period it begins).
+  std::chrono::steady_clock::time_point tick_;
   bool tick_started_ = false;
-  // Realtime: the twin holds a state not yet published (due at next_tick_).
-  bool state_ready_ = false;
   // A rejection's status not yet published (at most one per
   // kRejectionStatusInterval, so that a flood of bad input cannot make the
   // twin flood the status topic).

@@ -167,6 +167,7 @@ json TwinView::Twins() const {
         {"disturbances_accepted", s.disturbances_accepted()},
         {"disturbances_rejected", s.disturbances_rejected()},
         {"missed_deadlines", s.missed_deadlines()},
+        {"stale_periods", s.stale_periods()},
         {"last_rejection", s.last_rejection().to_string()},
         {"last_disturbance", s.last_disturbance_id().to_string()},
         {"age_s", std::chrono::duration<double>(now - twin.status_time).count()},

@@ -100,7 +100,8 @@ std::string Describe(const msg::ServiceStatus& s) {
       << s.step() << " commands " << s.commands_accepted() << "/" << s.commands_rejected() << " rejected"
       << " resets " << s.resets_accepted() << "/" << s.resets_rejected() << " disturbances "
       << s.active_disturbances() << " active (" << s.disturbances_accepted() << " accepted, "
-      << s.disturbances_rejected() << " rejected) missed " << s.missed_deadlines();
+      << s.disturbances_rejected() << " rejected) missed " << s.missed_deadlines() << " stale "
+      << s.stale_periods();
   if (!s.last_disturbance_id().to_string().empty()) {
     out << " last disturbance '" << s.last_disturbance_id().to_string() << "'";
   }

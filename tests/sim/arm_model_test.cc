@@ -104,6 +104,12 @@ TEST(ArmModelTest, ShippedConfigIsTheDefaults) {
   const TwinConfig twin = LoadTwinConfig(path);
   EXPECT_EQ(twin.control_period, TwinConfig{}.control_period);
   EXPECT_EQ(twin.ode_step, TwinConfig{}.ode_step);
+  const RealtimeSettings realtime;
+  EXPECT_EQ(twin.realtime.priority, realtime.priority);
+  EXPECT_EQ(twin.realtime.lock_memory, realtime.lock_memory);
+  EXPECT_EQ(twin.realtime.cpu, realtime.cpu);
+  EXPECT_EQ(twin.realtime.wake_ahead, realtime.wake_ahead);
+  EXPECT_EQ(twin.realtime.command_deadline, realtime.command_deadline);
 }
 
 }  // namespace

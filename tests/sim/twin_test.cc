@@ -27,6 +27,24 @@ TEST(TwinConfigTest, ParsesAndValidates) {
   ExpectInvalid([] { ParseTwinConfig("twin: {odestep: 0.001}"); }, "twin.odestep");
 }
 
+TEST(TwinConfigTest, ReadsAndChecksTheRealtimeSettings) {
+  const TwinConfig config = ParseTwinConfig(
+      "twin:\n  realtime: {priority: 80, lock_memory: true, cpu: 1, wake_ahead: 0.0002, command_deadline: 0.8}");
+  EXPECT_EQ(config.realtime.priority, 80);
+  EXPECT_TRUE(config.realtime.lock_memory);
+  EXPECT_EQ(config.realtime.cpu, 1);
+  EXPECT_EQ(config.realtime.wake_ahead, 0.0002);
+  EXPECT_EQ(config.realtime.command_deadline, 0.8);
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {priority: 100}}"); }, "twin.realtime.priority");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {priority: -1}}"); }, "twin.realtime.priority");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {cpu: -2}}"); }, "twin.realtime.cpu");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {wake_ahead: -0.001}}"); }, "twin.realtime.wake_ahead");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {command_deadline: 1}}"); }, "twin.realtime.command_deadline");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {command_deadline: 0}}"); }, "twin.realtime.command_deadline");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {lock_memory: maybe}}"); }, "twin.realtime.lock_memory");
+  ExpectInvalid([] { ParseTwinConfig("twin: {realtime: {prio: 1}}"); }, "twin.realtime.prio");
+}
+
 TEST(JointLimitTest, ReportsTheFirstViolation) {
   const ArmModel model;
   TwinState s;

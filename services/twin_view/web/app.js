@@ -169,7 +169,7 @@ function renderTwins() {
       `${t.mode || '?'} · ep ${t.episode} · step ${t.step} · age ${fmt(t.age_s, 2)} s`;
     row.querySelector('.b').textContent =
       `cmd ${t.commands_accepted}/${t.commands_rejected} · reset ${t.resets_accepted}/${t.resets_rejected}` +
-      ` · missed ${t.missed_deadlines}`;
+      ` · missed ${t.missed_deadlines} · stale ${t.stale_periods ?? 0}`;
     row.querySelector('.c').textContent =
       `dist active ${t.disturbances_active} · ok ${t.disturbances_accepted}/rej ${t.disturbances_rejected}` +
       (t.last_disturbance ? ` · last '${t.last_disturbance}'` : '');
