@@ -1,5 +1,5 @@
-"""Process helpers of the fleet benchmarks (bench-fleet-idle.py,
-bench-fleet-scaling.py): stopping what they started, reading CPU time,
+"""Process helpers of the benchmark scripts (bench-fleet-idle.py,
+bench-fleet-scaling.py, bench-deploy.py): stopping what they started, reading CPU time,
 writing a results file whole or not at all."""
 
 import os

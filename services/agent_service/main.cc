@@ -9,6 +9,7 @@
 //   agent_service deploy [--controller policy|pd|pid|ctc|ctc-dob] [--policy P] [--gains FILE.yaml]
 //                        (--trajectory NAME | --trajectory-file FILE.csv) [--twin-config FILE.yaml]
 //                        [--scenario FILE.yaml] --twin ID [--domain N] --out DIR [--agent-delay S]
+//                        [--realtime-priority N] [--lock-memory] [--cpu N]
 //                        (against a realtime twin, on its clock: docs/deploy.md)
 //   train, evaluate and deploy also take [--timeout S] [--security DIR] (docs/security.md)
 //   agent_service goals SUITE_DIR [--require]
@@ -47,6 +48,7 @@
 #include "services/dds/twin_client.h"
 #include "sim/id.h"
 #include "util/file.h"
+#include "util/realtime.h"
 
 namespace armtwin::services {
 namespace {
@@ -194,7 +196,15 @@ int Evaluate(const agent::EvaluationSpec& spec, const Target& target) {
 // The policy or controller against a realtime twin, on its clock. The
 // twin is left at rest: reset to the hanging pose, which needs no torque,
 // rather than holding the last command of the trajectory.
-int Deploy(const agent::EvaluationSpec& spec, const Target& target) {
+int Deploy(const agent::EvaluationSpec& spec, const Target& target, const util::RealtimeRequest& realtime) {
+  // Before the participant: its threads inherit the scheduler and the CPU.
+  for (const util::RealtimeOutcome& outcome : util::ApplyRealtime(realtime).outcomes) {
+    if (outcome.granted) {
+      spdlog::info("realtime settings: {}", outcome.text);
+    } else {
+      spdlog::warn("realtime settings: {}", outcome.text);
+    }
+  }
   Participant participant(target.domain, "agent_service:" + target.twin_id);
   DdsProvider provider(participant, target, {target.twin_id});
   provider.SetRealtime(std::chrono::microseconds(static_cast<long long>(std::llround(spec.agent_delay * 1e6))));
@@ -202,10 +212,13 @@ int Deploy(const agent::EvaluationSpec& spec, const Target& target) {
   const agent::EvaluationResult result = agent::Evaluate(spec, provider);
   if (DdsEnvironment* env = provider.first()) {
     msg::EpisodeReset rest;
-    rest.twin_id(target.twin_id);
     rest.mode(msg::TWIN_MODE_REALTIME);
     rest.q0(ToArray(sim::EpisodeStart{}.q0));
-    env->client().SendRaw(rest);
+    try {
+      env->client().Reset(rest);
+    } catch (const std::exception& e) {
+      spdlog::warn("the twin was not reset to rest after the deployment: {}", e.what());
+    }
   }
   PrintEvaluation(spec, result);
   const nlohmann::json summary = nlohmann::json::parse(util::ReadTextFile(spec.out + "/summary.json"));
@@ -377,6 +390,12 @@ int Run(int argc, char** argv) {
                    "for testing: wait this many seconds before sending each command, as a slower agent would")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  util::RealtimeRequest deploy_realtime;
+  deploy->add_option("--realtime-priority", deploy_realtime.priority,
+                     "SCHED_FIFO priority 1-99 for the agent (0: the normal scheduler), as twin_service's")
+      ->check(CLI::Range(0, 99));
+  deploy->add_flag("--lock-memory", deploy_realtime.lock_memory, "lock the agent's memory (mlockall)");
+  deploy->add_option("--cpu", deploy_realtime.cpu, "pin the agent to this CPU (-1: any)")->check(CLI::Range(-1, 4095));
   std::string goals_dir;
   bool require_goals = false;
   CLI::App* goals = app.add_subcommand("goals", "judge a suite's policy against its goals (writes DIR/goals.json)");
@@ -404,7 +423,7 @@ int Run(int argc, char** argv) {
   if (*sweep) return Sweep(sweep_dirs, sweep_out);
   if (*deploy) {
     CheckTarget(&deploy_target, "deploy");
-    return Deploy(deploy_spec, deploy_target);
+    return Deploy(deploy_spec, deploy_target, deploy_realtime);
   }
   CheckTarget(&eval_target, "evaluate");
   if (suite_name.empty() && eval_target.Size() > 1) {

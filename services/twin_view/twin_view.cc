@@ -203,6 +203,9 @@ std::optional<json> TwinView::StateAfter(const std::string& id, std::uint64_t* s
       {"tau", Array(s.applied_torque())},
       {"disturbance_torque", Array(s.disturbance_torque())},
       {"limit", s.limit_violated()},
+      {"command_step", s.command_step()},
+      {"command_latency_s", s.command_latency()},
+      {"command_stale", s.command_stale()},
       {"reference", reference},
       {"error_m", error},
   };

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -26,6 +27,9 @@ constexpr int kDomain = 108;
 // default twin.realtime.command_deadline): this delay makes every command
 // late, by one period.
 constexpr char kSlowDelay[] = "0.007";
+// The episode id a policy's evaluation, and so its deployment, runs under
+// (sim::kEvaluationEpisodeBase: no training episodes before it).
+constexpr long long kDeployEpisode = 1000000;
 
 std::string Source(const std::string& path) { return std::string(ARMTWIN_SOURCE_DIR) + "/" + path; }
 
@@ -76,7 +80,16 @@ TEST(DeployTest, TracksAsInLockstepAndLosesAccuracyWhenTheAgentIsSlow) {
   // periods; the policy's own torque on joint 1 is bounded at 0.015 N*m). The scenario's wrench is a torque about the world's y axis,
   // which joint 1 (about z) does not feel, so joint 1's column shows only
   // this one.
-  std::this_thread::sleep_for(10s);
+  // Once the deployment's episode (the first evaluation episode's id) is
+  // 2 s in, as the twin's status says.
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  std::optional<TwinStatus> status;
+  while (!(status && status->episode == kDeployEpisode && status->step >= 200)) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the deployment's episode did not start: "
+                                                          << disturbed->log();
+    std::this_thread::sleep_for(200ms);
+    ASSERT_EQ(WaitForTwin(dir, kDomain, "disturbed", 0, 10.0, &status), 0);
+  }
   ASSERT_EQ(RunTool("twinctl",
                     {"disturb", "--twin", "disturbed", "--domain", std::to_string(kDomain), "--now", "--duration",
                      "1", "--shape", "constant", "--joint-torque", "0.005,0,0", "--id", "by-hand"},

@@ -511,6 +511,13 @@ function updateReadout(st) {
     `ref   ${isVec3(st.reference) ? fixed(st.reference) + ' m' : 'none'}`,
     `error ${Number.isFinite(st.error_m) ? (st.error_m * 1000).toFixed(2) + ' mm' : '–'}`,
   ];
+  // The command the last period applied (a deployed or a lockstep twin's).
+  if (Number.isFinite(st.command_latency_s) && st.command_latency_s >= 0) {
+    lines.push(`cmd   step ${st.command_step}, latency ${(st.command_latency_s * 1000).toFixed(3)} ms` +
+               (st.command_stale ? '   STALE' : ''));
+  } else if (st.command_stale) {
+    lines.push('cmd   none on time   STALE');
+  }
   setText('readout', lines.join('\n'));
 }
 
