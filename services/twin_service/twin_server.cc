@@ -169,8 +169,8 @@ double TwinServer::LatencyOf(const msg::JointCommand& command, const dds::Sample
   if (!session_.has_episode() || command.episode() != session_.episode() || command.step() < 0) return -1.0;
   const WrittenState& written = written_[static_cast<std::size_t>(command.step()) % written_.size()];
   if (written.step != command.step()) return -1.0;
-  // Fast DDS stamps a sample as it arrives; a vendor that does not is
-  // measured when the twin takes it.
+  // Fast DDS stamps each sample as it arrives; without a stamp, the time
+  // the twin takes it (later: the latency is then an upper bound).
   const std::int64_t received = info.reception_timestamp.to_ns() > 0 ? info.reception_timestamp.to_ns() : WallNs();
   return static_cast<double>(received - written.ns) * 1e-9;
 }

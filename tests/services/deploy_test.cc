@@ -27,9 +27,9 @@ constexpr int kDomain = 108;
 // default twin.realtime.command_deadline): this delay makes every command
 // late, by one period.
 constexpr char kSlowDelay[] = "0.007";
-// The episode id a policy's evaluation, and so its deployment, runs under
-// (sim::kEvaluationEpisodeBase: no training episodes before it).
-constexpr long long kDeployEpisode = 1000000;
+// A policy's evaluation, and so its deployment, runs under an episode id
+// from sim::kEvaluationEpisodeBase on (plus the episodes it trained).
+constexpr long long kEvaluationEpisodeBase = 1000000;
 
 std::string Source(const std::string& path) { return std::string(ARMTWIN_SOURCE_DIR) + "/" + path; }
 
@@ -80,11 +80,10 @@ TEST(DeployTest, TracksAsInLockstepAndLosesAccuracyWhenTheAgentIsSlow) {
   // periods; the policy's own torque on joint 1 is bounded at 0.015 N*m). The scenario's wrench is a torque about the world's y axis,
   // which joint 1 (about z) does not feel, so joint 1's column shows only
   // this one.
-  // Once the deployment's episode (the first evaluation episode's id) is
-  // 2 s in, as the twin's status says.
+  // Once the deployment's episode is 2 s in, as the twin's status says.
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   std::optional<TwinStatus> status;
-  while (!(status && status->episode == kDeployEpisode && status->step >= 200)) {
+  while (!(status && status->episode >= kEvaluationEpisodeBase && status->step >= 200)) {
     ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the deployment's episode did not start: "
                                                           << disturbed->log();
     std::this_thread::sleep_for(200ms);
