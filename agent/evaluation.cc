@@ -68,16 +68,17 @@ void WriteTraceRow(std::ostream& t, const TraceRow& row, bool deployed) {
 }
 
 void CheckOptions(const EvaluationSpec& spec) {
+  const std::string command = spec.deployed ? "deploy: " : "evaluate: ";
   const bool learned = spec.controller == "policy";
-  if (learned && spec.policy.empty()) throw std::invalid_argument("evaluate: --controller policy needs --policy FILE");
+  if (learned && spec.policy.empty()) throw std::invalid_argument(command + "--controller policy needs --policy FILE");
   if (!learned && !spec.policy.empty()) {
-    throw std::invalid_argument("evaluate: --policy is for --controller policy, not " + spec.controller);
+    throw std::invalid_argument(command + "--policy is for --controller policy, not " + spec.controller);
   }
   if (learned && !spec.gains_path.empty()) {
-    throw std::invalid_argument("evaluate: --gains is for the baselines (--controller pd|pid|ctc|ctc-dob)");
+    throw std::invalid_argument(command + "--gains is for the baselines (--controller pd|pid|ctc|ctc-dob)");
   }
   if (spec.trajectory.empty() == spec.trajectory_file.empty()) {
-    throw std::invalid_argument("evaluate: give one of --trajectory or --trajectory-file");
+    throw std::invalid_argument(command + "give one of --trajectory or --trajectory-file");
   }
 }
 

@@ -1,11 +1,12 @@
 // agent_service deploy: a policy against realtime twin_services on their
 // clock, each a separate process, beside a lockstep evaluation of the same
-// policy on the same trajectory. Domain 108.
+// policy on the same trajectory. Domains 108 and 109.
 
 #include <cmath>
 #include <memory>
 #include <optional>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
@@ -153,6 +154,34 @@ TEST(DeployTest, TracksAsInLockstepAndLosesAccuracyWhenTheAgentIsSlow) {
   for (double v : dist2) scenario_rows += v != 0.0 ? 1 : 0;
   EXPECT_EQ(scenario_rows, static_cast<std::int64_t>(dist2.size()));
   EXPECT_GT(d["position_rmse_m"].get<double>(), f["position_rmse_m"].get<double>());
+}
+
+// Bad options are refused naming them, and a twin that is not there is
+// exit 2 (the twin stopped answering), with nothing written.
+TEST(DeployTest, RefusesBadOptionsAndAMissingTwinNamingThem) {
+  const std::string dir = TestDir();
+  const std::string policy = Source("models/default.ckpt");
+  std::string out;
+  EXPECT_EQ(RunTool("agent_service", {"deploy", "--trajectory", "helix3d", "--twin", "a", "--domain", "109", "--out",
+                                      dir + "/none"},
+                    dir + "/no_policy.log", &out),
+            1);
+  EXPECT_NE(out.find("deploy: --controller policy needs --policy FILE"), std::string::npos) << out;
+  EXPECT_NE(RunTool("agent_service", {"deploy", "--policy", policy, "--trajectory", "helix3d", "--out", dir + "/none"},
+                    dir + "/no_twin.log", &out),
+            0);
+  EXPECT_NE(out.find("--twin is required"), std::string::npos) << out;
+  EXPECT_NE(RunTool("agent_service", {"deploy", "--policy", policy, "--trajectory", "helix3d", "--twin", "a",
+                                      "--agent-delay", "-1", "--out", dir + "/none"},
+                    dir + "/negative_delay.log", &out),
+            0);
+  EXPECT_NE(out.find("--agent-delay"), std::string::npos) << out;
+  EXPECT_EQ(RunTool("agent_service", {"deploy", "--policy", policy, "--trajectory", "helix3d", "--twin", "nobody",
+                                      "--domain", "109", "--timeout", "1", "--out", dir + "/none"},
+                    dir + "/absent.log", &out),
+            2);
+  EXPECT_NE(out.find("no twin 'nobody' answered on DDS domain 109"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/none/summary.json"));
 }
 
 }  // namespace
