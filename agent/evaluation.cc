@@ -29,10 +29,9 @@ constexpr char kTraceHeader[] = "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,t
 
 constexpr char kDeployedColumns[] = ",command_step,command_latency_s,command_stale";
 
-// The command timing a deployed evaluation adds: over its rows, and the
-// percentiles of the latencies known.
-struct DeployedFigures {
-  std::vector<double> latencies;
+// The command timing a deployed evaluation adds, over its rows.
+struct DeployedRows {
+  std::vector<double> latencies;  // the known ones
   std::int64_t stale = 0;
   std::int64_t rows = 0;
   std::int64_t last_step = 0;
@@ -43,11 +42,20 @@ struct DeployedFigures {
     ++rows;
     last_step = row.step;
   }
-  double Percentile(double q) {
-    if (latencies.empty()) return -1.0;
+  EvaluationResult::CommandFigures Figures() {
+    EvaluationResult::CommandFigures f;
     std::sort(latencies.begin(), latencies.end());
-    const auto at = std::min(latencies.size() - 1, static_cast<std::size_t>(q * static_cast<double>(latencies.size())));
-    return latencies[at];
+    const auto at = [this](double q) {
+      if (latencies.empty()) return -1.0;
+      return latencies[std::min(latencies.size() - 1, static_cast<std::size_t>(q * static_cast<double>(latencies.size())))];
+    };
+    f.latency_p50 = at(0.50);
+    f.latency_p99 = at(0.99);
+    f.latency_max = at(1.0);
+    f.stale_periods = stale;
+    // Every state of the trajectory is a row, unless it never arrived.
+    f.states_missed = last_step - rows;
+    return f;
   }
 };
 
@@ -156,7 +164,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   fs::create_directories(spec.out);
   util::AtomicFile trace((fs::path(spec.out) / "trace.csv").string());
   trace.stream() << kTraceHeader << (spec.deployed ? kDeployedColumns : "") << "\n";
-  DeployedFigures deployed;
+  DeployedRows deployed;
   const auto start_time = Clock::now();
   const auto write_row = [&](const TraceRow& row) {
     WriteTraceRow(trace.stream(), row, spec.deployed);
@@ -196,15 +204,15 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
       {"wall_seconds", std::chrono::duration<double>(Clock::now() - start_time).count()},
   };
   if (spec.deployed) {
+    const EvaluationResult::CommandFigures& c = *(result.commands = deployed.Figures());
     summary["deployed"] = true;
     summary["control_period_s"] = env.control_period();
     summary["agent_delay_s"] = spec.agent_delay;
-    summary["command_latency_p50_s"] = deployed.Percentile(0.50);
-    summary["command_latency_p99_s"] = deployed.Percentile(0.99);
-    summary["command_latency_max_s"] = deployed.Percentile(1.0);
-    summary["stale_periods"] = deployed.stale;
-    // Every state of the trajectory is a row, unless it never arrived.
-    summary["states_missed"] = deployed.last_step - deployed.rows;
+    summary["command_latency_p50_s"] = c.latency_p50;
+    summary["command_latency_p99_s"] = c.latency_p99;
+    summary["command_latency_max_s"] = c.latency_max;
+    summary["stale_periods"] = c.stale_periods;
+    summary["states_missed"] = c.states_missed;
   }
   util::AtomicFile out((fs::path(spec.out) / "summary.json").string());
   out.stream() << summary.dump(2) << "\n";

@@ -30,6 +30,7 @@
 /// The environment is asked for through an EnvironmentProvider, so the same
 /// code evaluates in-process and against a twin over DDS.
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -123,6 +124,14 @@ struct EvaluationResult {
   /// The trajectory's name, and the environment's Describe().
   std::string trajectory;
   std::string environment;
+  /// A deployment's command timing, as its summary.json has it.
+  struct CommandFigures {
+    /// s, over the rows whose latency is known; -1 when none is.
+    double latency_p50 = -1.0, latency_p99 = -1.0, latency_max = -1.0;
+    std::int64_t stale_periods = 0;
+    std::int64_t states_missed = 0;
+  };
+  std::optional<CommandFigures> commands;
 };
 
 /// Runs `spec`: holds the scenario's disturbances for the episode and

@@ -49,5 +49,4 @@ configure_file(twin_view/web/index.html ${CMAKE_BINARY_DIR}/share/armtwin/twin_v
 configure_file(twin_view/web/app.js ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/app.js COPYONLY)
 
 add_executable(agent_service agent_service/main.cc)
-target_link_libraries(agent_service PRIVATE armtwin_dds_environment CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
-                      armtwin_warnings)
+target_link_libraries(agent_service PRIVATE armtwin_dds_environment CLI11::CLI11 spdlog::spdlog armtwin_warnings)

@@ -33,7 +33,6 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include "agent/evaluation.h"
@@ -47,7 +46,6 @@
 #include "services/dds/dds_environment.h"
 #include "services/dds/twin_client.h"
 #include "sim/id.h"
-#include "util/file.h"
 #include "util/realtime.h"
 
 namespace armtwin::services {
@@ -197,14 +195,7 @@ int Evaluate(const agent::EvaluationSpec& spec, const Target& target) {
 // twin is left at rest: reset to the hanging pose, which needs no torque,
 // rather than holding the last command of the trajectory.
 int Deploy(const agent::EvaluationSpec& spec, const Target& target, const util::RealtimeRequest& realtime) {
-  // Before the participant: its threads inherit the scheduler and the CPU.
-  for (const util::RealtimeOutcome& outcome : util::ApplyRealtime(realtime).outcomes) {
-    if (outcome.granted) {
-      spdlog::info("realtime settings: {}", outcome.text);
-    } else {
-      spdlog::warn("realtime settings: {}", outcome.text);
-    }
-  }
+  ApplyAndLogRealtime(realtime);  // before the participant
   Participant participant(target.domain, "agent_service:" + target.twin_id);
   DdsProvider provider(participant, target, {target.twin_id});
   provider.SetRealtime(std::chrono::microseconds(static_cast<long long>(std::llround(spec.agent_delay * 1e6))));
@@ -221,10 +212,10 @@ int Deploy(const agent::EvaluationSpec& spec, const Target& target, const util::
     }
   }
   PrintEvaluation(spec, result);
-  const nlohmann::json summary = nlohmann::json::parse(util::ReadTextFile(spec.out + "/summary.json"));
+  const agent::EvaluationResult::CommandFigures& c = *result.commands;
   std::printf("deploy: command latency p50 %.3f ms, p99 %.3f ms; %lld stale periods, %lld states missed\n",
-              summary["command_latency_p50_s"].get<double>() * 1e3, summary["command_latency_p99_s"].get<double>() * 1e3,
-              summary["stale_periods"].get<long long>(), summary["states_missed"].get<long long>());
+              c.latency_p50 * 1e3, c.latency_p99 * 1e3, static_cast<long long>(c.stale_periods),
+              static_cast<long long>(c.states_missed));
   std::fflush(stdout);
   return 0;
 }

@@ -431,6 +431,18 @@ std::string RejectedSamples(dds::DataReader& reader, const std::string& profile)
 
 const std::atomic<bool>& StopRequested() { return g_stop; }
 
+util::RealtimeReport ApplyAndLogRealtime(const util::RealtimeRequest& request) {
+  const util::RealtimeReport report = util::ApplyRealtime(request);
+  for (const util::RealtimeOutcome& outcome : report.outcomes) {
+    if (outcome.granted) {
+      spdlog::info("realtime settings: {}", outcome.text);
+    } else {
+      spdlog::warn("realtime settings: {}", outcome.text);
+    }
+  }
+  return report;
+}
+
 void InstallStopSignals() {
   struct sigaction action = {};
   action.sa_handler = OnStopSignal;

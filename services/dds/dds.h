@@ -32,6 +32,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "services/dds/security.h"
+#include "util/realtime.h"
 
 namespace armtwin::services {
 
@@ -353,6 +354,11 @@ const std::atomic<bool>& StopRequested();
 /// Makes SIGINT and SIGTERM set StopRequested() instead of killing the
 /// process, so services can close their DDS entities cleanly.
 void InstallStopSignals();
+
+/// Asks Linux for `request` (util::ApplyRealtime) and logs each outcome:
+/// granted as info, refused as a warning with the reason. Call it before
+/// the Participant, whose threads then inherit the scheduler and the CPU.
+util::RealtimeReport ApplyAndLogRealtime(const util::RealtimeRequest& request);
 
 /// Milliseconds as a Fast DDS duration.
 eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms);

@@ -16,7 +16,6 @@
 #include "sim/id.h"
 #include "sim/arm_model.h"
 #include "sim/twin.h"
-#include "util/realtime.h"
 
 int main(int argc, char** argv) {
   using namespace armtwin;
@@ -68,17 +67,9 @@ int main(int argc, char** argv) {
     sim::Validate(options.config);
     // Before the participant exists: its threads inherit the scheduler and
     // the CPU.
-    const util::RealtimeReport granted = util::ApplyRealtime({rt.priority, rt.lock_memory, rt.cpu});
-    if (granted.outcomes.empty()) {
+    if (services::ApplyAndLogRealtime({rt.priority, rt.lock_memory, rt.cpu}).outcomes.empty()) {
       spdlog::info("realtime settings: none asked for (twin.realtime: priority 0, lock_memory false, cpu -1): "
                    "the normal scheduler, memory pageable, any CPU");
-    }
-    for (const util::RealtimeOutcome& outcome : granted.outcomes) {
-      if (outcome.granted) {
-        spdlog::info("realtime settings: {}", outcome.text);
-      } else {
-        spdlog::warn("realtime settings: {}", outcome.text);
-      }
     }
     options.mode = mode == "realtime" ? msg::TWIN_MODE_REALTIME : msg::TWIN_MODE_LOCKSTEP;
     options.content_filter = !no_content_filter;
