@@ -1,8 +1,8 @@
 # What `cmake --install` puts where (relative to CMAKE_INSTALL_PREFIX):
 #   bin/                          the five executables
 #   share/armtwin/                the QoS profiles, scenarios/, configs/, config/
-#   include/armtwin/{util,sim,agent}/  the libraries' headers
-#   lib/                          libarmtwin_util.a, libarmtwin_sim.a, libarmtwin_agent.a
+#   include/armtwin/{util,sim,agent/{rl,task,train,experiments}}/  the libraries' headers
+#   lib/                          libarmtwin_util.a, libarmtwin_sim.a, libarmtwin_agent_{rl,task,train,experiments}.a
 #   lib/cmake/armtwin/            armtwinConfig.cmake and its targets
 include(CMakePackageConfigHelpers)
 
@@ -12,7 +12,8 @@ install(FILES ${PROJECT_SOURCE_DIR}/services/qos/armtwin_qos.xml DESTINATION ${C
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios ${PROJECT_SOURCE_DIR}/configs ${PROJECT_SOURCE_DIR}/config
         DESTINATION ${CMAKE_INSTALL_DATADIR}/armtwin)
 
-install(TARGETS armtwin_util armtwin_sim armtwin_agent armtwin_arch EXPORT armtwinTargets
+install(TARGETS armtwin_util armtwin_sim armtwin_agent_rl armtwin_agent_task armtwin_agent_train
+                armtwin_agent_experiments armtwin_agent armtwin_arch EXPORT armtwinTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 foreach(dir util sim agent)

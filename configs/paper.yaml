@@ -4,7 +4,7 @@
 # de3, int e2, int e3] and s2 = [e1, de1, int e1] in raw units, rewards (7)
 # and (8). Where the paper is silent (minibatch, replay size, exploration,
 # the reward constants, tau_max) the values are DDPG's usual ones and the
-# defaults documented in agent/ddpg.h and agent/tracking_task.h.
+# defaults documented in agent/rl/ddpg.h and agent/task/tracking_task.h.
 #   build/bin/agent_service train --config configs/paper.yaml --out runs/paper
 seed: 1
 mode: sequential

@@ -213,7 +213,7 @@ def commit():
 
 
 def goals(suite_dir, suite):
-    """The goals table and the better-baselines sentences from goals.json (agent/goals.h)."""
+    """The goals table and the better-baselines sentences from goals.json (agent/experiments/goals.h)."""
     if not suite["policy"]:
         return ["- no policy was evaluated: the goals are the policy's"]
     path = suite_dir / "goals.json"

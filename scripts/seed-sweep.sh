@@ -18,7 +18,7 @@
 #     (one domain per seed), the report too; run.sh's output in
 #     OUT/seed-S/log.txt, its logs in OUT/seed-S/logs/.
 # Then `agent_service sweep OUT/seed-*/suite --out OUT` writes OUT/sweep.json
-# and OUT/sweep.md (agent/sweep.h): per goal each seed's figure, the median,
+# and OUT/sweep.md (agent/experiments/sweep.h): per goal each seed's figure, the median,
 # the worst and how many seeds meet it; how many meet every goal; each seed's
 # training wall time, env steps (training episodes and checks, from its
 # metrics.csv) and how each stage ended (its stages.json); and the median

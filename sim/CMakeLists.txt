@@ -15,9 +15,7 @@ armtwin_library(sim
   trajectory.cc
   twin.cc
   twin_session.cc
-  yaml_fields.cc
 )
-# yaml-cpp is public: sim/yaml_fields.h, a public header, includes it.
 target_link_libraries(armtwin_sim
   PUBLIC Eigen3::Eigen yaml-cpp armtwin_util armtwin_arch
   PRIVATE PkgConfig::ODE)

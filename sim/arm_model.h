@@ -7,8 +7,8 @@
 
 #include <string>
 
-#include "sim/config_fields.h"
 #include "sim/types.h"
+#include "util/schema.h"
 
 namespace armtwin::sim {
 
@@ -46,21 +46,21 @@ struct ArmModel {
   /// Link masses actually simulated: link_mass ∘ mass_scale, in kg. (dim 3)
   Vector3 EffectiveMass() const { return link_mass.cwiseProduct(mass_scale); }
 
-  /// The `arm:` keys, units and checks (sim/config_fields.h); Validate adds
+  /// The `arm:` keys, units and checks (util/schema.h); Validate adds
   /// position_min < position_max.
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("link_length", &link_length, Range::Above(0.0, "m"));
-    a->Visit("link_mass", &link_mass, Range::Above(0.0, "kg"));
-    a->Visit("link_radius", &link_radius, Range::Above(0.0, "m"));
-    a->Visit("gravity", &gravity, Range::AtLeast(0.0, "m/s^2"));
-    a->Visit("torque_limit", &torque_limit, Range::Above(0.0, "N*m"));
-    a->Visit("position_min", &position_min, Range::Finite("rad"));
-    a->Visit("position_max", &position_max, Range::Finite("rad"));
-    a->Visit("velocity_limit", &velocity_limit, Range::Above(0.0, "rad/s"));
-    a->Visit("max_disturbance", &max_disturbance, Range::Above(0.0, "N*m or N"));
-    a->Visit("viscous_friction", &viscous_friction, Range::AtLeast(0.0, "N*m*s/rad"));
-    a->Visit("mass_scale", &mass_scale, Range::Above(0.0));
+    a->Visit("link_length", &link_length, util::Range::Above(0.0, "m"));
+    a->Visit("link_mass", &link_mass, util::Range::Above(0.0, "kg"));
+    a->Visit("link_radius", &link_radius, util::Range::Above(0.0, "m"));
+    a->Visit("gravity", &gravity, util::Range::AtLeast(0.0, "m/s^2"));
+    a->Visit("torque_limit", &torque_limit, util::Range::Above(0.0, "N*m"));
+    a->Visit("position_min", &position_min, util::Range::Finite("rad"));
+    a->Visit("position_max", &position_max, util::Range::Finite("rad"));
+    a->Visit("velocity_limit", &velocity_limit, util::Range::Above(0.0, "rad/s"));
+    a->Visit("max_disturbance", &max_disturbance, util::Range::Above(0.0, "N*m or N"));
+    a->Visit("viscous_friction", &viscous_friction, util::Range::AtLeast(0.0, "N*m*s/rad"));
+    a->Visit("mass_scale", &mass_scale, util::Range::Above(0.0));
   }
 };
 

@@ -5,20 +5,20 @@
 #include <stdexcept>
 
 #include "sim/arm_dynamics.h"
-#include "sim/yaml_fields.h"
+#include "util/schema_yaml.h"
 
 namespace armtwin::sim {
 
 ControllerGains ParseControllerGains(const std::string& yaml_text) {
-  const ControllerGains gains = ReadSection<ControllerGains>(yaml_text, "controller", "controller config");
-  ValidateFields(gains, "controller");
+  const ControllerGains gains = util::ReadSection<ControllerGains>(yaml_text, "controller", "controller config");
+  util::ValidateFields(gains, "controller");
   return gains;
 }
 
 PdGravityController::PdGravityController(const ArmModel& model, const PdGains& gains)
     : model_(model), gains_(gains) {
   Validate(model_);
-  ValidateFields(gains_, "controller.pd");
+  util::ValidateFields(gains_, "controller.pd");
 }
 
 Vector3 PdGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
@@ -30,7 +30,7 @@ Vector3 PdGravityController::Torque(const TrajectoryPoint& ref, const TwinState&
 ComputedTorqueController::ComputedTorqueController(const ArmModel& model, const CtcGains& gains)
     : model_(model), gains_(gains) {
   Validate(model_);
-  ValidateFields(gains_, "controller.ctc");
+  util::ValidateFields(gains_, "controller.ctc");
 }
 
 Vector3 ComputedTorqueController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
@@ -44,13 +44,13 @@ namespace {
 
 // The gains, checked under their own keys, of the PD part of a PID law.
 PdGains PdPartOf(const PidGains& gains) {
-  ValidateFields(gains, "controller.pid");
+  util::ValidateFields(gains, "controller.pid");
   return PdGains{gains.kp, gains.kd};
 }
 
 // The same for the computed-torque part of CTC + DOB.
 CtcGains CtcPartOf(const CtcDobGains& gains) {
-  ValidateFields(gains, "controller.ctc_dob");
+  util::ValidateFields(gains, "controller.ctc_dob");
   return CtcGains{gains.kp, gains.kd};
 }
 
@@ -58,7 +58,7 @@ CtcGains CtcPartOf(const CtcDobGains& gains) {
 
 PidGravityController::PidGravityController(const ArmModel& model, const PidGains& gains, double control_period)
     : gains_(gains), pd_(model, PdPartOf(gains)), period_(control_period) {
-  Require(std::isfinite(period_) && period_ > 0.0, "control_period", "> 0 s", period_);
+  util::Require(std::isfinite(period_) && period_ > 0.0, "control_period", "> 0 s", period_);
 }
 
 Vector3 PidGravityController::Torque(const TrajectoryPoint& ref, const TwinState& state) {
@@ -75,7 +75,7 @@ Vector3 PidGravityController::Torque(const TrajectoryPoint& ref, const TwinState
 ComputedTorqueDobController::ComputedTorqueDobController(const ArmModel& model, const CtcDobGains& gains,
                                                          double control_period)
     : model_(model), ctc_(model, CtcPartOf(gains)) {
-  Require(std::isfinite(control_period) && control_period > 0.0, "control_period", "> 0 s", control_period);
+  util::Require(std::isfinite(control_period) && control_period > 0.0, "control_period", "> 0 s", control_period);
   weight_ = control_period / (gains.filter_time_constant + control_period);
 }
 

@@ -17,10 +17,10 @@
 #include <vector>
 
 #include "sim/arm_model.h"
-#include "sim/config_fields.h"
 #include "sim/trajectory.h"
 #include "sim/twin.h"
 #include "sim/types.h"
+#include "util/schema.h"
 
 namespace armtwin::sim {
 
@@ -38,8 +38,8 @@ struct PdGains {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("kp", &kp, Range::AtLeast(0.0, "N*m/rad"));
-    a->Visit("kd", &kd, Range::AtLeast(0.0, "N*m*s/rad"));
+    a->Visit("kp", &kp, util::Range::AtLeast(0.0, "N*m/rad"));
+    a->Visit("kd", &kd, util::Range::AtLeast(0.0, "N*m*s/rad"));
   }
 };
 
@@ -54,8 +54,8 @@ struct CtcGains {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("kp", &kp, Range::AtLeast(0.0, "1/s^2"));
-    a->Visit("kd", &kd, Range::AtLeast(0.0, "1/s"));
+    a->Visit("kp", &kp, util::Range::AtLeast(0.0, "1/s^2"));
+    a->Visit("kd", &kd, util::Range::AtLeast(0.0, "1/s"));
   }
 };
 
@@ -82,10 +82,10 @@ struct PidGains {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("kp", &kp, Range::AtLeast(0.0, "N*m/rad"));
-    a->Visit("kd", &kd, Range::AtLeast(0.0, "N*m*s/rad"));
-    a->Visit("ki", &ki, Range::AtLeast(0.0, "N*m/(rad*s)"));
-    a->Visit("integral_limit", &integral_limit, Range::AtLeast(0.0, "N*m"));
+    a->Visit("kp", &kp, util::Range::AtLeast(0.0, "N*m/rad"));
+    a->Visit("kd", &kd, util::Range::AtLeast(0.0, "N*m*s/rad"));
+    a->Visit("ki", &ki, util::Range::AtLeast(0.0, "N*m/(rad*s)"));
+    a->Visit("integral_limit", &integral_limit, util::Range::AtLeast(0.0, "N*m"));
   }
 };
 
@@ -108,9 +108,9 @@ struct CtcDobGains {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("kp", &kp, Range::AtLeast(0.0, "1/s^2"));
-    a->Visit("kd", &kd, Range::AtLeast(0.0, "1/s"));
-    a->Visit("filter_time_constant", &filter_time_constant, Range::AtLeast(0.0, "s"));
+    a->Visit("kp", &kp, util::Range::AtLeast(0.0, "1/s^2"));
+    a->Visit("kd", &kd, util::Range::AtLeast(0.0, "1/s"));
+    a->Visit("filter_time_constant", &filter_time_constant, util::Range::AtLeast(0.0, "s"));
   }
 };
 
@@ -141,7 +141,7 @@ ControllerGains ParseControllerGains(const std::string& yaml_text);
 /// A feedback law evaluated once a control period. A law may keep state
 /// between periods (an integral, an observer's estimate): Reset() clears
 /// it, and every episode begins with one. A law of one's own derives from
-/// this and runs through the same evaluation (agent/evaluation.h).
+/// this and runs through the same evaluation (agent/experiments/evaluation.h).
 class Controller {
  public:
   virtual ~Controller() = default;

@@ -6,8 +6,8 @@
 #include <stdexcept>
 
 #include "sim/id.h"
-#include "sim/yaml_fields.h"
 #include "util/file.h"
+#include "util/schema_yaml.h"
 
 namespace armtwin::sim {
 namespace {
@@ -24,7 +24,7 @@ NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, st
   std::string kind, shape;
   double start_step = 0.0, end_step = -1.0, hold_steps = 0.0;
   bool has_end = static_cast<bool>(node["end_step"]);
-  YamlSection entry(node, where);
+  util::YamlSection entry(node, where);
   entry.Read("id", &d.id);
   entry.Read("kind", &kind);
   entry.Read("shape", &shape);
@@ -86,11 +86,11 @@ NamedDisturbance ParseEntry(const YAML::Node& node, const std::string& where, st
 }  // namespace
 
 std::vector<NamedDisturbance> ParseScenario(const std::string& yaml_text, double max_disturbance) {
-  const YAML::Node doc = ParseYamlDocument(yaml_text, "scenario");
+  const YAML::Node doc = util::ParseYamlDocument(yaml_text, "scenario");
   if (!doc || !doc.IsMap() || !doc["disturbances"]) {
     throw std::invalid_argument("scenario: expected a top-level 'disturbances:' list");
   }
-  YamlSection top(doc, "scenario");
+  util::YamlSection top(doc, "scenario");
   top.Allow("disturbances");
   const YAML::Node list = doc["disturbances"];
   if (!list.IsSequence()) throw std::invalid_argument("disturbances: expected a list");

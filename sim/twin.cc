@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "sim/arm_kinematics.h"
-#include "sim/yaml_fields.h"
+#include "util/schema_yaml.h"
 
 namespace armtwin::sim {
 namespace {
@@ -28,21 +28,21 @@ int TwinConfig::Substeps() const {
 }
 
 void Validate(const TwinConfig& config) {
-  ValidateFields(config, "twin");
+  util::ValidateFields(config, "twin");
   const double ratio = config.control_period / config.ode_step;
-  Require(std::abs(ratio - std::round(ratio)) <= 1e-9 * ratio, "twin.ode_step",
-          "a whole fraction of twin.control_period (" + ShowValue(config.control_period) + " s)", config.ode_step);
-  Require(ratio <= kMaxSubsteps, "twin.ode_step",
+  util::Require(std::abs(ratio - std::round(ratio)) <= 1e-9 * ratio, "twin.ode_step",
+          "a whole fraction of twin.control_period (" + util::ShowValue(config.control_period) + " s)", config.ode_step);
+  util::Require(ratio <= kMaxSubsteps, "twin.ode_step",
           "at least control_period / " + std::to_string(kMaxSubsteps) + " (that many steps a period)", config.ode_step);
 }
 
 TwinConfig ParseTwinConfig(const std::string& yaml_text) {
-  const TwinConfig config = ReadSection<TwinConfig>(yaml_text, "twin", "twin config");
+  const TwinConfig config = util::ReadSection<TwinConfig>(yaml_text, "twin", "twin config");
   Validate(config);
   return config;
 }
 
-TwinConfig LoadTwinConfig(const std::string& path) { return ParseFile(path, ParseTwinConfig); }
+TwinConfig LoadTwinConfig(const std::string& path) { return util::ParseFile(path, ParseTwinConfig); }
 
 std::optional<LimitViolation> FindJointLimitViolation(const ArmModel& model, const TwinState& state) {
   for (int i = 0; i < kNumJoints; ++i) {

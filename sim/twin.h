@@ -14,6 +14,8 @@
 
 #include "sim/arm_model.h"
 #include "sim/types.h"
+#include "util/realtime.h"
+#include "util/schema.h"
 
 namespace armtwin::sim {
 
@@ -22,19 +24,13 @@ namespace armtwin::sim {
 inline Vector3 HangingPose() { return Vector3(0.0, -M_PI / 2.0, 0.0); }
 
 /// How a twin integrates. One per twin; loaded from the `twin:` section.
-/// How a twin_service process runs on the clock (the `twin.realtime:` keys).
+/// How a twin_service process runs on the clock (the `twin.realtime:` keys):
+/// the process request (util/realtime.h) and the loop's timing.
 /// The scheduler, memory and CPU settings are asked of Linux when the
 /// process starts (util/realtime.h), each granted or refused with a log
 /// line; the timing ones shape the realtime loop. The simulation itself
 /// never reads them.
-struct RealtimeSettings {
-  /// SCHED_FIFO priority, 1 (lowest) to 99; 0 keeps the normal scheduler.
-  int priority = 0;
-  /// Lock the process's memory (mlockall), so that no page fault stalls a
-  /// period.
-  bool lock_memory = false;
-  /// Pin the process to this CPU; -1 lets it run on any.
-  int cpu = -1;
+struct RealtimeSettings : util::RealtimeRequest {
   /// How long before each deadline the loop stops sleeping and spins, s:
   /// waking from a sleep takes tens to hundreds of microseconds on a shared
   /// machine, so the last stretch is spun, at that much CPU a period.
@@ -47,11 +43,9 @@ struct RealtimeSettings {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("priority", &priority, Range::Closed(0, 99));
-    a->Visit("lock_memory", &lock_memory);
-    a->Visit("cpu", &cpu, Range::AtLeast(-1));
-    a->Visit("wake_ahead", &wake_ahead, Range::ClosedOpen(0.0, 0.1, "s"));
-    a->Visit("command_deadline", &command_deadline, Range::Open(0.0, 1.0, "of the period"));
+    RealtimeRequest::Serialize(a);
+    a->Visit("wake_ahead", &wake_ahead, util::Range::ClosedOpen(0.0, 0.1, "s"));
+    a->Visit("command_deadline", &command_deadline, util::Range::Open(0.0, 1.0, "of the period"));
   }
 };
 
@@ -70,14 +64,14 @@ struct TwinConfig {
   /// Integration steps per control period (control_period / ode_step).
   int Substeps() const;
 
-  /// The `twin:` keys, units and checks (sim/config_fields.h); Validate adds
+  /// The `twin:` keys, units and checks (util/schema.h); Validate adds
   /// that the step divides the period.
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("control_period", &control_period, Range::Above(0.0, "s"));
-    const std::string period = ShowValue(control_period);
+    a->Visit("control_period", &control_period, util::Range::Above(0.0, "s"));
+    const std::string period = util::ShowValue(control_period);
     a->Visit("ode_step", &ode_step,
-             Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + period + "]"));
+             util::Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + period + "]"));
     a->Section("realtime", &realtime);
   }
 };

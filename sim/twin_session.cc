@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "sim/id.h"
+#include "util/schema.h"
 
 namespace armtwin::sim {
 namespace {
@@ -14,14 +15,6 @@ std::string Triple(const Vector3& v) {
   std::ostringstream out;
   out << "(" << v(0) << ", " << v(1) << ", " << v(2) << ")";
   return out.str();
-}
-
-bool SameModel(const ArmModel& a, const ArmModel& b) {
-  return a.link_length == b.link_length && a.link_mass == b.link_mass && a.link_radius == b.link_radius &&
-         a.gravity == b.gravity && a.torque_limit == b.torque_limit && a.position_min == b.position_min &&
-         a.position_max == b.position_max && a.velocity_limit == b.velocity_limit &&
-         a.max_disturbance == b.max_disturbance && a.viscous_friction == b.viscous_friction &&
-         a.mass_scale == b.mass_scale;
 }
 
 }  // namespace
@@ -55,7 +48,7 @@ TwinState TwinSession::Reset(const EpisodeStart& start) {
   if (const auto violation = JointLimitViolation(model, initial)) {
     throw std::invalid_argument("initial state outside the joint limits: " + *violation);
   }
-  if (!SameModel(model, twin_->model()) || config.control_period != twin_->config().control_period ||
+  if (!util::FieldsEqual(model, twin_->model()) || config.control_period != twin_->config().control_period ||
       config.ode_step != twin_->config().ode_step) {
     twin_ = std::make_unique<OdeTwin>(model, config);
   }

@@ -7,7 +7,7 @@
 /// that belong to one episode ("now" disturbances), the undisturbed flag,
 /// and the checks of every input before it reaches the integrator.
 ///
-/// The in-process environment of the learner (agent/environment.h) and
+/// The in-process environment of the learner (agent/task/environment.h) and
 /// twin_service are thin adapters over a TwinSession, so a run gives the
 /// same states in-process and over DDS by construction. A program of one's
 /// own uses it the same way:

@@ -1,8 +1,13 @@
 # armtwin_util: what every layer shares and none owns: reading a file,
 # writing one atomically, formatting numbers that read back exactly,
-# asking Linux for a realtime process's settings.
+# asking Linux for a realtime process's settings, and the schema of a
+# config struct (util/schema.h) with its archives (YAML in util/schema_yaml.h).
 armtwin_library(util
   file.cc
   format.cc
   realtime.cc
+  schema_yaml.cc
 )
+# yaml-cpp and Eigen are public: util/schema_yaml.h and util/schema.h,
+# public headers, include them.
+target_link_libraries(armtwin_util PUBLIC Eigen3::Eigen yaml-cpp)

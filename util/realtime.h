@@ -13,16 +13,28 @@
 #include <string>
 #include <vector>
 
+#include "util/schema.h"
+
 namespace armtwin::util {
 
-/// What to ask for.
+/// What to ask for: the process's scheduler, memory and CPU (the first
+/// keys of a twin's `twin.realtime:`, and agent_service deploy's own).
 struct RealtimeRequest {
-  /// SCHED_FIFO priority 1–99; 0 asks for nothing.
+  /// SCHED_FIFO priority, 1 (lowest) to 99; 0 keeps the normal scheduler.
   int priority = 0;
-  /// mlockall(MCL_CURRENT | MCL_FUTURE).
+  /// Lock the process's memory (mlockall(MCL_CURRENT | MCL_FUTURE)), so
+  /// that no page fault stalls a period.
   bool lock_memory = false;
-  /// The CPU to pin the process to; -1 asks for nothing.
+  /// Pin the process to this CPU; -1 lets it run on any.
   int cpu = -1;
+
+  /// Its keys (util/schema.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("priority", &priority, Range::Closed(0, 99));
+    a->Visit("lock_memory", &lock_memory);
+    a->Visit("cpu", &cpu, Range::AtLeast(-1));
+  }
 };
 
 /// One setting's outcome, in words for the log.

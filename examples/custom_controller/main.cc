@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <memory>
 
-#include "agent/environment.h"
-#include "agent/evaluation.h"
+#include "agent/task/environment.h"
+#include "agent/experiments/evaluation.h"
 #include "sim/arm_dynamics.h"
 #include "sim/controllers.h"
 #include "sim/trajectory.h"

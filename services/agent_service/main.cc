@@ -35,18 +35,19 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include "agent/evaluation.h"
-#include "agent/fleet.h"
-#include "agent/goals.h"
-#include "agent/suite.h"
-#include "agent/sweep.h"
-#include "agent/training_run.h"
+#include "agent/experiments/evaluation.h"
+#include "agent/experiments/goals.h"
+#include "agent/experiments/suite.h"
+#include "agent/experiments/sweep.h"
+#include "agent/task/fleet.h"
+#include "agent/train/training_run.h"
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/dds/dds_environment.h"
 #include "services/dds/twin_client.h"
 #include "sim/id.h"
 #include "util/realtime.h"
+#include "util/schema_cli.h"
 
 namespace armtwin::services {
 namespace {
@@ -155,7 +156,7 @@ struct Wiring {
 
 int Train(const agent::TrainingRunSpec& spec, const Target& target) {
   Wiring wiring(target);
-  MetricsWriter metrics(wiring.participant, kMetricsTopic, "metrics_writer");
+  MetricsWriter metrics(wiring.participant);
   agent::TrainingHooks hooks;
   hooks.info = [](const std::string& text) { spdlog::info("{}", text); };
   hooks.warn = [](const std::string& text) { spdlog::warn("{}", text); };
@@ -381,12 +382,10 @@ int Run(int argc, char** argv) {
                    "for testing: wait this many seconds before sending each command, as a slower agent would")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
-  util::RealtimeRequest deploy_realtime;
-  deploy->add_option("--realtime-priority", deploy_realtime.priority,
-                     "SCHED_FIFO priority 1-99 for the agent (0: the normal scheduler), as twin_service's")
-      ->check(CLI::Range(0, 99));
-  deploy->add_flag("--lock-memory", deploy_realtime.lock_memory, "lock the agent's memory (mlockall)");
-  deploy->add_option("--cpu", deploy_realtime.cpu, "pin the agent to this CPU (-1: any)")->check(CLI::Range(-1, 4095));
+  const util::ConfigFlags<util::RealtimeRequest> deploy_realtime(
+      deploy, {{"priority", "--realtime-priority", "SCHED_FIFO priority 1-99 for the agent (0: the normal scheduler)"},
+               {"lock_memory", "--lock-memory", "lock the agent's memory (mlockall)"},
+               {"cpu", "--cpu", "pin the agent to this CPU (-1: any)"}});
   std::string goals_dir;
   bool require_goals = false;
   CLI::App* goals = app.add_subcommand("goals", "judge a suite's policy against its goals (writes DIR/goals.json)");
@@ -414,7 +413,7 @@ int Run(int argc, char** argv) {
   if (*sweep) return Sweep(sweep_dirs, sweep_out);
   if (*deploy) {
     CheckTarget(&deploy_target, "deploy");
-    return Deploy(deploy_spec, deploy_target, deploy_realtime);
+    return Deploy(deploy_spec, deploy_target, deploy_realtime.Applied({}));
   }
   CheckTarget(&eval_target, "evaluate");
   if (suite_name.empty() && eval_target.Size() > 1) {

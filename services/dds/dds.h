@@ -36,15 +36,6 @@
 
 namespace armtwin::services {
 
-/// Topic names: the contract (docs/protocol.md).
-inline constexpr char kCommandTopic[] = "armtwin/command";
-inline constexpr char kStateTopic[] = "armtwin/state";
-inline constexpr char kResetTopic[] = "armtwin/reset";
-inline constexpr char kDisturbanceTopic[] = "armtwin/disturbance";
-inline constexpr char kStatusTopic[] = "armtwin/status";
-inline constexpr char kMetricsTopic[] = "armtwin/metrics";
-inline constexpr char kReferenceTopic[] = "armtwin/reference";
-
 /// Content filtering on the twin id (docs/protocol.md, "Filtering"). A
 /// reader of one twin's samples (Reader with `only_twin`) reads a
 /// ContentFilteredTopic of filter class kTwinFilterClass with expression
@@ -220,15 +211,19 @@ std::string WriteFailure(eprosima::fastdds::dds::DataWriter& writer, void* sampl
 /// the reader's profile; empty when none was.
 std::string RejectedSamples(eprosima::fastdds::dds::DataReader& reader, const std::string& profile);
 
-/// A typed writer of `T` (generated type) through `PubSubType`. A handle:
-/// the participant owns the entity and must outlive it.
-template <typename T, typename PubSubType>
+/// A typed writer of a topic, with its type, name and writer profile from
+/// the topic's traits (services/dds/topics.h: Type, PubSubType, kName,
+/// kWriterProfile). A handle: the participant owns the entity and must
+/// outlive it.
+template <typename Topic>
 class Writer {
  public:
-  Writer(Participant& participant, const std::string& topic, const std::string& profile)
+  using T = typename Topic::Type;
+  explicit Writer(Participant& participant)
       : matches_(participant.NewMatches()),
-        writer_(participant.CreateWriter(participant.GetTopic<PubSubType>(topic), profile, matches_)),
-        profile_(profile) {}
+        writer_(participant.CreateWriter(participant.GetTopic<typename Topic::PubSubType>(Topic::kName),
+                                         Topic::kWriterProfile, matches_)),
+        profile_(Topic::kWriterProfile) {}
 
   /// Publishes `sample`; throws std::runtime_error when Fast DDS refuses,
   /// naming the topic, Fast DDS's reason and, when the writer is out of
@@ -260,20 +255,21 @@ class Writer {
   std::string profile_;
 };
 
-/// A typed reader of `T`. A handle, like Writer.
-template <typename T, typename PubSubType>
+/// A typed reader of a topic, with its reader profile from the traits. A
+/// handle, like Writer.
+template <typename Topic>
 class Reader {
  public:
-  /// Every sample of `topic`; with `only_twin`, only the samples of that
+  using T = typename Topic::Type;
+  /// Every sample of the topic; with `only_twin`, only the samples of that
   /// twin (Participant::GetTwinTopic): another twin's are filtered out by
   /// the writer or on arrival, and never taken. Samples of other vendors'
   /// encodings may pass the filter, so a reader of one twin still compares
   /// the id of what it takes.
-  Reader(Participant& participant, const std::string& topic, const std::string& profile,
-         const std::optional<std::string>& only_twin = std::nullopt)
+  explicit Reader(Participant& participant, const std::optional<std::string>& only_twin = std::nullopt)
       : matches_(participant.NewMatches()),
-        reader_(participant.CreateReader(Describe(participant, topic, only_twin), profile, matches_)),
-        profile_(profile) {
+        reader_(participant.CreateReader(Describe(participant, only_twin), Topic::kReaderProfile, matches_)),
+        profile_(Topic::kReaderProfile) {
     reader_->get_statuscondition().set_enabled_statuses(
         eprosima::fastdds::dds::StatusMask::data_available());
   }
@@ -308,18 +304,18 @@ class Reader {
 
  private:
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
-  static eprosima::fastdds::dds::TopicDescription* Describe(Participant& participant, const std::string& topic,
+  static eprosima::fastdds::dds::TopicDescription* Describe(Participant& participant,
                                                             const std::optional<std::string>& only_twin) {
-    if (only_twin) return participant.GetTwinTopic<PubSubType>(topic, *only_twin);
-    return participant.GetTopic<PubSubType>(topic);
+    if (only_twin) return participant.GetTwinTopic<typename Topic::PubSubType>(Topic::kName, *only_twin);
+    return participant.GetTopic<typename Topic::PubSubType>(Topic::kName);
   }
   Matches* matches_;
   eprosima::fastdds::dds::DataReader* reader_;
   std::string profile_;
 };
 
-template <typename T, typename PubSubType>
-bool Writer<T, PubSubType>::WaitForReaders(int count, std::chrono::milliseconds timeout) const {
+template <typename Topic>
+bool Writer<Topic>::WaitForReaders(int count, std::chrono::milliseconds timeout) const {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (MatchedReaders() < count) {
     if (std::chrono::steady_clock::now() >= deadline) return false;

@@ -57,7 +57,7 @@ std::string DdsEnvironment::Describe() const {
 ReferenceWriter* DdsEnvironment::reference_writer() {
   if (!references_ && !references_refused_) {
     try {
-      references_ = std::make_unique<ReferenceWriter>(participant_, kReferenceTopic, "reference_writer");
+      references_ = std::make_unique<ReferenceWriter>(participant_);
     } catch (const AccessDenied& e) {
       // Security files made before the topic existed: the path is for
       // viewers only, so the run goes on without it.
@@ -87,7 +87,7 @@ void DdsEnvironment::AnnouncePath(std::uint32_t episode, const sim::Trajectory& 
 
 DisturbanceWriter& DdsEnvironment::disturbance_writer() {
   if (!disturbances_) {
-    disturbances_ = std::make_unique<DisturbanceWriter>(participant_, kDisturbanceTopic, "disturbance_writer");
+    disturbances_ = std::make_unique<DisturbanceWriter>(participant_);
   }
   return *disturbances_;
 }

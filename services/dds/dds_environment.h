@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "agent/environment.h"
+#include "agent/task/environment.h"
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
 

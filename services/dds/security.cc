@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "services/dds/dds.h"
+#include "services/dds/topics.h"
 
 namespace armtwin::services {
 namespace {
@@ -20,14 +21,14 @@ struct Grant {
 // The lists scripts/make-pki.sh writes into each role's permissions.
 Grant GrantOf(Role role) {
   switch (role) {
-    case Role::kTwin: return {{kStateTopic, kStatusTopic}, {kCommandTopic, kResetTopic, kDisturbanceTopic}};
+    case Role::kTwin: return {{StateTopic::kName, StatusTopic::kName}, {CommandTopic::kName, ResetTopic::kName, DisturbanceTopic::kName}};
     case Role::kAgent:
-      return {{kCommandTopic, kResetTopic, kMetricsTopic, kDisturbanceTopic, kReferenceTopic},
-              {kStateTopic, kStatusTopic}};
-    case Role::kInjector: return {{kDisturbanceTopic}, {kStateTopic, kStatusTopic}};
+      return {{CommandTopic::kName, ResetTopic::kName, MetricsTopic::kName, DisturbanceTopic::kName, ReferenceTopic::kName},
+              {StateTopic::kName, StatusTopic::kName}};
+    case Role::kInjector: return {{DisturbanceTopic::kName}, {StateTopic::kName, StatusTopic::kName}};
     case Role::kObserver:
       return {{},
-              {kStateTopic, kStatusTopic, kMetricsTopic, kDisturbanceTopic, kCommandTopic, kResetTopic, kReferenceTopic}};
+              {StateTopic::kName, StatusTopic::kName, MetricsTopic::kName, DisturbanceTopic::kName, CommandTopic::kName, ResetTopic::kName, ReferenceTopic::kName}};
   }
   return {};
 }

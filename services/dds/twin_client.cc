@@ -23,12 +23,12 @@ TwinClient::TwinClient(Participant& participant, std::string twin_id, std::chron
     : participant_(participant),
       twin_id_(std::move(twin_id)),
       timeout_(timeout),
-      commands_(participant, kCommandTopic, "command_writer"),
-      resets_(participant, kResetTopic, "reset_writer"),
+      commands_(participant),
+      resets_(participant),
       // Only this twin's states and statuses: in a domain of many twins the
       // others' never reach this client (docs/protocol.md, "Filtering").
-      states_(participant, kStateTopic, "state_reader", twin_id_),
-      statuses_(participant, kStatusTopic, "status_reader", twin_id_) {
+      states_(participant, twin_id_),
+      statuses_(participant, twin_id_) {
   sim::CheckId(twin_id_, "twin id");
   waitset_.attach_condition(states_.condition());
   waitset_.attach_condition(statuses_.condition());
@@ -242,7 +242,7 @@ std::optional<msg::ServiceStatus> TwinClient::WaitForRejection(std::uint64_t rej
 }
 
 TwinStatuses::TwinStatuses(Participant& participant, std::string twin_id)
-    : reader_(participant, kStatusTopic, "status_reader", twin_id), twin_id_(std::move(twin_id)) {
+    : reader_(participant, twin_id), twin_id_(std::move(twin_id)) {
   waitset_.attach_condition(reader_.condition());
 }
 

@@ -16,9 +16,10 @@
 
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
-#include "agent/environment.h"
+#include "agent/task/environment.h"
 #include "idl/armtwinPubSubTypes.h"
 #include "services/dds/dds.h"
+#include "services/dds/topics.h"
 #include "sim/types.h"
 
 namespace armtwin::services {
@@ -38,20 +39,6 @@ class InputRejected : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-using CommandWriter = Writer<msg::JointCommand, msg::JointCommandPubSubType>;
-using StateReader = Reader<msg::JointState, msg::JointStatePubSubType>;
-using ResetWriter = Writer<msg::EpisodeReset, msg::EpisodeResetPubSubType>;
-using StatusReader = Reader<msg::ServiceStatus, msg::ServiceStatusPubSubType>;
-using StatusWriter = Writer<msg::ServiceStatus, msg::ServiceStatusPubSubType>;
-using DisturbanceWriter = Writer<msg::Disturbance, msg::DisturbancePubSubType>;
-using DisturbanceReader = Reader<msg::Disturbance, msg::DisturbancePubSubType>;
-using CommandReader = Reader<msg::JointCommand, msg::JointCommandPubSubType>;
-using StateWriter = Writer<msg::JointState, msg::JointStatePubSubType>;
-using ResetReader = Reader<msg::EpisodeReset, msg::EpisodeResetPubSubType>;
-using MetricsWriter = Writer<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
-using MetricsReader = Reader<msg::EpisodeMetrics, msg::EpisodeMetricsPubSubType>;
-using ReferenceWriter = Writer<msg::TrackingReference, msg::TrackingReferencePubSubType>;
-using ReferenceReader = Reader<msg::TrackingReference, msg::TrackingReferencePubSubType>;
 /// The points a TrackingReference holds at most (the IDL's bound / 3).
 inline constexpr std::size_t kMaxReferencePoints = 20000;
 

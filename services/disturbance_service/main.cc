@@ -49,13 +49,13 @@ int main(int argc, char** argv) {
     const auto scenario = sim::LoadScenario(scenario_path, model.max_disturbance);
     services::InstallStopSignals();
     services::Participant participant(domain, "disturbance_service:" + twins.front());
-    services::DisturbanceWriter writer(participant, services::kDisturbanceTopic, "disturbance_writer");
+    services::DisturbanceWriter writer(participant);
     // The injector role may publish disturbances only: a secured service
     // publishes no status (the twins' statuses show what they hold).
     const auto& security = services::ProcessSecurity();
     std::optional<services::StatusWriter> status_writer;
-    if (!security || security->MayPublish(services::kStatusTopic)) {
-      status_writer.emplace(participant, services::kStatusTopic, "status_writer");
+    if (!security || security->MayPublish(services::StatusTopic::kName)) {
+      status_writer.emplace(participant);
     }
     spdlog::info("scenario '{}' ({} disturbances) for twin(s) '{}' on domain {}, QoS profiles {}, {}", scenario_path,
                  scenario.size(), fmt::join(twins, "', '"), domain, services::LoadQosProfiles(),
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       const int now_matched = writer.MatchedReaders();
       if (now_matched != matched) {
-        spdlog::info("{} reader(s) of {} matched", now_matched, services::kDisturbanceTopic);
+        spdlog::info("{} reader(s) of {} matched", now_matched, services::DisturbanceTopic::kName);
         matched = now_matched;
       }
       if (std::chrono::steady_clock::now() - last_status > std::chrono::seconds(1)) {

@@ -4,7 +4,6 @@
 //                [--realtime-priority N] [--lock-memory] [--cpu N] [--wake-ahead S] [--command-deadline F]
 
 #include <exception>
-#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -13,9 +12,10 @@
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/twin_service/twin_server.h"
-#include "sim/id.h"
 #include "sim/arm_model.h"
+#include "sim/id.h"
 #include "sim/twin.h"
+#include "util/schema_cli.h"
 
 int main(int argc, char** argv) {
   using namespace armtwin;
@@ -38,18 +38,15 @@ int main(int argc, char** argv) {
                  "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the twin role");
   // The realtime settings (twin.realtime in the config); a flag given
   // overrides the config's key.
-  std::optional<int> priority, cpu;
-  std::optional<double> wake_ahead, command_deadline;
-  bool lock_memory = false;
-  app.add_option("--realtime-priority", priority,
-                 "SCHED_FIFO priority 1-99 for the whole process (twin.realtime.priority; 0: the normal scheduler)");
-  app.add_flag("--lock-memory", lock_memory, "lock the process's memory, mlockall (twin.realtime.lock_memory)");
-  app.add_option("--cpu", cpu, "pin the process to this CPU (twin.realtime.cpu; -1: any)");
-  app.add_option("--wake-ahead", wake_ahead,
-                 "s before each realtime deadline spun instead of slept (twin.realtime.wake_ahead)");
-  app.add_option("--command-deadline", command_deadline,
-                 "when in a realtime period its command must have arrived, as a fraction of the period after its "
-                 "state was written (twin.realtime.command_deadline)");
+  const util::ConfigFlags<sim::TwinConfig> realtime_flags(
+      &app, {{"realtime.priority", "--realtime-priority",
+              "SCHED_FIFO priority 1-99 for the whole process (0: the normal scheduler)"},
+             {"realtime.lock_memory", "--lock-memory", "lock the process's memory, mlockall"},
+             {"realtime.cpu", "--cpu", "pin the process to this CPU (-1: any)"},
+             {"realtime.wake_ahead", "--wake-ahead", "s before each realtime deadline spun instead of slept"},
+             {"realtime.command_deadline", "--command-deadline",
+              "when in a realtime period its command must have arrived, as a fraction of the period after its "
+              "state was written"}});
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [twin_service] [%l] %v");
   try {
@@ -58,16 +55,12 @@ int main(int argc, char** argv) {
       options.model = sim::LoadArmModel(config_path);
       options.config = sim::LoadTwinConfig(config_path);
     }
-    sim::RealtimeSettings& rt = options.config.realtime;
-    if (priority) rt.priority = *priority;
-    if (lock_memory) rt.lock_memory = true;
-    if (cpu) rt.cpu = *cpu;
-    if (wake_ahead) rt.wake_ahead = *wake_ahead;
-    if (command_deadline) rt.command_deadline = *command_deadline;
+    realtime_flags.ApplyTo(&options.config);
+    const sim::RealtimeSettings& rt = options.config.realtime;
     sim::Validate(options.config);
     // Before the participant exists: its threads inherit the scheduler and
     // the CPU.
-    if (services::ApplyAndLogRealtime({rt.priority, rt.lock_memory, rt.cpu}).outcomes.empty()) {
+    if (services::ApplyAndLogRealtime(rt).outcomes.empty()) {
       spdlog::info("realtime settings: none asked for (twin.realtime: priority 0, lock_memory false, cpu -1): "
                    "the normal scheduler, memory pageable, any CPU");
     }

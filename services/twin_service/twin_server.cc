@@ -66,11 +66,11 @@ std::optional<std::string> OnlyThisTwin(const TwinServerOptions& options) {
 TwinServer::TwinServer(const TwinServerOptions& options)
     : options_(options),
       participant_(options.domain, std::string(kTwinServiceName) + ":" + options.twin_id),
-      commands_(participant_, kCommandTopic, "command_reader", OnlyThisTwin(options)),
-      resets_(participant_, kResetTopic, "reset_reader", OnlyThisTwin(options)),
-      disturbances_(participant_, kDisturbanceTopic, "disturbance_reader", OnlyThisTwin(options)),
-      states_(participant_, kStateTopic, "state_writer"),
-      statuses_(participant_, kStatusTopic, "status_writer"),
+      commands_(participant_, OnlyThisTwin(options)),
+      resets_(participant_, OnlyThisTwin(options)),
+      disturbances_(participant_, OnlyThisTwin(options)),
+      states_(participant_),
+      statuses_(participant_),
       session_(options.model, options.config),
       mode_(options.mode) {
   sim::CheckId(options_.twin_id, "--twin");

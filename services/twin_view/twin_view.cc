@@ -68,12 +68,12 @@ TwinView::TwinView(const TwinViewOptions& options)
     : options_(options),
       observer_(options.domain, "twin_view", AsObserver()),
       injector_(InjectorParticipant(options.domain)),
-      statuses_(observer_, kStatusTopic, "status_reader"),
-      states_(observer_, kStateTopic, "state_reader"),
-      metrics_(observer_, kMetricsTopic, "metrics_reader"),
-      disturbances_(observer_, kDisturbanceTopic, "disturbance_reader"),
-      references_(observer_, kReferenceTopic, "reference_reader"),
-      writer_(injector_ ? *injector_ : observer_, kDisturbanceTopic, "disturbance_writer") {}
+      statuses_(observer_),
+      states_(observer_),
+      metrics_(observer_),
+      disturbances_(observer_),
+      references_(observer_),
+      writer_(injector_ ? *injector_ : observer_) {}
 
 void TwinView::Run(const std::atomic<bool>& stop) {
   dds::WaitSet waitset;

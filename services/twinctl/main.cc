@@ -138,7 +138,7 @@ int SendDisturbance(const Common& c, const msg::Disturbance& d) {
   Participant participant(c.domain, "twinctl");
   std::optional<DisturbanceWriter> made;
   try {
-    made.emplace(participant, kDisturbanceTopic, "disturbance_writer");
+    made.emplace(participant);
   } catch (const AccessDenied& e) {
     throw AccessDenied(std::string(e.what()) + "; disturb and cancel need --role injector");
   }
@@ -230,9 +230,9 @@ int Replay(const Common& c, const std::string& torques_path, const std::string& 
 
 int Watch(const Common& c, bool all_twins, long count) {
   Participant participant(c.domain, "twinctl");
-  StateReader states(participant, kStateTopic, "state_reader");
-  StatusReader statuses(participant, kStatusTopic, "status_reader");
-  MetricsReader metrics(participant, kMetricsTopic, "metrics_reader");
+  StateReader states(participant);
+  StatusReader statuses(participant);
+  MetricsReader metrics(participant);
   dds::WaitSet waitset;
   waitset.attach_condition(states.condition());
   waitset.attach_condition(statuses.condition());
@@ -268,7 +268,7 @@ int Watch(const Common& c, bool all_twins, long count) {
 
 int List(const Common& c) {
   Participant participant(c.domain, "twinctl");
-  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  StatusReader statuses(participant);
   std::map<std::string, msg::ServiceStatus> twins;
   const auto deadline = Clock::now() + c.Timeout();
   msg::ServiceStatus s;

@@ -5,7 +5,7 @@
 // 56 us at minibatch 100; the goal is a whole update <= 100 us on one core.
 //
 // BM_KeepRound: what a DDS training pays per round of episodes to be able
-// to undo it when its twin is lost (agent/training_run.cc, RoundMark): the
+// to undo it when its twin is lost (agent/train/training_run.cc, RoundMark): the
 // trainer's state saved (SaveTrainerState, configs/default.yaml's networks)
 // and both replay buffers marked. Compare it with the updates of one
 // episode: ~2000 steps x 2 pairs x BM_DdpgUpdate at minibatch 100.
@@ -14,11 +14,11 @@
 
 #include <benchmark/benchmark.h>
 
-#include "agent/checkpoint.h"
-#include "agent/ddpg.h"
-#include "agent/environment.h"
-#include "agent/trainer.h"
-#include "agent/training_config.h"
+#include "agent/train/checkpoint.h"
+#include "agent/rl/ddpg.h"
+#include "agent/task/environment.h"
+#include "agent/train/trainer.h"
+#include "agent/train/training_config.h"
 
 namespace armtwin::agent {
 namespace {

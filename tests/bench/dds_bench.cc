@@ -197,8 +197,8 @@ std::string BinDir() { return std::filesystem::read_symlink("/proc/self/exe").pa
 int Pong(int domain) {
   InstallStopSignals();
   Participant participant(domain, "dds_bench_pong");
-  CommandReader commands(participant, kCommandTopic, "command_reader");
-  StateWriter states(participant, kStateTopic, "state_writer");
+  CommandReader commands(participant);
+  StateWriter states(participant);
   dds::WaitSet waitset;
   waitset.attach_condition(commands.condition());
   dds::ConditionSeq active;
@@ -223,8 +223,8 @@ class PingPong {
   PingPong()
       : pong_({BinDir() + "/dds_bench", "--pong", std::to_string(kPingDomain)}),
         participant_(kPingDomain, "dds_bench_ping"),
-        commands_(participant_, kCommandTopic, "command_writer"),
-        states_(participant_, kStateTopic, "state_reader") {
+        commands_(participant_),
+        states_(participant_) {
     waitset_.attach_condition(states_.condition());
     if (!commands_.WaitForReaders(1, 10s)) throw std::runtime_error("pong process did not match");
     while (states_.MatchedWriters() < 1) std::this_thread::sleep_for(5ms);
@@ -437,8 +437,8 @@ int RealtimeProbe(int domain, double period, double seconds, bool settings) {
     }
   }
   Participant participant(domain, "dds_bench_realtime");
-  StateReader states(participant, kStateTopic, "state_reader");
-  StatusReader statuses(participant, kStatusTopic, "status_reader");
+  StateReader states(participant);
+  StatusReader statuses(participant);
   dds::WaitSet waitset;
   waitset.attach_condition(states.condition());
   const auto give_up = Clock::now() + 20s;

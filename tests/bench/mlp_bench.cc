@@ -11,8 +11,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "agent/mlp.h"
-#include "agent/rng.h"
+#include "agent/rl/mlp.h"
+#include "agent/rl/rng.h"
 
 namespace armtwin::agent {
 namespace {

@@ -41,7 +41,7 @@ TEST(DisturbanceServiceTest, ScenarioReachesALateTwinAndActsExactlyInItsWindow) 
   Participant participant(81, "test");
   {
     // It has published both before any twin exists: its own status says so.
-    StatusReader statuses(participant, kStatusTopic, "status_reader");
+    StatusReader statuses(participant);
     msg::ServiceStatus s;
     bool published = false;
     for (const auto deadline = std::chrono::steady_clock::now() + 30s;

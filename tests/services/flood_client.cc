@@ -47,9 +47,9 @@ int Run(int argc, char** argv) {
 
   InstallStopSignals();
   Participant participant(domain, "flood_client");
-  CommandWriter commands(participant, kCommandTopic, "command_writer");
-  ResetWriter resets(participant, kResetTopic, "reset_writer");
-  DisturbanceWriter disturbances(participant, kDisturbanceTopic, "disturbance_writer");
+  CommandWriter commands(participant);
+  ResetWriter resets(participant);
+  DisturbanceWriter disturbances(participant);
   // Flood only once the twin hears all three, so every sample counts.
   TwinStatuses statuses(participant, twin);
   if (!statuses.Await(Clock::now() + std::chrono::seconds(20), [&](const msg::ServiceStatus&) {

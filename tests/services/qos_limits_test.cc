@@ -98,7 +98,7 @@ TEST(QosLimitsTest, ListShowsEveryTwinOfADomainOfTwenty) {
 // and keeps writing the instances it holds.
 TEST(QosLimitsTest, AWriterPastItsInstanceLimitNamesTheLimit) {
   Participant participant(67, "test");
-  DisturbanceWriter writer(participant, kDisturbanceTopic, "disturbance_writer");
+  DisturbanceWriter writer(participant);
   const int limit = writer.get()->get_qos().resource_limits().max_instances;
   ASSERT_GE(limit, 1000) << "a domain must hold at least 1000 live disturbances";
   for (int i = 0; i < limit; ++i) writer.Write(Constant("arm0", "d" + std::to_string(i)));
@@ -109,7 +109,7 @@ TEST(QosLimitsTest, AWriterPastItsInstanceLimitNamesTheLimit) {
     const std::string message = e.what();
     EXPECT_NE(message.find("armtwin/disturbance"), std::string::npos) << message;
     EXPECT_NE(message.find("max_instances " + std::to_string(limit)), std::string::npos) << message;
-    EXPECT_NE(message.find("disturbance_writer"), std::string::npos) << message;
+    EXPECT_NE(message.find(DisturbanceTopic::kWriterProfile), std::string::npos) << message;
   }
   EXPECT_NO_THROW(writer.Write(Constant("arm0", "d0")));  // an instance it holds
 }
@@ -124,8 +124,8 @@ TEST(QosLimitsTest, ATwinReportsTheDisturbancesItsReaderCouldNotTake) {
   Participant participant(68, "test");
   TwinClient client(participant, "arm0", 10s);
   const msg::ServiceStatus before = client.WaitForTwin();
-  DisturbanceWriter first(participant, kDisturbanceTopic, "disturbance_writer");
-  DisturbanceWriter second(participant, kDisturbanceTopic, "disturbance_writer");
+  DisturbanceWriter first(participant);
+  DisturbanceWriter second(participant);
   const int limit = first.get()->get_qos().resource_limits().max_instances;
   ASSERT_TRUE(first.WaitForReaders(1, 10s));
   ASSERT_TRUE(second.WaitForReaders(1, 10s));
@@ -138,7 +138,7 @@ TEST(QosLimitsTest, ATwinReportsTheDisturbancesItsReaderCouldNotTake) {
   const std::string why = status->last_rejection().to_string();
   EXPECT_NE(why.find("rejected"), std::string::npos) << why;
   EXPECT_NE(why.find("max_instances"), std::string::npos) << why;
-  EXPECT_NE(why.find("disturbance_reader"), std::string::npos) << why;
+  EXPECT_NE(why.find(DisturbanceTopic::kReaderProfile), std::string::npos) << why;
   EXPECT_GE(status->disturbances_rejected(), 1u);
   // It serves on: a reset and a step of its own.
   msg::EpisodeReset reset;
@@ -161,13 +161,13 @@ TEST(QosLimitsTest, AFilteredTwinsReaderHoldsNoneOfOtherTwinsDisturbances) {
   Participant participant(69, "test");
   TwinClient client(participant, "arm0", 10s);
   const msg::ServiceStatus before = client.WaitForTwin();
-  DisturbanceWriter filtering(participant, kDisturbanceTopic, "disturbance_writer");
+  DisturbanceWriter filtering(participant);
   dds::DataWriterQos qos;
-  ASSERT_EQ(participant.publisher()->get_datawriter_qos_from_profile("disturbance_writer", qos),
+  ASSERT_EQ(participant.publisher()->get_datawriter_qos_from_profile(DisturbanceTopic::kWriterProfile, qos),
             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
   qos.writer_resource_limits().reader_filters_allocation.maximum = 0;
   dds::DataWriter* unfiltering =
-      participant.publisher()->create_datawriter(participant.GetTopic<msg::DisturbancePubSubType>(kDisturbanceTopic), qos);
+      participant.publisher()->create_datawriter(participant.GetTopic<msg::DisturbancePubSubType>(DisturbanceTopic::kName), qos);
   ASSERT_NE(unfiltering, nullptr);
   ASSERT_TRUE(filtering.WaitForReaders(1, 10s));
   const auto matched = std::chrono::steady_clock::now() + 10s;

@@ -114,19 +114,19 @@ TEST(SecurityTest, MissingFilesAreNamedAndRefusedRolesSayWhatTheyMayDo) {
   // DDS Security itself refuses an observer's writer, by name.
   services::Participant observer(101, "observer", from_env);
   try {
-    services::DisturbanceWriter writer(observer, services::kDisturbanceTopic, "disturbance_writer");
+    services::DisturbanceWriter writer(observer);
     ADD_FAILURE() << "an observer created a disturbance writer";
   } catch (const services::AccessDenied& e) {
     EXPECT_TRUE(Contains(e.what(), "the observer role may not publish it")) << e.what();
     EXPECT_TRUE(Contains(e.what(), "armtwin/disturbance")) << e.what();
   }
-  EXPECT_NO_THROW(services::StatusReader(observer, services::kStatusTopic, "status_reader"));
+  EXPECT_NO_THROW(services::StatusReader{observer});
 
   // Files for other domains give no endpoint on this one.
   ASSERT_EQ(MakePki(dir + "/narrow", "--domains 7-8"), 0);
   services::Participant outside(101, "outside", Security{dir + "/narrow", Role::kTwin});
   try {
-    services::StatusWriter writer(outside, services::kStatusTopic, "status_writer");
+    services::StatusWriter writer(outside);
     ADD_FAILURE() << "a status writer on domain 101 with files for domains 7-8";
   } catch (const std::runtime_error& e) {
     EXPECT_TRUE(Contains(e.what(), "may not be for domain 101")) << e.what();
@@ -220,9 +220,9 @@ TEST(SecurityTest, ParticipantsWithoutTheDomainsIdentityAreRefused) {
   // An open participant publishing straight at the twin for a second.
   {
     services::Participant intruder(104, "intruder", std::nullopt);
-    services::DisturbanceWriter disturbances(intruder, services::kDisturbanceTopic, "disturbance_writer");
-    services::ResetWriter resets(intruder, services::kResetTopic, "reset_writer");
-    services::CommandWriter commands(intruder, services::kCommandTopic, "command_writer");
+    services::DisturbanceWriter disturbances(intruder);
+    services::ResetWriter resets(intruder);
+    services::CommandWriter commands(intruder);
     sim::DisturbanceProfile push;
     push.values[1] = 2.0;
     msg::EpisodeReset reset;

@@ -41,13 +41,13 @@ struct BareTwin {
   explicit BareTwin(const std::string& twin)
       : participant(kDomain, "bare twin " + twin),
         id(twin),
-        states(participant, kStateTopic, "state_writer"),
-        statuses(participant, kStatusTopic, "status_writer") {
+        states(participant),
+        statuses(participant) {
     statuses.Write(TwinStatus(id));
   }
   void OpenReaders() {
-    commands.emplace(participant, kCommandTopic, "command_reader", id);
-    resets.emplace(participant, kResetTopic, "reset_reader", id);
+    commands.emplace(participant, id);
+    resets.emplace(participant, id);
   }
   Participant participant;
   std::string id;

@@ -127,11 +127,11 @@ TEST(TwinFilterTest, WhatItCannotReadIsLetThrough) {
 // heartbeat to their samples (armtwin_qos.xml).
 TEST(TwinFilterTest, WritersFilterForAFullDomainAndSendNoHeartbeatWithEachSample) {
   Participant participant(69, "twin_filter_test");
-  CommandWriter commands(participant, kCommandTopic, "command_writer");
-  ResetWriter resets(participant, kResetTopic, "reset_writer");
-  StateWriter states(participant, kStateTopic, "state_writer");
-  DisturbanceWriter disturbances(participant, kDisturbanceTopic, "disturbance_writer");
-  StatusWriter statuses(participant, kStatusTopic, "status_writer");
+  CommandWriter commands(participant);
+  ResetWriter resets(participant);
+  StateWriter states(participant);
+  DisturbanceWriter disturbances(participant);
+  StatusWriter statuses(participant);
   for (auto* writer : {commands.get(), resets.get(), states.get(), disturbances.get(), statuses.get()}) {
     EXPECT_EQ(writer->get_qos().writer_resource_limits().reader_filters_allocation.maximum,
               static_cast<std::size_t>(kFilteredReadersPerWriter))
@@ -143,15 +143,15 @@ TEST(TwinFilterTest, WritersFilterForAFullDomainAndSendNoHeartbeatWithEachSample
   }
   // A reader of one twin reads a filtered topic of the twin-id class, one
   // for every twin and topic, shared by its readers.
-  auto* a = participant.GetTwinTopic<msg::JointCommandPubSubType>(kCommandTopic, "arm7");
-  EXPECT_EQ(a, participant.GetTwinTopic<msg::JointCommandPubSubType>(kCommandTopic, "arm7"));
-  EXPECT_NE(a, participant.GetTwinTopic<msg::JointCommandPubSubType>(kCommandTopic, "arm8"));
-  EXPECT_EQ(a->get_related_topic()->get_name(), kCommandTopic);
+  auto* a = participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm7");
+  EXPECT_EQ(a, participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm7"));
+  EXPECT_NE(a, participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm8"));
+  EXPECT_EQ(a->get_related_topic()->get_name(), CommandTopic::kName);
   EXPECT_EQ(a->get_filter_expression(), kTwinFilterExpression);
   std::vector<std::string> parameters;
   a->get_expression_parameters(parameters);
   EXPECT_EQ(parameters, std::vector<std::string>{"'arm7'"});
-  EXPECT_THROW(participant.GetTwinTopic<msg::JointCommandPubSubType>(kCommandTopic, "arm 7"),
+  EXPECT_THROW(participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm 7"),
                std::invalid_argument);
 }
 

@@ -77,8 +77,8 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   Participant participant(71, "test");
   TwinClient client(participant, "arm0", 5s);
   // Every state the twin publishes, seen by a reader of our own.
-  StateReader all_states(participant, kStateTopic, "state_reader");
-  DisturbanceWriter disturbances(participant, kDisturbanceTopic, "disturbance_writer");
+  StateReader all_states(participant);
+  DisturbanceWriter disturbances(participant);
   client.WaitForTwin();
   std::uint64_t rejections = client.last_status().rejections();
   int expected_command_rejections = 0, expected_reset_rejections = 0, expected_disturbance_rejections = 0;
@@ -250,8 +250,8 @@ TEST(TwinServiceTest, RepeatsAreAnsweredAndChangeNothing) {
   const std::string dir = TestDir();
   Process twin = StartTwin(dir, 79);
   Participant participant(79, "test");
-  ResetWriter resets(participant, kResetTopic, "reset_writer");
-  CommandWriter commands(participant, kCommandTopic, "command_writer");
+  ResetWriter resets(participant);
+  CommandWriter commands(participant);
   TwinStatuses statuses(participant, "arm0");
   const auto await = [&](const std::function<bool(const msg::ServiceStatus&)>& done) {
     return statuses.Await(std::chrono::steady_clock::now() + 10s, done);
@@ -280,7 +280,7 @@ TEST(TwinServiceTest, RepeatsAreAnsweredAndChangeNothing) {
                     [](const msg::ServiceStatus& s) { return s.commands_accepted() == 1 && s.step() == 1; }));
 
   // Now a reader: the repeat of the command for step 0 brings state 1.
-  StateReader states(participant, kStateTopic, "state_reader", std::string("arm0"));
+  StateReader states(participant, std::string("arm0"));
   ASSERT_TRUE(await([&](const msg::ServiceStatus&) { return states.MatchedWithParticipantOf(*statuses.last_writer()); }));
   const auto next_state = [&](msg::JointState* state) {
     const auto deadline = std::chrono::steady_clock::now() + 5s;
@@ -392,12 +392,12 @@ TEST(TwinServiceTest, AFloodForOtherIdsLeavesTheTwinToItsOwnInputs) {
                                                    : std::vector<std::string>{"--no-content-filter"});
     Participant participant(70, "test");
     TwinClient client(participant, id, 10s);
-    CommandWriter commands(participant, kCommandTopic, "command_writer");
-    ResetWriter resets(participant, kResetTopic, "reset_writer");
-    DisturbanceWriter disturbances(participant, kDisturbanceTopic, "disturbance_writer");
+    CommandWriter commands(participant);
+    ResetWriter resets(participant);
+    DisturbanceWriter disturbances(participant);
     dds::DataWriter* unfiltering =
-        WriterFilteringNothing(participant, participant.GetTopic<msg::JointCommandPubSubType>(kCommandTopic),
-                               "command_writer");
+        WriterFilteringNothing(participant, participant.GetTopic<msg::JointCommandPubSubType>(CommandTopic::kName),
+                               CommandTopic::kWriterProfile);
     ASSERT_NE(unfiltering, nullptr);
     client.WaitForTwin();
     ASSERT_TRUE(commands.WaitForReaders(1, 10s));
@@ -509,9 +509,9 @@ TEST(TwinServiceTest, RealtimeModeRunsOnTheClockAndHoldsTheCommand) {
   const std::string dir = TestDir();
   Process twin = StartTwin(dir, 74, "arm0", {"--mode", "realtime"});
   Participant participant(74, "test");
-  StateReader states(participant, kStateTopic, "state_reader");
-  StatusReader statuses(participant, kStatusTopic, "status_reader");
-  CommandWriter commands(participant, kCommandTopic, "command_writer");
+  StateReader states(participant);
+  StatusReader statuses(participant);
+  CommandWriter commands(participant);
   ASSERT_TRUE(commands.WaitForReaders(1, 30000ms));
   // Hold a torque that keeps the arm up where it starts hanging. The
   // twin's command reader is best effort and may match this writer after

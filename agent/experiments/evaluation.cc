@@ -1,0 +1,203 @@
+#include "agent/experiments/evaluation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "agent/train/checkpoint.h"
+#include "agent/train/trainer.h"
+#include "agent/train/training_config.h"
+#include "sim/csv.h"
+#include "sim/scenario.h"
+#include "sim/trajectory.h"
+#include "sim/twin_session.h"
+#include "util/file.h"
+#include "util/format.h"
+#include "util/schema_yaml.h"
+
+namespace armtwin::agent {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr char kTraceHeader[] = "step,xd,yd,zd,x,y,z,position_error_m,e1,e2,e3,tau1,tau2,tau3,dist1,dist2,dist3";
+
+constexpr char kDeployedColumns[] = ",command_step,command_latency_s,command_stale";
+
+// The command timing a deployed evaluation adds, over its rows.
+struct DeployedRows {
+  std::vector<double> latencies;  // the known ones
+  std::int64_t stale = 0;
+  std::int64_t rows = 0;
+  std::int64_t last_step = 0;
+
+  void Add(const TraceRow& row) {
+    if (row.command.latency >= 0.0) latencies.push_back(row.command.latency);
+    if (row.command.stale) ++stale;
+    ++rows;
+    last_step = row.step;
+  }
+  EvaluationResult::CommandFigures Figures() {
+    EvaluationResult::CommandFigures f;
+    std::sort(latencies.begin(), latencies.end());
+    const auto at = [this](double q) {
+      if (latencies.empty()) return -1.0;
+      return latencies[std::min(latencies.size() - 1, static_cast<std::size_t>(q * static_cast<double>(latencies.size())))];
+    };
+    f.latency_p50 = at(0.50);
+    f.latency_p99 = at(0.99);
+    f.latency_max = at(1.0);
+    f.stale_periods = stale;
+    // Every state of the trajectory is a row, unless it never arrived.
+    f.states_missed = last_step - rows;
+    return f;
+  }
+};
+
+void WriteTraceRow(std::ostream& t, const TraceRow& row, bool deployed) {
+  t << row.step;
+  for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
+    for (int i = 0; i < 3; ++i) t << ',' << util::FormatDouble((*v)(i));
+  }
+  t << ',' << util::FormatDouble((row.p_desired - row.p_actual).norm());
+  for (const sim::Vector3* v : {&row.joint_error, &row.torque, &row.disturbance}) {
+    for (int i = 0; i < 3; ++i) t << ',' << util::FormatDouble((*v)(i));
+  }
+  if (deployed) {
+    t << ',' << row.command.step << ',' << util::FormatDouble(row.command.latency) << ','
+      << (row.command.stale ? 1 : 0);
+  }
+  t << '\n';
+}
+
+void CheckOptions(const EvaluationSpec& spec) {
+  const std::string command = spec.deployed ? "deploy: " : "evaluate: ";
+  const bool learned = spec.controller == "policy";
+  if (learned && spec.policy.empty()) throw std::invalid_argument(command + "--controller policy needs --policy FILE");
+  if (!learned && !spec.policy.empty()) {
+    throw std::invalid_argument(command + "--policy is for --controller policy, not " + spec.controller);
+  }
+  if (learned && !spec.gains_path.empty()) {
+    throw std::invalid_argument(command + "--gains is for the baselines (--controller pd|pid|ctc|ctc-dob)");
+  }
+  if (spec.trajectory.empty() == spec.trajectory_file.empty()) {
+    throw std::invalid_argument(command + "give one of --trajectory or --trajectory-file");
+  }
+}
+
+}  // namespace
+
+EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, const sim::Trajectory& trajectory,
+                                 sim::Controller& controller, const EpisodeStart& start,
+                                 const std::function<void(const TraceRow&)>& trace) {
+  controller.Reset();
+  const Actor act = [&](const TrackingTask& task, const sim::TwinState& state) {
+    return controller.Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state);
+  };
+  return RunEvaluation(env, model, TaskConfig{}, trajectory, start, act, trace);
+}
+
+EvaluationTwin TwinOf(const EvaluationSpec& spec) {
+  const bool needs_policy = spec.twin_config_path.empty() && spec.controller == "policy";
+  return TwinOf(spec, needs_policy ? ReadCheckpointConfig(spec.policy) : std::string());
+}
+
+EvaluationTwin TwinOf(const EvaluationSpec& spec, const std::string& policy_config) {
+  const std::string twin_text =
+      spec.twin_config_path.empty() ? policy_config : util::ReadTextFile(spec.twin_config_path);
+  return {sim::ParseArmModel(twin_text), sim::ParseTwinConfig(twin_text)};
+}
+
+EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& environments,
+                          const std::function<void(const TraceRow&)>& observe) {
+  CheckOptions(spec);
+  const bool learned = spec.controller == "policy";
+  const std::string policy_config = learned ? ReadCheckpointConfig(spec.policy) : std::string();
+  const EvaluationTwin twin = TwinOf(spec, policy_config);
+  sim::ArmModel model = twin.model;
+  EpisodeStart start;
+  if (spec.mass_scale) {
+    model.mass_scale = *spec.mass_scale;
+    start.model_options = sim::ModelOptions{model.mass_scale, model.viscous_friction};
+  }
+  std::vector<sim::NamedDisturbance> disturbances;
+  if (!spec.scenario.empty()) disturbances = sim::LoadScenario(spec.scenario, model.max_disturbance);
+  // A baseline's gains are read before the twin is touched.
+  const sim::ControllerGains gains = learned || spec.gains_path.empty()
+                                         ? sim::ControllerGains{}
+                                         : sim::ParseControllerGains(util::ReadTextFile(spec.gains_path));
+  Environment& env = environments.Get(twin.model, twin.config);
+  // The baselines know the arm as Table I has it, whatever the twin is.
+  const std::unique_ptr<sim::Controller> controller =
+      learned ? nullptr : sim::MakeController(spec.controller, sim::ArmModel{}, gains, env.control_period());
+  env.HoldDisturbances(disturbances);
+  sim::TrajectoryOptions options;
+  options.control_period = env.control_period();
+  const sim::Trajectory trajectory = spec.trajectory_file.empty()
+                                         ? sim::MakeTrajectory(model, spec.trajectory, options)
+                                         : sim::LoadTrajectoryCsv(model, spec.trajectory_file, options);
+  fs::create_directories(spec.out);
+  util::AtomicFile trace((fs::path(spec.out) / "trace.csv").string());
+  trace.stream() << kTraceHeader << (spec.deployed ? kDeployedColumns : "") << "\n";
+  DeployedRows deployed;
+  const auto start_time = Clock::now();
+  const auto write_row = [&](const TraceRow& row) {
+    WriteTraceRow(trace.stream(), row, spec.deployed);
+    deployed.Add(row);
+    if (observe) observe(row);
+  };
+  EvaluationResult result;
+  if (learned) {
+    Trainer trainer(ParseTrainingConfig(policy_config), model, env);
+    LoadCheckpoint(spec.policy, trainer);
+    result.report = trainer.Evaluate(trajectory, write_row, start);
+  } else {
+    start.episode = sim::kEvaluationEpisodeBase;
+    result.report = EvaluateController(env, model, trajectory, *controller, start, write_row);
+  }
+  trace.Commit();
+  // The next evaluation must start on a twin without them.
+  env.ReleaseDisturbances(disturbances);
+  result.trajectory = trajectory.name();
+  result.environment = env.Describe();
+  const EpisodeReport& r = result.report;
+  nlohmann::json summary = {
+      {"position_rmse_m", r.position_rmse},
+      {"max_position_error_m", r.max_position_error},
+      {"steps", r.steps},
+      {"terminated", r.terminated},
+      {"limit_violation_steps", r.limit_violation_steps},
+      {"first_limit_violation_step", r.first_limit_violation_step},
+      {"first_limit_violation", r.first_limit_violation},
+      {"max_joint_rate_rad_s", {r.max_joint_rate(0), r.max_joint_rate(1), r.max_joint_rate(2)}},
+      {"trajectory", result.trajectory},
+      {"scenario", spec.scenario},
+      {"environment", result.environment},
+      {"controller", spec.controller},
+      {"policy", spec.policy},
+      {"mass_scale", {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)}},
+      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start_time).count()},
+  };
+  if (spec.deployed) {
+    const EvaluationResult::CommandFigures& c = *(result.commands = deployed.Figures());
+    summary["deployed"] = true;
+    summary["control_period_s"] = env.control_period();
+    summary["agent_delay_s"] = spec.agent_delay;
+    summary["command_latency_p50_s"] = c.latency_p50;
+    summary["command_latency_p99_s"] = c.latency_p99;
+    summary["command_latency_max_s"] = c.latency_max;
+    summary["stale_periods"] = c.stale_periods;
+    summary["states_missed"] = c.states_missed;
+  }
+  util::AtomicFile out((fs::path(spec.out) / "summary.json").string());
+  out.stream() << summary.dump(2) << "\n";
+  out.Commit();
+  return result;
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,360 @@
+#include "agent/experiments/goals.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "util/file.h"
+
+namespace armtwin::agent {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The shapes goal's cases, in the suite's order.
+constexpr const char* kShapeCases[] = {"circle2d", "circle3d", "curve3d", "curve2d"};
+// The cases the policy must beat PD+g on: groups "disturbance" and "mismatch".
+constexpr const char* kBeatsPdCases[] = {"impulse", "constant", "mismatch"};
+
+// Where a suite's figures come from, for the errors: "suite.json" or a path.
+struct Source {
+  const json& suite;
+  std::string name;
+
+  [[noreturn]] void Missing(const std::string& what) const { throw std::runtime_error(name + ": " + what); }
+
+  const json& Case(const std::string& case_name) const {
+    if (!suite.contains("cases") || !suite["cases"].is_array()) Missing("no 'cases' array");
+    for (const json& c : suite["cases"]) {
+      if (c.value("name", "") == case_name) return c;
+    }
+    Missing("no case '" + case_name + "'");
+  }
+
+  const json& Result(const std::string& case_name, const std::string& controller) const {
+    const json& c = Case(case_name);
+    if (!c.contains("results") || !c["results"].contains(controller)) {
+      Missing("case '" + case_name + "' has no results for controller '" + controller + "'");
+    }
+    return c["results"][controller];
+  }
+
+  // A result's field; nothing when it is null (recovery_points: never).
+  std::optional<double> Field(const std::string& case_name, const std::string& controller,
+                              const std::string& field) const {
+    const json& r = Result(case_name, controller);
+    if (!r.contains(field)) {
+      Missing("case '" + case_name + "', controller '" + controller + "': no field '" + field + "'");
+    }
+    if (r[field].is_null()) return std::nullopt;
+    if (!r[field].is_number()) {
+      Missing("case '" + case_name + "', controller '" + controller + "': field '" + field + "' is not a number");
+    }
+    return r[field].get<double>();
+  }
+
+  double Number(const std::string& case_name, const std::string& controller, const std::string& field) const {
+    const std::optional<double> v = Field(case_name, controller, field);
+    if (!v) Missing("case '" + case_name + "', controller '" + controller + "': field '" + field + "' is null");
+    return *v;
+  }
+
+  double Rmse(const std::string& case_name, const std::string& controller) const {
+    return Number(case_name, controller, "position_rmse_m");
+  }
+};
+
+std::string Format(const char* format, double x) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, x);
+  return text;
+}
+
+// The comparison that holds between value and threshold when a goal is missed.
+std::string Negation(const std::string& comparison) {
+  if (comparison == "<=") return ">";
+  if (comparison == "<") return ">=";
+  return "<";
+}
+
+bool Holds(double value, const std::string& comparison, double threshold) {
+  if (comparison == "<=") return value <= threshold;
+  if (comparison == "<") return value < threshold;
+  return value >= threshold;
+}
+
+// Fills value, met, margin and detail's comparison ("VALUE <= THRESHOLD").
+void Judge(Goal& g, std::optional<double> value, const std::string& value_text = "") {
+  g.value = value;
+  if (value) {
+    g.met = Holds(*value, g.comparison, g.threshold);
+    g.margin = g.comparison == ">=" ? *value - g.threshold : g.threshold - *value;
+  } else {
+    g.met = false;
+    g.margin.reset();
+  }
+  const std::string shown = !value_text.empty() ? value_text : value ? FormatGoalValue(*value, g.unit) : "none";
+  g.detail = shown + " " + (g.met ? g.comparison : Negation(g.comparison)) + " " +
+             FormatGoalThreshold(g.threshold, g.unit);
+}
+
+// A goal not yet judged.
+Goal MakeGoal(std::string id, std::string description, std::string figure, std::string comparison, double threshold,
+              std::string unit) {
+  Goal g;
+  g.id = std::move(id);
+  g.description = std::move(description);
+  g.figure = std::move(figure);
+  g.comparison = std::move(comparison);
+  g.threshold = threshold;
+  g.unit = std::move(unit);
+  return g;
+}
+
+// A goal on one case's RMSE: `case_name` position_rmse_m <= `limit` m.
+Goal RmseGoal(const Source& s, const std::string& id, const std::string& case_name, double limit,
+              const std::string& description) {
+  Goal g = MakeGoal(id, description, case_name + " position_rmse_m", "<=", limit * 1e3, "mm");
+  Judge(g, s.Rmse(case_name, "policy") * 1e3);
+  return g;
+}
+
+Goal ShapesGoal(const Source& s) {
+  Goal g = MakeGoal("shapes",
+                    "The tip stays within " + FormatGoalThreshold(kGoalShapeRmse * 1e3, "mm") +
+                        " RMSE on each of circle2d, circle3d, curve3d and curve2d.",
+                    "circle2d, circle3d, curve3d, curve2d position_rmse_m (each; the worst)", "<=",
+                    kGoalShapeRmse * 1e3, "mm");
+  const GoalCase* worst = nullptr;
+  std::string all;
+  for (const char* name : kShapeCases) {
+    const double v = s.Rmse(name, "policy") * 1e3;
+    g.cases.push_back({name, v, v <= g.threshold});
+  }
+  for (const GoalCase& c : g.cases) {
+    if (!worst || c.value > worst->value) worst = &c;
+    all += (all.empty() ? "" : ", ") + c.name + " " + FormatGoalValue(c.value, "mm");
+  }
+  Judge(g, worst->value, worst->name + " " + FormatGoalValue(worst->value, "mm"));
+  g.detail += "; " + all;
+  return g;
+}
+
+Goal RecoveryGoal(const Source& s) {
+  Goal g = MakeGoal("impulse_recovery",
+                    "After the Fig. 7 impulse the error is back under 1 mm, for 50 points, within " +
+                        std::to_string(kGoalRecoveryPoints) + " points of the window's end.",
+                    "impulse recovery_points", "<=", static_cast<double>(kGoalRecoveryPoints), "points");
+  const std::optional<double> points = s.Field("impulse", "policy", "recovery_points");
+  Judge(g, points, points ? "" : "never back under 1 mm for 50 points");
+  return g;
+}
+
+Goal PeakGoal(const Source& s) {
+  const double pid = s.Number("impulse", "pid", "peak_in_window_m") * 1e3;
+  Goal g = MakeGoal("impulse_peak",
+                    "The Fig. 7 impulse's peak error in its window is no larger than PID+g's in the same suite.",
+                    "impulse peak_in_window_m (PID+g's is the threshold)", "<=", pid, "mm");
+  Judge(g, s.Number("impulse", "policy", "peak_in_window_m") * 1e3);
+  g.detail += " (PID+g's)";
+  return g;
+}
+
+Goal FrequencyGoal(const Source& s) {
+  Goal g = MakeGoal("frequency",
+                    "The tip stays under 1 mm RMSE on every cycles:N up to at least N = " +
+                        std::to_string(kGoalCycles) + ".",
+                    "largest_cycles_under_1mm.policy", ">=", static_cast<double>(kGoalCycles), "cycles");
+  const json& largest = s.suite.contains("largest_cycles_under_1mm") ? s.suite["largest_cycles_under_1mm"] : json();
+  if (!largest.is_object() || !largest.contains("policy") || !largest["policy"].is_number()) {
+    s.Missing("no number largest_cycles_under_1mm.policy");
+  }
+  Judge(g, largest["policy"].get<double>());
+  return g;
+}
+
+Goal BeatsPdGoal(const Source& s) {
+  Goal g = MakeGoal("beats_pd",
+                    "On every disturbed or drifted case (impulse, constant, mismatch) the policy's RMSE is smaller "
+                    "than PD+g's.",
+                    "impulse, constant, mismatch position_rmse_m of the policy over PD+g's (each; the largest)", "<",
+                    1.0, "ratio");
+  const GoalCase* worst = nullptr;
+  std::string all;
+  for (const char* name : kBeatsPdCases) {
+    const double policy = s.Rmse(name, "policy");
+    const double pd = s.Rmse(name, "pd");
+    const double ratio = pd > 0.0 ? policy / pd : std::numeric_limits<double>::infinity();
+    g.cases.push_back({name, ratio, policy < pd});
+    all += std::string(all.empty() ? "" : ", ") + name + " " + FormatGoalValue(policy * 1e3, "mm") + " against " +
+           FormatGoalValue(pd * 1e3, "mm");
+  }
+  for (const GoalCase& c : g.cases) {
+    if (!worst || c.value > worst->value) worst = &c;
+  }
+  Judge(g, worst->value, worst->name + " " + FormatGoalValue(worst->value, "ratio"));
+  g.detail += " of PD+g's RMSE; " + all;
+  return g;
+}
+
+std::vector<BetterBaseline> BetterBaselines(const Source& s) {
+  std::vector<BetterBaseline> out;
+  for (const json& c : s.suite["cases"]) {
+    const std::string group = c.value("group", "");
+    if (group != "disturbance" && group != "mismatch") continue;
+    const std::string name = c.value("name", "");
+    const double policy = s.Rmse(name, "policy");
+    for (const char* controller : kComparedBaselines) {
+      const double baseline = s.Rmse(name, controller);
+      if (!(baseline < policy)) continue;
+      BetterBaseline b;
+      b.case_name = name;
+      b.controller = controller;
+      b.policy_rmse = policy;
+      b.baseline_rmse = baseline;
+      b.ratio = baseline > 0.0 ? policy / baseline : std::numeric_limits<double>::infinity();
+      b.sentence = name + ": " + ControllerLabel(controller) + " is better than the policy: " +
+                   FormatGoalValue(baseline * 1e3, "mm") + " RMSE against " + FormatGoalValue(policy * 1e3, "mm") +
+                   ", " + Format("%.1f", b.ratio) + " times smaller, " +
+                   FormatGoalValue((policy - baseline) * 1e3, "mm") + " less";
+      out.push_back(b);
+    }
+  }
+  return out;
+}
+
+GoalsReport JudgeAll(const Source& s) {
+  if (!s.suite.is_object()) s.Missing("not a JSON object");
+  const json& controllers = s.suite.contains("controllers") ? s.suite["controllers"] : json();
+  if (!controllers.is_array() || std::find(controllers.begin(), controllers.end(), "policy") == controllers.end()) {
+    s.Missing("no policy among its controllers (the goals are the policy's: evaluate --suite with --policy)");
+  }
+  GoalsReport r;
+  r.goals.push_back(RmseGoal(s, "helix3d", "helix3d", kGoalHelixRmse,
+                             "The tip tracks helix3d within " + FormatGoalThreshold(kGoalHelixRmse * 1e3, "mm") +
+                                 " RMSE."));
+  r.goals.push_back(ShapesGoal(s));
+  r.goals.push_back(RmseGoal(s, "constant", "constant", kGoalConstantRmse,
+                             "Under the Fig. 8 constant load the whole episode's RMSE is at most " +
+                                 FormatGoalThreshold(kGoalConstantRmse * 1e3, "mm") + "."));
+  r.goals.push_back(RecoveryGoal(s));
+  r.goals.push_back(PeakGoal(s));
+  r.goals.push_back(FrequencyGoal(s));
+  r.goals.push_back(RmseGoal(s, "mismatch", "mismatch", kGoalMismatchRmse,
+                             "On the drifted twin (links 20 % heavier) the RMSE is at most " +
+                                 FormatGoalThreshold(kGoalMismatchRmse * 1e3, "mm") + "."));
+  r.goals.push_back(BeatsPdGoal(s));
+  r.all_met = std::all_of(r.goals.begin(), r.goals.end(), [](const Goal& g) { return g.met; });
+  r.better_baselines = BetterBaselines(s);
+  return r;
+}
+
+json Optional(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+
+}  // namespace
+
+std::string FormatGoalValue(double value, const std::string& unit) {
+  if (unit == "mm") return Format("%.3f", value) + " mm";
+  if (unit == "ratio") return Format("%.3f", value);
+  return Format("%.0f", value) + " " + unit;
+}
+
+std::string FormatGoalThreshold(double threshold, const std::string& unit) {
+  std::string text = Format("%.3f", threshold);
+  while (text.back() == '0') text.pop_back();
+  if (text.back() == '.') text.pop_back();
+  return unit == "ratio" ? text : text + " " + unit;
+}
+
+std::string ControllerLabel(const std::string& controller) {
+  if (controller == "pd") return "PD+g";
+  if (controller == "pid") return "PID+g";
+  if (controller == "ctc") return "CTC";
+  if (controller == "ctc-dob") return "CTC+DOB";
+  return controller;
+}
+
+GoalsReport JudgeGoals(const nlohmann::json& suite) { return JudgeAll(Source{suite, "suite.json"}); }
+
+GoalsReport JudgeGoalsFile(const std::string& suite_json_path) {
+  json suite;
+  try {
+    suite = json::parse(util::ReadTextFile(suite_json_path));
+  } catch (const json::exception& e) {
+    throw std::runtime_error(suite_json_path + ": not JSON: " + e.what());
+  }
+  return JudgeAll(Source{suite, suite_json_path});
+}
+
+nlohmann::json GoalsJson(const GoalsReport& report) {
+  json goals = json::array();
+  for (const Goal& g : report.goals) {
+    json cases = json::array();
+    for (const GoalCase& c : g.cases) cases.push_back({{"case", c.name}, {"value", c.value}, {"met", c.met}});
+    goals.push_back({{"id", g.id},
+                     {"description", g.description},
+                     {"figure", g.figure},
+                     {"comparison", g.comparison},
+                     {"value", Optional(g.value)},
+                     {"threshold", g.threshold},
+                     {"unit", g.unit},
+                     {"met", g.met},
+                     {"margin", Optional(g.margin)},
+                     {"detail", g.detail},
+                     {"cases", cases}});
+  }
+  json better = json::array();
+  for (const BetterBaseline& b : report.better_baselines) {
+    better.push_back({{"case", b.case_name},
+                      {"controller", b.controller},
+                      {"policy_rmse_m", b.policy_rmse},
+                      {"baseline_rmse_m", b.baseline_rmse},
+                      {"ratio", b.ratio},
+                      {"difference_mm", (b.policy_rmse - b.baseline_rmse) * 1e3},
+                      {"sentence", b.sentence}});
+  }
+  return {{"goals", goals}, {"all_met", report.all_met}, {"better_baselines", better}};
+}
+
+void WriteGoals(const GoalsReport& report, const std::string& path) {
+  util::AtomicFile out(path);
+  out.stream() << GoalsJson(report).dump(2) << "\n";
+  out.Commit();
+}
+
+GoalsReport UpdateGoals(const std::string& suite_dir) {
+  const GoalsReport report = JudgeGoalsFile((fs::path(suite_dir) / "suite.json").string());
+  const std::string path = (fs::path(suite_dir) / "goals.json").string();
+  bool current = false;
+  if (fs::exists(path)) {
+    try {
+      current = json::parse(util::ReadTextFile(path)) == GoalsJson(report);
+    } catch (const json::exception&) {
+      current = false;  // unreadable: written again
+    }
+  }
+  if (!current) WriteGoals(report, path);
+  return report;
+}
+
+std::vector<std::string> GoalLines(const GoalsReport& report) {
+  std::vector<std::string> lines;
+  for (const Goal& g : report.goals) {
+    char line[1024];
+    std::snprintf(line, sizeof(line), "goal %s: %-6s (%s)", g.id.c_str(), g.met ? "met" : "MISSED", g.detail.c_str());
+    lines.emplace_back(line);
+  }
+  int met = 0;
+  for (const Goal& g : report.goals) met += g.met ? 1 : 0;
+  lines.push_back("goals: " + std::to_string(met) + " of " + std::to_string(report.goals.size()) + " met");
+  for (const BetterBaseline& b : report.better_baselines) lines.push_back("better: " + b.sentence);
+  return lines;
+}
+
+}  // namespace armtwin::agent

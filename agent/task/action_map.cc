@@ -1,0 +1,53 @@
+#include "agent/task/action_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace armtwin::agent {
+
+sim::Vector3 ActorScale(const ActionConfig& config) {
+  sim::Vector3 scale = config.scale;
+  for (int i = 0; i < 3; ++i) {
+    if (config.increment(i) > 0.0) scale(i) = config.increment(i);
+  }
+  return scale;
+}
+
+sim::Vector3 ShapedTorque(const ActionConfig& config, const sim::Vector3& actor_output) {
+  sim::Vector3 torque = actor_output;
+  const sim::Vector3 scale = ActorScale(config);
+  for (int i = 0; i < 3; ++i) {
+    const double k = config.linear_fraction(i);
+    if (k == 1.0) continue;  // linear: the actor's output as it is, bit for bit
+    const double s = scale(i);
+    const double u = torque(i) / s;
+    torque(i) = s * u * (k + (1.0 - k) * u * u);
+  }
+  return torque;
+}
+
+sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
+                           const sim::Vector3& last_torque) {
+  sim::Vector3 torque = ShapedTorque(config, actor_output);
+  for (int i = 0; i < 3; ++i) {
+    const double step = config.increment(i);
+    if (step <= 0.0) continue;
+    const double bound = config.scale(i);
+    torque(i) = std::clamp(last_torque(i) + torque(i), -bound, bound);
+  }
+  return torque;
+}
+
+std::optional<sim::LimitViolation> TrackingFailure(const ActionConfig& config, const sim::Vector3& joint_error) {
+  for (int i = 0; i < 3; ++i) {
+    const double bound = config.termination_error(i);
+    if (bound > 0.0 && std::abs(joint_error(i)) > bound) {
+      return sim::LimitViolation{i, "joint " + std::to_string(i + 1) + " error " + std::to_string(joint_error(i)) +
+                                        " rad beyond task.termination_error " + std::to_string(bound)};
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,207 @@
+#include "agent/task/tracking_task.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace armtwin::agent {
+namespace {
+
+// x / scale per joint, squashed by `transform` and held within ±clip.
+sim::Vector3 Feature(const sim::Vector3& x, const sim::Vector3& scale, const ObservationConfig& o, bool symlog) {
+  sim::Vector3 y = x.cwiseQuotient(scale);
+  if (symlog) y = y.unaryExpr([](double v) { return std::copysign(std::log1p(std::abs(v)), v); });
+  return o.clip > 0.0 ? sim::Vector3(y.cwiseMax(-o.clip).cwiseMin(o.clip)) : y;
+}
+
+// Writes `values` at `pair`'s joints into s(at), s(at + 1), ...
+template <int N>
+void Put(const PairJoints<N>& pair, const sim::Vector3& values, int at, Vector* s) {
+  for (int i = 0; i < N; ++i) (*s)(at + i) = static_cast<float>(values(pair.joints[i]));
+}
+
+// The blocks [e, ė, ∫e] of `pair`'s joints.
+template <int N>
+void PutErrors(const PairJoints<N>& pair, const StateLayout& l, const sim::Vector3& e, const sim::Vector3& ed,
+               const sim::Vector3& ie, Vector* s) {
+  Put(pair, e, l.error, s);
+  Put(pair, ed, l.rate, s);
+  Put(pair, ie, l.integral, s);
+}
+
+}  // namespace
+
+void Validate(const TaskConfig& config) { util::ValidateFields(config, "task"); }
+
+Rewards ComputeRewards(const RewardConfig& c, const sim::Vector3& e, const sim::Vector3& ed,
+                       const sim::Vector3& edd, const sim::Vector3& integral, const sim::Vector3& e_p,
+                       const sim::Vector3& torque_change) {
+  // Each pair's terms are of its own joints (agent/task/pair_layout.h).
+  const auto precision = [&c](const auto& pair_error) {
+    return c.precision > 0.0 ? c.precision * (pair_error.array().abs() / c.precision_scale).log1p().sum() : 0.0;
+  };
+  const double e1 = -c.a * kPair1.Of(e).lpNorm<1>() - c.b * kPair1.Of(ed).lpNorm<1>() -
+                    c.c * kPair1.Of(edd).lpNorm<1>() - precision(kPair1.Of(e));
+  const double e2 = -c.a * kPair2.Of(e).lpNorm<1>() - c.b * kPair2.Of(ed).lpNorm<1>() -
+                    c.c * kPair2.Of(edd).lpNorm<1>() - precision(kPair2.Of(e));
+  Rewards r;
+  r.r1 = std::max(e1, -20.0 * c.alpha) + std::max(-c.d * kPair1.Of(integral).lpNorm<1>(), -20.0 * c.alpha);
+  // The reading of (8) in docs/architecture.md: the second term clipped like (7)'s.
+  r.r2 = -c.f * e_p.lpNorm<1>() + std::max(e2, -20.0 * c.beta) +
+         std::max(-c.h * kPair2.Of(integral).lpNorm<1>(), -20.0 * c.beta);
+  const sim::Vector3 charge = c.g.cwiseProduct(torque_change.cwiseAbs());
+  if (kPair1.Of(c.g).sum() > 0.0) r.r1 += std::max(-kPair1.Of(charge).sum(), -20.0 * c.alpha);
+  if (kPair2.Of(c.g).sum() > 0.0) r.r2 += std::max(-kPair2.Of(charge).sum(), -20.0 * c.beta);
+  return r;
+}
+
+Rewards WorstRewards(const RewardConfig& c, double reach) {
+  Rewards r;
+  r.r1 = -40.0 * c.alpha;
+  r.r2 = -c.f * 2.0 * std::sqrt(3.0) * reach - 40.0 * c.beta;
+  if (kPair1.Of(c.g).sum() > 0.0) r.r1 -= 20.0 * c.alpha;
+  if (kPair2.Of(c.g).sum() > 0.0) r.r2 -= 20.0 * c.beta;
+  return r;
+}
+
+TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& trajectory)
+    : config_(config),
+      trajectory_(trajectory),
+      // Only s1 has the load features; s2 the reference ones with desired_pair2.
+      layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load,
+                        config.observation.desired_acceleration)),
+      layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2, false)),
+      symlog_(config.observation.transform == ObservationTransform::kSymlog) {
+  Validate(config_);
+  s1_.resize(state1_size());
+  s2_.resize(state2_size());
+}
+
+void TrackingTask::Measure(const sim::TwinState& state) {
+  const auto k = static_cast<std::size_t>(std::min<std::int64_t>(
+      state.step, static_cast<std::int64_t>(trajectory_.size()) - 1));
+  const sim::TrajectoryPoint& ref = trajectory_.points()[k];
+  e_ = ref.q - state.q;
+  ed_ = ref.qd - state.qd;
+  edd_ = ref.qdd - state.qdd;
+  e_p_ = ref.p_WE - state.p_WE;
+  qdd_ = state.qdd;
+  torque_ = state.applied_torque;
+  step_ = state.step;
+}
+
+void TrackingTask::Begin(const sim::TwinState& state) {
+  integral_.setZero();
+  sum_sq_ = max_error_ = 0.0;
+  counted_ = 0;
+  return1_ = return2_ = 0.0;
+  Measure(state);
+  BuildStates();
+}
+
+Rewards TrackingTask::Advance(const sim::TwinState& state) {
+  const sim::Vector3 torque_before = torque_;
+  Measure(state);
+  integral_ += e_ * trajectory_.control_period();
+  const double limit = config_.observation.integral_limit;
+  if (limit > 0.0) integral_ = integral_.cwiseMax(-limit).cwiseMin(limit);
+  const double err = e_p_.norm();
+  sum_sq_ += err * err;
+  max_error_ = std::max(max_error_, err);
+  ++counted_;
+  // The first period has no torque before it to change from.
+  const sim::Vector3 torque_change = step_ > 1 ? sim::Vector3(torque_ - torque_before) : sim::Vector3::Zero();
+  const Rewards r = ComputeRewards(config_.reward, e_, ed_, edd_, integral_, e_p_, torque_change);
+  return1_ += r.r1;
+  return2_ += r.r2;
+  BuildStates();
+  return r;
+}
+
+std::vector<int> TrackingTask::actor1_inputs() const {
+  std::vector<int> rows;
+  for (int i = 0; i < layout1_.size; ++i) {
+    const bool torque = layout1_.load >= 0 && i >= layout1_.load && i < layout1_.load + kPair1.size();
+    if (!torque || config_.observation.actor_torque) rows.push_back(i);
+  }
+  return rows;
+}
+
+namespace {
+
+// The anchor map over `inputs` (rows of a state of layout `l`, `joints`
+// joints): see TrackingTask::actor1_anchor.
+std::vector<int> AnchorOf(const StateLayout& l, int joints, const std::vector<int>& inputs) {
+  const auto position = [&](int row) {
+    const auto it = std::find(inputs.begin(), inputs.end(), row);
+    return it == inputs.end() ? -1 : static_cast<int>(it - inputs.begin());
+  };
+  std::vector<int> map;
+  for (std::size_t p = 0; p < inputs.size(); ++p) {
+    const int row = inputs[p];
+    if (row < l.integral + joints) {
+      map.push_back(-1);  // e, ė, ∫e
+    } else if (l.load >= 0 && row >= l.load + joints && row < l.load + 2 * joints) {
+      const int joint = row - (l.load + joints);
+      map.push_back(l.desired_acceleration >= 0 ? position(l.desired_acceleration + joint) : -1);
+    } else {
+      map.push_back(static_cast<int>(p));
+    }
+  }
+  return map;
+}
+
+std::vector<int> AllRows(int n) {
+  std::vector<int> rows(static_cast<std::size_t>(n));
+  std::iota(rows.begin(), rows.end(), 0);
+  return rows;
+}
+
+}  // namespace
+
+std::vector<int> TrackingTask::actor1_anchor() const {
+  return AnchorOf(layout1_, kPair1.size(), actor1_inputs());
+}
+
+std::vector<int> TrackingTask::actor2_anchor() const {
+  return AnchorOf(layout2_, kPair2.size(), AllRows(layout2_.size));
+}
+
+double TrackingTask::position_rmse() const {
+  return counted_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(counted_)) : 0.0;
+}
+
+void TrackingTask::BuildStates() {
+  const ObservationConfig& o = config_.observation;
+  const sim::Vector3 e = Feature(e_, o.ErrorScales(), o, symlog_);
+  const sim::Vector3 ed = Feature(ed_, o.RateScales(), o, symlog_);
+  const sim::Vector3 ie = Feature(integral_, o.IntegralScales(), o, symlog_);
+  PutErrors(kPair1, layout1_, e, ed, ie, &s1_);
+  PutErrors(kPair2, layout2_, e, ed, ie, &s2_);
+  if (layout1_.load >= 0) {
+    Put(kPair1, Feature(torque_, sim::Vector3::Constant(o.torque_scale), o, symlog_), layout1_.load, &s1_);
+    Put(kPair1, Feature(qdd_, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout1_.load + kPair1.size(), &s1_);
+  }
+  // The reference for the period about to be commanded (point k + 1).
+  const auto next = static_cast<std::size_t>(std::min<std::int64_t>(
+      step_ + 1, static_cast<std::int64_t>(trajectory_.size()) - 1));
+  const sim::TrajectoryPoint& ref = trajectory_.points()[next];
+  if (layout1_.desired_acceleration >= 0) {
+    Put(kPair1, Feature(ref.qdd, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout1_.desired_acceleration, &s1_);
+  }
+  if (layout1_.desired < 0) return;
+  // The pose of the pitch links (absolute angles of links 2 and 3): the
+  // gravity torque's shape.
+  const double q2 = ref.q(1), q23 = ref.q(1) + ref.q(2);
+  const float features[kDesiredFeatures] = {
+      static_cast<float>(std::sin(q2)),  static_cast<float>(std::cos(q2)),
+      static_cast<float>(std::sin(q23)), static_cast<float>(std::cos(q23)),
+      static_cast<float>(ref.qd(0)),     static_cast<float>(ref.qd(1)),
+      static_cast<float>(ref.qd(2))};
+  for (int i = 0; i < kDesiredFeatures; ++i) {
+    s1_(layout1_.desired + i) = features[i];
+    if (layout2_.desired >= 0) s2_(layout2_.desired + i) = features[i];
+  }
+}
+
+}  // namespace armtwin::agent

@@ -1,0 +1,81 @@
+#include "agent/task/action_map.h"
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace armtwin::agent {
+namespace {
+
+TEST(ActionMapTest, ShapedTorqueKeepsTheBoundsAndFinesTheSmallTorques) {
+  ActionConfig c;
+  c.scale = sim::Vector3(0.2, 1.5, 1.5);
+  c.linear_fraction = sim::Vector3(1.0, 0.4, 0.1);
+  // Linear where the fraction is 1, bit for bit.
+  EXPECT_EQ(ShapedTorque(c, sim::Vector3(0.0123456789, 0, 0))(0), 0.0123456789);
+  // The bounds map onto themselves, zero onto zero, odd in between.
+  const sim::Vector3 top = ShapedTorque(c, c.scale);
+  EXPECT_TRUE(testing::CompareMatrices(top, c.scale, 1e-12));
+  EXPECT_TRUE(testing::CompareMatrices(ShapedTorque(c, -c.scale), -c.scale, 1e-12));
+  EXPECT_TRUE(testing::CompareMatrices(ShapedTorque(c, sim::Vector3::Zero()), sim::Vector3::Zero(), 0.0));
+  // Slope κ at zero: a small output gives κ times the torque.
+  const sim::Vector3 small = ShapedTorque(c, sim::Vector3(0, 1e-4, 1e-4));
+  EXPECT_NEAR(small(1), 0.4e-4, 1e-10);
+  EXPECT_NEAR(small(2), 0.1e-4, 1e-10);
+  // Monotone over the whole range.
+  double last = -10.0;
+  for (int k = -100; k <= 100; ++k) {
+    const double t = ShapedTorque(c, sim::Vector3(0, 0, 1.5 * k / 100.0))(2);
+    EXPECT_GT(t, last) << k;
+    last = t;
+  }
+}
+
+TEST(ActionMapTest, IncrementalActionsChangeTheLastTorqueWithinTheBound) {
+  ActionConfig c;
+  c.scale = sim::Vector3(0.02, 1.5, 1.2);
+  c.increment = sim::Vector3(0.0, 0.3, 0.2);
+  // The actors' bounds: the increments where set, the torque bound elsewhere.
+  EXPECT_TRUE(testing::CompareMatrices(ActorScale(c), sim::Vector3(0.02, 0.3, 0.2), 0.0));
+  const sim::Vector3 last(0.01, 0.4, -1.1);
+  const sim::Vector3 t = CommandTorque(c, sim::Vector3(0.005, 0.25, -0.2), last);
+  EXPECT_EQ(t(0), 0.005);          // the yaw's output is its torque
+  EXPECT_NEAR(t(1), 0.65, 1e-12);  // 0.4 + 0.25
+  EXPECT_EQ(t(2), -1.2);           // -1.1 - 0.2, held at the bound
+  // Without increments, the torque is the shaped output whatever came before.
+  ActionConfig absolute;
+  absolute.scale = c.scale;
+  EXPECT_TRUE(testing::CompareMatrices(CommandTorque(absolute, sim::Vector3(0.005, 0.25, -0.2), last),
+                                       sim::Vector3(0.005, 0.25, -0.2), 0.0));
+  // The cubic map shapes an increment: 0.3·(0.4u + 0.6u³) for u = output/0.3.
+  ActionConfig cubic = c;
+  cubic.linear_fraction = sim::Vector3(1.0, 0.4, 1.0);
+  const double u = 0.15 / 0.3;
+  EXPECT_NEAR(CommandTorque(cubic, sim::Vector3(0.0, 0.15, 0.0), last)(1), 0.4 + 0.3 * u * (0.4 + 0.6 * u * u), 1e-12);
+  EXPECT_NEAR(CommandTorque(cubic, sim::Vector3(0.0, 0.3, 0.0), last)(1), 0.7, 1e-12);  // the whole step at the bound
+}
+
+TEST(ActionMapTest, TrackingFailureNamesTheFirstJointBeyondItsBound) {
+  ActionConfig c;
+  // No bound: no tracking error ends an episode.
+  EXPECT_FALSE(TrackingFailure(c, sim::Vector3(3.0, -3.0, 3.0)));
+  c.termination_error = sim::Vector3(0.0, 0.2, 0.1);
+  EXPECT_FALSE(TrackingFailure(c, sim::Vector3(5.0, 0.2, -0.1)));  // joint 1 unbounded, the others at their bounds
+  const auto failure = TrackingFailure(c, sim::Vector3(5.0, -0.25, 0.5));
+  ASSERT_TRUE(failure);
+  EXPECT_EQ(failure->joint, 1);
+  EXPECT_TRUE(testing::Contains(failure->message, "joint 2"));
+  EXPECT_TRUE(testing::Contains(failure->message, "task.termination_error"));
+}
+
+TEST(ActionMapTest, TheTerminalPenaltyIsTheWorstRewardForEverAfter) {
+  // r_min γ / (1 − γ): the discounted sum of r_min from the next step on.
+  const double gamma = 0.9;
+  double sum = 0.0, discount = gamma;
+  for (int k = 0; k < 2000; ++k, discount *= gamma) sum += -2.0 * discount;
+  EXPECT_NEAR(TerminalPenalty(-2.0, gamma), sum, 1e-9);
+  EXPECT_EQ(TerminalPenalty(-2.0, 0.0), 0.0);
+}
+
+}  // namespace
+}  // namespace armtwin::agent

@@ -1,0 +1,236 @@
+#include "agent/train/checkpoint.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "agent/task/environment.h"
+#include "agent/train/training_config.h"
+#include "test_util.h"
+#include "util/file.h"
+
+namespace armtwin::agent {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char kConfig[] = R"(
+seed: 9
+task:
+  action_scale: [0.2, 0.6, 0.12]
+  observation: {error_scale: 0.01, rate_scale: 0.1, integral_scale: 0.01, desired: true}
+pair1: {gamma: 0.9, actor_lr: 1.0e-4, critic_lr: 1.0e-3, batch_size: 32, buffer_size: 5000, warmup_steps: 50, td3: true}
+pair2: {gamma: 0.9, actor_lr: 1.0e-4, critic_lr: 1.0e-3, batch_size: 32, buffer_size: 5000, warmup_steps: 50, n_step: 3}
+stage1: {trajectory: circle2d, threshold: 0.0001, max_episodes: 2, points: 120}
+stage2: {trajectory: helix3d, threshold: 0.0001, max_episodes: 3, points: 480}
+arm: {velocity_limit: [1000, 1000, 1000], position_min: [-100, -100, -100], position_max: [100, 100, 100]}
+)";
+
+sim::ArmModel Loose() { return sim::ParseArmModel(kConfig); }
+
+std::string Dir() {
+  const std::string dir = ::testing::TempDir() + "/checkpoint_test_" +
+                          ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(CheckpointTest, RoundTripIsBitExact) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer a(config, Loose(), env);
+  for (int i = 0; i < 3; ++i) a.TrainEpisode();  // into stage 2: both buffers filled
+  SaveCheckpoint(dir + "/a.ckpt", a, kConfig, CheckpointKind::kFull);
+  EXPECT_EQ(ReadCheckpointConfig(dir + "/a.ckpt"), kConfig);
+  Trainer b(config, Loose(), env);
+  LoadCheckpoint(dir + "/a.ckpt", b);
+  SaveCheckpoint(dir + "/b.ckpt", b, kConfig, CheckpointKind::kFull);
+  EXPECT_EQ(Bytes(dir + "/a.ckpt"), Bytes(dir + "/b.ckpt"));
+  EXPECT_EQ(b.stage(), a.stage());
+  EXPECT_EQ(b.episodes(), 3);
+  EXPECT_EQ(b.pair2().buffer().size(), a.pair2().buffer().size());
+  EXPECT_TRUE(b.rng() == a.rng());
+}
+
+TEST(CheckpointTest, ResumeContinuesExactlyAsAnUninterruptedRun) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer straight(config, Loose(), env);
+  std::vector<double> rmse_straight;
+  while (!straight.finished()) rmse_straight.push_back(straight.TrainEpisode().position_rmse);
+
+  Trainer first(config, Loose(), env);
+  std::vector<double> rmse_resumed;
+  for (int i = 0; i < 3; ++i) rmse_resumed.push_back(first.TrainEpisode().position_rmse);
+  SaveCheckpoint(dir + "/mid.ckpt", first, kConfig, CheckpointKind::kFull);
+  Trainer second(config, Loose(), env);
+  LoadCheckpoint(dir + "/mid.ckpt", second);
+  while (!second.finished()) rmse_resumed.push_back(second.TrainEpisode().position_rmse);
+  EXPECT_EQ(rmse_resumed, rmse_straight);
+  EXPECT_EQ(second.pair1().actor().params(), straight.pair1().actor().params());
+  EXPECT_EQ(second.pair2().critic(0).params(), straight.pair2().critic(0).params());
+}
+
+TEST(CheckpointTest, CorruptTruncatedAndForeignFilesAreRefused) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer t(config, Loose(), env);
+  t.TrainEpisode();
+  SaveCheckpoint(dir + "/good.ckpt", t, kConfig, CheckpointKind::kFull);
+  const std::string good = Bytes(dir + "/good.ckpt");
+  auto expect_refused = [&](const std::string& bytes, const std::string& needle) {
+    std::ofstream(dir + "/bad.ckpt", std::ios::binary) << bytes;
+    Trainer target(config, Loose(), env);
+    try {
+      LoadCheckpoint(dir + "/bad.ckpt", target);
+      FAIL() << "accepted: " << needle;
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.ckpt"), std::string::npos) << e.what();
+    }
+  };
+  std::string flipped = good;
+  flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x40);
+  expect_refused(flipped, "checksum");
+  expect_refused(good.substr(0, good.size() - 10), "truncated");
+  expect_refused("hello, I am a YAML file\n", "not an armtwin checkpoint");
+  std::string other_version = good;
+  other_version[12] = 7;
+  expect_refused(other_version, "format version 7");
+  // Another network shape: a config with wider layers.
+  std::string wide_config = kConfig;
+  wide_config.replace(wide_config.find("pair1: {"), 8, "pair1: {hidden: [32, 32], ");
+  Trainer wide(ParseTrainingConfig(wide_config), Loose(), env);
+  EXPECT_THROW(LoadCheckpoint(dir + "/good.ckpt", wide), CheckpointError);
+}
+
+// What a crash can leave: a file cut short at any point, or one byte changed
+// anywhere (the header's fields included). Each is refused on load, with an
+// error naming the file and what is wrong; none is half read.
+TEST(CheckpointTest, TruncatedOrFlippedFilesAreRefusedNamingTheFault) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer t(config, Loose(), env);
+  t.TrainEpisode();
+  const std::string path = dir + "/run.ckpt";
+  SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
+  const std::string good = Bytes(path);
+  const std::size_t header = 12 + 4 + 8 + 8;
+  ASSERT_GT(good.size(), header + 1000);
+  // The message for `bytes` written to `path`, or "" when it was accepted.
+  auto refusal = [&](const std::string& bytes) -> std::string {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    Trainer target(config, Loose(), env);
+    try {
+      LoadCheckpoint(path, target);
+      return "";
+    } catch (const CheckpointError& e) {
+      return e.what();
+    }
+  };
+  auto contains = [](const std::string& text, const std::string& needle) {
+    return text.find(needle) != std::string::npos;
+  };
+  std::vector<std::size_t> cuts = {0, 5, 12, 20, header - 1, header, header + 1, good.size() / 2, good.size() - 1};
+  for (std::size_t cut : cuts) {
+    const std::string why = refusal(good.substr(0, cut));
+    EXPECT_TRUE(contains(why, "'" + path + "'")) << "cut at " << cut << ": " << why;
+    EXPECT_TRUE(cut < 12 ? contains(why, "empty") || contains(why, "not an armtwin checkpoint")
+                         : contains(why, "truncated"))
+        << "cut at " << cut << ": " << why;
+  }
+  // Every byte of the header after the magic, and bytes spread over the
+  // payload, each with one bit flipped.
+  std::vector<std::size_t> flips;
+  for (std::size_t i = 12; i < header; ++i) flips.push_back(i);
+  for (std::size_t i = header; i < good.size(); i += good.size() / 97) flips.push_back(i);
+  flips.push_back(good.size() - 1);
+  for (std::size_t i : flips) {
+    std::string bytes = good;
+    bytes[i] = static_cast<char>(bytes[i] ^ 0x01);
+    const std::string why = refusal(bytes);
+    const char* expected = i < 16 ? "format version" : i < 24 ? "payload of" : "checksum mismatch";
+    EXPECT_TRUE(contains(why, expected)) << "byte " << i << " flipped: '" << why << "', expected '" << expected << "'";
+    EXPECT_TRUE(contains(why, "'" + path + "'")) << why;
+  }
+  // The same bytes, whole again, load.
+  EXPECT_EQ(refusal(good), "");
+}
+
+// A SaveCheckpoint killed while writing leaves its temporary beside the
+// checkpoint: loading reads the checkpoint alone, the next save replaces it,
+// and a new run's start removes the temporary once its writer is gone.
+TEST(CheckpointTest, ALeftoverTemporaryDoesNotConfuseLoading) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer t(config, Loose(), env);
+  t.TrainEpisode();
+  const std::string path = dir + "/checkpoint.ckpt";
+  SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
+  const std::string good = Bytes(path);
+  // A process that is gone: a child that has exited and been reaped.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(child, nullptr, 0), child);
+  const std::string dead = path + ".tmp." + std::to_string(child);
+  const std::string live = path + ".tmp." + std::to_string(::getpid());
+  std::ofstream(dead, std::ios::binary) << good.substr(0, good.size() / 3);
+  std::ofstream(live, std::ios::binary) << "half";
+
+  Trainer loaded(config, Loose(), env);
+  LoadCheckpoint(path, loaded);
+  EXPECT_EQ(loaded.episodes(), 1);
+  EXPECT_THROW(LoadCheckpoint(dead, loaded), CheckpointError);
+  // The next save writes over this process's own leftover and renames it.
+  t.TrainEpisode();
+  SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
+  EXPECT_FALSE(fs::exists(live));
+  Trainer later(config, Loose(), env);
+  LoadCheckpoint(path, later);
+  EXPECT_EQ(later.episodes(), 2);
+  // Only the dead writer's temporary is stale.
+  std::ofstream(live, std::ios::binary) << "half";
+  EXPECT_EQ(util::RemoveStaleTemporaries(dir), 1);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(path));
+}
+
+TEST(CheckpointTest, PolicyFilesHoldNoReplay) {
+  const std::string dir = Dir();
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer t(config, Loose(), env);
+  t.TrainEpisode();
+  SaveCheckpoint(dir + "/full.ckpt", t, kConfig, CheckpointKind::kFull);
+  SaveCheckpoint(dir + "/policy.ckpt", t, kConfig, CheckpointKind::kPolicy);
+  EXPECT_LT(fs::file_size(dir + "/policy.ckpt"), fs::file_size(dir + "/full.ckpt"));
+  Trainer e(config, Loose(), env);
+  LoadCheckpoint(dir + "/policy.ckpt", e);
+  EXPECT_EQ(e.pair1().actor().params(), t.pair1().actor().params());
+  EXPECT_EQ(e.pair1().buffer().size(), 0);
+  // No temporary files left beside them.
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace armtwin::agent

@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""The layers' includes run one way: util -> sim -> agent (rl -> task ->
+train -> experiments) -> services. Every #include "..." of the project's
+own headers is checked against the layers its file may use; a file that
+reaches up (sim/ including agent/, agent/rl/ including agent/task/, ...)
+or a library that includes a Fast DDS header fails, naming file and line.
+
+    layers_test.py SOURCE_DIR
+"""
+
+import re
+import sys
+from pathlib import Path
+
+# Each layer and the layers it may include (itself always).
+ALLOWED = {
+    "util": [],
+    "sim": ["util"],
+    "agent/rl": ["util"],
+    "agent/task": ["util", "sim", "agent/rl"],
+    "agent/train": ["util", "sim", "agent/rl", "agent/task"],
+    "agent/experiments": ["util", "sim", "agent/rl", "agent/task", "agent/train"],
+}
+# Headers of the libraries that no layer below services may include.
+DDS = re.compile(r"#include\s*<(fastdds|fastrtps|fastcdr)/")
+INCLUDE = re.compile(r'#include\s*"([^"]+)"')
+
+
+def layer_of(path):
+    """The longest layer name that prefixes `path` (relative, POSIX)."""
+    best = None
+    for layer in ALLOWED:
+        if path.startswith(layer + "/") and (best is None or len(layer) > len(best)):
+            best = layer
+    return best
+
+
+def main():
+    root = Path(sys.argv[1])
+    errors = []
+    checked = 0
+    for file in sorted(root.glob("**/*")):
+        if file.suffix not in (".h", ".cc") or not file.is_file():
+            continue
+        rel = file.relative_to(root).as_posix()
+        layer = layer_of(rel)
+        if layer is None:
+            continue
+        checked += 1
+        allowed = [layer] + ALLOWED[layer]
+        for number, line in enumerate(file.read_text().splitlines(), 1):
+            if DDS.search(line):
+                errors.append(f"{rel}:{number}: {layer} includes a DDS header: {line.strip()}")
+            match = INCLUDE.search(line)
+            if not match:
+                continue
+            target = layer_of(match.group(1))
+            if target is not None and target not in allowed:
+                errors.append(f"{rel}:{number}: {layer} may not include {target} ({match.group(1)}); "
+                              f"it may include {', '.join(allowed)}")
+    for error in errors:
+        print(error)
+    if checked < 40:
+        print(f"layers_test: only {checked} files found under {root}: wrong source directory?")
+        return 1
+    print(f"layers_test: {checked} files, {len(errors)} includes against the layers")
+    return 1 if errors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
