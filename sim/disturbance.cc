@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/id.h"
+
 namespace armtwin::sim {
 namespace {
 
@@ -29,10 +31,6 @@ double UniformSymmetric(Seed seed, std::int64_t step, int component) {
   // The top 53 bits give a double in [0, 1) with every value equally likely.
   const double unit = static_cast<double>(h >> 11) * 0x1.0p-53;
   return 2.0 * unit - 1.0;
-}
-
-[[noreturn]] void Invalid(const std::string& message) {
-  throw std::invalid_argument("disturbance." + message);
 }
 
 }  // namespace
@@ -69,126 +67,119 @@ Vector6 DisturbanceProfile::ValueAt(std::int64_t step, double control_period, st
 }
 
 void Validate(const DisturbanceProfile& profile) {
-  if (profile.target != DisturbanceTarget::kJointTorque &&
-      profile.target != DisturbanceTarget::kEndEffectorWrench) {
-    Invalid("target (" + std::to_string(static_cast<int>(profile.target)) +
-            ") is not joint_torque or ee_wrench");
-  }
-  if (profile.shape != DisturbanceShape::kConstant && profile.shape != DisturbanceShape::kImpulse &&
-      profile.shape != DisturbanceShape::kSine && profile.shape != DisturbanceShape::kRandom &&
-      profile.shape != DisturbanceShape::kRandomHold) {
-    Invalid("shape (" + std::to_string(static_cast<int>(profile.shape)) +
-            ") is not constant, impulse, sine, random or random_hold");
-  }
+  using util::Require;
+  const auto show = [](auto v) { return util::ShowValue(v); };
+  Require(util::ValueOf<DisturbanceTarget>(util::NameOf(profile.target)).has_value(), "kind",
+          util::Alternatives<DisturbanceTarget>(), show(static_cast<int>(profile.target)));
+  Require(util::ValueOf<DisturbanceShape>(util::NameOf(profile.shape)).has_value(), "shape",
+          util::Alternatives<DisturbanceShape>(), show(static_cast<int>(profile.shape)));
+  const std::string shape = util::NameOf(profile.shape);
   const bool random = profile.shape == DisturbanceShape::kRandom || profile.shape == DisturbanceShape::kRandomHold;
   for (int i = 0; i < 6; ++i) {
     const double v = profile.values(i);
-    std::ostringstream field;
-    field << "values[" << i << "] (" << v << ")";
-    if (!std::isfinite(v)) Invalid(field.str() + " must be finite");
-    if (random && v < 0.0) {
-      Invalid(field.str() + " must be >= 0: it is the bound of a random disturbance");
-    }
-    if (profile.target == DisturbanceTarget::kJointTorque && i >= kNumJoints && v != 0.0) {
-      Invalid(field.str() + " must be 0 for a joint_torque disturbance (only values 0-2 act)");
+    const std::string key = "values[" + std::to_string(i) + "]";
+    Require(std::isfinite(v), key, "finite", v);
+    if (random) Require(v >= 0.0, key, ">= 0 (the bound of a " + shape + " disturbance)", v);
+    if (profile.target == DisturbanceTarget::kJointTorque && i >= kNumJoints) {
+      Require(v == 0.0, key, "0 for a joint_torque disturbance (only values 0-2 act)", v);
     }
   }
-  if (!std::isfinite(profile.frequency)) {
-    std::ostringstream msg;
-    msg << "frequency (" << profile.frequency << ") must be finite";
-    Invalid(msg.str());
+  Require(std::isfinite(profile.frequency), "frequency", "finite", profile.frequency);
+  Require(std::isfinite(profile.phase), "phase", "finite", profile.phase);
+  const double max_step = static_cast<double>(kMaxDisturbanceStep);
+  Require(profile.start_step >= 0 && profile.start_step <= kMaxDisturbanceStep, "start_step",
+          "in [0, " + show(max_step) + "]", show(profile.start_step));
+  Require(profile.end_step == kOpenEnded ||
+              (profile.end_step > profile.start_step && profile.end_step <= kMaxDisturbanceStep),
+          "end_step", "-1 (open-ended) or in (start_step = " + show(profile.start_step) + ", " + show(max_step) + "]",
+          show(profile.end_step));
+  if (profile.shape == DisturbanceShape::kImpulse) {
+    Require(profile.end_step != kOpenEnded, "end_step", "set (not -1) for an impulse", show(profile.end_step));
   }
-  if (!std::isfinite(profile.phase)) {
-    std::ostringstream msg;
-    msg << "phase (" << profile.phase << ") must be finite";
-    Invalid(msg.str());
+  if (profile.shape == DisturbanceShape::kRandomHold) {
+    Require(profile.hold_steps >= 1 && profile.hold_steps <= kMaxDisturbanceStep, "hold_steps",
+            "in [1, " + show(max_step) + "] for random_hold", show(profile.hold_steps));
   }
-  if (profile.start_step < 0) {
-    Invalid("start_step (" + std::to_string(profile.start_step) + ") must be >= 0");
-  }
-  if (profile.end_step != kOpenEnded && profile.end_step <= profile.start_step) {
-    Invalid("end_step (" + std::to_string(profile.end_step) + ") must be > start_step (" +
-            std::to_string(profile.start_step) + ") or kOpenEnded (-1)");
-  }
-  if (profile.shape == DisturbanceShape::kImpulse && profile.end_step == kOpenEnded) {
-    Invalid("end_step must be set (not open-ended) for an impulse");
-  }
-  if (profile.shape == DisturbanceShape::kRandomHold && profile.hold_steps < 1) {
-    Invalid("hold_steps (" + std::to_string(profile.hold_steps) + ") must be >= 1 for random_hold");
-  }
-  if (profile.shape == DisturbanceShape::kSine && !(profile.frequency > 0.0)) {
-    std::ostringstream msg;
-    msg << "frequency (" << profile.frequency << " Hz) must be > 0 for a sine";
-    Invalid(msg.str());
+  if (profile.shape == DisturbanceShape::kSine) {
+    Require(profile.frequency > 0.0, "frequency", "> 0 Hz for a sine", profile.frequency);
   }
   // One rule for the fields a shape does not use: they are 0, or the
   // profile is rejected (a value there is a mistake, not a no-op).
-  const std::string shape = ToString(profile.shape);
-  const auto unused = [&shape](const std::string& field, const std::string& used_by) {
-    Invalid(field + " must be 0 for a " + shape + " disturbance (only " + used_by + " uses it)");
+  const auto unused = [&](bool ok, const char* key, const char* used_by, const std::string& value) {
+    Require(ok, key, "0 for shape " + shape + " (only " + used_by + " uses it)", value);
   };
   const bool sine = profile.shape == DisturbanceShape::kSine;
-  if (!sine && profile.frequency != 0.0) {
-    std::ostringstream field;
-    field << "frequency (" << profile.frequency << ")";
-    unused(field.str(), "sine");
-  }
-  if (!sine && profile.phase != 0.0) {
-    std::ostringstream field;
-    field << "phase (" << profile.phase << ")";
-    unused(field.str(), "sine");
-  }
-  if (!random && profile.seed != 0) unused("seed (" + std::to_string(profile.seed) + ")", "random or random_hold");
-  if (profile.shape != DisturbanceShape::kRandomHold && profile.hold_steps != 0) {
-    unused("hold_steps (" + std::to_string(profile.hold_steps) + ")", "random_hold");
+  unused(sine || profile.frequency == 0.0, "frequency", "sine", show(profile.frequency));
+  unused(sine || profile.phase == 0.0, "phase", "sine", show(profile.phase));
+  unused(random || profile.seed == 0, "seed", "random or random_hold", show(profile.seed));
+  unused(profile.shape == DisturbanceShape::kRandomHold || profile.hold_steps == 0, "hold_steps", "random_hold",
+         show(profile.hold_steps));
+}
+
+void CheckMagnitude(const DisturbanceProfile& profile, double max_disturbance) {
+  for (int i = 0; i < 6; ++i) {
+    util::Require(std::abs(profile.values(i)) <= max_disturbance, "values[" + std::to_string(i) + "]",
+                  "within +-" + util::ShowValue(max_disturbance) + " N*m or N (arm.max_disturbance)",
+                  profile.values(i));
   }
 }
 
-DisturbanceShape ParseDisturbanceShape(const std::string& name) {
-  for (DisturbanceShape shape : {DisturbanceShape::kConstant, DisturbanceShape::kImpulse,
-                                 DisturbanceShape::kSine, DisturbanceShape::kRandom,
-                                 DisturbanceShape::kRandomHold}) {
-    if (name == ToString(shape)) return shape;
+DisturbanceProfile ToProfile(const DisturbanceRequest& request, std::int64_t current_step, double control_period,
+                             double max_disturbance) {
+  using util::Require;
+  CheckId(request.id, "id");
+  const std::string kind = util::NameOf(request.kind);
+  const std::size_t n = request.values.size();
+  if (request.kind == DisturbanceTarget::kJointTorque) {
+    Require(n == 3 || n == 6, "values", "3 numbers for a joint_torque (or 6, the last 3 zero)",
+            std::to_string(n) + " numbers");
+  } else {
+    Require(n == 6, "values", "6 numbers for an ee_wrench (force N, torque N*m)", std::to_string(n) + " numbers");
   }
-  throw std::invalid_argument("unknown disturbance shape '" + name +
-                              "' (expected constant, impulse, sine, random or random_hold)");
+  DisturbanceProfile p;
+  p.target = request.kind;
+  for (std::size_t i = 0; i < n; ++i) p.values(static_cast<int>(i)) = request.values[i];
+  const bool bounded = request.end_step.has_value() && *request.end_step != kOpenEnded;
+  p.shape = request.shape.value_or(bounded ? DisturbanceShape::kImpulse : DisturbanceShape::kConstant);
+  if (request.now) {
+    Require(std::isfinite(request.duration) && request.duration > 0.0 && request.duration <= kMaxNowDuration,
+            "duration", "in (0, " + util::ShowValue(kMaxNowDuration) + "] s for a now disturbance", request.duration);
+    Require(request.start_step == 0, "start_step", "0 for a now disturbance (its window is its duration)",
+            util::ShowValue(request.start_step));
+    Require(!request.end_step || *request.end_step == 0, "end_step",
+            "0 or absent for a now disturbance (its window is its duration)", util::ShowValue(request.end_step.value_or(0)));
+    Require(std::isfinite(control_period) && control_period > 0.0, "control_period", "> 0 s", control_period);
+    p.start_step = current_step;
+    p.end_step = current_step + static_cast<std::int64_t>(std::ceil(request.duration / control_period - 1e-9));
+    if (p.shape == DisturbanceShape::kConstant) p.shape = DisturbanceShape::kImpulse;
+  } else {
+    Require(request.duration == 0.0, "duration", "0 unless now (a window in steps has no duration)",
+            request.duration);
+    p.start_step = request.start_step;
+    p.end_step = request.end_step.value_or(kOpenEnded);
+  }
+  p.frequency = request.frequency;
+  p.phase = request.phase;
+  p.seed = request.seed;
+  p.hold_steps = request.hold_steps;
+  Validate(p);
+  CheckMagnitude(p, max_disturbance);
+  return p;
 }
 
-DisturbanceTarget ParseDisturbanceTarget(const std::string& name) {
-  for (DisturbanceTarget target :
-       {DisturbanceTarget::kJointTorque, DisturbanceTarget::kEndEffectorWrench}) {
-    if (name == ToString(target)) return target;
-  }
-  throw std::invalid_argument("unknown disturbance target '" + name +
-                              "' (expected joint_torque or ee_wrench)");
-}
-
-std::string ToString(DisturbanceShape shape) {
-  switch (shape) {
-    case DisturbanceShape::kConstant:
-      return "constant";
-    case DisturbanceShape::kImpulse:
-      return "impulse";
-    case DisturbanceShape::kSine:
-      return "sine";
-    case DisturbanceShape::kRandom:
-      return "random";
-    case DisturbanceShape::kRandomHold:
-      return "random_hold";
-  }
-  throw std::invalid_argument("unknown DisturbanceShape " +
-                              std::to_string(static_cast<int>(shape)));
-}
-
-std::string ToString(DisturbanceTarget target) {
-  switch (target) {
-    case DisturbanceTarget::kJointTorque:
-      return "joint_torque";
-    case DisturbanceTarget::kEndEffectorWrench:
-      return "ee_wrench";
-  }
-  throw std::invalid_argument("unknown DisturbanceTarget " +
-                              std::to_string(static_cast<int>(target)));
+DisturbanceRequest ToRequest(const std::string& id, const DisturbanceProfile& profile) {
+  DisturbanceRequest r;
+  r.id = id;
+  r.kind = profile.target;
+  r.shape = profile.shape;
+  r.values.assign(profile.values.data(), profile.values.data() + 6);
+  r.start_step = profile.start_step;
+  r.end_step = profile.end_step;
+  r.frequency = profile.frequency;
+  r.phase = profile.phase;
+  r.seed = profile.seed;
+  r.hold_steps = profile.hold_steps;
+  return r;
 }
 
 DisturbanceSum SumDisturbances(const std::vector<DisturbanceProfile>& profiles,

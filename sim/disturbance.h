@@ -7,11 +7,14 @@
 /// control steps [start_step, end_step). The disturbance of step k acts
 /// during the control period that takes the state from step k to k + 1.
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sim/types.h"
+#include "util/schema.h"
 
 namespace armtwin::sim {
 
@@ -23,6 +26,11 @@ enum class DisturbanceTarget {
   /// 0–2, torque (N·m) in values 3–5.
   kEndEffectorWrench,
 };
+
+/// Their words in files, flags, JSON and logs: "joint_torque", "ee_wrench".
+constexpr std::array<util::EnumName<DisturbanceTarget>, 2> Names(DisturbanceTarget) {
+  return {{{DisturbanceTarget::kJointTorque, "joint_torque"}, {DisturbanceTarget::kEndEffectorWrench, "ee_wrench"}}};
+}
 
 /// The time shape of a disturbance inside its window.
 enum class DisturbanceShape {
@@ -44,6 +52,15 @@ enum class DisturbanceShape {
   /// policy that must hold a sustained or sudden load, not white noise.
   kRandomHold,
 };
+
+/// Their words: "constant", "impulse", "sine", "random", "random_hold".
+constexpr std::array<util::EnumName<DisturbanceShape>, 5> Names(DisturbanceShape) {
+  return {{{DisturbanceShape::kConstant, "constant"},
+           {DisturbanceShape::kImpulse, "impulse"},
+           {DisturbanceShape::kSine, "sine"},
+           {DisturbanceShape::kRandom, "random"},
+           {DisturbanceShape::kRandomHold, "random_hold"}}};
+}
 
 /// Sentinel end_step: the window is open to the end of the episode.
 inline constexpr std::int64_t kOpenEnded = -1;
@@ -79,23 +96,88 @@ struct DisturbanceProfile {
   Vector6 ValueAt(std::int64_t step, double control_period, std::uint64_t episode = 0) const;
 };
 
-/// Throws std::invalid_argument naming the field when `profile` is invalid:
-/// a non-finite value or parameter, a negative start_step, end_step not
-/// after start_step, an impulse without end_step, a sine with frequency
-/// ≤ 0, a random bound < 0, a random_hold without hold_steps >= 1, or a
-/// field its target or shape does not use that is not 0 (values 3–5 of a
-/// joint torque; frequency and phase but for a sine; seed but for random
-/// and random_hold; hold_steps but for random_hold).
+/// The largest window step and block length any disturbance may name, and
+/// the longest `now` duration, s: far beyond any episode, small enough
+/// that no step count overflows.
+inline constexpr std::int64_t kMaxDisturbanceStep = 1000000000;
+inline constexpr double kMaxNowDuration = 1e6;
+
+/// Throws std::invalid_argument "FIELD: must be RULE, got VALUE" for the
+/// first rule `profile` breaks: a non-finite value or parameter, a negative
+/// random bound, start_step outside [0, 1e9], end_step neither -1 nor in
+/// (start_step, 1e9], an impulse without end_step, a sine with frequency
+/// ≤ 0, a random_hold without hold_steps in [1, 1e9], or a field its target
+/// or shape does not use that is not 0 (values 3–5 of a joint torque;
+/// frequency and phase but for a sine; seed but for random and random_hold;
+/// hold_steps but for random_hold).
 void Validate(const DisturbanceProfile& profile);
 
-/// Parses "constant", "impulse", "sine", "random", "random_hold"; throws
-/// std::invalid_argument listing them otherwise.
-DisturbanceShape ParseDisturbanceShape(const std::string& name);
-/// Parses "joint_torque", "ee_wrench"; throws std::invalid_argument otherwise.
-DisturbanceTarget ParseDisturbanceTarget(const std::string& name);
-/// The names ParseDisturbanceShape/ParseDisturbanceTarget accept.
-std::string ToString(DisturbanceShape shape);
-std::string ToString(DisturbanceTarget target);
+/// Throws std::invalid_argument ("values[i]: must be within ...") when a
+/// value's magnitude exceeds `max_disturbance` (N·m or N; the arm's
+/// arm.max_disturbance).
+void CheckMagnitude(const DisturbanceProfile& profile, double max_disturbance);
+
+/// A disturbance as a client asks for it, before a twin places it: the
+/// fields every door carries (a scenario entry, the DDS Disturbance
+/// message, twin_view's form, twinctl's options), declared once here with
+/// their units and checked by ToProfile alone, with one message per rule
+/// whatever the door.
+struct DisturbanceRequest {
+  /// Its id: the key it is held, replaced and cancelled by (sim/id.h).
+  std::string id;
+  /// Where it acts.
+  DisturbanceTarget kind = DisturbanceTarget::kJointTorque;
+  /// Its shape; unset: impulse when the window has an end, else constant.
+  std::optional<DisturbanceShape> shape;
+  /// N·m for joint torques (3 numbers, or 6 with the last 3 zero), N then
+  /// N·m for a wrench in the world frame (6).
+  std::vector<double> values;
+  /// Act now, for `duration` s of the current episode only, instead of in
+  /// a window of steps of every episode (a constant becomes an impulse).
+  bool now = false;
+  /// s, `now` only.
+  double duration = 0.0;
+  /// The window in steps of every episode, [start_step, end_step); unset or
+  /// -1 (kOpenEnded): to the end. Not for `now`.
+  std::int64_t start_step = 0;
+  std::optional<std::int64_t> end_step;
+  /// Hz and rad, sine only.
+  double frequency = 0.0;
+  double phase = 0.0;
+  /// random and random_hold only.
+  Seed seed = 0;
+  /// Steps a random_hold value holds, random_hold only.
+  std::int64_t hold_steps = 0;
+
+  /// Its keys (a scenario entry's, twin_view's body's); util/schema.h.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("id", &id);
+    a->Visit("kind", &kind);
+    a->Visit("shape", &shape);
+    a->Visit("values", &values);
+    a->Visit("now", &now);
+    a->Visit("duration", &duration);
+    a->Visit("start_step", &start_step);
+    a->Visit("end_step", &end_step);
+    a->Visit("frequency", &frequency);
+    a->Visit("phase", &phase);
+    a->Visit("seed", &seed);
+    a->Visit("hold_steps", &hold_steps);
+  }
+};
+
+/// The profile `request` asks for, a `now` window placed at `current_step`
+/// over ceil(duration / control_period) steps. Checks, each with its own
+/// message "FIELD: must be RULE, got VALUE": the id (sim/id.h), the number
+/// of values for the kind, a `now` with a duration in (0, 1e6] s and no
+/// window, a window with no duration, and then Validate and CheckMagnitude.
+/// @throws std::invalid_argument for the first rule broken.
+DisturbanceProfile ToProfile(const DisturbanceRequest& request, std::int64_t current_step, double control_period,
+                             double max_disturbance);
+
+/// The request that asks for `profile` under `id` (never `now`).
+DisturbanceRequest ToRequest(const std::string& id, const DisturbanceProfile& profile);
 
 /// The sum of several disturbances at one step, split by target.
 struct DisturbanceSum {

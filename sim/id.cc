@@ -22,11 +22,13 @@ bool IsValidId(const std::string& id) {
 
 void CheckId(const std::string& id, const std::string& what, bool allow_wildcard) {
   if (id.empty() || id.size() > kMaxIdLength) {
-    throw std::invalid_argument(what + " '" + id + "' must have 1 to " + std::to_string(kMaxIdLength) +
-                                " characters");
+    throw std::invalid_argument(what + ": must have 1 to " + std::to_string(kMaxIdLength) + " characters, got '" +
+                                id + "'");
   }
   if (allow_wildcard && id == "*") return;
-  if (!IsValidId(id)) throw std::invalid_argument(what + " '" + id + "' may only hold letters, digits and _ - . :");
+  if (!IsValidId(id)) {
+    throw std::invalid_argument(what + ": may only hold letters, digits and _ - . :, got '" + id + "'");
+  }
 }
 
 }  // namespace armtwin::sim

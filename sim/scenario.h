@@ -2,19 +2,25 @@
 
 /// @file
 /// Disturbance scenarios: a YAML list of disturbances under `disturbances:`,
-/// the file format of `disturbance_service --scenario`.
+/// the file format of `disturbance_service --scenario`. Each entry is a
+/// DisturbanceRequest (sim/disturbance.h), its keys and rules those of every
+/// other door (the DDS message, twin_view, twinctl):
 ///
 ///   disturbances:
 ///     - id: fig7_impulse        # optional, default "d<index>"
 ///       kind: ee_wrench         # joint_torque (3 values, N·m) | ee_wrench (6: N, N·m, world frame)
-///       shape: impulse          # constant | impulse | sine | random; default impulse
-///                               # when end_step is given, else constant
+///       shape: impulse          # constant | impulse | sine | random | random_hold; default
+///                               # impulse when end_step is given, else constant
 ///       values: [0, 0, 0, 0, 1.0, 0]
 ///       start_step: 500         # window [start_step, end_step) of every episode
-///       end_step: 550           # omitted: to the end of the episode
+///       end_step: 550           # omitted or -1: to the end of the episode
 ///       frequency: 0.5          # Hz, sine only
 ///       phase: 0.0              # rad, sine only
-///       seed: 7                 # random only
+///       seed: 7                 # random and random_hold only
+///       hold_steps: 100         # random_hold only
+///
+/// `now` (a push for a duration of the current episode) is for a live
+/// client, not a scenario.
 
 #include <string>
 #include <vector>

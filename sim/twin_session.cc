@@ -112,11 +112,11 @@ TwinState TwinSession::Step(const Vector3& torque) {
 
 void TwinSession::CheckDisturbance(const std::string& id, const DisturbanceProfile& profile) const {
   CheckId(id, "disturbance id");
-  Validate(profile);
-  if (profile.values.cwiseAbs().maxCoeff() > model().max_disturbance) {
-    std::ostringstream msg;
-    msg << "disturbance '" << id << "': values beyond arm.max_disturbance = " << model().max_disturbance;
-    throw std::invalid_argument(msg.str());
+  try {
+    Validate(profile);
+    CheckMagnitude(profile, model().max_disturbance);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("disturbance '" + id + "': " + e.what());
   }
 }
 

@@ -8,6 +8,6 @@ armtwin_library(util
   realtime.cc
   schema_yaml.cc
 )
-# yaml-cpp and Eigen are public: util/schema_yaml.h and util/schema.h,
-# public headers, include them.
-target_link_libraries(armtwin_util PUBLIC Eigen3::Eigen yaml-cpp)
+# yaml-cpp, Eigen and nlohmann-json are public: util/schema_yaml.h,
+# util/schema.h and util/schema_json.h, public headers, include them.
+target_link_libraries(armtwin_util PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json)

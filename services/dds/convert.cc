@@ -1,16 +1,15 @@
 #include "services/dds/convert.h"
 
 #include <cmath>
-#include <sstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "util/schema.h"
+
 namespace armtwin::services {
 namespace {
-
-constexpr double kMaxWindowStep = 1e9;
-constexpr double kMaxNowDuration = 1e6;  // s
 
 template <std::size_t N>
 bool Finite(const std::array<double, N>& a) {
@@ -63,71 +62,43 @@ bool AllFinite(const msg::JointState& m) {
          std::isfinite(m.command_latency());
 }
 
-sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t current_step,
-                                  double control_period, double max_disturbance) {
-  auto fail = [&](const std::string& what) {
-    throw std::invalid_argument("disturbance '" + m.disturbance_id().to_string() + "': " + what);
-  };
-  sim::DisturbanceProfile p;
+sim::DisturbanceRequest FromDisturbanceMessage(const msg::Disturbance& m) {
+  sim::DisturbanceRequest r;
+  r.id = m.disturbance_id().to_string();
   switch (m.kind()) {
-    case msg::DISTURBANCE_JOINT_TORQUE: p.target = sim::DisturbanceTarget::kJointTorque; break;
-    case msg::DISTURBANCE_EE_WRENCH: p.target = sim::DisturbanceTarget::kEndEffectorWrench; break;
-    default: fail("unknown kind " + std::to_string(static_cast<int>(m.kind())));
+    case msg::DISTURBANCE_JOINT_TORQUE: r.kind = sim::DisturbanceTarget::kJointTorque; break;
+    case msg::DISTURBANCE_EE_WRENCH: r.kind = sim::DisturbanceTarget::kEndEffectorWrench; break;
+    default:
+      util::Require(false, "kind", util::Alternatives<sim::DisturbanceTarget>(),
+                    std::to_string(static_cast<int>(m.kind())));
   }
-  const std::optional<sim::DisturbanceShape> shape = FromShapeMessage(m.shape());
-  if (!shape) fail("unknown shape " + std::to_string(static_cast<int>(m.shape())));
-  p.shape = *shape;
-  for (int i = 0; i < 6; ++i) {
-    const double v = m.values()[static_cast<std::size_t>(i)];
-    if (!std::isfinite(v) || std::abs(v) > max_disturbance) {
-      std::ostringstream msg;
-      msg << "values[" << i << "] = " << v << " is not finite or beyond +-" << max_disturbance;
-      fail(msg.str());
-    }
-    p.values(i) = v;
-  }
-  if (m.now()) {
-    if (!std::isfinite(m.duration()) || m.duration() <= 0.0 || m.duration() > kMaxNowDuration) {
-      std::ostringstream msg;
-      msg << "duration " << m.duration() << " s must be in (0, " << kMaxNowDuration << "]";
-      fail(msg.str());
-    }
-    if (m.start_step() != 0 || m.end_step() != 0) {
-      fail("start_step (" + std::to_string(m.start_step()) + ") and end_step (" + std::to_string(m.end_step()) +
-           ") must be 0 for a `now` disturbance (its window is its duration)");
-    }
-    p.start_step = current_step;
-    p.end_step = current_step + static_cast<std::int64_t>(std::ceil(m.duration() / control_period - 1e-9));
-    if (p.shape == sim::DisturbanceShape::kConstant) p.shape = sim::DisturbanceShape::kImpulse;
-  } else {
-    if (m.duration() != 0.0) {
-      std::ostringstream msg;
-      msg << "duration (" << m.duration() << ") must be 0 unless `now` (a window in steps has no duration)";
-      fail(msg.str());
-    }
-    if (m.start_step() < 0 || static_cast<double>(m.start_step()) > kMaxWindowStep) {
-      fail("start_step " + std::to_string(m.start_step()) + " must be in [0, 1e9]");
-    }
-    if (m.end_step() != sim::kOpenEnded &&
-        (m.end_step() <= m.start_step() || static_cast<double>(m.end_step()) > kMaxWindowStep)) {
-      fail("end_step " + std::to_string(m.end_step()) + " must be -1 or in (start_step, 1e9]");
-    }
-    p.start_step = m.start_step();
-    p.end_step = m.end_step();
-  }
-  p.frequency = m.frequency();
-  p.phase = m.phase();
-  p.seed = m.seed();
-  if (static_cast<double>(m.hold_steps()) > kMaxWindowStep) {
-    fail("hold_steps " + std::to_string(m.hold_steps()) + " must be in [1, 1e9]");
-  }
-  p.hold_steps = static_cast<std::int64_t>(m.hold_steps());
+  r.shape = FromShapeMessage(m.shape());
+  util::Require(r.shape.has_value(), "shape", util::Alternatives<sim::DisturbanceShape>(),
+                std::to_string(static_cast<int>(m.shape())));
+  r.values.assign(m.values().begin(), m.values().end());
+  r.now = m.now();
+  r.duration = m.duration();
+  r.start_step = m.start_step();
+  // A `now` message leaves its window at 0; a window in steps always says
+  // where it ends (-1: open).
+  if (!m.now() || m.end_step() != 0) r.end_step = m.end_step();
+  r.frequency = m.frequency();
+  r.phase = m.phase();
+  r.seed = m.seed();
+  // Beyond int64's range it is beyond every bound too (and so refused).
+  r.hold_steps = m.hold_steps() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())
+                     ? std::numeric_limits<std::int64_t>::max()
+                     : static_cast<std::int64_t>(m.hold_steps());
+  return r;
+}
+
+sim::DisturbanceProfile ToProfile(const msg::Disturbance& m, std::int64_t current_step, double control_period,
+                                  double max_disturbance) {
   try {
-    sim::Validate(p);
+    return sim::ToProfile(FromDisturbanceMessage(m), current_step, control_period, max_disturbance);
   } catch (const std::invalid_argument& e) {
-    fail(e.what());
+    throw std::invalid_argument("disturbance '" + m.disturbance_id().to_string() + "': " + e.what());
   }
-  return p;
 }
 
 void CheckCancel(const msg::Disturbance& m) {
@@ -153,27 +124,34 @@ void CheckCancel(const msg::Disturbance& m) {
                               (set.size() == 1 ? " is" : " are") + " not 0");
 }
 
-msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,
-                                      const sim::DisturbanceProfile& p) {
+msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const sim::DisturbanceRequest& r) {
   msg::Disturbance m;
   m.twin_id(twin_id);
-  m.disturbance_id(id);
-  m.kind(p.target == sim::DisturbanceTarget::kJointTorque ? msg::DISTURBANCE_JOINT_TORQUE
-                                                          : msg::DISTURBANCE_EE_WRENCH);
-  m.shape(ToShapeMessage(p.shape));
+  m.disturbance_id(r.id);
+  m.kind(r.kind == sim::DisturbanceTarget::kJointTorque ? msg::DISTURBANCE_JOINT_TORQUE
+                                                        : msg::DISTURBANCE_EE_WRENCH);
+  const bool bounded = r.end_step.has_value() && *r.end_step != sim::kOpenEnded;
+  m.shape(ToShapeMessage(
+      r.shape.value_or(bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant)));
+  // Extra values are kept (the twin refuses them, naming the count).
   std::array<double, 6> values{};
-  for (int i = 0; i < 6; ++i) values[static_cast<std::size_t>(i)] = p.values(i);
+  for (std::size_t i = 0; i < values.size() && i < r.values.size(); ++i) values[i] = r.values[i];
   m.values(values);
-  m.start_step(p.start_step);
-  m.end_step(p.end_step);
-  m.now(false);
-  m.duration(0.0);
-  m.frequency(p.frequency);
-  m.phase(p.phase);
-  m.seed(p.seed);
-  m.hold_steps(static_cast<std::uint64_t>(p.hold_steps));
+  m.start_step(r.start_step);
+  m.end_step(r.end_step.value_or(r.now ? 0 : sim::kOpenEnded));
+  m.now(r.now);
+  m.duration(r.duration);
+  m.frequency(r.frequency);
+  m.phase(r.phase);
+  m.seed(r.seed);
+  m.hold_steps(r.hold_steps < 0 ? 0 : static_cast<std::uint64_t>(r.hold_steps));
   m.cancel(false);
   return m;
+}
+
+msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,
+                                      const sim::DisturbanceProfile& profile) {
+  return ToDisturbanceMessage(twin_id, sim::ToRequest(id, profile));
 }
 
 std::optional<sim::DisturbanceShape> FromShapeMessage(msg::DisturbanceShape shape) {

@@ -29,22 +29,24 @@ sim::TwinState FromStateMessage(const msg::JointState& state);
 /// True when every number in the state message is finite.
 bool AllFinite(const msg::JointState& state);
 
-/// A disturbance message as a profile. `current_step` and `control_period`
-/// place a `now` window: it starts at the current step and covers
-/// ceil(duration / control_period) steps.
-/// @throws std::invalid_argument naming the field for an unknown kind or
-///   shape, non-finite or absurd values (beyond `max_disturbance`), or an
-///   absurd window (start beyond 1e9 steps, end not after start, a `now`
-///   duration not in (0, 1e6] s), or a field it does not use that is not 0
-///   (a window in steps on a `now` disturbance, a duration on one without
-///   `now`; sim::Validate for the shape's fields).
+/// A disturbance message as the request it carries (sim/disturbance.h),
+/// field for field; the rules are sim::ToProfile's, as for every door.
+/// @throws std::invalid_argument for a kind or shape the IDL does not define.
+sim::DisturbanceRequest FromDisturbanceMessage(const msg::Disturbance& message);
+
+/// sim::ToProfile of the message's request: a `now` window placed at
+/// `current_step`. @throws std::invalid_argument "disturbance 'ID': FIELD:
+/// must be RULE, got VALUE" for the first rule the message breaks.
+sim::DisturbanceProfile ToProfile(const msg::Disturbance& message, std::int64_t current_step,
+                                  double control_period, double max_disturbance);
+
 /// Throws std::invalid_argument naming the fields when a cancel sets any
 /// field but its ids and `cancel` (all must be 0).
 void CheckCancel(const msg::Disturbance& message);
 
-sim::DisturbanceProfile ToProfile(const msg::Disturbance& message, std::int64_t current_step,
-                                  double control_period, double max_disturbance);
-
+/// A request as a disturbance message (never `cancel`): its shape made
+/// explicit, its values padded to 6, an unset end -1 (or 0 for `now`).
+msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const sim::DisturbanceRequest& request);
 /// A profile as a disturbance message (never `now`, never `cancel`).
 msg::Disturbance ToDisturbanceMessage(const std::string& twin_id, const std::string& id,
                                       const sim::DisturbanceProfile& profile);

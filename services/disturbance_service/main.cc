@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
       for (const auto& d : scenario) {
         writer.Write(services::ToDisturbanceMessage(id, d.id, d.profile));
         spdlog::info("published '{}' for '{}': {} {} values [{}] steps [{}, {})", d.id, id,
-                     sim::ToString(d.profile.target), sim::ToString(d.profile.shape),
+                     util::NameOf(d.profile.target), util::NameOf(d.profile.shape),
                      fmt::join(d.profile.values.data(), d.profile.values.data() + 6, ", "), d.profile.start_step,
                      d.profile.end_step == sim::kOpenEnded ? std::string("end") : std::to_string(d.profile.end_step));
       }

@@ -221,8 +221,8 @@ void TwinServer::DrainDisturbances() {
           ToProfile(d, session_.state().step, session_.config().control_period, session_.model().max_disturbance);
       session_.Hold(id, profile, d.now(), stamp);
       ++status_.disturbances_accepted();
-      spdlog::info("disturbance '{}': {} {} steps [{}, {})", id, sim::ToString(profile.target),
-                   sim::ToString(profile.shape), profile.start_step,
+      spdlog::info("disturbance '{}': {} {} steps [{}, {})", id, util::NameOf(profile.target),
+                   util::NameOf(profile.shape), profile.start_step,
                    profile.end_step == sim::kOpenEnded ? std::string("end") : std::to_string(profile.end_step));
       PublishStatus();
     } catch (const std::invalid_argument& e) {

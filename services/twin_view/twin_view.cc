@@ -1,6 +1,5 @@
 #include "services/twin_view/twin_view.h"
 
-#include <cmath>
 #include <stdexcept>
 #include <thread>
 
@@ -10,6 +9,7 @@
 #include "sim/arm_kinematics.h"
 #include "sim/disturbance.h"
 #include "sim/id.h"
+#include "util/schema_json.h"
 
 namespace armtwin::services {
 namespace {
@@ -32,7 +32,7 @@ std::optional<Security> AsObserver() {
 
 std::string ShapeName(msg::DisturbanceShape shape) {
   const std::optional<sim::DisturbanceShape> known = FromShapeMessage(shape);
-  return known ? sim::ToString(*known) : "unknown";
+  return known ? util::NameOf(*known) : "unknown";
 }
 
 json Array(const std::array<double, 3>& a) { return json::array({a[0], a[1], a[2]}); }
@@ -47,19 +47,6 @@ T Field(const json& body, const char* name) {
   } catch (const json::exception&) {
     throw std::invalid_argument(std::string(name) + ": not the right type (" + body.at(name).dump() + ")");
   }
-}
-
-double FiniteNumber(const json& value, const std::string& name) {
-  if (!value.is_number()) throw std::invalid_argument(name + ": '" + value.dump() + "' is not a number");
-  const double x = value.get<double>();
-  if (!std::isfinite(x)) throw std::invalid_argument(name + ": not finite");
-  return x;
-}
-
-std::int64_t WholeStep(const json& body, const char* name) {
-  const double x = FiniteNumber(Field<json>(body, name), name);
-  if (x != std::floor(x) || std::abs(x) > 1e15) throw std::invalid_argument(std::string(name) + ": not a whole step");
-  return static_cast<std::int64_t>(x);
 }
 
 }  // namespace
@@ -271,44 +258,18 @@ std::optional<json> TwinView::ReferenceAfter(const std::string& id, std::uint64_
 std::string TwinView::Disturb(const json& body) {
   const std::string twin = Field<std::string>(body, "twin");
   sim::CheckId(twin, "twin");
-  const std::string id = Field<std::string>(body, "id");
-  sim::CheckId(id, "id");
-  const std::string kind = Field<std::string>(body, "kind");
-  msg::Disturbance d;
-  d.twin_id(twin);
-  d.disturbance_id(id);
-  std::size_t count = 0;
-  if (kind == "joint_torque") {
-    d.kind(msg::DISTURBANCE_JOINT_TORQUE);
-    count = 3;
-  } else if (kind == "ee_wrench") {
-    d.kind(msg::DISTURBANCE_EE_WRENCH);
-    count = 6;
-  } else {
-    throw std::invalid_argument("kind: '" + kind + "' is not joint_torque or ee_wrench");
-  }
-  const json values = Field<json>(body, "values");
-  if (!values.is_array() || values.size() != count) {
-    throw std::invalid_argument("values: " + kind + " needs " + std::to_string(count) + " numbers");
-  }
-  std::array<double, 6> v{};
-  for (std::size_t i = 0; i < count; ++i) v[i] = FiniteNumber(values[i], "values[" + std::to_string(i) + "]");
-  d.values(v);
-  bool bounded = true;
-  if (Field<bool>(body, "now")) {
-    d.now(true);
-    d.duration(FiniteNumber(Field<json>(body, "duration"), "duration"));
-  } else {
-    d.start_step(WholeStep(body, "start_step"));
-    d.end_step(WholeStep(body, "end_step"));
-    bounded = d.end_step() != sim::kOpenEnded;
-  }
-  d.shape(ToShapeMessage(bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant));
-  // The twin's own check, so that the page hears of a bad window or an
-  // absurd magnitude at once (the twin would reject it all the same).
-  ToProfile(d, 0, 0.01, options_.model.max_disturbance);
-  writer_.Write(d);
-  return id;
+  // The body is a sim::DisturbanceRequest beside its twin: its fields, and
+  // their rules and messages, are those of every other door.
+  json fields = body;
+  fields.erase("twin");
+  sim::DisturbanceRequest request;
+  util::ReadFields(fields, "", &request);
+  // The twin's own check, so that the page hears of a bad input at once
+  // (the twin would reject it all the same). The step and period only place
+  // a `now` window, which the twin places itself on its own clock.
+  sim::ToProfile(request, 0, 1.0, options_.model.max_disturbance);
+  writer_.Write(ToDisturbanceMessage(twin, request));
+  return request.id;
 }
 
 std::string TwinView::Cancel(const json& body) {

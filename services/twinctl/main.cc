@@ -372,53 +372,50 @@ int Run(int argc, char** argv) {
     }
     if (steps.empty() == !now) throw std::invalid_argument("disturb: give one of --steps FROM:TO or --now");
     sim::CheckId(disturb_common.twin_id, "--twin");
-    msg::Disturbance d;
-    d.twin_id(disturb_common.twin_id);
-    d.disturbance_id(id.empty() ? "twinctl-" + std::to_string(::getpid()) : id);
-    sim::CheckId(d.disturbance_id().to_string(), "--id");
-    std::array<double, 6> values{};
+    // The options as the one DisturbanceRequest every door fills; the
+    // twin's verdict, with its rules, is what SendDisturbance prints.
+    sim::DisturbanceRequest request;
+    request.id = id.empty() ? "twinctl-" + std::to_string(::getpid()) : id;
+    sim::CheckId(request.id, "--id");
     if (!joint_torque.empty()) {
-      const auto v = ParseNumbers(joint_torque, 3, "--joint-torque");
-      std::copy(v.begin(), v.end(), values.begin());
-      d.kind(msg::DISTURBANCE_JOINT_TORQUE);
+      request.kind = sim::DisturbanceTarget::kJointTorque;
+      request.values = ParseNumbers(joint_torque, 3, "--joint-torque");
     } else {
-      const auto v = ParseNumbers(ee_wrench, 6, "--ee-wrench");
-      std::copy(v.begin(), v.end(), values.begin());
-      d.kind(msg::DISTURBANCE_EE_WRENCH);
+      request.kind = sim::DisturbanceTarget::kEndEffectorWrench;
+      request.values = ParseNumbers(ee_wrench, 6, "--ee-wrench");
     }
-    d.values(values);
-    bool bounded = true;
     if (now) {
       if (!(duration > 0.0)) throw std::invalid_argument("disturb: --now needs --duration S > 0");
-      d.now(true);
-      d.duration(duration);
+      request.now = true;
+      request.duration = duration;
     } else {
       const auto colon = steps.find(':');
       if (colon == std::string::npos) throw std::invalid_argument("--steps: expected FROM:TO, got '" + steps + "'");
       try {
         std::size_t used = 0;
         const std::string from = steps.substr(0, colon), to = steps.substr(colon + 1);
-        d.start_step(std::stoll(from, &used));
+        request.start_step = std::stoll(from, &used);
         if (used != from.size()) throw std::invalid_argument("");
         if (to.empty() || to == "end") {
-          d.end_step(sim::kOpenEnded);
-          bounded = false;
+          request.end_step = sim::kOpenEnded;
         } else {
-          d.end_step(std::stoll(to, &used));
+          request.end_step = std::stoll(to, &used);
           if (used != to.size()) throw std::invalid_argument("");
         }
       } catch (const std::exception&) {
         throw std::invalid_argument("--steps: expected whole numbers FROM:TO, got '" + steps + "'");
       }
     }
-    const sim::DisturbanceShape s =
-        shape.empty() ? (bounded ? sim::DisturbanceShape::kImpulse : sim::DisturbanceShape::kConstant)
-                      : sim::ParseDisturbanceShape(shape);
-    d.shape(ToShapeMessage(s));
-    d.frequency(frequency);
-    d.phase(phase);
-    d.seed(seed);
-    d.hold_steps(hold_steps);
+    if (!shape.empty()) {
+      request.shape = util::ValueOf<sim::DisturbanceShape>(shape);
+      util::Require(request.shape.has_value(), "--shape", util::Alternatives<sim::DisturbanceShape>(),
+                    "'" + shape + "'");
+    }
+    request.frequency = frequency;
+    request.phase = phase;
+    request.seed = seed;
+    request.hold_steps = static_cast<std::int64_t>(hold_steps);
+    const msg::Disturbance d = ToDisturbanceMessage(disturb_common.twin_id, request);
     return SendDisturbance(disturb_common, d);
   }
   if (*cancel) {

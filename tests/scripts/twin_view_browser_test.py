@@ -8,7 +8,7 @@ It starts eight realtime twins (arm0 ... arm7, 100 Hz) and twin_view, loads
 the page, and checks through the page that:
   - every twin is listed, and the step shown advances;
   - switching to another twin shows that twin's states;
-  - bad input in the form is refused in the page, and nothing reaches the twin;
+  - bad input in the form is refused by the service with the twin's own rules and messages, and nothing reaches the twin;
   - a disturbance submitted from the form reaches the twin: its status,
     read by twinctl (another DDS client), shows it held;
 and it prints the page's frame rate and state rate at 100 Hz states, the
@@ -214,23 +214,24 @@ def main():
             assert out.returncode == 0, out.stderr
             return out.stdout
 
-        # Bad input is refused in the page, with a message; nothing is sent.
-        refused = browser.eval("window.armtwinView.refused")
-        for bad in ["abc", "1,,2,0,0,0", "0,0,NaN,0,0,0", "1,2,3"]:
+        # Bad input is refused by the service with the twin's own rules, its
+        # reason shown as is and naming the field; nothing reaches the twin.
+        # The page states no rule of its own.
+        def refused_with(field, before):
+            wait_for(f"the service's refusal naming {field}", lambda: browser.eval(
+                "window.armtwinView.refused") > before and field in browser.eval(
+                "document.getElementById('d-message').textContent"))
+
+        for bad, field in [("abc", "values[0]"), ("1,,2,0,0,0", "values[1]"), ("0,0,NaN,0,0,0", "values[2]"),
+                           ("1,2,3", "values"), ("0,0,-900,0,0,0", "values[2]")]:
+            before = browser.eval("window.armtwinView.refused")
             fill(bad)
-            message = browser.eval("document.getElementById('d-message').textContent")
-            assert "values" in message, f"{bad!r}: {message!r}"
+            refused_with(field, before)
+        before = browser.eval("window.armtwinView.refused")
         fill("0,0,-1,0,0,0", duration="0")
-        assert "duration" in browser.eval("document.getElementById('d-message').textContent")
-        assert browser.eval("window.armtwinView.refused") == refused + 5
+        refused_with("duration", before)
         status = twin_status()
         assert "(0 accepted, 0 rejected)" in status, f"refused input reached the twin: {status}"
-
-        # What the page lets through but the twin would not take is refused
-        # by the service with the twin's reason.
-        fill("0,0,-900,0,0,0", ident="too-strong")
-        wait_for("the service's refusal", lambda: "beyond" in browser.eval(
-            "document.getElementById('d-message').textContent"))
 
         # A disturbance from the form reaches the twin.
         fill("0,0,-1,0,0,0", duration="5", ident="browser-1")

@@ -1,7 +1,7 @@
 // A fleet over DDS: agent_service training on several twin_service
 // processes at once (--twins, --fleet) and the suite spread over them,
 // against the same in-process (--envs), each test on its own domain
-// (72-74).
+// (140-142).
 
 #include <algorithm>
 #include <filesystem>
@@ -67,16 +67,16 @@ TEST(FleetServiceTest, TrainingOnTwoTwinsOverDdsIsTwoInProcessTwinsBitForBit) {
   std::ofstream(dir + "/config.yaml") << kConfig;
   const std::string config = dir + "/config.yaml";
   std::string out;
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--envs", "2", "--domain", "72",
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--envs", "2", "--domain", "140",
                                       "--out", dir + "/local"},
                     dir + "/local.log", &out),
             0)
       << out;
-  Process a("twin_service", {"--twin", "armA", "--domain", "72", "--config", config}, dir + "/armA.log");
-  Process b("twin_service", {"--twin", "armB", "--domain", "72", "--config", config}, dir + "/armB.log");
-  ASSERT_EQ(WaitForTwin(dir, 72, "armA"), 0) << a.log();
-  ASSERT_EQ(WaitForTwin(dir, 72, "armB"), 0) << b.log();
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--twins", "armA,armB", "--domain", "72", "--out",
+  Process a("twin_service", {"--twin", "armA", "--domain", "140", "--config", config}, dir + "/armA.log");
+  Process b("twin_service", {"--twin", "armB", "--domain", "140", "--config", config}, dir + "/armB.log");
+  ASSERT_EQ(WaitForTwin(dir, 140, "armA"), 0) << a.log();
+  ASSERT_EQ(WaitForTwin(dir, 140, "armB"), 0) << b.log();
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--twins", "armA,armB", "--domain", "140", "--out",
                                       dir + "/dds"},
                     dir + "/dds.log", &out, std::chrono::minutes(3)),
             0)
@@ -91,7 +91,7 @@ TEST(FleetServiceTest, TrainingOnTwoTwinsOverDdsIsTwoInProcessTwinsBitForBit) {
   // so armA four (and stage 2's check), armB two.
   for (const auto& [twin, episodes] : {std::pair<std::string, int>{"armA", 5}, {"armB", 2}}) {
     std::optional<TwinStatus> status;
-    ASSERT_EQ(WaitForTwin(dir, 72, twin, 0, 60.0, &status, &out), 0) << out;
+    ASSERT_EQ(WaitForTwin(dir, 140, twin, 0, 60.0, &status, &out), 0) << out;
     ASSERT_TRUE(status.has_value()) << out;
     EXPECT_EQ(status->resets_accepted, episodes) << twin;
     EXPECT_EQ(status->commands_rejected + status->resets_rejected, 0) << twin;
@@ -110,11 +110,11 @@ TEST(FleetServiceTest, EachTwinOfAFleetFileTrainsUnderItsOwnSettings) {
                                         "  - {id: armD, scenario: loads.yaml, mass_scale: [1.1, 1.2, 1.3]}\n";
   std::string out;
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--fleet", dir + "/fleet.yaml",
-                                      "--domain", "73", "--out", dir + "/local"},
+                                      "--domain", "141", "--out", dir + "/local"},
                     dir + "/local.log", &out),
             0)
       << out;
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--envs", "2", "--domain", "73",
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--envs", "2", "--domain", "141",
                                       "--out", dir + "/plain"},
                     dir + "/plain.log", &out),
             0)
@@ -122,21 +122,21 @@ TEST(FleetServiceTest, EachTwinOfAFleetFileTrainsUnderItsOwnSettings) {
   EXPECT_NE(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/plain/policy.ckpt")) << "the settings do act";
   EXPECT_EQ(ReadText(dir + "/local/fleet/twin-1.yaml"), ReadText(dir + "/loads.yaml")) << "the run keeps them";
 
-  Process c("twin_service", {"--twin", "armC", "--domain", "73", "--config", config}, dir + "/armC.log");
-  Process d("twin_service", {"--twin", "armD", "--domain", "73", "--config", config}, dir + "/armD.log");
-  ASSERT_EQ(WaitForTwin(dir, 73, "armC"), 0) << c.log();
-  ASSERT_EQ(WaitForTwin(dir, 73, "armD"), 0) << d.log();
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--fleet", dir + "/fleet.yaml", "--domain", "73",
+  Process c("twin_service", {"--twin", "armC", "--domain", "141", "--config", config}, dir + "/armC.log");
+  Process d("twin_service", {"--twin", "armD", "--domain", "141", "--config", config}, dir + "/armD.log");
+  ASSERT_EQ(WaitForTwin(dir, 141, "armC"), 0) << c.log();
+  ASSERT_EQ(WaitForTwin(dir, 141, "armD"), 0) << d.log();
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--fleet", dir + "/fleet.yaml", "--domain", "141",
                                       "--out", dir + "/dds"},
                     dir + "/dds.log", &out, std::chrono::minutes(3)),
             0)
       << out << c.log() << d.log();
   // armD took the loads (and they were released at the end), armC none.
   std::optional<TwinStatus> status;
-  ASSERT_EQ(WaitForTwin(dir, 73, "armC", 0, 60.0, &status, &out), 0) << out;
+  ASSERT_EQ(WaitForTwin(dir, 141, "armC", 0, 60.0, &status, &out), 0) << out;
   ASSERT_TRUE(status.has_value()) << out;
   EXPECT_EQ(status->disturbances_accepted, 0);
-  ASSERT_EQ(WaitForTwin(dir, 73, "armD", 0, 60.0, &status, &out), 0) << out;
+  ASSERT_EQ(WaitForTwin(dir, 141, "armD", 0, 60.0, &status, &out), 0) << out;
   ASSERT_TRUE(status.has_value()) << out;
   EXPECT_EQ(status->disturbances_accepted, 2);  // the loads, and their cancel at the end
   EXPECT_EQ(status->last_disturbance, "loads");
@@ -154,7 +154,7 @@ TEST(FleetServiceTest, TheSuiteSpreadOverTwinsIsTheOneTwinSuite) {
   std::string out;
   for (const auto& [name, envs] : {std::pair<std::string, std::string>{"one", "1"}, {"two", "2"}}) {
     ASSERT_EQ(RunTool("agent_service", {"evaluate", "--suite", "paper", "--policy", policy, "--in-process", "--envs",
-                                        envs, "--domain", "74", "--out", dir + "/" + name},
+                                        envs, "--domain", "142", "--out", dir + "/" + name},
                       dir + "/" + name + ".log", &out, std::chrono::minutes(10)),
               0)
         << out;
@@ -170,14 +170,14 @@ TEST(FleetServiceTest, TheSuiteSpreadOverTwinsIsTheOneTwinSuite) {
     std::vector<std::string> a{"evaluate"};
     a.insert(a.end(), part.begin(), part.end());
     a.insert(a.end(), where.begin(), where.end());
-    a.insert(a.end(), {"--domain", "74", "--out", dir + "/" + name});
+    a.insert(a.end(), {"--domain", "142", "--out", dir + "/" + name});
     return a;
   };
   ASSERT_EQ(RunTool("agent_service", args({"--in-process"}, "part"), dir + "/part.log", &out), 0) << out;
-  Process e("twin_service", {"--twin", "armE", "--domain", "74"}, dir + "/armE.log");
-  Process f("twin_service", {"--twin", "armF", "--domain", "74"}, dir + "/armF.log");
-  ASSERT_EQ(WaitForTwin(dir, 74, "armE"), 0) << e.log();
-  ASSERT_EQ(WaitForTwin(dir, 74, "armF"), 0) << f.log();
+  Process e("twin_service", {"--twin", "armE", "--domain", "142"}, dir + "/armE.log");
+  Process f("twin_service", {"--twin", "armF", "--domain", "142"}, dir + "/armF.log");
+  ASSERT_EQ(WaitForTwin(dir, 142, "armE"), 0) << e.log();
+  ASSERT_EQ(WaitForTwin(dir, 142, "armF"), 0) << f.log();
   ASSERT_EQ(RunTool("agent_service", args({"--twins", "armE,armF"}, "dds"), dir + "/dds.log", &out,
                     std::chrono::minutes(5)),
             0)

@@ -2,7 +2,7 @@
 // docs/protocol.md, "Filtering"): its check of serialized samples of every
 // armtwin type as Fast DDS writes them, and by hand in the encodings another
 // vendor may write; the writers' QoS that goes with it. Nothing is written
-// (the QoS test's participant is on domain 69, but writes nothing): the
+// (its participant has a domain of its own, 136): the
 // DDS tests of the filter are in twin_service_test and qos_limits_test.
 
 #include <cstdint>
@@ -126,7 +126,7 @@ TEST(TwinFilterTest, WhatItCannotReadIsLetThrough) {
 // 32), and the per-step writers, whose readers are filtered, add no
 // heartbeat to their samples (armtwin_qos.xml).
 TEST(TwinFilterTest, WritersFilterForAFullDomainAndSendNoHeartbeatWithEachSample) {
-  Participant participant(69, "twin_filter_test");
+  Participant participant(136, "twin_filter_test");
   CommandWriter commands(participant);
   ResetWriter resets(participant);
   StateWriter states(participant);

@@ -210,7 +210,7 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   nameless_cancel.cancel(true);
   bad_disturbances.push_back({nameless_cancel, "disturbance id"});
   bad_disturbances.push_back({disturbance("bad id!"), "disturbance id"});
-  bad_disturbances.push_back({disturbance("kind"), "unknown kind"});
+  bad_disturbances.push_back({disturbance("kind"), "kind: must be joint_torque or ee_wrench, got 7"});
   bad_disturbances.back().first.kind(static_cast<msg::DisturbanceKind>(7));
   ASSERT_TRUE(disturbances.WaitForReaders(1, 3000ms));
   for (const auto& [d, needle] : bad_disturbances) {

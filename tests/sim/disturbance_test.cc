@@ -195,85 +195,85 @@ TEST(DisturbanceTest, ValidateRejectsEachBadField) {
   {
     DisturbanceProfile d;
     d.values(1) = std::nan("");
-    ExpectRejected(d, "disturbance.values[1]");
+    ExpectRejected(d, "values[1]: must be finite, got nan");
   }
   {
     DisturbanceProfile d;
     d.target = DisturbanceTarget::kEndEffectorWrench;
     d.values(5) = HUGE_VAL;
-    ExpectRejected(d, "disturbance.values[5]");
+    ExpectRejected(d, "values[5]: must be");
   }
   {
     DisturbanceProfile d;
     d.values(3) = 1.0;  // a joint torque has only three components
-    ExpectRejected(d, "disturbance.values[3]");
+    ExpectRejected(d, "values[3]: must be");
   }
   {
     DisturbanceProfile d;
     d.start_step = -1;
-    ExpectRejected(d, "disturbance.start_step");
+    ExpectRejected(d, "start_step: must be");
   }
   {
     DisturbanceProfile d;
     d.start_step = 10;
     d.end_step = 5;
-    ExpectRejected(d, "disturbance.end_step (5) must be > start_step (10)");
+    ExpectRejected(d, "end_step: must be -1 (open-ended) or in (start_step = 10, 1e+09], got 5");
   }
   {
     DisturbanceProfile d;
     d.start_step = 10;
     d.end_step = 10;  // an empty window
-    ExpectRejected(d, "disturbance.end_step");
+    ExpectRejected(d, "end_step: must be");
   }
   {
     DisturbanceProfile d;
     d.end_step = -5;  // negative, but not the kOpenEnded sentinel
-    ExpectRejected(d, "disturbance.end_step");
+    ExpectRejected(d, "end_step: must be");
   }
   {
     DisturbanceProfile d;
     d.shape = DisturbanceShape::kImpulse;
-    ExpectRejected(d, "disturbance.end_step");
+    ExpectRejected(d, "end_step: must be");
   }
   {
     DisturbanceProfile d;
     d.shape = DisturbanceShape::kSine;
     d.frequency = 0.0;
-    ExpectRejected(d, "disturbance.frequency");
+    ExpectRejected(d, "frequency: must be");
   }
   {
     DisturbanceProfile d;
     d.shape = DisturbanceShape::kSine;
     d.frequency = -2.0;
-    ExpectRejected(d, "disturbance.frequency");
+    ExpectRejected(d, "frequency: must be");
   }
   {
     DisturbanceProfile d;
     d.frequency = std::nan("");
-    ExpectRejected(d, "disturbance.frequency");
+    ExpectRejected(d, "frequency: must be");
   }
   {
     DisturbanceProfile d;
     d.shape = DisturbanceShape::kSine;
     d.frequency = 1.0;
     d.phase = -HUGE_VAL;
-    ExpectRejected(d, "disturbance.phase");
+    ExpectRejected(d, "phase: must be");
   }
   {
     DisturbanceProfile d;
     d.shape = DisturbanceShape::kRandom;
     d.values(2) = -0.1;
-    ExpectRejected(d, "disturbance.values[2]");
+    ExpectRejected(d, "values[2]: must be");
   }
   {
     DisturbanceProfile d;
     d.shape = static_cast<DisturbanceShape>(17);
-    ExpectRejected(d, "disturbance.shape");
+    ExpectRejected(d, "shape: must be");
   }
   {
     DisturbanceProfile d;
     d.target = static_cast<DisturbanceTarget>(9);
-    ExpectRejected(d, "disturbance.target");
+    ExpectRejected(d, "kind: must be joint_torque or ee_wrench, got 9");
   }
 }
 
@@ -314,12 +314,12 @@ TEST(DisturbanceTest, RandomHoldIsPiecewiseConstantAndFreshEachEpisode) {
 TEST(DisturbanceTest, RandomHoldNeedsItsBlockLength) {
   DisturbanceProfile d;
   d.shape = DisturbanceShape::kRandomHold;
-  ExpectRejected(d, "disturbance.hold_steps");
+  ExpectRejected(d, "hold_steps: must be");
   d.hold_steps = -2;
-  ExpectRejected(d, "disturbance.hold_steps");
+  ExpectRejected(d, "hold_steps: must be");
   DisturbanceProfile constant;
   constant.hold_steps = 5;
-  ExpectRejected(constant, "disturbance.hold_steps");
+  ExpectRejected(constant, "hold_steps: must be");
 }
 
 TEST(DisturbanceTest, ValidateAcceptsGoodProfiles) {
@@ -339,31 +339,112 @@ TEST(DisturbanceTest, NamesRoundTrip) {
   for (DisturbanceShape shape : {DisturbanceShape::kConstant, DisturbanceShape::kImpulse,
                                  DisturbanceShape::kSine, DisturbanceShape::kRandom,
                                  DisturbanceShape::kRandomHold}) {
-    EXPECT_EQ(ParseDisturbanceShape(ToString(shape)), shape) << ToString(shape);
+    EXPECT_EQ(util::ValueOf<DisturbanceShape>(util::NameOf(shape)), shape) << util::NameOf(shape);
   }
   for (DisturbanceTarget target :
        {DisturbanceTarget::kJointTorque, DisturbanceTarget::kEndEffectorWrench}) {
-    EXPECT_EQ(ParseDisturbanceTarget(ToString(target)), target) << ToString(target);
+    EXPECT_EQ(util::ValueOf<DisturbanceTarget>(util::NameOf(target)), target) << util::NameOf(target);
   }
-  EXPECT_EQ(ToString(DisturbanceShape::kSine), "sine");
-  EXPECT_EQ(ToString(DisturbanceTarget::kJointTorque), "joint_torque");
-  EXPECT_EQ(ToString(DisturbanceTarget::kEndEffectorWrench), "ee_wrench");
+  EXPECT_STREQ(util::NameOf(DisturbanceShape::kSine), "sine");
+  EXPECT_STREQ(util::NameOf(DisturbanceTarget::kJointTorque), "joint_torque");
+  EXPECT_STREQ(util::NameOf(DisturbanceTarget::kEndEffectorWrench), "ee_wrench");
+  EXPECT_FALSE(util::ValueOf<DisturbanceShape>("Sine"));
+  EXPECT_FALSE(util::ValueOf<DisturbanceShape>(""));
+  EXPECT_FALSE(util::ValueOf<DisturbanceTarget>("kJointTorque"));
+  EXPECT_EQ(util::Alternatives<DisturbanceShape>(), "constant, impulse, sine, random or random_hold");
 }
 
-TEST(DisturbanceTest, ParseRejectsUnknownNames) {
+// A request that asks for a joint torque in a window, valid as it is.
+DisturbanceRequest Push() {
+  DisturbanceRequest r;
+  r.id = "push";
+  r.values = {0.0, 0.2, 0.0};
+  r.start_step = 10;
+  r.end_step = 20;
+  return r;
+}
+
+std::string RequestError(const DisturbanceRequest& r) {
   try {
-    ParseDisturbanceShape("square");
-    ADD_FAILURE() << "accepted 'square'";
+    ToProfile(r, 100, 0.01, 50.0);
   } catch (const std::invalid_argument& e) {
-    const std::string msg = e.what();
-    for (const char* name : {"square", "constant", "impulse", "sine", "random"}) {
-      EXPECT_NE(msg.find(name), std::string::npos) << msg;
-    }
+    return e.what();
   }
-  EXPECT_THROW(ParseDisturbanceShape("Sine"), std::invalid_argument);
-  EXPECT_THROW(ParseDisturbanceShape(""), std::invalid_argument);
-  EXPECT_THROW(ParseDisturbanceTarget("joint"), std::invalid_argument);
-  EXPECT_THROW(ParseDisturbanceTarget("kJointTorque"), std::invalid_argument);
+  return "accepted";
+}
+
+TEST(DisturbanceTest, ARequestBecomesTheProfileItAsksFor) {
+  DisturbanceProfile p = ToProfile(Push(), 100, 0.01, 50.0);
+  EXPECT_EQ(p.shape, DisturbanceShape::kImpulse);  // a window with an end
+  EXPECT_EQ(p.start_step, 10);
+  EXPECT_EQ(p.end_step, 20);
+  EXPECT_EQ(p.values(1), 0.2);
+  DisturbanceRequest open = Push();
+  open.end_step.reset();
+  EXPECT_EQ(ToProfile(open, 100, 0.01, 50.0).shape, DisturbanceShape::kConstant);
+  EXPECT_EQ(ToProfile(open, 100, 0.01, 50.0).end_step, kOpenEnded);
+  // `now`: from the current step, ceil(duration / period) steps, an impulse.
+  DisturbanceRequest now = Push();
+  now.start_step = 0;
+  now.end_step.reset();
+  now.now = true;
+  now.duration = 0.055;
+  p = ToProfile(now, 100, 0.01, 50.0);
+  EXPECT_EQ(p.start_step, 100);
+  EXPECT_EQ(p.end_step, 106);
+  EXPECT_EQ(p.shape, DisturbanceShape::kImpulse);
+  // A profile's request asks for the profile again.
+  DisturbanceProfile sine;
+  sine.target = DisturbanceTarget::kEndEffectorWrench;
+  sine.shape = DisturbanceShape::kSine;
+  sine.values(4) = 0.3;
+  sine.frequency = 1.5;
+  sine.phase = 0.25;
+  sine.start_step = 7;
+  const DisturbanceProfile again = ToProfile(ToRequest("s", sine), 0, 0.01, 50.0);
+  EXPECT_EQ(again.shape, sine.shape);
+  EXPECT_EQ(again.values, sine.values);
+  EXPECT_EQ(again.frequency, sine.frequency);
+  EXPECT_EQ(again.end_step, kOpenEnded);
+}
+
+TEST(DisturbanceTest, EachRuleOfARequestHasOneMessageNamingItsField) {
+  const auto with = [](auto change) {
+    DisturbanceRequest r = Push();
+    change(r);
+    return RequestError(r);
+  };
+  EXPECT_EQ(RequestError(Push()), "accepted");
+  EXPECT_TRUE(testing::Contains(with([](auto& r) { r.id = "a b"; }), "id: may only hold"));
+  EXPECT_EQ(with([](auto& r) { r.values = {1, 2}; }),
+            "values: must be 3 numbers for a joint_torque (or 6, the last 3 zero), got 2 numbers");
+  EXPECT_EQ(with([](auto& r) {
+              r.kind = DisturbanceTarget::kEndEffectorWrench;
+              r.values = {1, 2, 3};
+            }),
+            "values: must be 6 numbers for an ee_wrench (force N, torque N*m), got 3 numbers");
+  EXPECT_EQ(with([](auto& r) { r.values = {0, 0, 0, 0, 0.1, 0}; }),
+            "values[4]: must be 0 for a joint_torque disturbance (only values 0-2 act), got 0.1");
+  EXPECT_EQ(with([](auto& r) { r.values = {0, 60, 0}; }),
+            "values[1]: must be within +-50 N*m or N (arm.max_disturbance), got 60");
+  EXPECT_EQ(with([](auto& r) { r.duration = 0.5; }),
+            "duration: must be 0 unless now (a window in steps has no duration), got 0.5");
+  EXPECT_EQ(with([](auto& r) {
+              r.now = true;
+              r.duration = 1.0;
+            }),
+            "start_step: must be 0 for a now disturbance (its window is its duration), got 10");
+  EXPECT_EQ(with([](auto& r) {
+              r.now = true;
+              r.start_step = 0;
+            }),
+            "duration: must be in (0, 1e+06] s for a now disturbance, got 0");
+  EXPECT_EQ(with([](auto& r) { r.end_step = 5; }),
+            "end_step: must be -1 (open-ended) or in (start_step = 10, 1e+09], got 5");
+  EXPECT_EQ(with([](auto& r) { r.frequency = 2.0; }),
+            "frequency: must be 0 for shape impulse (only sine uses it), got 2");
+  EXPECT_EQ(with([](auto& r) { r.shape = DisturbanceShape::kRandomHold; }),
+            "hold_steps: must be in [1, 1e+09] for random_hold, got 0");
 }
 
 TEST(DisturbanceTest, SumSplitsByTarget) {

@@ -72,7 +72,7 @@ TEST(ScenarioTest, ErrorsNameTheEntryAndKey) {
   ExpectInvalid("disturbances:\n  - {id: 'a b', kind: joint_torque, values: [0, 0, 0]}\n", "disturbances[0].id");
   ExpectInvalid("disturbances:\n  - {kind: joint_torque, values: [0, 51, 0]}\n", "disturbances[0].values[1]");
   ExpectInvalid("disturbances:\n  - {kind: joint_torque, shape: random_hold, values: [0, 0, 0]}\n",
-                "disturbances[0]: disturbance.hold_steps");
+                "disturbances[0].hold_steps: must be in [1, 1e+09] for random_hold");
   ExpectInvalid("disturbances:\n  - {kind: joint_torque, shape: random_hold, values: [0, 0, 0], hold_steps: 2.5}\n",
                 "disturbances[0].hold_steps");
   ExpectInvalid("disturbances: 3\n", "disturbances");

@@ -18,8 +18,7 @@ const ARROW_M_PER_NM = 0.05;       // torque arrow length per N·m
 const ARROW_MAX_M = 0.6;           // cap for both arrows
 const POLL_MS = 2000;              // /api/twins poll period (no twin known, or stream silent)
 const STALE_S = 3;                 // a twin whose status is older is dimmed
-const ID_RE = /^[A-Za-z0-9_.\-]{1,63}$/;
-// A plain decimal number: rejects "", "abc", "NaN", "Infinity", "0x10".
+// A plain decimal number: "", "abc", "NaN", "Infinity", "0x10" are not.
 const NUMBER_RE = /^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/;
 
 const $ = (id) => document.getElementById(id);
@@ -34,7 +33,7 @@ const view = window.armtwinView = {
   lastEpisode: -1,
   selected: null,      // selected twin id
   lastMessage: '',     // text of #d-message
-  refused: 0,          // submissions refused by the page's own validation
+  refused: 0,          // submissions the service refused (its reason shown as is)
 };
 
 let twins = [];                    // last twin list, sorted by id
@@ -688,64 +687,36 @@ function renderDisturbances() {
   }
 }
 
-// ---------------------------------------------------------------- form validation
+// ---------------------------------------------------------------- the form's body
 
-// Parse "a,b,c" into `count` finite numbers within ±1000; throws a message naming the field.
-function parseValues(text, count) {
+// The page states no rule of its own: it sends what was typed, each number
+// as a number (anything else as the text it is, for the service to name),
+// and shows the service's verdict as is. The service checks with the
+// twin's own rules and messages (sim::ToProfile), before anything is
+// published.
+function asNumber(text) {
+  const p = text.trim();
+  return NUMBER_RE.test(p) ? Number(p) : p;
+}
+function asList(text) {
   const s = text.trim();
-  if (!s) throw `values: enter ${count} comma-separated numbers`;
-  const parts = s.split(',').map((p) => p.trim());
-  const out = parts.map((p, i) => {
-    if (p === '') throw `values: item ${i + 1} is empty`;
-    if (!NUMBER_RE.test(p)) throw `values: '${p}' is not a number`;
-    const v = Number(p);
-    if (!Number.isFinite(v)) throw `values: '${p}' is not finite`;
-    if (Math.abs(v) > 1000) throw `values: '${p}' exceeds |1000|`;
-    return v;
-  });
-  if (out.length !== count) {
-    throw `values: ${count === 3 ? 'joint torque' : 'tip wrench'} needs ${count} numbers, got ${out.length}`;
-  }
-  return out;
-}
-function parseDuration(text) {
-  const p = text.trim();
-  if (!NUMBER_RE.test(p)) throw `duration: '${p}' is not a number`;
-  const v = Number(p);
-  if (!Number.isFinite(v) || v <= 0 || v > 3600) throw `duration: '${p}' must be > 0 and ≤ 3600 s`;
-  return v;
-}
-function parseStep(text, field) {
-  const p = text.trim();
-  if (!/^\d+$/.test(p) || !Number.isSafeInteger(Number(p))) throw `${field}: '${p}' is not a whole number ≥ 0`;
-  return Number(p);
-}
-function checkId(text, field) {
-  const id = text.trim();
-  if (!id) throw `${field}: required`;
-  if (!ID_RE.test(id)) throw `${field}: '${id}' must be 1–63 of A–Z a–z 0–9 _ . -`;
-  return id;
+  return s === '' ? [] : s.split(',').map(asNumber);
 }
 
-// Build the /api/disturb body from the form; throws a message on bad input.
+// The /api/disturb body of the form.
 function disturbBody() {
-  if (!view.selected) throw 'twin: no twin selected';
-  const kind = $('d-kind').value;
-  if (kind !== 'joint_torque' && kind !== 'ee_wrench') throw `kind: '${kind}' is unknown`;
-  const values = parseValues($('d-values').value, kind === 'joint_torque' ? 3 : 6);
-  const id = checkId($('d-id').value, 'id');
-  const body = { twin: view.selected, id, kind, values };
+  const body = {
+    twin: view.selected || '', id: $('d-id').value.trim(), kind: $('d-kind').value,
+    values: asList($('d-values').value),
+  };
   if ($('d-timing').value === 'now') {
     body.now = true;
-    body.duration = parseDuration($('d-duration').value);
+    body.duration = asNumber($('d-duration').value);
   } else {
     body.now = false;
-    body.start_step = parseStep($('d-start').value, 'from step');
+    body.start_step = asNumber($('d-start').value);
     const endText = $('d-end').value.trim();
-    body.end_step = endText === '' ? -1 : parseStep(endText, 'to step');
-    if (body.end_step !== -1 && body.end_step <= body.start_step) {
-      throw `to step: ${body.end_step} must be greater than from step ${body.start_step} (or empty = open-ended)`;
-    }
+    body.end_step = endText === '' ? -1 : asNumber(endText);
   }
   return body;
 }
@@ -769,15 +740,14 @@ function serverError(res) {
 
 $('d-form').addEventListener('submit', async (e) => {
   e.preventDefault();
-  let body;
-  try { body = disturbBody(); } catch (msg) { refuse(String(msg)); return; }
-
+  if (!view.selected) { refuse('twin: no twin selected'); return; }
+  const body = disturbBody();
   const twin = twins.find((t) => t.id === body.twin);
   const submit = $('d-submit');
   submit.disabled = true;
   try {
     const res = await postJson('api/disturb', body);
-    if (!res.ok) { message(serverError(res), true); return; }
+    if (!res.ok) { refuse(serverError(res)); return; }
     message(`sent '${body.id}'`, false);
     pendingAck = {
       twin: body.twin, id: body.id,
@@ -810,7 +780,7 @@ async function sendCancel(what) {
   const body = Object.assign({ twin: view.selected }, what);
   try {
     const res = await postJson('api/cancel', body);
-    if (!res.ok) { message(serverError(res), true); return; }
+    if (!res.ok) { refuse(serverError(res)); return; }
     message(what.all ? 'sent cancel all' : `sent cancel '${what.id}'`, false);
   } catch (err) {
     message(`network: ${err.message || err}`, true);
@@ -819,9 +789,7 @@ async function sendCancel(what) {
 
 $('c-form').addEventListener('submit', (e) => {
   e.preventDefault();
-  let id;
-  try { id = checkId($('c-id').value, 'cancel id'); } catch (msg) { refuse(String(msg)); return; }
-  sendCancel({ id });
+  sendCancel({ id: $('c-id').value.trim() });
 });
 $('c-all').addEventListener('click', (e) => { e.preventDefault(); sendCancel({ all: true }); });
 

@@ -1,0 +1,227 @@
+#pragma once
+
+/// @file
+/// The JSON archives of a struct's Serialize (util/schema.h): JsonReader
+/// reads an object as YamlReader reads a mapping (absent keys keep their
+/// defaults, unknown keys are refused, a wrong type names the key), and
+/// JsonWriter writes every field under its key. Header-only over
+/// nlohmann::json; the writer takes the JSON type, so a file whose key
+/// order matters can use nlohmann::ordered_json.
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "util/schema.h"
+
+namespace armtwin::util {
+
+/// The reading archive over one JSON object.
+class JsonReader {
+ public:
+  /// @param object the object (null reads as empty).
+  /// @param path its key path for messages ("" for a top-level body).
+  /// @throws std::invalid_argument when `object` is neither an object nor null.
+  JsonReader(const nlohmann::json& object, std::string path) : object_(object), path_(std::move(path)) {
+    if (!object_.is_object() && !object_.is_null()) throw std::invalid_argument(Where("expected an object"));
+  }
+
+  template <typename T, typename... Check>
+  void Visit(const char* key, T* value, const Check&...) {
+    known_.insert(key);
+    const nlohmann::json* node = Find(key);
+    if (node != nullptr) Read(*node, KeyPath(key), value);
+  }
+  template <typename T>
+  void Section(const char* key, T* section) {
+    Group(key, [section](JsonReader* child) { section->Serialize(child); });
+  }
+  template <typename Fields>
+  void Group(const char* key, Fields&& fields) {
+    known_.insert(key);
+    const nlohmann::json* node = Find(key);
+    JsonReader child(node != nullptr ? *node : nlohmann::json(), KeyPath(key));
+    fields(&child);
+    child.Finish();
+  }
+  void Allow(const char* key) { known_.insert(key); }
+
+  /// @throws std::invalid_argument naming the keys nobody visited.
+  void Finish() const {
+    if (!object_.is_object()) return;
+    std::string unknown;
+    for (const auto& item : object_.items()) {
+      if (known_.count(item.key()) == 0) unknown += (unknown.empty() ? "" : ", ") + KeyPath(item.key());
+    }
+    if (unknown.empty()) return;
+    std::string allowed;
+    for (const std::string& key : known_) allowed += (allowed.empty() ? "" : ", ") + key;
+    throw std::invalid_argument("unknown key " + unknown + " (allowed" + (path_.empty() ? "" : " in " + path_) +
+                                ": " + allowed + ")");
+  }
+
+ private:
+  const nlohmann::json* Find(const char* key) const {
+    if (!object_.is_object()) return nullptr;
+    const auto found = object_.find(key);
+    return found == object_.end() ? nullptr : &*found;
+  }
+  std::string KeyPath(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  std::string Where(const std::string& what) const { return path_.empty() ? what : path_ + ": " + what; }
+
+  [[noreturn]] static void Fail(const std::string& path, const std::string& expected, const nlohmann::json& node) {
+    throw std::invalid_argument(path + ": expected " + expected + ", got " + node.dump(-1, ' ', true));
+  }
+  static double Number(const nlohmann::json& node, const std::string& path) {
+    if (!node.is_number()) Fail(path, "a number", node);
+    const double value = node.get<double>();
+    if (!std::isfinite(value)) Fail(path, "a finite number", node);
+    return value;
+  }
+  template <typename I>
+  static I Integer(const nlohmann::json& node, const std::string& path) {
+    const char* expected = std::is_unsigned_v<I> ? "a non-negative integer" : "an integer";
+    if (node.is_number_unsigned()) {
+      const auto v = node.get<std::uint64_t>();
+      if (v > static_cast<std::uint64_t>(std::numeric_limits<I>::max())) Fail(path, expected, node);
+      return static_cast<I>(v);
+    }
+    if (node.is_number_integer()) {
+      const auto v = node.get<std::int64_t>();
+      if (std::is_unsigned_v<I> && v < 0) Fail(path, expected, node);
+      if (v < static_cast<std::int64_t>(std::numeric_limits<I>::min()) ||
+          (!std::is_unsigned_v<I> && v > static_cast<std::int64_t>(std::numeric_limits<I>::max()))) {
+        Fail(path, expected, node);
+      }
+      return static_cast<I>(v);
+    }
+    Fail(path, expected, node);
+  }
+  static void Read(const nlohmann::json& node, const std::string& path, double* value) { *value = Number(node, path); }
+  static void Read(const nlohmann::json& node, const std::string& path, bool* value) {
+    if (!node.is_boolean()) Fail(path, "true or false", node);
+    *value = node.get<bool>();
+  }
+  static void Read(const nlohmann::json& node, const std::string& path, std::string* value) {
+    if (!node.is_string()) Fail(path, "a string", node);
+    *value = node.get<std::string>();
+  }
+  static void Read(const nlohmann::json& node, const std::string& path, Eigen::Vector3d* value) {
+    if (!node.is_array() || node.size() != 3) Fail(path, "a list of 3 numbers", node);
+    for (int i = 0; i < 3; ++i) (*value)(i) = Number(node[static_cast<std::size_t>(i)], Item(path, i));
+  }
+  template <typename T>
+  static void Read(const nlohmann::json& node, const std::string& path, std::vector<T>* value) {
+    if (!node.is_array()) Fail(path, "a list", node);
+    std::vector<T> read(node.size());
+    for (std::size_t i = 0; i < node.size(); ++i) Read(node[i], Item(path, i), &read[i]);
+    *value = std::move(read);
+  }
+  // An optional field: null (as JsonWriter writes an unset one) leaves it unset.
+  template <typename T>
+  static void Read(const nlohmann::json& node, const std::string& path, std::optional<T>* value) {
+    if (node.is_null()) {
+      value->reset();
+      return;
+    }
+    T read{};
+    Read(node, path, &read);
+    *value = read;
+  }
+  template <typename T>
+  static void Read(const nlohmann::json& node, const std::string& path, T* value) {
+    if constexpr (std::is_enum_v<T>) {
+      if (!node.is_string()) Fail(path, Alternatives<T>(), node);
+      const std::optional<T> parsed = ValueOf<T>(node.get<std::string>());
+      if (!parsed) Fail(path, Alternatives<T>(), node);
+      *value = *parsed;
+    } else {
+      static_assert(std::is_integral_v<T>, "JsonReader: a field type it cannot read");
+      *value = Integer<T>(node, path);
+    }
+  }
+  static std::string Item(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
+
+  const nlohmann::json& object_;
+  std::string path_;
+  std::set<std::string> known_;
+};
+
+/// Reads `config` from the JSON object `object` through its Serialize,
+/// refusing unknown keys; `path` names its keys in messages. No validation.
+template <typename Config>
+void ReadFields(const nlohmann::json& object, const std::string& path, Config* config) {
+  JsonReader reader(object, path);
+  config->Serialize(&reader);
+  reader.Finish();
+}
+
+/// The writing archive: every field into a JSON object, in declaration
+/// order where the JSON type keeps order (an unset optional as null, an
+/// enum by its word, a Eigen::Vector3d as a list of 3).
+template <typename Json = nlohmann::json>
+class JsonWriter {
+ public:
+  explicit JsonWriter(Json* object) : object_(object) {}
+
+  template <typename T, typename... Check>
+  void Visit(const char* key, T* value, const Check&...) {
+    (*object_)[key] = ToJson(*value);
+  }
+  template <typename T>
+  void Section(const char* key, T* section) {
+    Group(key, [section](JsonWriter* child) { section->Serialize(child); });
+  }
+  template <typename Fields>
+  void Group(const char* key, Fields&& fields) {
+    Json child = Json::object();
+    JsonWriter writer(&child);
+    fields(&writer);
+    (*object_)[key] = std::move(child);
+  }
+  void Allow(const char*) {}
+
+ private:
+  template <typename T>
+  static Json ToJson(const T& value) {
+    if constexpr (std::is_enum_v<T>) {
+      return NameOf(value);
+    } else if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
+      return Json::array({value(0), value(1), value(2)});
+    } else {
+      return value;
+    }
+  }
+  template <typename T>
+  static Json ToJson(const std::optional<T>& value) {
+    return value ? ToJson(*value) : Json(nullptr);
+  }
+  template <typename T>
+  static Json ToJson(const std::vector<T>& values) {
+    Json list = Json::array();
+    for (const T& v : values) list.push_back(ToJson(v));
+    return list;
+  }
+
+  Json* object_;
+};
+
+/// `config`'s fields as a JSON object.
+template <typename Json = nlohmann::json, typename Config>
+Json ToJsonObject(const Config& config) {
+  Json object = Json::object();
+  JsonWriter<Json> writer(&object);
+  const_cast<Config&>(config).Serialize(&writer);
+  return object;
+}
+
+}  // namespace armtwin::util
