@@ -57,6 +57,9 @@ COPY configs configs/
 COPY scenarios scenarios/
 COPY models models/
 COPY scripts/run.sh scripts/report.py scripts/training-cost.py scripts/make-pki.sh scripts/
+# What run.sh and report.py share with the other scripts (process stop, results files).
+COPY scripts/lib scripts/lib/
+COPY scripts/armtwin_tools scripts/armtwin_tools/
 ENV PATH=/opt/armtwin/bin:/opt/armtwin/scripts:${PATH}
 # The commit the image was built from, for the report (there is no .git in
 # the image); last, so that a new commit rebuilds nothing else.

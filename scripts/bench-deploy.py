@@ -23,17 +23,10 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from fleet_procs import stop, write_atomic  # noqa: E402
-
-
-def wait_for(bin_dir, domain, twin, log):
-    subprocess.run([f"{bin_dir}/twinctl", "wait", "--twin", twin, "--domain", str(domain), "--timeout", "60"],
-                   check=True, stdout=log, stderr=subprocess.STDOUT)
+from armtwin_tools import procs, tables
 
 
 def summary(out):
@@ -68,20 +61,19 @@ def main():
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     log = open(out / "bench.log", "w")
-    procs = []
+    started = []
     try:
         common = ["--domain", str(a.domain), "--trajectory", a.trajectory]
         if a.scenario:
             common += ["--scenario", a.scenario]
-        procs.append(subprocess.Popen([f"{bin_dir}/twin_service", "--twin", "lockstep", "--domain", str(a.domain)],
-                                      stdout=log, stderr=subprocess.STDOUT))
+        started.append(procs.start([f"{bin_dir}/twin_service", "--twin", "lockstep", "--domain", a.domain], log))
         realtime = [f"rt{k}" for k in range(a.parallel)]
         rt_flags = ["--realtime-priority", str(a.realtime_priority), "--lock-memory"] if a.realtime_priority else []
         for twin in realtime:
-            procs.append(subprocess.Popen([f"{bin_dir}/twin_service", "--twin", twin, "--domain", str(a.domain),
-                                           "--mode", "realtime"] + rt_flags, stdout=log, stderr=subprocess.STDOUT))
+            started.append(procs.start([f"{bin_dir}/twin_service", "--twin", twin, "--domain", a.domain,
+                                        "--mode", "realtime"] + rt_flags, log))
         for twin in ["lockstep"] + realtime:
-            wait_for(bin_dir, a.domain, twin, log)
+            procs.wait_twin(bin_dir, a.domain, twin, log)
         controllers = a.controllers.split()
         rows = []
         for c in controllers:
@@ -116,20 +108,21 @@ def main():
                  + (f", realtime twins and agents at SCHED_FIFO {a.realtime_priority}, memory locked"
                     if a.realtime_priority else ", realtime twins and agents on the normal scheduler"),
                  "",
-                 "| controller | agent delay | lockstep RMSE | deployed RMSE | ratio | stale periods | "
-                 "latency p50 | latency p99 |",
-                 "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+                 tables.row(["controller", "agent delay", "lockstep RMSE", "deployed RMSE", "ratio",
+                             "stale periods", "latency p50", "latency p99"]),
+                 tables.row(["---"] + ["---:"] * 7)]
         for r in results:
-            lines.append(f"| {r['controller']} | {r['agent_delay_s'] * 1e3:g} ms | {r['lockstep_rmse_m'] * 1e3:.4f} mm | "
-                         f"{r['deployed_rmse_m'] * 1e3:.4f} mm | {r['deployed_rmse_m'] / r['lockstep_rmse_m']:.3f} | "
-                         f"{r['stale_periods']} of {r['steps']} | {r['latency_p50_s'] * 1e3:.3f} ms | "
-                         f"{r['latency_p99_s'] * 1e3:.3f} ms |")
+            lines.append(tables.row([
+                r["controller"], f"{r['agent_delay_s'] * 1e3:g} ms", f"{r['lockstep_rmse_m'] * 1e3:.4f} mm",
+                f"{r['deployed_rmse_m'] * 1e3:.4f} mm", f"{r['deployed_rmse_m'] / r['lockstep_rmse_m']:.3f}",
+                f"{r['stale_periods']} of {r['steps']}", f"{r['latency_p50_s'] * 1e3:.3f} ms",
+                f"{r['latency_p99_s'] * 1e3:.3f} ms"]))
         table = "\n".join(lines) + "\n"
         print(table)
-        write_atomic(out / "bench.md", table)
-        write_atomic(out / "bench.json", json.dumps(results, indent=2) + "\n")
+        tables.write_atomic(out / "bench.md", table)
+        tables.write_json(out / "bench.json", results)
     finally:
-        stop(procs)
+        procs.stop(started)
         log.close()
 
 

@@ -26,31 +26,20 @@ import sys
 import time
 from pathlib import Path
 
+from armtwin_tools.procs import cpu_seconds, rss_kb, start, stop
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "scripts"))
-from fleet_procs import cpu_seconds, stop  # noqa: E402
 
 
 def start_twins(bin_dir, domain, ids, log_dir):
-    procs = []
-    for twin in ids:
-        log = open(log_dir / f"{twin}.log", "w")
-        procs.append(subprocess.Popen([str(bin_dir / "twin_service"), "--twin", twin, "--domain", str(domain)],
-                                      stdout=log, stderr=subprocess.STDOUT, start_new_session=True))
-    return procs
+    return [start([bin_dir / "twin_service", "--twin", twin, "--domain", domain], log_dir / f"{twin}.log",
+                  start_new_session=True) for twin in ids]
 
 
 def listed(bin_dir, domain, timeout):
     out = subprocess.run([str(bin_dir / "twinctl"), "list", "--domain", str(domain), "--timeout", str(timeout)],
                          capture_output=True, text=True, timeout=timeout + 30).stdout
     return {line.split()[0] for line in out.splitlines()[1:] if line.strip()}
-
-
-def rss_kb(pid):
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1])
-    return 0
 
 
 def idle_cpu_share(procs, window):

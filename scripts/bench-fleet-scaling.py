@@ -47,16 +47,18 @@ import sys
 import time
 from pathlib import Path
 
+from armtwin_tools import procs
+from armtwin_tools.procs import cpu_seconds, stop, wait_twin
+from armtwin_tools.tables import median, rule, write_atomic, write_json
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "scripts"))
-from fleet_procs import cpu_seconds, stop, write_atomic  # noqa: E402
 
 
 def wait_for(bin_dir, domain, twin, log):
-    code = subprocess.run([str(bin_dir / "twinctl"), "wait", "--twin", twin, "--domain", str(domain), "--timeout", "60"],
-                          stdout=log, stderr=subprocess.STDOUT).returncode
-    if code != 0:
-        raise SystemExit(f"twin '{twin}' did not answer on domain {domain} (twinctl wait exit {code})")
+    try:
+        wait_twin(bin_dir, domain, twin, log)
+    except subprocess.CalledProcessError as e:
+        raise SystemExit(f"twin '{twin}' did not answer on domain {domain} (twinctl wait exit {e.returncode})")
 
 
 def ratio_value(text, n):
@@ -113,10 +115,8 @@ def run_one(a, bin_dir, mode, n, updates, out):
     try:
         if mode == "dds":
             for twin in ids:
-                twins.append(subprocess.Popen([str(bin_dir / "twin_service"), "--twin", twin, "--domain", str(a.domain),
-                                               "--mode", "lockstep"],
-                                              stdout=open(logs / f"{twin}.log", "w"), stderr=subprocess.STDOUT,
-                                              start_new_session=True))
+                twins.append(procs.start([bin_dir / "twin_service", "--twin", twin, "--domain", a.domain,
+                                          "--mode", "lockstep"], logs / f"{twin}.log", start_new_session=True))
             with open(logs / "wait.log", "w") as log:
                 for twin in ids:
                     wait_for(bin_dir, a.domain, twin, log)
@@ -157,7 +157,7 @@ def table(results):
     head = ("| mode | twins | updates per env step | stage 1 ends | stage 2 ends | env steps (training + checks) "
             "| env steps/s | per env step, µs: act / send / update / receive / observe | learner CPU, µs a step "
             "| twins' CPU, µs a step |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    lines = [head, rule(head.count("|") - 1, compact=True)]
     for r in results:
         t = r["timing"]
         s = t["seconds"]
@@ -178,12 +178,6 @@ def table(results):
     return "\n".join(lines)
 
 
-def median(values):
-    v = sorted(values)
-    n = len(v)
-    return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
-
-
 def summarize(dirs):
     groups = {}
     for d in dirs:
@@ -201,7 +195,7 @@ def summarize(dirs):
             groups.setdefault((r["mode"], r["twins"], r["updates"]), []).append(r)
     head = ("| mode | twins | updates per env step | runs | stage 1 threshold: wall, env steps (median; worst) "
             "| stage 2 threshold: wall, env steps (median; worst) | on threshold (stage 1, 2) | env steps/s (median; worst) |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    lines = [head, rule(head.count("|") - 1, compact=True)]
     for (mode, n, updates), rs in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][1], kv[0][0] != "in-process")):
         cells = []
         for stage in (1, 2):
@@ -259,7 +253,7 @@ def main():
                 if mode not in ("in-process", "dds"):
                     raise SystemExit(f"--modes: '{mode}' is neither in-process nor dds")
                 results.append(run_one(a, bin_dir, mode, n, updates, out))
-                write_atomic(out / "bench.json", json.dumps(results, indent=2) + "\n")
+                write_json(out / "bench.json", results)
     text = table(results)
     header = (f"config {a.config}, seed {a.seed}, scenario {a.scenario}, sets {a.set or 'none'}; "
               f"{os.cpu_count()} cores\n\n")

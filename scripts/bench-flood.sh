@@ -30,13 +30,9 @@ for exe in twin_service agent_service twinctl flood_client; do
   [[ -x $bin/$exe ]] || { echo "bench-flood: no $bin/$exe (build first)" >&2; exit 2; }
 done
 work=$(mktemp -d /tmp/bench-flood.XXXXXX)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT INT TERM
+# shellcheck source-path=SCRIPTDIR source=lib/procs.sh
+source "$(dirname "$0")/lib/procs.sh"
+trap 'procs_cleanup 10 "$work"' EXIT INT TERM
 
 rss() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo 0; }
 evaluate() {  # NAME: one evaluation; prints its wall time in s
@@ -48,9 +44,8 @@ evaluate() {  # NAME: one evaluation; prints its wall time in s
   awk -v a="$start" -v b="$end" 'BEGIN {printf "%.3f", b - a}'
 }
 
-"$bin/twin_service" --domain "$domain" >"$work/twin.log" 2>&1 &
-twin=$!
-pids+=("$twin")
+procs_start "$work/twin.log" "$bin/twin_service" --domain "$domain"
+twin=$PROCS_PID
 "$bin/twinctl" wait --domain "$domain" --timeout 30 >/dev/null
 echo "| run | evaluation wall time, s | trace equals the calm one |"
 echo "| --- | --- | --- |"
@@ -62,12 +57,11 @@ for i in 1 2 3; do
   printf '| calm %d | %.2f | %s |\n' "$i" "$t" "$same"
 done
 before=$(rss "$twin")
-"$bin/flood_client" --domain "$domain" --rate "$rate" --seconds "$seconds" >"$work/flood.log" 2>&1 &
-flood=$!
-pids+=("$flood")
+procs_start "$work/flood.log" "$bin/flood_client" --domain "$domain" --rate "$rate" --seconds "$seconds"
+flood=$PROCS_PID
 peak=$before
 ( while kill -0 "$flood" 2>/dev/null; do r=$(rss "$twin"); echo "$r"; sleep 0.1; done ) >"$work/rss.txt" &
-pids+=("$!")
+procs_track $!
 sleep 2
 flooded=()
 for i in 1 2 3; do
@@ -81,7 +75,7 @@ wait "$flood" || true
 sleep 2
 after=$(rss "$twin")
 peak=$(sort -n "$work/rss.txt" | tail -1)
-median() { printf '%s\n' "$@" | sort -n | sed -n 2p; }
+median() { armtwin_tools tables median "$@"; }
 echo
 echo "median evaluation: calm $(median "${calm[@]}") s, flooded $(median "${flooded[@]}") s," \
      "ratio $(awk -v a="$(median "${flooded[@]}")" -v b="$(median "${calm[@]}")" 'BEGIN {printf "%.2f", a / b}')"

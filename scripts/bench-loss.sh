@@ -78,6 +78,7 @@ LINK_TAG=lossb$$
 link_sweep lossb
 on_exit() {
   link_down
+  procs_stop 3
   local left
   left=$(link_left)
   [[ -z $left ]] || echo "bench-loss: left behind: $left" >&2
@@ -87,15 +88,13 @@ trap 'echo "bench-loss: interrupted" >&2; exit 130' INT TERM
 
 link_up 2>"$out/logs/link.err" || { echo "bench-loss: cannot build the link: $(tail -n 1 "$out/logs/link.err")" >&2; exit 1; }
 
-# timed VAR LOG CMD...: CMD in the background (a signal is handled at once),
+# timed VAR LOG CMD...: procs_run LOG CMD... (a signal is handled at once),
 # its wall time in seconds into VAR; non-zero if CMD failed.
 timed() {
-  local var=$1 log=$2 t0 t1 rc
-  shift 2
+  local var=$1 t0 t1 rc=0
+  shift
   t0=$EPOCHREALTIME
-  "$@" >"$log" 2>&1 &
-  wait $!
-  rc=$?
+  procs_run "$@" || rc=$?
   t1=$EPOCHREALTIME
   printf -v "$var" '%.3f' "$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')"
   return $rc
@@ -113,7 +112,7 @@ awk -v n="$steps" 'BEGIN {
 
 echo "loss,run,find_s,replay_s" >"$out/times.csv"
 find_s="" replay_s=""
-declare -A drop_share
+drops=()  # P:RECEIVED:DROPPED, the link's counts while P was measured
 for p in "${measured[@]}"; do
   link_loss "$p" || { echo "bench-loss: cannot set the loss to $p" >&2; exit 1; }
   ip netns exec "$(link_ns twin)" env ARMTWIN_TRANSPORT=udp "$bin/twin_service" --twin armL --domain $domain \
@@ -132,27 +131,9 @@ for p in "${measured[@]}"; do
     echo "bench-loss: P=$p run $run: found in $find_s s, replayed $steps steps in $replay_s s" >&2
   done
   read -r received dropped < <(link_counts)
-  drop_share[$p]=$(awk -v r="$received" -v d="$dropped" 'BEGIN { printf "%.3f (%d of %d)", r ? d / r : 0, d, r }')
+  drops+=("$p:$received:$dropped")
   link_stop
 done
 
-{
-  echo "| loss P | replay, median (s) | worst (s) | median / P=0 | worst / P=0 | find the twin, median (s) | datagrams dropped |"
-  echo "| --- | --- | --- | --- | --- | --- | --- |"
-  for p in "${measured[@]}"; do
-    awk -F, -v p="$p" -v share="${drop_share[$p]}" '
-      function median(a, n,   i, j, t) {
-        for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
-        return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
-      }
-      NR > 1 && $1 == 0 { base[++nb] = $4 }
-      NR > 1 && $1 == p { r[++n] = $4; f[n] = $3; if ($4 > worst) worst = $4 }
-      END {
-        b = median(base, nb); m = median(r, n)
-        printf "| %s | %.3f | %.3f | %.2f | %.2f | %.3f | %s |\n", p, m, worst, m / b, worst / b, median(f, n), share
-      }' "$out/times.csv"
-  done
-  echo
-  echo "$runs replays of $steps steps per P; $(nproc) cores; $(date -u +%Y-%m-%d)"
-} >"$out/table.md"
+armtwin_tools loss_bench "$out/times.csv" --runs "$runs" --steps "$steps" "${drops[@]}" >"$out/table.md"
 cat "$out/table.md"

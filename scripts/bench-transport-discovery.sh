@@ -38,13 +38,9 @@ done
 export ARMTWIN_TRANSPORT="$transport"
 
 work="$(mktemp -d -t armtwin-transport.XXXXXX)"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
+# shellcheck source-path=SCRIPTDIR source=lib/procs.sh
+source "$(dirname "$0")/lib/procs.sh"
+trap 'procs_cleanup 10 "$work"' EXIT
 
 {
   echo "tau1,tau2,tau3"
@@ -52,8 +48,7 @@ trap cleanup EXIT
 } > "$work/torques.csv"
 
 for k in $(seq 0 $((twins - 1))); do
-  "$bin/twin_service" --twin "arm$k" --domain "$domain" > "$work/twin$k.log" 2>&1 &
-  pids+=($!)
+  procs_start "$work/twin$k.log" "$bin/twin_service" --twin "arm$k" --domain "$domain"
 done
 # Every twin up (over the same transport) before the rounds start.
 for k in $(seq 0 $((twins - 1))); do

@@ -10,12 +10,9 @@ config=${1:-configs/bench/transport.yaml}
 domain=${2:-210}
 bin=build/bin
 out=$(mktemp -d)
-twin=""
-cleanup() {
-  if [[ -n "$twin" ]]; then kill "$twin" 2>/dev/null || true; wait "$twin" 2>/dev/null || true; fi
-  rm -rf "$out"
-}
-trap cleanup EXIT
+# shellcheck source-path=SCRIPTDIR source=lib/procs.sh
+source scripts/lib/procs.sh
+trap 'procs_cleanup 10 "$out"' EXIT
 
 # Sums training and evaluation steps and takes the last wall time from a run's
 # metrics.csv; prints "steps seconds".
@@ -29,8 +26,7 @@ PY
 }
 
 "$bin/agent_service" train --config "$config" --in-process --domain "$domain" --out "$out/inproc" >"$out/inproc.log"
-"$bin/twin_service" --twin bench0 --domain "$domain" >"$out/twin.log" 2>&1 &
-twin=$!
+procs_start "$out/twin.log" "$bin/twin_service" --twin bench0 --domain "$domain"
 "$bin/agent_service" train --config "$config" --twin bench0 --domain "$domain" --out "$out/dds" >"$out/dds.log"
 
 read -r steps_in secs_in < <(totals "$out/inproc/metrics.csv")

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 import matplotlib
+from armtwin_tools.tables import write_atomic
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -292,10 +293,7 @@ def main():
     runs = [(label, r) for label, r in (("sequential", a.training), ("non-sequential", a.joint)) if r]
     if runs:
         out.append(f"![training curves](figures/{plot_training(runs, figures)})")
-    text = "\n".join(out) + "\n"
-    tmp = suite_dir / "report.md.tmp"
-    tmp.write_text(text)
-    tmp.replace(suite_dir / "report.md")
+    write_atomic(suite_dir / "report.md", "\n".join(out) + "\n")
     print(f"report: {suite_dir / 'report.md'}")
 
 

@@ -145,21 +145,17 @@ logs=$out/logs
 bin=$build_dir/bin
 
 # --- processes: every one started is stopped, whatever happens ----------
+# shellcheck source-path=SCRIPTDIR source=lib/procs.sh
+source "$root/scripts/lib/procs.sh"
 pids=()      # long-running services
 child=""     # the foreground step, run in the background so a signal interrupts the wait
 goals_missed=0  # --require-goals and a goal missed: exit 4, not a failure of the job
-stop_pid() {
-  local pid=$1
-  kill -0 "$pid" 2>/dev/null || return 0
-  kill -TERM "$pid" 2>/dev/null || true
-  for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || return 0; sleep 0.1; done
-  kill -KILL "$pid" 2>/dev/null || true
-}
+# Stops processes: SIGTERM, SIGKILL to any still running 5 s later.
+stop_pid() { procs_stop 5 "$@"; }
 cleanup() {
   local rc=$?
   trap - EXIT INT TERM
-  [[ -z "$child" ]] || stop_pid "$child"
-  for pid in "${pids[@]}"; do stop_pid "$pid"; done
+  stop_pid "$child" "${pids[@]}"
   wait 2>/dev/null || true
   if [[ $rc -ne 0 && ! ( $rc -eq 4 && $goals_missed -eq 1 ) ]]; then
     echo "run.sh: FAILED (exit $rc); logs in $logs" >&2

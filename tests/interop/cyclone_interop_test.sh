@@ -25,16 +25,12 @@ load=0,0.3,0
 
 rm -rf "$dir"
 mkdir -p "$dir"
-twin_pid=
+# shellcheck source-path=SCRIPTDIR source=../../scripts/lib/procs.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../../scripts/lib/procs.sh"
 # Every process this test starts stops with it, however it ends.
 cleanup() {
   local status=$?
-  if [[ -n $twin_pid ]] && kill -0 "$twin_pid" 2>/dev/null; then
-    kill -TERM "$twin_pid" 2>/dev/null || true
-    for _ in $(seq 50); do kill -0 "$twin_pid" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$twin_pid" 2>/dev/null || true
-    wait "$twin_pid" 2>/dev/null || true
-  fi
+  procs_stop 5
   if [[ $status -ne 0 ]]; then
     echo "cyclone_interop: FAILED (exit $status); the twin's log, $dir/twin.log, ends:"
     tail -n 20 "$dir/twin.log" 2>/dev/null || true
@@ -65,8 +61,8 @@ awk 'BEGIN {
   }
 }' > "$dir/torques.csv"
 
-"$twin_service" --domain "$domain" --twin "$twin" > "$dir/twin.log" 2>&1 &
-twin_pid=$!
+procs_start "$dir/twin.log" "$twin_service" --domain "$domain" --twin "$twin"
+twin_pid=$PROCS_PID
 
 # 1-2. Found, matched, replayed: the same bytes as arm_sim's.
 run_client replay replay --torques "$dir/torques.csv" --out "$dir/cyclone.csv" "${initial[@]}" \

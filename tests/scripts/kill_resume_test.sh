@@ -27,13 +27,9 @@ set -uo pipefail
 build_dir=$(cd "$1" && pwd)
 agent=$build_dir/bin/agent_service
 work=$(mktemp -d "${TMPDIR:-/tmp}/kill_resume_test.XXXXXX")
-pids=()
-cleanup() {
-  local pid
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  rm -rf "$work"
-}
-trap cleanup EXIT
+# shellcheck source-path=SCRIPTDIR source=../../scripts/lib/procs.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../../scripts/lib/procs.sh"
+trap 'procs_cleanup 0 "$work"' EXIT  # no grace: what still runs is killed at once
 failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
@@ -64,7 +60,7 @@ own_files=" config.yaml metrics.csv checkpoint.ckpt policy.ckpt best.ckpt best.j
 "$agent" train --config "$work/config.yaml" --in-process --domain 133 --out "$work/straight" \
   >"$work/straight.log" 2>&1 &
 straight=$!
-pids+=("$straight")
+procs_track "$straight"
 
 # `agent_service train` into $run: a resume when there is a checkpoint.
 start() {
@@ -145,7 +141,7 @@ for ((k = 1; k <= kills; k++)); do
   log=$work/start-$k.log
   start "$log"
   pid=$!
-  pids+=("$pid")
+  procs_track "$pid"
   if ((k % 5 == 0)); then
     await_episodes "$pid" $((1 + RANDOM % 10)) "$from"
     await_write "$pid"
@@ -176,7 +172,7 @@ echo "$kills kills in $((SECONDS - began)) s, the last after episode $(last_epis
 log=$work/last.log
 start "$log"
 pid=$!
-pids+=("$pid")
+procs_track "$pid"
 wait "$pid"
 rc=$?
 [[ $rc -eq 0 ]] || { fail "the last resume exited $rc"; tail -n 5 "$log" >&2; }

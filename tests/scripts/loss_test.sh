@@ -46,12 +46,9 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/loss_test.XXXXXX")
 failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
-pids=()
 cleanup() {
-  local pid
   link_down
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  rm -rf "$work"
+  procs_cleanup 3 "$work"
 }
 trap cleanup EXIT
 trap 'echo "loss_test: interrupted" >&2; exit 130' INT
@@ -62,16 +59,6 @@ if ! link_up 2>"$work/link.err"; then
   exit 77
 fi
 
-# run LOG CMD...: CMD in the background, waited for, so that a signal is
-# handled at once (a foreground child would delay the trap until it ends).
-run() {
-  local log=$1
-  shift
-  "$@" >"$log" 2>&1 &
-  local pid=$!
-  pids+=("$pid")
-  wait "$pid"
-}
 now() { date +%s.%N; }
 seconds() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.2f", b - a}'; }
 # metrics.csv without its wall-time columns (11 and 12)
@@ -106,7 +93,7 @@ pair2: *pair
 stage1: {trajectory: circle2d, threshold: 0.00001, max_episodes: 2, points: 50}
 stage2: {trajectory: helix3d, threshold: 0.00001, max_episodes: 2, points: 50}
 EOF
-run "$work/local_train.log" "$bin/agent_service" train --config "$work/train.yaml" --in-process \
+procs_run "$work/local_train.log" "$bin/agent_service" train --config "$work/train.yaml" --in-process \
   --out "$work/local_train" || { fail "in-process training failed"; tail -n 20 "$work/local_train.log" >&2; }
 
 # --- each loss ------------------------------------------------------------------
@@ -117,7 +104,7 @@ start_twin() {
   shift 2
   ip netns exec "$(link_ns twin)" env ARMTWIN_TRANSPORT=udp "$bin/twin_service" --twin "$id" --domain "$domain" \
     "$@" >"$work/twin_${id}_$p.log" 2>&1 &
-  pids+=($!)
+  procs_track $!
 }
 
 summary=()
@@ -127,19 +114,19 @@ for p in "${losses[@]}"; do
   start_twin armT $train_domain --config "$work/train.yaml"
 
   t0=$(now)
-  run "$work/wait_armR_$p.log" link_exec agent "$bin/twinctl" wait --twin armR --domain $replay_domain \
+  procs_run "$work/wait_armR_$p.log" link_exec agent "$bin/twinctl" wait --twin armR --domain $replay_domain \
     --timeout $timeout || { fail "P=$p: armR did not answer across the link"; cat "$work/wait_armR_$p.log" >&2; }
-  run "$work/wait_armT_$p.log" link_exec agent "$bin/twinctl" wait --twin armT --domain $train_domain \
+  procs_run "$work/wait_armT_$p.log" link_exec agent "$bin/twinctl" wait --twin armT --domain $train_domain \
     --timeout $timeout || { fail "P=$p: armT did not answer across the link"; cat "$work/wait_armT_$p.log" >&2; }
   t1=$(now)
 
-  run "$work/replay_$p.log" link_exec agent "$bin/twinctl" replay --twin armR --domain $replay_domain \
+  procs_run "$work/replay_$p.log" link_exec agent "$bin/twinctl" replay --twin armR --domain $replay_domain \
     --timeout $timeout --torques "$work/torques.csv" --out "$work/dds_$p.csv" "${initial[@]}" ||
     { fail "P=$p: the replay failed"; tail -n 5 "$work/replay_$p.log" >&2; }
   t2=$(now)
   cmp "$work/dds_$p.csv" "$work/sim.csv" || fail "P=$p: the replay over the lossy link differs from arm_sim's"
 
-  run "$work/train_$p.log" link_exec agent "$bin/agent_service" train --config "$work/train.yaml" --twin armT \
+  procs_run "$work/train_$p.log" link_exec agent "$bin/agent_service" train --config "$work/train.yaml" --twin armT \
     --domain $train_domain --timeout $timeout --out "$work/train_$p" ||
     { fail "P=$p: the training failed"; tail -n 20 "$work/train_$p.log" >&2; }
   t3=$(now)
@@ -162,7 +149,7 @@ echo "| --- | --- | --- | --- | --- |"
 printf '%s\n' "${summary[@]}"
 
 # --- cleanup leaves nothing -----------------------------------------------------
-started=("${pids[@]}")
+started=("${PROCS_PIDS[@]}")
 cleanup
 trap - EXIT
 for pid in "${started[@]}"; do

@@ -37,53 +37,23 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/netns_test.XXXXXX")
 failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
-pids=()
+# shellcheck source-path=SCRIPTDIR source=../../scripts/lib/procs.sh
+source "$root/scripts/lib/procs.sh"
 cleanup() {
   # Every process in the namespaces (what this test started there, and
-  # anything they started), then the ones it recorded.
-  local ns pid
-  for ns in "$ns_learner" "$ns_twins" "$ns_ds" "$ns_switch"; do
-    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -TERM "$pid" 2>/dev/null; done
-  done
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  sleep 0.5
-  for ns in "$ns_learner" "$ns_twins" "$ns_ds" "$ns_switch"; do
-    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
-  done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  # Deleting a namespace deletes the veth ends in it, and their peers.
-  for ns in "$ns_learner" "$ns_twins" "$ns_ds" "$ns_switch"; do ip netns del "$ns" 2>/dev/null; done
-  rm -rf "$work"
+  # anything they started), then the namespaces: deleting one deletes the
+  # veth ends in it, and their peers. Then the processes it recorded.
+  armtwin_tools netns down "$tag"
+  procs_cleanup 3 "$work"
 }
 trap cleanup EXIT
 
 # --- the network ----------------------------------------------------------
 # Any step failing here is the machine's (no CAP_SYS_ADMIN, no veth, no
 # netfilter, as in an unprivileged container), not armtwin's: skipped.
-setup_network() {
-  ip netns add "$ns_switch" &&
-    ip -n "$ns_switch" link add br0 type bridge &&
-    ip -n "$ns_switch" link set br0 up || return 1
-  local i=1 ns
-  for ns in "$ns_ds" "$ns_twins" "$ns_learner"; do
-    ip netns add "$ns" &&
-      ip link add "${tag}v$i" netns "$ns" type veth peer name "p$i" netns "$ns_switch" &&
-      ip -n "$ns" link set "${tag}v$i" name eth0 &&
-      ip -n "$ns" addr add "10.231.0.$i/24" dev eth0 &&
-      ip -n "$ns" link set eth0 multicast off &&
-      # Linux sends to a multicast group through an interface whatever its
-      # MULTICAST flag, so the hosts also drop it, both ways.
-      ip netns exec "$ns" iptables -A OUTPUT -o eth0 -d 224.0.0.0/4 -j DROP &&
-      ip netns exec "$ns" iptables -A INPUT -i eth0 -d 224.0.0.0/4 -j DROP &&
-      ip -n "$ns" link set eth0 up &&
-      ip -n "$ns" link set lo up &&
-      ip -n "$ns_switch" link set "p$i" master br0 &&
-      ip -n "$ns_switch" link set "p$i" multicast off &&
-      ip -n "$ns_switch" link set "p$i" up || return 1
-    i=$((i + 1))
-  done
-}
-if ! setup_network 2>"$work/netns.err"; then
+# Multicast off and dropped on every host's link.
+if ! armtwin_tools netns star "$tag" --subnet 10.231.0 --switch switch --multicast off ds:1 twins:2 learner:3 \
+  2>"$work/netns.err"; then
   echo "SKIP: cannot build the test network here: $(tail -n 1 "$work/netns.err")"
   exit 77
 fi
@@ -96,14 +66,14 @@ in_ns() {  # in_ns NS CMD...: CMD in NS, UDP only, a client of the server
 
 # --- the services -----------------------------------------------------------
 ip netns exec "$ns_ds" fast-discovery-server -i 0 -l 10.231.0.1 -p 11811 >"$work/ds.log" 2>&1 &
-pids+=($!)
+procs_track $!
 # Started with ip netns exec itself (not through in_ns, a function, whose
 # subshell would be what $! names): it execs its program, so $! is the
 # service's own pid.
 for twin in armA armB; do
   ip netns exec "$ns_twins" env ARMTWIN_TRANSPORT=udp ROS_DISCOVERY_SERVER=10.231.0.1:11811 \
     "$bin/twin_service" --twin "$twin" --domain $domain >"$work/twin_$twin.log" 2>&1 &
-  pids+=($!)
+  procs_track $!
 done
 in_ns "$ns_learner" "$bin/twinctl" wait --twin armA --domain $domain --timeout 20 >"$work/wait.log" 2>&1 ||
   { fail "armA never answered through the server"; cat "$work/wait.log" >&2; }
@@ -115,7 +85,7 @@ in_ns "$ns_learner" "$bin/twinctl" wait --twin armB --domain $domain --timeout 2
 # from the learner's namespace either.
 ip netns exec "$ns_twins" env ARMTWIN_TRANSPORT=udp "$bin/twin_service" --twin armM --domain $domain \
   >"$work/twin_armM.log" 2>&1 &
-pids+=($!)
+procs_track $!
 ip netns exec "$ns_twins" env ARMTWIN_TRANSPORT=udp "$bin/twinctl" wait --twin armM --domain $domain --timeout 20 \
   >>"$work/wait.log" 2>&1 || { fail "armM never answered in its own namespace"; cat "$work/wait.log" >&2; }
 rc=0
@@ -153,7 +123,7 @@ EOF
   { fail "summary.json differs"; cat "$work/summary.log" >&2; }
 
 # --- cleanup leaves nothing -------------------------------------------------
-started=("${pids[@]}")
+started=("${PROCS_PIDS[@]}")
 cleanup
 trap - EXIT
 for pid in "${started[@]}"; do

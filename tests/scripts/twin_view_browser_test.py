@@ -27,13 +27,16 @@ import base64
 import json
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import sys
 import tempfile
 import time
 import urllib.request
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+from armtwin_tools import procs  # noqa: E402
+from armtwin_tools.procs import cpu_seconds  # noqa: E402
 
 SKIP = 77
 
@@ -105,18 +108,8 @@ class Browser:
             self.ws.close()
         except Exception:
             pass
-        self.process.terminate()
-        try:
-            self.process.wait(10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
+        procs.stop([self.process])
         shutil.rmtree(self.profile, ignore_errors=True)
-
-
-def cpu_seconds(pid):
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main():
@@ -144,8 +137,7 @@ def main():
     started = []
 
     def start(name, argv):
-        log = open(os.path.join(args.out, name + ".log"), "w")
-        p = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
+        p = procs.start(argv, os.path.join(args.out, name + ".log"))
         started.append(p)
         return p
 
@@ -252,13 +244,7 @@ def main():
     finally:
         if browser is not None:
             browser.close()
-        for p in started:
-            p.send_signal(signal.SIGTERM)
-        for p in started:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        procs.stop(started)
 
 
 def shoot(websocket, args):
