@@ -10,6 +10,7 @@ configure_file(qos/armtwin_qos.xml ${CMAKE_BINARY_DIR}/share/armtwin/armtwin_qos
 add_library(armtwin_dds
   dds/convert.cc
   dds/dds.cc
+  dds/disturbance_publisher.cc
   dds/security.cc
   dds/twin_client.cc
 )
@@ -21,9 +22,9 @@ target_link_libraries(armtwin_dds
   PUBLIC armtwin_idl armtwin_sim fastrtps
   PRIVATE spdlog::spdlog armtwin_warnings)
 
-add_library(armtwin_dds_environment dds/dds_environment.cc)
+add_library(armtwin_dds_environment dds/agent_wiring.cc dds/dds_environment.cc)
 target_link_libraries(armtwin_dds_environment
-  PUBLIC armtwin_dds armtwin_agent
+  PUBLIC armtwin_dds armtwin_agent CLI11::CLI11
   PRIVATE spdlog::spdlog armtwin_warnings)
 
 add_executable(arm_sim arm_sim/main.cc)
@@ -36,8 +37,13 @@ target_link_libraries(twin_service PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdl
 add_executable(disturbance_service disturbance_service/main.cc)
 target_link_libraries(disturbance_service PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
 
+# twinctl's subcommands, a library its main.cc wires.
+add_library(armtwin_twinctl twinctl/twinctl.cc)
+target_link_libraries(armtwin_twinctl
+  PUBLIC armtwin_dds CLI11::CLI11
+  PRIVATE spdlog::spdlog armtwin_warnings)
 add_executable(twinctl twinctl/main.cc)
-target_link_libraries(twinctl PRIVATE armtwin_dds CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+target_link_libraries(twinctl PRIVATE armtwin_twinctl spdlog::spdlog armtwin_warnings)
 
 add_executable(twin_view twin_view/main.cc twin_view/twin_view.cc)
 target_compile_definitions(twin_view PRIVATE

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "services/dds/convert.h"
+#include "services/dds/disturbance_publisher.h"
 
 namespace armtwin::services {
 
@@ -95,12 +96,16 @@ DisturbanceWriter& DdsEnvironment::disturbance_writer() {
 void DdsEnvironment::HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
   held_before_ = held_disturbances();
   if (scenario.empty()) return;
-  const std::uint64_t accepted = statuses_.last()->disturbances_accepted();
-  for (const auto& d : scenario) disturbance_writer().Write(ToDisturbanceMessage(client_.twin_id(), d.id, d.profile));
-  const std::uint64_t expected = accepted + scenario.size();
-  if (!statuses_.Await(std::chrono::steady_clock::now() + timeout_,
-                       [expected](const msg::ServiceStatus& s) { return s.disturbances_accepted() >= expected; })) {
-    throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances");
+  std::vector<msg::Disturbance> messages;
+  for (const auto& d : scenario) messages.push_back(ToDisturbanceMessage(client_.twin_id(), d.id, d.profile));
+  DisturbancePublisher publisher(disturbance_writer(), statuses_);
+  const DisturbanceVerdict verdict = publisher.Publish(messages, std::chrono::steady_clock::now() + timeout_);
+  switch (verdict.outcome) {
+    case DisturbanceVerdict::Outcome::kAccepted: return;
+    case DisturbanceVerdict::Outcome::kRejected:
+      throw std::invalid_argument("twin '" + client_.twin_id() + "' rejected the scenario: " + verdict.reason);
+    case DisturbanceVerdict::Outcome::kNoAnswer:
+      throw TwinUnavailable("the twin did not acknowledge the scenario's disturbances (" + verdict.reason + ")");
   }
 }
 

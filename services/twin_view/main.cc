@@ -153,11 +153,30 @@ int Run(int argc, char** argv) {
           return out.empty() || sink.write(out.data(), out.size());
         });
   });
+  // The twin's verdict, as the page shows it: 200 taken (or 202 sent to a
+  // twin not heard from yet), 422 the twin's reason for refusing, 504 no
+  // answer (within 5 s); 400 for what the twin's rules refuse before
+  // anything is sent.
   const auto post = [&](const char* path, auto act) {
     server.Post(path, [&view, act](const httplib::Request& req, httplib::Response& res) {
       try {
-        const json body = json::parse(req.body);
-        Reply(res, 200, {{"ok", true}, {"id", act(view, body)}});
+        const TwinView::Sent sent = act(view, json::parse(req.body));
+        if (!sent.verdict) {
+          Reply(res, 202, {{"ok", true}, {"id", sent.id}, {"verdict", "sent"}});
+          return;
+        }
+        switch (sent.verdict->outcome) {
+          case DisturbanceVerdict::Outcome::kAccepted:
+            Reply(res, 200, {{"ok", true}, {"id", sent.id}, {"verdict", "accepted"},
+                             {"active", sent.verdict->status->active_disturbances()}});
+            return;
+          case DisturbanceVerdict::Outcome::kRejected:
+            Reply(res, 422, {{"error", "the twin rejected '" + sent.id + "': " + sent.verdict->reason}});
+            return;
+          case DisturbanceVerdict::Outcome::kNoAnswer:
+            Reply(res, 504, {{"error", sent.verdict->reason}});
+            return;
+        }
       } catch (const json::exception& e) {
         Reply(res, 400, {{"error", std::string("not JSON: ") + e.what()}});
       } catch (const std::invalid_argument& e) {
@@ -167,8 +186,8 @@ int Run(int argc, char** argv) {
       }
     });
   };
-  post("/api/disturb", [](TwinView& v, const json& body) { return v.Disturb(body); });
-  post("/api/cancel", [](TwinView& v, const json& body) { return v.Cancel(body); });
+  post("/api/disturb", [](TwinView& v, const json& body) { return v.Disturb(body, std::chrono::seconds(5)); });
+  post("/api/cancel", [](TwinView& v, const json& body) { return v.Cancel(body, std::chrono::seconds(5)); });
 
   if (!server.bind_to_port(bind, port)) {
     done = true;

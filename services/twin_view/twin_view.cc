@@ -84,6 +84,7 @@ void TwinView::Take() {
     Twin& twin = twins_[status.twin_id().to_string()];
     twin.status = status;
     twin.status_time = Clock::now();
+    status_arrived_.notify_all();
   }
   msg::JointState state;
   while (states_.Take(&state)) {
@@ -255,7 +256,7 @@ std::optional<json> TwinView::ReferenceAfter(const std::string& id, std::uint64_
   return json{{"twin", id}, {"episode", r.episode()}, {"trajectory", r.trajectory().to_string()}, {"points", points}};
 }
 
-std::string TwinView::Disturb(const json& body) {
+TwinView::Sent TwinView::Disturb(const json& body, std::chrono::milliseconds timeout) {
   const std::string twin = Field<std::string>(body, "twin");
   sim::CheckId(twin, "twin");
   // The body is a sim::DisturbanceRequest beside its twin: its fields, and
@@ -268,11 +269,10 @@ std::string TwinView::Disturb(const json& body) {
   // (the twin would reject it all the same). The step and period only place
   // a `now` window, which the twin places itself on its own clock.
   sim::ToProfile(request, 0, 1.0, options_.model.max_disturbance);
-  writer_.Write(ToDisturbanceMessage(twin, request));
-  return request.id;
+  return Publish(twin, ToDisturbanceMessage(twin, request), timeout);
 }
 
-std::string TwinView::Cancel(const json& body) {
+TwinView::Sent TwinView::Cancel(const json& body, std::chrono::milliseconds timeout) {
   const std::string twin = Field<std::string>(body, "twin");
   sim::CheckId(twin, "twin");
   const bool all = body.contains("all") && Field<bool>(body, "all");
@@ -283,8 +283,31 @@ std::string TwinView::Cancel(const json& body) {
   d.disturbance_id(id);
   d.cancel(true);
   CheckCancel(d);
-  writer_.Write(d);
-  return id;
+  return Publish(twin, d, timeout);
+}
+
+TwinView::Sent TwinView::Publish(const std::string& twin, const msg::Disturbance& message,
+                                 std::chrono::milliseconds timeout) {
+  Sent sent{message.disturbance_id().to_string(), std::nullopt};
+  std::unique_lock<std::mutex> lock(mutex_);
+  const auto found = twins_.find(twin);
+  const std::optional<msg::ServiceStatus> before =
+      found != twins_.end() ? found->second.status : std::optional<msg::ServiceStatus>();
+  writer_.Write(message);
+  if (!before) return sent;
+  std::optional<DisturbanceVerdict> heard;
+  status_arrived_.wait_for(lock, timeout, [&] {
+    heard = VerdictOf(*before, *twins_[twin].status, sent.id, 1);
+    return heard.has_value();
+  });
+  if (!heard) {
+    heard = DisturbanceVerdict{DisturbanceVerdict::Outcome::kNoAnswer,
+                               "twin '" + twin + "' did not acknowledge '" + sent.id + "' within " +
+                                   util::ShowValue(std::chrono::duration<double>(timeout).count()) + " s",
+                               twins_[twin].status};
+  }
+  sent.verdict = heard;
+  return sent;
 }
 
 }  // namespace armtwin::services

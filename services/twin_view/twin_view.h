@@ -5,9 +5,11 @@
 /// (docs/twin_view.md). It reads the statuses, states, metrics and
 /// disturbances of every twin, keeps the latest of each, and publishes the
 /// disturbances the page's form sends, validated like the twin validates
-/// them. Thread-safe: one thread runs Run(), the HTTP threads read.
+/// them, and hears the twin's verdict. Thread-safe: one thread runs Run(), the HTTP threads read.
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -19,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "services/dds/dds.h"
+#include "services/dds/disturbance_publisher.h"
 #include "services/dds/twin_client.h"
 #include "sim/arm_model.h"
 
@@ -56,11 +59,20 @@ class TwinView {
   /// `*seq` (updated).
   std::optional<nlohmann::json> ReferenceAfter(const std::string& twin, std::uint64_t* seq) const;
 
+  /// What became of a disturbance (or cancel) the page sent.
+  struct Sent {
+    std::string id;
+    /// The twin's verdict (DisturbancePublisher's rule); none when the
+    /// twin has not been heard from yet (it takes the durable sample when
+    /// it starts).
+    std::optional<DisturbanceVerdict> verdict;
+  };
   /// Publishes the disturbance (or cancel) `body` describes, the page's
-  /// JSON; throws std::invalid_argument naming the field when it is not
-  /// one the twin would take.
-  std::string Disturb(const nlohmann::json& body);
-  std::string Cancel(const nlohmann::json& body);
+  /// JSON, and waits up to `timeout` for the twin's verdict, read from its
+  /// status (VerdictOf). Throws std::invalid_argument naming the field when
+  /// it is not one the twin would take (the twin's rules: nothing is sent).
+  Sent Disturb(const nlohmann::json& body, std::chrono::milliseconds timeout);
+  Sent Cancel(const nlohmann::json& body, std::chrono::milliseconds timeout);
 
   /// The joint positions of the arm at `q`: base, shoulder (joint 2),
   /// elbow (joint 3), tip; world frame, m.
@@ -83,6 +95,8 @@ class TwinView {
   };
 
   void Take();
+  // Publishes `message` for `twin` and waits for the verdict.
+  Sent Publish(const std::string& twin, const msg::Disturbance& message, std::chrono::milliseconds timeout);
 
   TwinViewOptions options_;
   Participant observer_;
@@ -94,6 +108,7 @@ class TwinView {
   ReferenceReader references_;
   DisturbanceWriter writer_;
   mutable std::mutex mutex_;
+  std::condition_variable status_arrived_;
   std::map<std::string, Twin> twins_;
 };
 

@@ -46,7 +46,6 @@ let disturbances = [];             // from the last disturbances event
 let episodes = [];                 // from the last metrics event
 let reference = null;              // {episode, points} from the reference event
 let referenceDirty = false;
-let pendingAck = null;             // {twin, id, rejected} waiting for the twin's status
 let lastFrameTime = 0;
 
 // Tip trace: flat xyz array, oldest first.
@@ -129,7 +128,6 @@ function setTwins(list) {
   twins = list.slice().sort((a, b) => (a.id < b.id ? -1 : a.id > b.id ? 1 : 0));
   lastTwinsTime = performance.now();
   renderTwins();
-  checkAck();
   if (!view.selected && twins.length) selectTwin(twins[0].id);
 }
 
@@ -742,17 +740,13 @@ $('d-form').addEventListener('submit', async (e) => {
   e.preventDefault();
   if (!view.selected) { refuse('twin: no twin selected'); return; }
   const body = disturbBody();
-  const twin = twins.find((t) => t.id === body.twin);
   const submit = $('d-submit');
   submit.disabled = true;
+  message(`sent '${body.id}', waiting for the twin`, false);
   try {
     const res = await postJson('api/disturb', body);
     if (!res.ok) { refuse(serverError(res)); return; }
-    message(`sent '${body.id}'`, false);
-    pendingAck = {
-      twin: body.twin, id: body.id,
-      rejected: twin ? Number(twin.disturbances_rejected) : null,
-    };
+    message(verdictText(res.data, body.id), false);
     $('c-id').value = body.id;      // ready to cancel what was just sent
     $('d-id').value = newDefaultId();
   } catch (err) {
@@ -762,17 +756,10 @@ $('d-form').addEventListener('submit', async (e) => {
   }
 });
 
-// Called on every twin list update: has the twin taken our last disturbance?
-function checkAck() {
-  if (!pendingAck) return;
-  const t = twins.find((x) => x.id === pendingAck.twin);
-  if (!t || t.last_disturbance !== pendingAck.id) return;
-  let text = `twin acknowledged '${pendingAck.id}'`;
-  if (pendingAck.rejected !== null && Number(t.disturbances_rejected) > pendingAck.rejected && t.last_rejection) {
-    text += ` (twin reports a rejection: ${t.last_rejection})`;
-  }
-  pendingAck = null;
-  message(text, false);
+// The service's reply in words: it waited for the twin's own verdict.
+function verdictText(data, id) {
+  if (data && data.verdict === 'accepted') return `twin acknowledged '${id}' (${data.active} active)`;
+  return `sent '${id}' (the twin has not been heard from yet; it takes it when it starts)`;
 }
 
 async function sendCancel(what) {
@@ -781,7 +768,7 @@ async function sendCancel(what) {
   try {
     const res = await postJson('api/cancel', body);
     if (!res.ok) { refuse(serverError(res)); return; }
-    message(what.all ? 'sent cancel all' : `sent cancel '${what.id}'`, false);
+    message(verdictText(res.data, what.all ? 'cancel all' : `cancel of ${what.id}`), false);
   } catch (err) {
     message(`network: ${err.message || err}`, true);
   }

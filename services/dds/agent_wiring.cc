@@ -1,0 +1,171 @@
+#include "services/dds/agent_wiring.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "services/dds/convert.h"
+#include "services/dds/security.h"
+#include "sim/id.h"
+
+namespace armtwin::services {
+
+std::string RunTarget::MetricsId(int twin) const {
+  if (!in_process) return Ids().at(static_cast<std::size_t>(twin));
+  return Size() == 1 ? twin_id : twin_id + "-" + std::to_string(twin);
+}
+
+void CheckTarget(RunTarget* target, const std::string& command) {
+  SetProcessSecurity(SecurityFor(Role::kAgent, target->security));
+  if (const auto& security = ProcessSecurity()) {
+    spdlog::info("DDS Security on: the agent role's files in '{}'", security->dir);
+  }
+  if (!target->fleet_path.empty()) {
+    target->fleet = agent::LoadFleet(target->fleet_path);
+    if (target->in_process) {
+      target->envs = static_cast<int>(target->fleet.size());  // --envs is refused beside --fleet
+    } else {
+      for (std::size_t k = 0; k < target->fleet.size(); ++k) {
+        if (target->fleet[k].id.empty()) {
+          throw std::invalid_argument(command + ": the fleet file '" + target->fleet_path + "': twins[" +
+                                      std::to_string(k) + "] has no id (each DDS twin needs one)");
+        }
+        target->twins.push_back(target->fleet[k].id);
+      }
+    }
+  }
+  if (target->in_process) return;
+  std::vector<std::string> seen;
+  for (const std::string& id : target->Ids()) {
+    sim::CheckId(id, target->twins.empty() ? "--twin" : "--twins");
+    if (std::find(seen.begin(), seen.end(), id) != seen.end()) {
+      throw std::invalid_argument(command + ": twin '" + id + "' is named twice");
+    }
+    seen.push_back(id);
+  }
+}
+
+std::vector<agent::Environment*> DdsProvider::GetFleet(const sim::ArmModel&, const sim::TwinConfig& config) {
+  if (envs_.empty()) {
+    for (const std::string& id : ids_) {
+      envs_.push_back(std::make_unique<DdsEnvironment>(participant_, id, target_.Timeout(), config.control_period));
+      // Made now, on this thread: a suite's threads then only use the
+      // participant's entities, never create one.
+      if (threaded_) envs_.back()->PrepareDisturbances();
+      if (realtime_delay_) envs_.back()->SetRealtime(*realtime_delay_);
+    }
+  }
+  std::vector<agent::Environment*> envs;
+  for (const auto& env : envs_) envs.push_back(env.get());
+  return envs;
+}
+
+AgentWiring::AgentWiring(const RunTarget& target)
+    : participant(target.domain, "agent_service:" + target.Ids().front()) {
+  if (target.in_process) {
+    provider = std::make_unique<agent::InProcessProvider>(target.Size());
+  } else {
+    provider = std::make_unique<DdsProvider>(participant, target, target.Ids());
+  }
+}
+
+std::vector<agent::EnvironmentProvider*> AgentWiring::PerTwin(const RunTarget& target) {
+  if (target.Size() == 1) return {provider.get()};
+  std::vector<agent::EnvironmentProvider*> twins;
+  for (std::size_t k = 0; k < target.Size(); ++k) {
+    if (target.in_process) {
+      per_twin.push_back(std::make_unique<agent::InProcessProvider>());
+    } else {
+      per_twin.push_back(std::make_unique<DdsProvider>(participant, target, std::vector{target.Ids()[k]}, true));
+    }
+    twins.push_back(per_twin.back().get());
+  }
+  return twins;
+}
+
+void AddTargetOptions(CLI::App* command, RunTarget* target, const char* in_process_help, const char* fleet_help) {
+  auto* twin = command->add_option("--twin", target->twin_id, "twin id")->capture_default_str();
+  command->add_option("--domain", target->domain, "DDS domain id")->capture_default_str();
+  auto* in_process = command->add_flag("--in-process", target->in_process, in_process_help);
+  command->add_option("--timeout", target->timeout, "seconds to wait for the twin")->capture_default_str();
+  command->add_option("--security", target->security,
+                      "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the agent role");
+  auto* twins = command->add_option("--twins", target->twins, fleet_help)->delimiter(',')->excludes(twin)->excludes(in_process);
+  command->add_option("--envs", target->envs, "with --in-process: this many in-process twins at once (as --twins)")
+      ->check(CLI::PositiveNumber)
+      ->needs(in_process)
+      ->excludes(twins);
+}
+
+CLI::Option* AddEvaluationOptions(CLI::App* command, agent::EvaluationSpec* spec, const char* controller_help,
+                                  const char* twin_config_help) {
+  command->add_option("--controller", spec->controller, controller_help)
+      ->check(CLI::IsMember({"policy", "pd", "pid", "ctc", "ctc-dob"}))
+      ->capture_default_str();
+  command->add_option("--policy", spec->policy, "policy file (runs/NAME/policy.ckpt), for --controller policy");
+  command->add_option("--gains", spec->gains_path,
+                      "YAML with a controller: section (the baselines' gains; sim/controllers.h)");
+  command->add_option("--twin-config", spec->twin_config_path, twin_config_help);
+  auto* trajectory =
+      command->add_option("--trajectory", spec->trajectory, "trajectory name (circle2d, helix3d, cycles:N...)");
+  trajectory->excludes(command->add_option("--trajectory-file", spec->trajectory_file, "CSV of t,x,y,z"));
+  command->add_option("--scenario", spec->scenario, "disturbance scenario YAML");
+  command->add_option("--out", spec->out, "output directory")->required();
+  return trajectory;
+}
+
+void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationResult& result) {
+  const agent::EpisodeReport& r = result.report;
+  std::printf("evaluate %s (%s) on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n",
+              result.trajectory.c_str(), spec.controller.c_str(), result.environment.c_str(), r.position_rmse * 1e3,
+              r.max_position_error * 1e3, static_cast<long long>(r.steps), spec.out.c_str());
+  std::fflush(stdout);
+}
+
+void PrintDeployment(const agent::EvaluationSpec& spec, const agent::EvaluationResult& result) {
+  PrintEvaluation(spec, result);
+  const agent::EvaluationResult::CommandFigures& c = *result.commands;
+  std::printf("deploy: command latency p50 %.3f ms, p99 %.3f ms; %lld stale periods, %lld states missed\n",
+              c.latency_p50 * 1e3, c.latency_p99 * 1e3, static_cast<long long>(c.stale_periods),
+              static_cast<long long>(c.states_missed));
+  std::fflush(stdout);
+}
+
+agent::EvaluationResult RunDeployment(const agent::EvaluationSpec& spec, const RunTarget& target,
+                                      const util::RealtimeRequest& realtime) {
+  ApplyAndLogRealtime(realtime);  // before the participant
+  Participant participant(target.domain, "agent_service:" + target.twin_id);
+  DdsProvider provider(participant, target, {target.twin_id});
+  provider.SetRealtime(std::chrono::microseconds(static_cast<long long>(std::llround(spec.agent_delay * 1e6))));
+  InstallStopSignals();
+  const agent::EvaluationResult result = agent::Evaluate(spec, provider);
+  if (DdsEnvironment* env = provider.first()) {
+    msg::EpisodeReset rest;
+    rest.mode(msg::TWIN_MODE_REALTIME);
+    rest.q0(ToArray(sim::EpisodeStart{}.q0));
+    try {
+      env->client().Reset(rest);
+    } catch (const std::exception& e) {
+      spdlog::warn("the twin was not reset to rest after the deployment: {}", e.what());
+    }
+  }
+  return result;
+}
+
+msg::EpisodeMetrics ToMetricsMessage(const std::string& twin_id, const agent::EpisodeReport& r,
+                                     const agent::TrainingProgress& p) {
+  msg::EpisodeMetrics m;
+  m.twin_id(twin_id);
+  m.stage(static_cast<std::uint32_t>(r.stage));
+  m.episode(static_cast<std::uint32_t>(r.episode));
+  m.steps(r.steps);
+  m.position_rmse(r.position_rmse);
+  m.episode_return(r.return1 + r.return2);
+  m.wall_time(p.elapsed_seconds);
+  return m;
+}
+
+}  // namespace armtwin::services
