@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "sim/arm_dynamics.h"
@@ -90,13 +91,33 @@ Vector3 ComputedTorqueDobController::Torque(const TrajectoryPoint& ref, const Tw
 
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& model,
                                            const ControllerGains& gains, double control_period) {
-  if (name == "pd") return std::make_unique<PdGravityController>(model, gains.pd);
-  if (name == "pid") return std::make_unique<PidGravityController>(model, gains.pid, control_period);
-  if (name == "ctc") return std::make_unique<ComputedTorqueController>(model, gains.ctc);
-  if (name == "ctc-dob") return std::make_unique<ComputedTorqueDobController>(model, gains.ctc_dob, control_period);
-  throw std::invalid_argument("unknown controller '" + name + "' (known: pd, pid, ctc, ctc-dob)");
+  const std::optional<Baseline> baseline = util::ValueOf<Baseline>(name);
+  if (!baseline) {
+    throw std::invalid_argument("unknown controller '" + name + "' (known: " + util::Alternatives<Baseline>() + ")");
+  }
+  switch (*baseline) {
+    case Baseline::kPd: return std::make_unique<PdGravityController>(model, gains.pd);
+    case Baseline::kPid: return std::make_unique<PidGravityController>(model, gains.pid, control_period);
+    case Baseline::kCtc: return std::make_unique<ComputedTorqueController>(model, gains.ctc);
+    case Baseline::kCtcDob: return std::make_unique<ComputedTorqueDobController>(model, gains.ctc_dob, control_period);
+  }
+  throw std::invalid_argument("unknown controller '" + name + "'");
 }
 
-std::vector<std::string> ControllerNames() { return {"pd", "pid", "ctc", "ctc-dob"}; }
+std::vector<std::string> ControllerNames() {
+  std::vector<std::string> names;
+  for (const auto& n : Names(Baseline{})) names.push_back(n.name);
+  return names;
+}
+
+const char* Label(Baseline baseline) {
+  switch (baseline) {
+    case Baseline::kPd: return "PD+g";
+    case Baseline::kPid: return "PID+g";
+    case Baseline::kCtc: return "CTC";
+    case Baseline::kCtcDob: return "CTC+DOB";
+  }
+  return "?";
+}
 
 }  // namespace armtwin::sim

@@ -12,6 +12,7 @@
 /// state k and reference point k (the same errors the learned policy sees)
 /// and held for the period.
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -138,6 +139,17 @@ struct ControllerGains {
 };
 ControllerGains ParseControllerGains(const std::string& yaml_text);
 
+/// The built-in laws: PD + gravity, PID + gravity, computed torque, and
+/// computed torque with a disturbance observer, all on the nominal model.
+enum class Baseline { kPd, kPid, kCtc, kCtcDob };
+/// Their words everywhere (flags, summaries, suite.json): "pd", "pid",
+/// "ctc", "ctc-dob".
+constexpr std::array<util::EnumName<Baseline>, 4> Names(Baseline) {
+  return {{{Baseline::kPd, "pd"}, {Baseline::kPid, "pid"}, {Baseline::kCtc, "ctc"}, {Baseline::kCtcDob, "ctc-dob"}}};
+}
+/// How tables and sentences name them: "PD+g", "PID+g", "CTC", "CTC+DOB".
+const char* Label(Baseline baseline);
+
 /// A feedback law evaluated once a control period. A law may keep state
 /// between periods (an integral, an observer's estimate): Reset() clears
 /// it, and every episode begins with one. A law of one's own derives from
@@ -161,7 +173,7 @@ class PdGravityController final : public Controller {
   /// @param model the controller's model of the arm (nominal, usually).
   PdGravityController(const ArmModel& model, const PdGains& gains);
   Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
-  std::string name() const override { return "pd"; }
+  std::string name() const override { return util::NameOf(Baseline::kPd); }
 
  private:
   ArmModel model_;
@@ -172,7 +184,7 @@ class ComputedTorqueController final : public Controller {
  public:
   ComputedTorqueController(const ArmModel& model, const CtcGains& gains);
   Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
-  std::string name() const override { return "ctc"; }
+  std::string name() const override { return util::NameOf(Baseline::kCtc); }
 
  private:
   ArmModel model_;
@@ -185,7 +197,7 @@ class PidGravityController final : public Controller {
   PidGravityController(const ArmModel& model, const PidGains& gains, double control_period);
   void Reset() override { integral_.setZero(); }
   Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
-  std::string name() const override { return "pid"; }
+  std::string name() const override { return util::NameOf(Baseline::kPid); }
 
  private:
   PidGains gains_;
@@ -201,7 +213,7 @@ class ComputedTorqueDobController final : public Controller {
   ComputedTorqueDobController(const ArmModel& model, const CtcDobGains& gains, double control_period);
   void Reset() override { estimate_.setZero(); }
   Vector3 Torque(const TrajectoryPoint& ref, const TwinState& state) override;
-  std::string name() const override { return "ctc-dob"; }
+  std::string name() const override { return util::NameOf(Baseline::kCtcDob); }
   /// The current estimate of the external joint torque, N·m. (dim 3)
   const Vector3& estimate() const { return estimate_; }
 
@@ -215,13 +227,14 @@ class ComputedTorqueDobController final : public Controller {
 };
 
 
-/// The built-in laws by name (ControllerNames()) with the given model and
+/// The built-in law `name` (a Baseline's word) with the given model and
 /// gains; std::invalid_argument naming the known ones otherwise.
 /// @param control_period s, for the laws with an integral or a filter.
 std::unique_ptr<Controller> MakeController(const std::string& name, const ArmModel& model,
                                            const ControllerGains& gains, double control_period = 0.01);
 
-/// The names MakeController knows: "pd", "pid", "ctc", "ctc-dob".
+/// The names MakeController knows, Names(Baseline)'s: "pd", "pid", "ctc",
+/// "ctc-dob".
 std::vector<std::string> ControllerNames();
 
 }  // namespace armtwin::sim

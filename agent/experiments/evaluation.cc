@@ -17,6 +17,7 @@
 #include "sim/twin_session.h"
 #include "util/file.h"
 #include "util/format.h"
+#include "util/schema_json.h"
 #include "util/schema_yaml.h"
 
 namespace armtwin::agent {
@@ -166,23 +167,14 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   result.trajectory = trajectory.name();
   result.environment = env.Describe();
   const EpisodeReport& r = result.report;
-  nlohmann::json summary = {
-      {"position_rmse_m", r.position_rmse},
-      {"max_position_error_m", r.max_position_error},
-      {"steps", r.steps},
-      {"terminated", r.terminated},
-      {"limit_violation_steps", r.limit_violation_steps},
-      {"first_limit_violation_step", r.first_limit_violation_step},
-      {"first_limit_violation", r.first_limit_violation},
-      {"max_joint_rate_rad_s", {r.max_joint_rate(0), r.max_joint_rate(1), r.max_joint_rate(2)}},
-      {"trajectory", result.trajectory},
-      {"scenario", spec.scenario},
-      {"environment", result.environment},
-      {"controller", spec.controller},
-      {"policy", spec.policy},
-      {"mass_scale", {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)}},
-      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start_time).count()},
-  };
+  nlohmann::json summary = util::ToJsonObject(r);
+  summary["trajectory"] = result.trajectory;
+  summary["scenario"] = spec.scenario;
+  summary["environment"] = result.environment;
+  summary["controller"] = spec.controller;
+  summary["policy"] = spec.policy;
+  summary["mass_scale"] = {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)};
+  summary["wall_seconds"] = std::chrono::duration<double>(Clock::now() - start_time).count();
   if (spec.deployed) {
     const EvaluationResult::CommandFigures& c = *(result.commands = deployed.Figures());
     summary["deployed"] = true;

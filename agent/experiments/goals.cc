@@ -4,11 +4,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
 #include <nlohmann/json.hpp>
 
+#include "sim/controllers.h"
 #include "util/file.h"
 
 namespace armtwin::agent {
@@ -273,11 +275,8 @@ std::string FormatGoalThreshold(double threshold, const std::string& unit) {
 }
 
 std::string ControllerLabel(const std::string& controller) {
-  if (controller == "pd") return "PD+g";
-  if (controller == "pid") return "PID+g";
-  if (controller == "ctc") return "CTC";
-  if (controller == "ctc-dob") return "CTC+DOB";
-  return controller;
+  const std::optional<sim::Baseline> baseline = util::ValueOf<sim::Baseline>(controller);
+  return baseline ? sim::Label(*baseline) : controller;
 }
 
 GoalsReport JudgeGoals(const nlohmann::json& suite) { return JudgeAll(Source{suite, "suite.json"}); }

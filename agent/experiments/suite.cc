@@ -17,6 +17,7 @@
 #include "sim/csv.h"
 #include "sim/scenario.h"
 #include "util/file.h"
+#include "util/schema_json.h"
 #include "util/schema_yaml.h"
 
 namespace armtwin::agent {
@@ -203,14 +204,8 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
     const EvaluationResult result = Evaluate(job.run, environments, observe);
     const EpisodeReport& r = result.report;
     job.environment = result.environment;
-    nlohmann::json one = {{"position_rmse_m", r.position_rmse},
-                          {"max_position_error_m", r.max_position_error},
-                          {"steps", r.steps},
-                          {"terminated", r.terminated},
-                          {"limit_violation_steps", r.limit_violation_steps},
-                          {"first_limit_violation_step", r.first_limit_violation_step},
-                          {"max_joint_rate_rad_s", Triple(r.max_joint_rate)},
-                          {"dir", job.run.out}};
+    nlohmann::json one = util::ToJsonObject(r);
+    one["dir"] = job.run.out;
     if (c.measure_recovery && job.window.second >= 0) {
       const WindowFigures f = MeasureWindow(errors, job.window.first, job.window.second, kGoal);
       one["peak_in_window_m"] = f.peak_in_window;

@@ -11,9 +11,10 @@
 ///   suite, policy, environment, controllers, cases[] (name, group,
 ///   trajectory, scenario, windows[] {id, start_step, end_step (null: to
 ///   the end)} of the scenario's disturbances, mass_scale,
-///   results.CONTROLLER.{position_rmse_m,
-///   max_position_error_m, steps, terminated, limit_violation_steps,
-///   first_limit_violation_step, max_joint_rate_rad_s, dir; impulse:
+///   results.CONTROLLER.{the episode's figures as summary.json has them
+///   (EpisodeReport's Serialize: position_rmse_m, max_position_error_m,
+///   steps, terminated, limit_violation_steps, first_limit_violation_step,
+///   first_limit_violation, max_joint_rate_rad_s), dir; impulse:
 ///   peak_in_window_m, rmse_outside_window_m, recovery_points (null:
 ///   never); constant: rmse_from_step_m}),
 ///   largest_cycles_under_1mm.CONTROLLER, wall_seconds

@@ -56,6 +56,21 @@ struct EpisodeReport {
   sim::Vector3 max_joint_rate = sim::Vector3::Zero();
   /// Wall time of the episode, s.
   double seconds = 0.0;
+
+  /// The figures every result file carries for an episode, under their
+  /// keys (summary.json; each result of suite.json): util/schema.h, written
+  /// by util/schema_json.h. Only these fields: the rest is the training's.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("position_rmse_m", &position_rmse);
+    a->Visit("max_position_error_m", &max_position_error);
+    a->Visit("steps", &steps);
+    a->Visit("terminated", &terminated);
+    a->Visit("limit_violation_steps", &limit_violation_steps);
+    a->Visit("first_limit_violation_step", &first_limit_violation_step);
+    a->Visit("first_limit_violation", &first_limit_violation);
+    a->Visit("max_joint_rate_rad_s", &max_joint_rate);
+  }
 };
 
 /// What a deterministic episode does when the arm leaves the twin's limits.

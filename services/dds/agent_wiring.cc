@@ -9,6 +9,7 @@
 
 #include "services/dds/convert.h"
 #include "services/dds/security.h"
+#include "sim/controllers.h"
 #include "sim/id.h"
 
 namespace armtwin::services {
@@ -102,8 +103,10 @@ void AddTargetOptions(CLI::App* command, RunTarget* target, const char* in_proce
 
 CLI::Option* AddEvaluationOptions(CLI::App* command, agent::EvaluationSpec* spec, const char* controller_help,
                                   const char* twin_config_help) {
+  std::vector<std::string> controllers = sim::ControllerNames();
+  controllers.insert(controllers.begin(), "policy");
   command->add_option("--controller", spec->controller, controller_help)
-      ->check(CLI::IsMember({"policy", "pd", "pid", "ctc", "ctc-dob"}))
+      ->check(CLI::IsMember(controllers))
       ->capture_default_str();
   command->add_option("--policy", spec->policy, "policy file (runs/NAME/policy.ckpt), for --controller policy");
   command->add_option("--gains", spec->gains_path,

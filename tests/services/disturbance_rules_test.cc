@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "services/dds/convert.h"
+#include "services/dds/disturbance_publisher.h"
 #include "sim/disturbance.h"
 #include "sim/scenario.h"
 #include "test_util.h"
@@ -138,6 +139,37 @@ TEST(DisturbanceRulesTest, AMessageCarriesItsRequestFieldForField) {
   odd.shape(static_cast<msg::DisturbanceShape>(11));
   EXPECT_EQ(Error([&] { FromDisturbanceMessage(odd); }),
             "shape: must be constant, impulse, sine, random or random_hold, got 11");
+}
+
+// The one rule for "did the twin take it": its last disturbance is the last
+// sample sent, and its counters grew by the samples' number.
+TEST(DisturbanceRulesTest, TheVerdictIsReadFromTheTwinsCounters) {
+  msg::ServiceStatus before;
+  before.disturbances_accepted(4);
+  before.disturbances_rejected(1);
+  before.last_disturbance_id("old");
+  msg::ServiceStatus now = before;
+  EXPECT_FALSE(VerdictOf(before, now, "push", 1));  // nothing answered yet
+  now.last_disturbance_id("push");
+  EXPECT_FALSE(VerdictOf(before, now, "push", 1));  // the id, but no counter grew
+  now.disturbances_accepted(5);
+  now.active_disturbances(2);
+  auto verdict = VerdictOf(before, now, "push", 1);
+  ASSERT_TRUE(verdict);
+  EXPECT_EQ(verdict->outcome, DisturbanceVerdict::Outcome::kAccepted);
+  EXPECT_EQ(verdict->status->active_disturbances(), 2u);
+  EXPECT_FALSE(VerdictOf(before, now, "push", 2));  // one of two answered
+  now.disturbances_rejected(2);
+  now.last_rejection("disturbance: disturbance 'push': values[1]: must be finite, got nan");
+  verdict = VerdictOf(before, now, "push", 2);
+  ASSERT_TRUE(verdict);
+  EXPECT_EQ(verdict->outcome, DisturbanceVerdict::Outcome::kRejected);
+  EXPECT_EQ(verdict->reason, "disturbance: disturbance 'push': values[1]: must be finite, got nan");
+  // A restarted twin's counters start again: not an answer.
+  msg::ServiceStatus restarted;
+  restarted.last_disturbance_id("push");
+  restarted.disturbances_accepted(1);
+  EXPECT_FALSE(VerdictOf(before, restarted, "push", 1));
 }
 
 }  // namespace

@@ -91,7 +91,7 @@ TEST(ControllersTest, GainsParseAndBadOnesNameTheKey) {
       testing::InvalidArgumentMessage([] { ParseControllerGains("controller:\n  lqr: {}\n"); }), "lqr"));
   EXPECT_TRUE(testing::Contains(
       testing::InvalidArgumentMessage([] { MakeController("lqr", ArmModel{}, ControllerGains{}); }),
-      "pd, pid, ctc, ctc-dob"));
+      "pd, pid, ctc or ctc-dob"));
   const ControllerGains more = ParseControllerGains(
       "controller:\n  pid: {ki: [1, 2, 3]}\n  ctc_dob: {filter_time_constant: 0.02}\n");
   testing::CompareMatrices(more.pid.ki, Vector3(1, 2, 3), 0.0);
@@ -152,6 +152,21 @@ TEST(ControllersTest, ResetForgetsTheIntegralAndTheEstimate) {
   EXPECT_TRUE(testing::CompareMatrices(dob.estimate(), Vector3(0.0, 0.3, 0.2), 1e-3));
   dob.Reset();
   EXPECT_EQ(dob.estimate(), Vector3::Zero());
+}
+
+TEST(ControllersTest, EachBaselineIsMadeByItsOneNameAndAnUnknownOneIsNamed) {
+  const ArmModel model;
+  for (const auto& n : Names(Baseline{})) {
+    EXPECT_EQ(MakeController(n.name, model, ControllerGains{})->name(), n.name);
+  }
+  EXPECT_EQ(ControllerNames(), (std::vector<std::string>{"pd", "pid", "ctc", "ctc-dob"}));
+  EXPECT_STREQ(Label(Baseline::kCtcDob), "CTC+DOB");
+  try {
+    MakeController("lqr", model, ControllerGains{});
+    ADD_FAILURE() << "made an unknown controller";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "unknown controller 'lqr' (known: pd, pid, ctc or ctc-dob)");
+  }
 }
 
 }  // namespace
