@@ -104,105 +104,161 @@ class Reader {
   std::size_t pos_ = 0;
 };
 
-void PutNet(Writer& w, const Mlp& net) {
-  w.Put<std::uint64_t>(net.sizes().size());
-  for (int s : net.sizes()) w.Put<std::int64_t>(s);
-  w.PutVector(net.params());
-}
+// The payload's layout, stated once for both directions: Saver writes each
+// field where it stands in the layout, Loader reads it back there. What only
+// a load does (checking a field against the shape the trainer's config made,
+// restoring a state through its owner's checks) is marked kLoading.
+class Saver {
+ public:
+  static constexpr bool kLoading = false;
+  template <typename T>
+  void Value(const T& v) {
+    w_.Put(v);
+  }
+  void Text(const std::string& s) { w_.PutString(s); }
+  void Floats(const Vector& v) { w_.PutVector(v); }
+  // The first `cols` columns of `m`.
+  void Columns(const Matrix& m, Eigen::Index cols, const char*) { w_.PutColumns(m, cols); }
+  // The first `n` entries of `v`.
+  void Entries(const Vector& v, Eigen::Index n, const char*) {
+    w_.PutFloats(v.data(), static_cast<std::uint64_t>(n));
+  }
+  const std::string& bytes() const { return w_.bytes(); }
 
-void GetNet(Reader& r, Mlp& net, const char* what) {
-  const auto n = r.Get<std::uint64_t>();
+ private:
+  Writer w_;
+};
+
+class Loader {
+ public:
+  static constexpr bool kLoading = true;
+  explicit Loader(Reader& r) : r_(r) {}
+  template <typename T>
+  void Value(T& v) {
+    v = r_.Get<T>();
+  }
+  void Text(std::string& s) { s = r_.GetString(); }
+  void Floats(Vector& v) { v = r_.GetVector(); }
+  // Fills the first columns of `m` (sized rows × capacity): as many as the
+  // file says, never more than the capacity.
+  void Columns(Matrix& m, Eigen::Index, const char* what) { r_.GetColumns(&m, what); }
+  // Fills the first `n` entries of `v`; the file must hold exactly `n`,
+  // and `n` must fit.
+  void Entries(Vector& v, Eigen::Index n, const char* what) {
+    const Vector part = r_.GetVector();
+    if (part.size() != n || n > v.size()) Fail(std::string("replay buffer ") + what + " size differs");
+    v.head(part.size()) = part;
+  }
+  [[noreturn]] void Fail(const std::string& why) const { r_.Fail(why); }
+  Reader& reader() { return r_; }
+
+ private:
+  Reader& r_;
+};
+
+template <typename Archive>
+void VisitNet(Archive& a, Mlp& net, const char* what) {
+  auto layers = static_cast<std::uint64_t>(net.sizes().size());
+  a.Value(layers);
   std::vector<int> sizes;
-  for (std::uint64_t i = 0; i < n && i < 64; ++i) sizes.push_back(static_cast<int>(r.Get<std::int64_t>()));
-  if (sizes != net.sizes()) r.Fail(std::string(what) + ": network shape differs from the config's");
-  Vector params = r.GetVector();
-  if (params.size() != net.num_params()) r.Fail(std::string(what) + ": parameter count differs");
-  net.params() = params;
-}
-
-void PutAdam(Writer& w, const Adam& adam) {
-  w.Put<std::int64_t>(adam.t());
-  w.PutVector(adam.m());
-  w.PutVector(adam.v());
-}
-
-void GetAdam(Reader& r, Adam& adam, const char* what) {
-  const auto t = r.Get<std::int64_t>();
-  const Vector m = r.GetVector();
-  const Vector v = r.GetVector();
-  try {
-    adam.SetState(m, v, t);
-  } catch (const std::exception& e) {
-    r.Fail(std::string(what) + ": " + e.what());
+  for (std::uint64_t i = 0; i < layers && (!Archive::kLoading || i < 64); ++i) {
+    auto size = static_cast<std::int64_t>(Archive::kLoading ? 0 : net.sizes()[i]);
+    a.Value(size);
+    sizes.push_back(static_cast<int>(size));
+  }
+  if constexpr (Archive::kLoading) {
+    if (sizes != net.sizes()) a.Fail(std::string(what) + ": network shape differs from the config's");
+    Vector params;
+    a.Floats(params);
+    if (params.size() != net.num_params()) a.Fail(std::string(what) + ": parameter count differs");
+    net.params() = params;
+  } else {
+    a.Floats(net.params());
   }
 }
 
-void PutPair(Writer& w, DdpgAgent& pair, CheckpointKind kind) {
-  w.Put<std::int64_t>(pair.updates());
-  PutNet(w, pair.actor());
-  PutNet(w, pair.actor_target());
+template <typename Archive>
+void VisitAdam(Archive& a, Adam& adam, const char* what) {
+  if constexpr (Archive::kLoading) {
+    std::int64_t t = 0;
+    Vector m, v;
+    a.Value(t);
+    a.Floats(m);
+    a.Floats(v);
+    try {
+      adam.SetState(m, v, t);
+    } catch (const std::exception& e) {
+      a.Fail(std::string(what) + ": " + e.what());
+    }
+  } else {
+    std::int64_t t = adam.t();
+    a.Value(t);
+    a.Floats(adam.m());
+    a.Floats(adam.v());
+  }
+}
+
+// A pair: its networks, optimisers, noise and replay buffer. Saving a
+// policy (kind kPolicy) writes the buffer empty; loading with
+// `restore_buffer` false reads and checks the buffer's part but leaves the
+// pair's buffer as it is.
+template <typename Archive>
+void VisitPair(Archive& a, DdpgAgent& pair, const char* name, CheckpointKind kind, bool restore_buffer) {
+  std::int64_t updates = pair.updates();
+  a.Value(updates);
+  if constexpr (Archive::kLoading) pair.set_updates(updates);
+  VisitNet(a, pair.actor(), name);
+  VisitNet(a, pair.actor_target(), name);
   for (int i = 0; i < 2; ++i) {
-    PutNet(w, pair.critic(i));
-    PutNet(w, pair.critic_target(i));
+    VisitNet(a, pair.critic(i), name);
+    VisitNet(a, pair.critic_target(i), name);
   }
-  PutAdam(w, pair.actor_optimizer());
-  PutAdam(w, pair.critic_optimizer(0));
-  PutAdam(w, pair.critic_optimizer(1));
-  w.PutVector(pair.ou_noise().state());
-  const ReplayBuffer::Storage& st = pair.buffer().storage();
-  const Eigen::Index size = kind == CheckpointKind::kFull ? st.size : 0;
-  w.Put<std::int64_t>(kind == CheckpointKind::kFull ? st.head : 0);
-  w.Put<std::int64_t>(size);
-  w.PutColumns(st.states, size);
-  w.PutColumns(st.actions, size);
-  w.PutFloats(st.rewards.data(), static_cast<std::uint64_t>(size));
-  w.PutFloats(st.terminals.data(), static_cast<std::uint64_t>(size));
-  w.PutColumns(st.next_states, size);
-  w.PutFloats(st.discounts.data(), static_cast<std::uint64_t>(size));
-}
-
-// With `restore_buffer` false the buffer's part is read and checked but the
-// pair's buffer is left as it is.
-void GetPair(Reader& r, DdpgAgent& pair, const char* name, bool restore_buffer = true) {
-  pair.set_updates(r.Get<std::int64_t>());
-  GetNet(r, pair.actor(), name);
-  GetNet(r, pair.actor_target(), name);
-  for (int i = 0; i < 2; ++i) {
-    GetNet(r, pair.critic(i), name);
-    GetNet(r, pair.critic_target(i), name);
+  VisitAdam(a, pair.actor_optimizer(), name);
+  VisitAdam(a, pair.critic_optimizer(0), name);
+  VisitAdam(a, pair.critic_optimizer(1), name);
+  if constexpr (Archive::kLoading) {
+    Vector ou;
+    a.Floats(ou);
+    if (ou.size() != pair.ou_noise().state().size()) a.Fail(std::string(name) + ": noise size differs");
+    pair.ou_noise().set_state(ou);
+  } else {
+    a.Floats(pair.ou_noise().state());
   }
-  GetAdam(r, pair.actor_optimizer(), name);
-  GetAdam(r, pair.critic_optimizer(0), name);
-  GetAdam(r, pair.critic_optimizer(1), name);
-  const Vector ou = r.GetVector();
-  if (ou.size() != pair.ou_noise().state().size()) r.Fail(std::string(name) + ": noise size differs");
-  pair.ou_noise().set_state(ou);
   ReplayBuffer& buffer = pair.buffer();
-  ReplayBuffer::Storage st;
-  st.states = Matrix::Zero(buffer.state_size(), buffer.capacity());
-  st.actions = Matrix::Zero(buffer.action_size(), buffer.capacity());
-  st.rewards = Vector::Zero(buffer.capacity());
-  st.terminals = Vector::Zero(buffer.capacity());
-  st.next_states = Matrix::Zero(buffer.state_size(), buffer.capacity());
-  st.discounts = Vector::Zero(buffer.capacity());
-  st.head = r.Get<std::int64_t>();
-  st.size = r.Get<std::int64_t>();
-  r.GetColumns(&st.states, "states");
-  r.GetColumns(&st.actions, "actions");
-  auto get_entries = [&](Vector* v, const char* what) {
-    const Vector part = r.GetVector();
-    if (part.size() != st.size) r.Fail(std::string("replay buffer ") + what + " size differs");
-    v->head(part.size()) = part;
-  };
-  get_entries(&st.rewards, "rewards");
-  get_entries(&st.terminals, "terminals");
-  r.GetColumns(&st.next_states, "next states");
-  get_entries(&st.discounts, "discounts");
-  if (!restore_buffer) return;
-  try {
-    buffer.Restore(std::move(st));
-  } catch (const std::exception& e) {
-    r.Fail(std::string(name) + " replay buffer: " + e.what());
+  // Saving: the buffer's own storage (nothing of it for a policy), only
+  // read. Loading: a storage of the buffer's capacity, filled from the file.
+  ReplayBuffer::Storage loaded;
+  ReplayBuffer::Storage& st = Archive::kLoading ? loaded : const_cast<ReplayBuffer::Storage&>(buffer.storage());
+  if constexpr (Archive::kLoading) {
+    st.states = Matrix::Zero(buffer.state_size(), buffer.capacity());
+    st.actions = Matrix::Zero(buffer.action_size(), buffer.capacity());
+    st.rewards = Vector::Zero(buffer.capacity());
+    st.terminals = Vector::Zero(buffer.capacity());
+    st.next_states = Matrix::Zero(buffer.state_size(), buffer.capacity());
+    st.discounts = Vector::Zero(buffer.capacity());
+  }
+  const bool full = Archive::kLoading || kind == CheckpointKind::kFull;
+  std::int64_t head = full ? st.head : 0;
+  std::int64_t size = full ? st.size : 0;
+  a.Value(head);
+  a.Value(size);
+  if constexpr (Archive::kLoading) {
+    st.head = head;
+    st.size = size;
+  }
+  a.Columns(st.states, size, "states");
+  a.Columns(st.actions, size, "actions");
+  a.Entries(st.rewards, size, "rewards");
+  a.Entries(st.terminals, size, "terminals");
+  a.Columns(st.next_states, size, "next states");
+  a.Entries(st.discounts, size, "discounts");
+  if constexpr (Archive::kLoading) {
+    if (!restore_buffer) return;
+    try {
+      buffer.Restore(std::move(st));
+    } catch (const std::exception& e) {
+      a.Fail(std::string(name) + " replay buffer: " + e.what());
+    }
   }
 }
 
@@ -245,27 +301,76 @@ std::string ReadPayload(const std::string& path) {
   return payload;
 }
 
+// The payload's first fields: its kind (0 full, 1 a policy, whose buffers
+// are empty) and the training config's text.
+template <typename Archive>
+void VisitHead(Archive& a, std::uint32_t& kind_code, std::string& config_text) {
+  a.Value(kind_code);
+  a.Text(config_text);
+}
+
+// The payload: its head, the progress, the generator and the pairs. On load
+// the progress is restored last, once everything has read.
+template <typename Archive>
+void VisitPayload(Archive& a, Trainer& trainer, std::string& config_text, CheckpointKind kind, bool restore_buffers) {
+  auto kind_code = static_cast<std::uint32_t>(kind == CheckpointKind::kFull ? 0u : 1u);
+  VisitHead(a, kind_code, config_text);
+  auto stage = static_cast<std::int64_t>(trainer.stage());
+  auto episodes = static_cast<std::int64_t>(trainer.episodes());
+  auto stage_episodes = static_cast<std::int64_t>(trainer.stage_episodes());
+  std::int64_t total_steps = trainer.total_steps();
+  a.Value(stage);
+  a.Value(episodes);
+  a.Value(stage_episodes);
+  a.Value(total_steps);
+  auto endings = static_cast<std::uint64_t>(trainer.stage_endings().size());
+  a.Value(endings);
+  std::vector<StageEnding> stage_endings;
+  for (std::uint64_t i = 0; i < endings && (!Archive::kLoading || i < 16); ++i) {
+    std::string name = Archive::kLoading ? std::string() : util::NameOf(trainer.stage_endings()[i]);
+    a.Text(name);
+    if constexpr (Archive::kLoading) {
+      const std::optional<StageEnding> why = util::ValueOf<StageEnding>(name);
+      if (!why) a.Fail("unknown stage ending '" + name + "'");
+      stage_endings.push_back(*why);
+    }
+  }
+  if constexpr (Archive::kLoading) {
+    std::string state;
+    a.Text(state);
+    std::istringstream rng(state);
+    trainer.rng().Load(rng);
+    if (!rng) a.Fail("generator state unreadable");
+  } else {
+    std::ostringstream rng;
+    trainer.rng().Save(rng);
+    std::string state = rng.str();
+    a.Text(state);
+  }
+  VisitPair(a, trainer.pair1(), "pair1", kind, restore_buffers);
+  VisitPair(a, trainer.pair2(), "pair2", kind, restore_buffers);
+  if constexpr (Archive::kLoading) {
+    if (!a.reader().at_end()) a.Fail("trailing bytes");
+    trainer.RestoreProgress(static_cast<int>(stage), static_cast<int>(episodes), static_cast<int>(stage_episodes),
+                            total_steps, stage_endings);
+  }
+}
+
 // The payload of a checkpoint of `trainer`.
 std::string EncodePayload(Trainer& trainer, const std::string& config_text, CheckpointKind kind) {
-  Writer w;
-  w.Put<std::uint32_t>(kind == CheckpointKind::kFull ? 0u : 1u);
-  w.PutString(config_text);
-  w.Put<std::int64_t>(trainer.stage());
-  w.Put<std::int64_t>(trainer.episodes());
-  w.Put<std::int64_t>(trainer.stage_episodes());
-  w.Put<std::int64_t>(trainer.total_steps());
-  w.Put<std::uint64_t>(trainer.stage_endings().size());
-  for (StageEnding e : trainer.stage_endings()) w.PutString(util::NameOf(e));
-  std::ostringstream rng;
-  trainer.rng().Save(rng);
-  w.PutString(rng.str());
-  PutPair(w, trainer.pair1(), kind);
-  PutPair(w, trainer.pair2(), kind);
-  return w.bytes();
+  Saver saver;
+  std::string config = config_text;
+  VisitPayload(saver, trainer, config, kind, false);
+  return saver.bytes();
 }
 
 // Restores a payload into `trainer`; `where` names it in errors.
-void DecodePayload(const std::string& payload, const std::string& where, Trainer& trainer, bool restore_buffers);
+void DecodePayload(const std::string& payload, const std::string& where, Trainer& trainer, bool restore_buffers) {
+  Reader r(payload, where);
+  Loader loader(r);
+  std::string config;  // read by ReadCheckpointConfig
+  VisitPayload(loader, trainer, config, CheckpointKind::kFull, restore_buffers);
+}
 
 }  // namespace
 
@@ -287,8 +392,11 @@ void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string
 std::string ReadCheckpointConfig(const std::string& path) {
   const std::string payload = ReadPayload(path);
   Reader r(payload, path);
-  r.Get<std::uint32_t>();
-  return r.GetString();
+  Loader loader(r);
+  std::uint32_t kind_code = 0;
+  std::string config;
+  VisitHead(loader, kind_code, config);
+  return config;
 }
 
 void LoadCheckpoint(const std::string& path, Trainer& trainer) {
@@ -301,34 +409,5 @@ void RestoreTrainerState(const std::string& state, Trainer& trainer) {
   DecodePayload(state, "the trainer's saved state", trainer, false);
 }
 
-namespace {
-
-void DecodePayload(const std::string& payload, const std::string& where, Trainer& trainer, bool restore_buffers) {
-  Reader r(payload, where);
-  r.Get<std::uint32_t>();  // kind: a policy file simply holds empty buffers
-  r.GetString();           // config, read by ReadCheckpointConfig
-  const auto stage = r.Get<std::int64_t>();
-  const auto episodes = r.Get<std::int64_t>();
-  const auto stage_episodes = r.Get<std::int64_t>();
-  const auto total_steps = r.Get<std::int64_t>();
-  const auto endings = r.Get<std::uint64_t>();
-  std::vector<StageEnding> stage_endings;
-  for (std::uint64_t i = 0; i < endings && i < 16; ++i) {
-    const std::string name = r.GetString();
-    const std::optional<StageEnding> why = util::ValueOf<StageEnding>(name);
-    if (!why) r.Fail("unknown stage ending '" + name + "'");
-    stage_endings.push_back(*why);
-  }
-  std::istringstream rng(r.GetString());
-  trainer.rng().Load(rng);
-  if (!rng) r.Fail("generator state unreadable");
-  GetPair(r, trainer.pair1(), "pair1", restore_buffers);
-  GetPair(r, trainer.pair2(), "pair2", restore_buffers);
-  if (!r.at_end()) r.Fail("trailing bytes");
-  trainer.RestoreProgress(static_cast<int>(stage), static_cast<int>(episodes), static_cast<int>(stage_episodes),
-                          total_steps, stage_endings);
-}
-
-}  // namespace
 
 }  // namespace armtwin::agent

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -230,6 +231,44 @@ TEST(CheckpointTest, PolicyFilesHoldNoReplay) {
   for (const auto& entry : fs::directory_iterator(dir)) {
     EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos);
   }
+}
+
+// A crafted state (its checksum would be right) that claims more replay
+// entries than the buffer's capacity is refused before a byte of it is
+// stored, naming the part.
+TEST(CheckpointTest, AReplayPartLargerThanTheBuffersCapacityIsRefused) {
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer trainer(config, Loose(), env);
+  const std::string state = SaveTrainerState(trainer);  // its buffers empty
+  // The last 14 fields of 8 bytes are pair 2's empty buffer: head, size; the
+  // states' rows, columns and count; the actions' likewise; the rewards' and
+  // the terminals' counts; the next states' rows, columns and count; the
+  // discounts' count.
+  const std::size_t tail = state.size() - 14 * 8;
+  const auto field = [&](std::size_t k) {
+    std::int64_t v = 0;
+    std::memcpy(&v, state.data() + tail + 8 * k, 8);
+    return v;
+  };
+  ASSERT_EQ(field(1), 0);  // size
+  const std::int64_t capacity = trainer.pair2().buffer().capacity();
+  const std::int64_t claimed = 400 * capacity;
+  std::string crafted = state.substr(0, tail);
+  const auto put = [&](std::int64_t v) { crafted.append(reinterpret_cast<const char*>(&v), 8); };
+  put(0);
+  put(claimed);
+  for (std::size_t k : {2, 3, 4, 5, 6, 7}) put(k == 3 || k == 6 ? 0 : field(k));  // states, actions: no columns
+  put(claimed);  // rewards
+  crafted.append(static_cast<std::size_t>(claimed) * sizeof(float), '\0');
+  std::string message = "accepted";
+  try {
+    RestoreTrainerState(crafted, trainer);
+  } catch (const CheckpointError& e) {
+    message = e.what();
+  }
+  EXPECT_TRUE(testing::Contains(message, "replay buffer rewards size differs")) << message;
+  EXPECT_EQ(trainer.pair2().buffer().size(), 0);
 }
 
 }  // namespace
