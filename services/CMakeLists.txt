@@ -12,7 +12,10 @@ add_library(armtwin_dds
   dds/dds.cc
   dds/disturbance_publisher.cc
   dds/security.cc
+  dds/transport.cc
   dds/twin_client.cc
+  dds/twin_filter.cc
+  process.cc
 )
 add_library(armtwin::dds ALIAS armtwin_dds)
 target_include_directories(armtwin_dds PUBLIC ${PROJECT_SOURCE_DIR})

@@ -23,6 +23,7 @@
 #include "agent/experiments/sweep.h"
 #include "agent/train/training_run.h"
 #include "services/dds/agent_wiring.h"
+#include "services/process.h"
 #include "util/realtime.h"
 #include "util/schema_cli.h"
 

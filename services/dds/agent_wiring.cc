@@ -9,6 +9,7 @@
 
 #include "services/dds/convert.h"
 #include "services/dds/security.h"
+#include "services/process.h"
 #include "sim/controllers.h"
 #include "sim/id.h"
 

@@ -29,10 +29,6 @@ namespace {
 namespace dds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-std::atomic<bool> g_stop{false};
-
-void OnStopSignal(int) { g_stop.store(true); }
-
 std::string ShippedQosFile() {
   if (const std::optional<std::string> bin = util::ExecutableDir()) {
     const auto next_to_binaries = std::filesystem::path(*bin).parent_path() / "share/armtwin/armtwin_qos.xml";
@@ -41,114 +37,7 @@ std::string ShippedQosFile() {
   return ARMTWIN_QOS_SOURCE_FILE;
 }
 
-// Fast DDS's filter interfaces have no virtual destructor; the factory
-// below deletes only the TwinFilters it made, as TwinFilters.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
-
-// kTwinFilterClass's filter: one twin's id.
-class TwinFilter final : public dds::IContentFilter {
- public:
-  explicit TwinFilter(std::string twin_id) : twin_id_(std::move(twin_id)) {}
-  bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
-    return SampleMayBeForTwin(payload.data, payload.length, twin_id_);
-  }
-
- private:
-  std::string twin_id_;
-};
-
-// Makes TwinFilters, for this participant's own filtered topics and, on a
-// writer's side, for the filtered readers it discovers (whose expression
-// and parameters come from the wire: checked, never trusted).
-class TwinFilterFactory final : public dds::IContentFilterFactory {
- public:
-  ReturnCode_t create_content_filter(const char* filter_class_name, const char* /*type_name*/,
-                                     const dds::TopicDataType* /*data_type*/, const char* filter_expression,
-                                     const ParameterSeq& filter_parameters,
-                                     dds::IContentFilter*& filter_instance) override {
-    if (filter_class_name == nullptr || std::strcmp(filter_class_name, kTwinFilterClass) != 0) {
-      return ReturnCode_t::RETCODE_BAD_PARAMETER;
-    }
-    // An update of the parameters alone leaves the expression out.
-    if (filter_expression == nullptr ? filter_instance == nullptr
-                                     : std::strcmp(filter_expression, kTwinFilterExpression) != 0) {
-      spdlog::warn("content filter {}: expression '{}' is not '{}'", kTwinFilterClass,
-                   filter_expression == nullptr ? "" : filter_expression, kTwinFilterExpression);
-      return ReturnCode_t::RETCODE_BAD_PARAMETER;
-    }
-    if (filter_parameters.length() != 1 || filter_parameters[0] == nullptr) {
-      spdlog::warn("content filter {}: expected one parameter, the quoted twin id", kTwinFilterClass);
-      return ReturnCode_t::RETCODE_BAD_PARAMETER;
-    }
-    const std::string quoted = filter_parameters[0];
-    if (quoted.size() < 3 || quoted.front() != '\'' || quoted.back() != '\'') {
-      spdlog::warn("content filter {}: parameter {} is not a twin id in single quotes", kTwinFilterClass, quoted);
-      return ReturnCode_t::RETCODE_BAD_PARAMETER;
-    }
-    delete static_cast<TwinFilter*>(filter_instance);
-    filter_instance = new TwinFilter(quoted.substr(1, quoted.size() - 2));
-    return ReturnCode_t::RETCODE_OK;
-  }
-  ReturnCode_t delete_content_filter(const char* /*filter_class_name*/, dds::IContentFilter* filter_instance) override {
-    delete static_cast<TwinFilter*>(filter_instance);
-    return ReturnCode_t::RETCODE_OK;
-  }
-};
-
-#pragma GCC diagnostic pop
-
-// Shared by every participant and never destroyed: Fast DDS may release a
-// writer's filters for its remote readers as late as the participant's
-// deletion, whatever the order of static destruction.
-TwinFilterFactory& TheTwinFilterFactory() {
-  static auto* factory = new TwinFilterFactory();
-  return *factory;
-}
-
-// A big-endian or little-endian 32-bit unsigned at `p`.
-std::uint32_t ReadUint32(const unsigned char* p, bool little_endian) {
-  if (little_endian) {
-    return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
-           static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
-  }
-  return static_cast<std::uint32_t>(p[3]) | static_cast<std::uint32_t>(p[2]) << 8 |
-         static_cast<std::uint32_t>(p[1]) << 16 | static_cast<std::uint32_t>(p[0]) << 24;
-}
-
 }  // namespace
-
-bool SampleMayBeForTwin(const unsigned char* data, std::uint32_t length, const std::string& twin_id) {
-  // The encapsulation header (RTPS 2.3, 10; XTypes 1.3, 7.6.3.1.2): a
-  // big-endian representation identifier, then two bytes of options.
-  if (data == nullptr || length < 4) return true;
-  const unsigned representation = static_cast<unsigned>(data[0]) << 8 | data[1];
-  bool little_endian = false;
-  std::uint32_t at = 4;
-  switch (representation) {
-    case 0x0000:  // CDR_BE (XCDR1, what Fast DDS 2.9 writes), and the final types' PLAIN_CDR2 below
-    case 0x0006:  // CDR2_BE
-      break;
-    case 0x0001:  // CDR_LE
-    case 0x0007:  // CDR2_LE
-      little_endian = true;
-      break;
-    case 0x0008:  // D_CDR2_BE: an appendable type's 4-byte DHEADER first
-      at = 8;
-      break;
-    case 0x0009:  // D_CDR2_LE
-      little_endian = true;
-      at = 8;
-      break;
-    default:  // parameter lists (mutable types) and anything else: not read here
-      return true;
-  }
-  // A CDR string: its length with the terminating NUL, then its bytes.
-  if (length < at + 4) return true;
-  const std::uint32_t size = ReadUint32(data + at, little_endian);
-  if (size > length - at - 4) return true;  // not a well-formed string: not judged here
-  return size == twin_id.size() + 1 && std::memcmp(data + at + 4, twin_id.data(), twin_id.size()) == 0;
-}
 
 std::string LoadQosProfiles() {
   static std::once_flag once;
@@ -179,25 +68,6 @@ std::string LoadQosProfiles() {
     in_use = file;
   });
   return in_use;
-}
-
-Transport TransportFromEnvironment() {
-  const char* env = std::getenv(kTransportVariable);
-  const std::string value = env == nullptr ? "" : env;
-  if (value.empty() || value == "default" || value == "udp") return Transport::kUdp;
-  if (value == "shm") return Transport::kShm;
-  if (value == "builtin") return Transport::kBuiltin;
-  throw std::invalid_argument(std::string(kTransportVariable) + "='" + value +
-                              "': expected default, udp, shm or builtin");
-}
-
-std::string ToString(Transport transport) {
-  switch (transport) {
-    case Transport::kUdp: return "udp (UDPv4 only)";
-    case Transport::kBuiltin: return "builtin (Fast DDS's UDPv4 and shared memory)";
-    case Transport::kShm: return "shm (shared memory only)";
-  }
-  return "?";
 }
 
 Participant::Participant(int domain, const std::string& name, const std::optional<Security>& security)
@@ -244,7 +114,7 @@ Participant::Participant(int domain, const std::string& name, const std::optiona
   // The twin-id filter, for this participant's filtered readers and for its
   // writers to evaluate other participants' filters on their side.
   const bool registered =
-      participant_->register_content_filter_factory(kTwinFilterClass, &TheTwinFilterFactory()) ==
+      participant_->register_content_filter_factory(kTwinFilterClass, &TwinFilterFactory()) ==
       ReturnCode_t::RETCODE_OK;
   if (publisher_ == nullptr || subscriber_ == nullptr || !registered) {
     participant_->delete_contained_entities();
@@ -427,28 +297,6 @@ std::string RejectedSamples(dds::DataReader& reader, const std::string& profile)
   return std::to_string(status.total_count_change) + " sample(s) on '" + reader.get_topicdescription()->get_name() +
          "' rejected (" + std::to_string(status.total_count) + " in all): the reader reached its " + limit +
          " of QoS profile '" + profile + "' (services/qos/armtwin_qos.xml, docs/protocol.md)";
-}
-
-const std::atomic<bool>& StopRequested() { return g_stop; }
-
-util::RealtimeReport ApplyAndLogRealtime(const util::RealtimeRequest& request) {
-  const util::RealtimeReport report = util::ApplyRealtime(request);
-  for (const util::RealtimeOutcome& outcome : report.outcomes) {
-    if (outcome.granted) {
-      spdlog::info("realtime settings: {}", outcome.text);
-    } else {
-      spdlog::warn("realtime settings: {}", outcome.text);
-    }
-  }
-  return report;
-}
-
-void InstallStopSignals() {
-  struct sigaction action = {};
-  action.sa_handler = OnStopSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
 }
 
 eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms) {

@@ -3,10 +3,11 @@
 /// @file
 /// The thin layer between armtwin's services and Fast DDS 2.9: the QoS
 /// profiles file, a participant that owns every entity it creates (RAII),
-/// and typed writers and readers for the generated IDL types. The only
-/// place, with services/, that includes Fast DDS.
+/// and typed writers and readers of a topic's traits (services/dds/
+/// topics.h). Its pieces beside: the content filter on the twin id
+/// (twin_filter.h) and the transports (transport.h). The only place, with
+/// services/, that includes Fast DDS.
 
-#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <map>
@@ -32,39 +33,10 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "services/dds/security.h"
-#include "util/realtime.h"
+#include "services/dds/transport.h"
+#include "services/dds/twin_filter.h"
 
 namespace armtwin::services {
-
-/// Content filtering on the twin id (docs/protocol.md, "Filtering"). A
-/// reader of one twin's samples (Reader with `only_twin`) reads a
-/// ContentFilteredTopic of filter class kTwinFilterClass with expression
-/// kTwinFilterExpression and one parameter, the id in single quotes. Every
-/// Participant registers the class, so an armtwin writer evaluates the filter
-/// on its side and does not send a sample to a reader whose filter rejects
-/// it; with any other writer (another vendor's, which knows no such class,
-/// or one already filtering for kFilteredReadersPerWriter readers) the
-/// reader evaluates it on arrival, before the sample enters its history.
-/// The check reads the leading twin id of the serialized sample in place
-/// (SampleMayBeForTwin): Fast DDS's own "DDSSQL" filter would deserialise
-/// every sample into a DynamicData for every filtered reader, and needs
-/// the types' TypeObjects, which armtwin does not generate.
-inline constexpr char kTwinFilterClass[] = "ARMTWIN_TWIN_ID";
-inline constexpr char kTwinFilterExpression[] = "twin_id = %0";
-/// Filtered readers a writer filters for on its own side: every twin of a
-/// domain of 256 (the QoS profiles' size). Fast DDS's default is 32, and a
-/// reader past it is filtered on arrival instead. Fast DDS 2.9 has no XML
-/// form of it (writer_resource_limits.reader_filters_allocation): every
-/// writer Participant creates gets it.
-inline constexpr int kFilteredReadersPerWriter = 256;
-
-/// The filter's test of one serialized sample (`data`, `length`: the CDR
-/// payload with its 4-byte encapsulation header): false when the sample's
-/// leading string, the twin id of every armtwin type, is not `twin_id`.
-/// A sample it cannot read (an encoding other than plain or delimited
-/// XCDR1/XCDR2, or too short) is let through: the reader's owner compares
-/// the id of what it takes all the same.
-bool SampleMayBeForTwin(const unsigned char* data, std::uint32_t length, const std::string& twin_id);
 
 /// Makes sure the QoS profiles are loaded and returns the file in use:
 /// FASTRTPS_DEFAULT_PROFILES_FILE if set (Fast DDS loads it itself), else
@@ -72,27 +44,6 @@ bool SampleMayBeForTwin(const unsigned char* data, std::uint32_t length, const s
 /// to the executables, or the source tree's services/qos/armtwin_qos.xml).
 /// Throws std::runtime_error if none can be loaded.
 std::string LoadQosProfiles();
-
-/// The transports a participant uses, from the environment variable
-/// ARMTWIN_TRANSPORT (kTransportVariable):
-///   unset, "", "default" or "udp": UDPv4 only, on one host as between
-///     hosts and containers;
-///   "shm": shared memory only (one host; containers need --ipc host);
-///   "builtin": Fast DDS's built-ins, UDPv4 and shared memory.
-/// Throws std::invalid_argument naming the variable and its value otherwise.
-///
-/// UDPv4 is the default, not Fast DDS's built-ins, because the shared-memory
-/// transport of Fast DDS 2.9 can stop a participant from hearing anyone:
-/// a message whose sender exited before it was read points into the
-/// sender's removed segment, and the port's listener retries it for ever
-/// (fixed in later Fast DDS releases). Many participants starting and
-/// stopping at once on one host (a fleet, the tests) hit it within minutes;
-/// on the loopback UDPv4 costs about the same per round trip
-/// (docs/protocol.md, "Transports").
-enum class Transport { kUdp, kShm, kBuiltin };
-inline constexpr const char* kTransportVariable = "ARMTWIN_TRANSPORT";
-Transport TransportFromEnvironment();
-std::string ToString(Transport transport);
 
 /// Whether two endpoints (their handles: a sample's publication_handle, a
 /// match's) belong to one participant: they share the GUID prefix.
@@ -344,17 +295,6 @@ eprosima::fastdds::dds::ContentFilteredTopic* Participant::GetTwinTopic(const st
                                                                         const std::string& twin_id) {
   return CreateTwinTopic(GetTopic<PubSubType>(name), twin_id);
 }
-
-/// Set by SIGINT/SIGTERM once InstallStopSignals() has run.
-const std::atomic<bool>& StopRequested();
-/// Makes SIGINT and SIGTERM set StopRequested() instead of killing the
-/// process, so services can close their DDS entities cleanly.
-void InstallStopSignals();
-
-/// Asks Linux for `request` (util::ApplyRealtime) and logs each outcome:
-/// granted as info, refused as a warning with the reason. Call it before
-/// the Participant, whose threads then inherit the scheduler and the CPU.
-util::RealtimeReport ApplyAndLogRealtime(const util::RealtimeRequest& request);
 
 /// Milliseconds as a Fast DDS duration.
 eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms);

@@ -19,6 +19,7 @@
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
+#include "services/process.h"
 #include "sim/id.h"
 #include "sim/arm_model.h"
 #include "sim/scenario.h"

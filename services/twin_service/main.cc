@@ -11,6 +11,7 @@
 
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
+#include "services/process.h"
 #include "services/twin_service/twin_server.h"
 #include "sim/arm_model.h"
 #include "sim/id.h"

@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "services/process.h"
 #include "services/twin_view/twin_view.h"
 #include "sim/id.h"
 #include "util/file.h"

@@ -17,6 +17,7 @@
 #include "services/dds/convert.h"
 #include "services/dds/disturbance_publisher.h"
 #include "services/dds/twin_client.h"
+#include "services/process.h"
 #include "sim/id.h"
 #include "sim/replay.h"
 #include "sim/twin_session.h"

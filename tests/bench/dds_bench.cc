@@ -55,6 +55,7 @@
 #include "services/dds/convert.h"
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
+#include "services/process.h"
 #include "sim/arm_dynamics.h"
 #include "sim/ode_twin.h"
 #include "util/realtime.h"

@@ -52,6 +52,7 @@
 
 #include "services/dds/dds.h"
 #include "services/dds/twin_client.h"
+#include "services/process.h"
 
 namespace armtwin::services {
 namespace {

@@ -1,4 +1,4 @@
-// The content filter on the twin id (services/dds/dds.h, SampleMayBeForTwin;
+// The content filter on the twin id (services/dds/twin_filter.h, SampleMayBeForTwin;
 // docs/protocol.md, "Filtering"): its check of serialized samples of every
 // armtwin type as Fast DDS writes them, and by hand in the encodings another
 // vendor may write; the writers' QoS that goes with it. Nothing is written
