@@ -112,7 +112,7 @@ struct ObservationConfig {
   double integral_scale = 1.0;
   /// Pair 1's own error_scale, rate_scale and integral_scale (joints 2 and
   /// 3); 0 takes the common one. Joints whose actions are torque increments
-  /// (TrainingConfig::action_increment) want other scales than one whose
+  /// (ActionConfig::increment, agent/task/action_map.h) want other scales than one whose
   /// action is the torque itself: there the error acts as the integral
   /// term, the rate as the proportional one and the acceleration as the
   /// derivative one, and a network's weights of order one should mean

@@ -8,7 +8,7 @@
 ///   checkpoint_every: 5
 ///   task:
 ///     action_scale: [2.0, 2.0, 2.0]   # N*m per joint
-///     action_linear_fraction: [1, 1, 1]   # < 1: cubic torque map (trainer.h)
+///     action_linear_fraction: [1, 1, 1]   # < 1: cubic torque map (agent/task/action_map.h)
 ///     reward: {a: 100, b: 10, c: 0.01, d: 100, f: 1000, h: 100, alpha: 2, beta: 1}
 ///     observation: {error_scale: 1, rate_scale: 1, integral_scale: 1, integral_limit: 0, desired: false}
 ///   pair1: {hidden: [64, 64], gamma: 0.6, actor_lr: 1e-6, critic_lr: 1e-4, rho: 0.01, ...}   # DdpgConfig
