@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -191,9 +192,21 @@ class JsonWriter {
   void Allow(const char*) {}
 
  private:
+  // A struct with its own Serialize: a nested object.
+  template <typename T, typename = void>
+  struct HasSerialize : std::false_type {};
+  template <typename T>
+  struct HasSerialize<T, std::void_t<decltype(std::declval<T&>().Serialize(std::declval<JsonWriter*>()))>>
+      : std::true_type {};
+
   template <typename T>
   static Json ToJson(const T& value) {
-    if constexpr (std::is_enum_v<T>) {
+    if constexpr (HasSerialize<T>::value) {
+      Json object = Json::object();
+      JsonWriter writer(&object);
+      const_cast<T&>(value).Serialize(&writer);
+      return object;
+    } else if constexpr (std::is_enum_v<T>) {
       return NameOf(value);
     } else if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
       return Json::array({value(0), value(1), value(2)});

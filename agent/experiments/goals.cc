@@ -12,6 +12,7 @@
 
 #include "sim/controllers.h"
 #include "util/file.h"
+#include "util/schema_json.h"
 
 namespace armtwin::agent {
 namespace {
@@ -221,6 +222,7 @@ std::vector<BetterBaseline> BetterBaselines(const Source& s) {
       b.policy_rmse = policy;
       b.baseline_rmse = baseline;
       b.ratio = baseline > 0.0 ? policy / baseline : std::numeric_limits<double>::infinity();
+      b.difference_mm = (policy - baseline) * 1e3;
       b.sentence = name + ": " + ControllerLabel(controller) + " is better than the policy: " +
                    FormatGoalValue(baseline * 1e3, "mm") + " RMSE against " + FormatGoalValue(policy * 1e3, "mm") +
                    ", " + Format("%.1f", b.ratio) + " times smaller, " +
@@ -257,7 +259,6 @@ GoalsReport JudgeAll(const Source& s) {
   return r;
 }
 
-json Optional(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
 }  // namespace
 
@@ -291,35 +292,7 @@ GoalsReport JudgeGoalsFile(const std::string& suite_json_path) {
   return JudgeAll(Source{suite, suite_json_path});
 }
 
-nlohmann::json GoalsJson(const GoalsReport& report) {
-  json goals = json::array();
-  for (const Goal& g : report.goals) {
-    json cases = json::array();
-    for (const GoalCase& c : g.cases) cases.push_back({{"case", c.name}, {"value", c.value}, {"met", c.met}});
-    goals.push_back({{"id", g.id},
-                     {"description", g.description},
-                     {"figure", g.figure},
-                     {"comparison", g.comparison},
-                     {"value", Optional(g.value)},
-                     {"threshold", g.threshold},
-                     {"unit", g.unit},
-                     {"met", g.met},
-                     {"margin", Optional(g.margin)},
-                     {"detail", g.detail},
-                     {"cases", cases}});
-  }
-  json better = json::array();
-  for (const BetterBaseline& b : report.better_baselines) {
-    better.push_back({{"case", b.case_name},
-                      {"controller", b.controller},
-                      {"policy_rmse_m", b.policy_rmse},
-                      {"baseline_rmse_m", b.baseline_rmse},
-                      {"ratio", b.ratio},
-                      {"difference_mm", (b.policy_rmse - b.baseline_rmse) * 1e3},
-                      {"sentence", b.sentence}});
-  }
-  return {{"goals", goals}, {"all_met", report.all_met}, {"better_baselines", better}};
-}
+nlohmann::json GoalsJson(const GoalsReport& report) { return util::ToJsonObject(report); }
 
 void WriteGoals(const GoalsReport& report, const std::string& path) {
   util::AtomicFile out(path);

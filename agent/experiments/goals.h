@@ -69,6 +69,14 @@ struct GoalCase {
   /// In the goal's unit.
   double value = 0.0;
   bool met = false;
+
+  /// Its keys in goals.json (util/schema.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("case", &name);
+    a->Visit("value", &value);
+    a->Visit("met", &met);
+  }
 };
 
 /// One goal, judged.
@@ -92,6 +100,22 @@ struct Goal {
   std::string detail;
   /// The cases of a goal judged case by case, each; empty otherwise.
   std::vector<GoalCase> cases;
+
+  /// Its keys in goals.json (util/schema.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("id", &id);
+    a->Visit("description", &description);
+    a->Visit("figure", &figure);
+    a->Visit("comparison", &comparison);
+    a->Visit("value", &value);
+    a->Visit("threshold", &threshold);
+    a->Visit("unit", &unit);
+    a->Visit("met", &met);
+    a->Visit("margin", &margin);
+    a->Visit("detail", &detail);
+    a->Visit("cases", &cases);
+  }
 };
 
 /// A baseline whose RMSE on a disturbed or drifted case is below the policy's.
@@ -102,9 +126,23 @@ struct BetterBaseline {
   double baseline_rmse = 0.0;  // m
   /// policy_rmse / baseline_rmse (> 1); +inf when the baseline's is 0.
   double ratio = 0.0;
+  /// policy_rmse − baseline_rmse, mm.
+  double difference_mm = 0.0;
   /// "constant: CTC+DOB is better than the policy: 0.480 mm RMSE against
   /// 37.573 mm, 78.3 times smaller, 37.093 mm less".
   std::string sentence;
+
+  /// Its keys in goals.json (util/schema.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("case", &case_name);
+    a->Visit("controller", &controller);
+    a->Visit("policy_rmse_m", &policy_rmse);
+    a->Visit("baseline_rmse_m", &baseline_rmse);
+    a->Visit("ratio", &ratio);
+    a->Visit("difference_mm", &difference_mm);
+    a->Visit("sentence", &sentence);
+  }
 };
 
 /// Every goal of a suite, and the better baselines.
@@ -112,6 +150,14 @@ struct GoalsReport {
   std::vector<Goal> goals;
   bool all_met = false;
   std::vector<BetterBaseline> better_baselines;
+
+  /// goals.json (util/schema.h; GoalsJson writes it).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("goals", &goals);
+    a->Visit("all_met", &all_met);
+    a->Visit("better_baselines", &better_baselines);
+  }
 };
 
 /// Judges the goals from a suite.json document. @throws std::runtime_error
