@@ -59,7 +59,6 @@ class DisturbancePublisher {
 
   /// The twin's statuses (its latest: last()).
   TwinStatuses& statuses() { return statuses_; }
-  DisturbanceWriter& writer() { return writer_; }
 
  private:
   DisturbanceWriter& writer_;
