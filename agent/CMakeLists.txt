@@ -40,6 +40,7 @@ armtwin_library(agent_experiments
   experiments/goals.cc
   experiments/suite.cc
   experiments/sweep.cc
+  experiments/twin_pool.cc
 )
 target_link_libraries(armtwin_agent_experiments
   PUBLIC armtwin_agent_train nlohmann_json::nlohmann_json

@@ -31,6 +31,8 @@ build_packages=(
   libcli11-dev libyaml-cpp-dev libspdlog-dev nlohmann-json3-dev
   # tests and benchmarks (pgrep and ps for the process tests)
   libgtest-dev libgmock-dev libbenchmark-dev procps
+  # the result files checked against their schemas (docs/schema)
+  python3-jsonschema
   # the network-namespace test (several "hosts" on one machine, no multicast)
   iproute2 iptables
   # DDS Security's CA, identities and signed permissions (scripts/make-pki.sh)

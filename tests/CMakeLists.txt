@@ -47,26 +47,27 @@ armtwin_test(agent/train/run_directory_test armtwin_agent_train)
 armtwin_test(agent/experiments/suite_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/goals_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/sweep_test armtwin_agent_experiments)
+armtwin_test(agent/experiments/result_schema_test armtwin_agent_experiments)
 armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
 
 # DDS integration tests: real service processes, each test on its own
 # domain id (61–99), driven by twinctl or by the test as a DDS client, and
 # waiting for a twin through its status (twinctl wait).
-armtwin_test(services/twin_service_test armtwin_dds)
-armtwin_test(services/disturbance_service_test armtwin_dds)
-armtwin_test(services/qos_limits_test armtwin_dds)
+armtwin_test(services/twin_service_test armtwin_protocol)
+armtwin_test(services/disturbance_service_test armtwin_protocol)
+armtwin_test(services/qos_limits_test armtwin_protocol)
 armtwin_test(services/twinctl_test)
-armtwin_test(services/twin_filter_test armtwin_dds)
-armtwin_test(services/twin_client_test armtwin_dds)
-armtwin_test(services/disturbance_rules_test armtwin_dds)
+armtwin_test(services/twin_filter_test armtwin_protocol)
+armtwin_test(services/twin_client_test armtwin_protocol)
+armtwin_test(services/disturbance_rules_test armtwin_protocol)
 add_dependencies(twin_service_test twin_service)
 add_dependencies(disturbance_service_test twin_service disturbance_service twinctl)
 add_dependencies(qos_limits_test twin_service disturbance_service twinctl)
 add_dependencies(twinctl_test twin_service twinctl arm_sim)
 armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
 add_dependencies(agent_service_test twin_service agent_service twinctl disturbance_service)
-armtwin_test(services/security_test armtwin_dds nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+armtwin_test(services/security_test armtwin_protocol nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 add_dependencies(security_test twin_service agent_service twinctl disturbance_service twin_view)
 armtwin_test(services/deploy_test nlohmann_json::nlohmann_json)
 add_dependencies(deploy_test twin_service agent_service twinctl)
@@ -74,13 +75,15 @@ armtwin_test(services/fleet_service_test nlohmann_json::nlohmann_json)
 add_dependencies(fleet_service_test twin_service agent_service twinctl)
 # A hostile client (flood_client) floods a twin while an evaluation runs.
 add_executable(flood_client services/flood_client.cc)
-target_link_libraries(flood_client PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
-armtwin_test(services/flood_test armtwin_dds)
+target_link_libraries(flood_client PRIVATE armtwin_protocol CLI11::CLI11 armtwin_warnings)
+armtwin_test(services/flood_test armtwin_protocol)
 add_dependencies(flood_test twin_service agent_service twinctl flood_client)
 
 # The layers' includes run one way (util -> sim -> agent/rl -> task -> train
 # -> experiments), and no library includes Fast DDS.
 add_test(NAME layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/layers_test.py ${PROJECT_SOURCE_DIR})
+# scripts/report.py reads only the keys docs/schema/ documents.
+add_test(NAME result_keys COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/result_keys_test.py ${PROJECT_SOURCE_DIR})
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)
@@ -89,14 +92,14 @@ target_link_libraries(sim_bench PRIVATE armtwin_sim_ode benchmark::benchmark arm
 add_test(NAME sim_bench_runs COMMAND sim_bench --benchmark_min_time=0.001)
 
 add_executable(dds_bench bench/dds_bench.cc)
-target_link_libraries(dds_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
+target_link_libraries(dds_bench PRIVATE armtwin_protocol CLI11::CLI11 armtwin_warnings)
 target_compile_definitions(dds_bench PRIVATE ARMTWIN_MAKE_PKI="${PROJECT_SOURCE_DIR}/scripts/make-pki.sh")
 add_dependencies(dds_bench twin_service)
 
 # What a twin pays for other twins' samples: 64 twin_service processes in
 # one domain (domains 210-212), one driven, the CPU of the others.
 add_executable(foreign_sample_bench bench/foreign_sample_bench.cc)
-target_link_libraries(foreign_sample_bench PRIVATE armtwin_dds CLI11::CLI11 armtwin_warnings)
+target_link_libraries(foreign_sample_bench PRIVATE armtwin_protocol CLI11::CLI11 armtwin_warnings)
 add_dependencies(foreign_sample_bench twin_service)
 
 add_executable(agent_bench bench/agent_bench.cc)

@@ -160,6 +160,11 @@ struct Rule {
   bool (*ok)(const T&);
 };
 
+/// A field's mark that files written before it was added lack it: a reader
+/// that requires every key (JsonReadRules) reads it as its default when
+/// absent. No other archive looks at it.
+struct MayBeAbsent {};
+
 /// The validating archive: runs every field's check, naming "prefix.key".
 class FieldValidator {
  public:
@@ -185,6 +190,8 @@ class FieldValidator {
   void Visit(const char* key, const T* value, const Rule<T>& rule) const {
     Require(rule.ok(*value), Key(key), rule.text, Show(*value));
   }
+  template <typename T>
+  void Visit(const char*, const T*, const MayBeAbsent&) const {}
   /// Fields without a check (flags, seeds), and enums: a value outside the
   /// enum's names (a cast) is an error.
   template <typename T>

@@ -167,27 +167,21 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   result.trajectory = trajectory.name();
   result.environment = env.Describe();
   const EpisodeReport& r = result.report;
-  nlohmann::json summary = util::ToJsonObject(r);
-  summary["trajectory"] = result.trajectory;
-  summary["scenario"] = spec.scenario;
-  summary["environment"] = result.environment;
-  summary["controller"] = spec.controller;
-  summary["policy"] = spec.policy;
-  summary["mass_scale"] = {model.mass_scale(0), model.mass_scale(1), model.mass_scale(2)};
-  summary["wall_seconds"] = std::chrono::duration<double>(Clock::now() - start_time).count();
+  EvaluationSummary summary;
+  summary.episode = r;
+  summary.trajectory = result.trajectory;
+  summary.scenario = spec.scenario;
+  summary.environment = result.environment;
+  summary.controller = spec.controller;
+  summary.policy = spec.policy;
+  summary.mass_scale = model.mass_scale;
+  summary.wall_seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
   if (spec.deployed) {
-    const EvaluationResult::CommandFigures& c = *(result.commands = deployed.Figures());
-    summary["deployed"] = true;
-    summary["control_period_s"] = env.control_period();
-    summary["agent_delay_s"] = spec.agent_delay;
-    summary["command_latency_p50_s"] = c.latency_p50;
-    summary["command_latency_p99_s"] = c.latency_p99;
-    summary["command_latency_max_s"] = c.latency_max;
-    summary["stale_periods"] = c.stale_periods;
-    summary["states_missed"] = c.states_missed;
+    result.commands = deployed.Figures();
+    summary.deployment = DeploymentSummary{true, env.control_period(), spec.agent_delay, *result.commands};
   }
   util::AtomicFile out((fs::path(spec.out) / "summary.json").string());
-  out.stream() << summary.dump(2) << "\n";
+  out.stream() << util::ToJsonObject(summary).dump(2) << "\n";
   out.Commit();
   return result;
 }

@@ -9,14 +9,11 @@
 ///                     (m), position_error_m, joint errors e1..e3 (rad),
 ///                     applied torques tau1..tau3 (N·m), the disturbance as
 ///                     joint torques dist1..dist3 (N·m)
-///   OUT/summary.json  position_rmse_m, max_position_error_m, steps,
-///                     terminated (false: the episode ran the whole
-///                     trajectory, as an evaluation always does),
-///                     limit_violation_steps, first_limit_violation_step
-///                     (−1 when none), first_limit_violation (what it
-///                     broke), max_joint_rate_rad_s (3), trajectory,
-///                     scenario, environment, controller, policy,
-///                     mass_scale, wall_seconds
+///   OUT/summary.json  an EvaluationSummary (below): the episode's figures
+///                     (position_rmse_m, max_position_error_m, steps,
+///                     terminated, the limits' figures, ...) and what ran
+///                     (trajectory, scenario, environment, controller,
+///                     policy, mass_scale, wall_seconds)
 ///
 /// A deployment (EvaluationSpec::deployed: a policy against a realtime twin,
 /// agent_service deploy) adds to each trace row the command the period
@@ -87,6 +84,14 @@ EvaluationTwin TwinOf(const EvaluationSpec& spec);
 /// The same, given the policy's config text (empty for a baseline).
 EvaluationTwin TwinOf(const EvaluationSpec& spec, const std::string& policy_config);
 
+/// A deployment's command timing.
+struct CommandFigures {
+  /// s, over the rows whose latency is known; -1 when none is.
+  double latency_p50 = -1.0, latency_p99 = -1.0, latency_max = -1.0;
+  std::int64_t stale_periods = 0;
+  std::int64_t states_missed = 0;
+};
+
 /// What an evaluation did.
 struct EvaluationResult {
   EpisodeReport report;
@@ -94,13 +99,57 @@ struct EvaluationResult {
   std::string trajectory;
   std::string environment;
   /// A deployment's command timing, as its summary.json has it.
-  struct CommandFigures {
-    /// s, over the rows whose latency is known; -1 when none is.
-    double latency_p50 = -1.0, latency_p99 = -1.0, latency_max = -1.0;
-    std::int64_t stale_periods = 0;
-    std::int64_t states_missed = 0;
-  };
+  using CommandFigures = agent::CommandFigures;
   std::optional<CommandFigures> commands;
+};
+
+/// A deployment's part of summary.json.
+struct DeploymentSummary {
+  bool deployed = true;
+  double control_period = 0.0;  // s
+  double agent_delay = 0.0;     // s
+  CommandFigures commands;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("deployed", &deployed);
+    a->Visit("control_period_s", &control_period);
+    a->Visit("agent_delay_s", &agent_delay);
+    a->Visit("command_latency_p50_s", &commands.latency_p50);
+    a->Visit("command_latency_p99_s", &commands.latency_p99);
+    a->Visit("command_latency_max_s", &commands.latency_max);
+    a->Visit("stale_periods", &commands.stale_periods);
+    a->Visit("states_missed", &commands.states_missed);
+  }
+};
+
+/// OUT/summary.json: the episode's figures and what ran
+/// (docs/schema/summary.schema.json).
+struct EvaluationSummary {
+  EpisodeReport episode;
+  std::string trajectory;
+  /// The scenario file; empty: undisturbed.
+  std::string scenario;
+  std::string environment;
+  std::string controller;
+  /// The policy's checkpoint; empty for a baseline.
+  std::string policy;
+  sim::Vector3 mass_scale = sim::Vector3::Ones();
+  double wall_seconds = 0.0;
+  std::optional<DeploymentSummary> deployment;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    episode.Serialize(a);
+    a->Visit("trajectory", &trajectory);
+    a->Visit("scenario", &scenario);
+    a->Visit("environment", &environment);
+    a->Visit("controller", &controller);
+    a->Visit("policy", &policy);
+    a->Visit("mass_scale", &mass_scale);
+    a->Visit("wall_seconds", &wall_seconds);
+    a->Inline("deployed", &deployment);
+  }
 };
 
 /// Runs `spec`: holds the scenario's disturbances for the episode and

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agent/experiments/suite_report.h"
 #include "sim/controllers.h"
 #include "util/file.h"
 #include "util/schema_json.h"
@@ -25,51 +26,41 @@ constexpr const char* kShapeCases[] = {"circle2d", "circle3d", "curve3d", "curve
 // The cases the policy must beat PD+g on: groups "disturbance" and "mismatch".
 constexpr const char* kBeatsPdCases[] = {"impulse", "constant", "mismatch"};
 
-// Where a suite's figures come from, for the errors: "suite.json" or a path.
+// A suite's figures, and its name for the errors: "suite.json" or a path.
 struct Source {
-  const json& suite;
+  const SuiteReport& suite;
   std::string name;
 
   [[noreturn]] void Missing(const std::string& what) const { throw std::runtime_error(name + ": " + what); }
 
-  const json& Case(const std::string& case_name) const {
-    if (!suite.contains("cases") || !suite["cases"].is_array()) Missing("no 'cases' array");
-    for (const json& c : suite["cases"]) {
-      if (c.value("name", "") == case_name) return c;
+  const SuiteCaseReport& Case(const std::string& case_name) const {
+    for (const SuiteCaseReport& c : suite.cases) {
+      if (c.name == case_name) return c;
     }
     Missing("no case '" + case_name + "'");
   }
 
-  const json& Result(const std::string& case_name, const std::string& controller) const {
-    const json& c = Case(case_name);
-    if (!c.contains("results") || !c["results"].contains(controller)) {
+  const CaseResult& Result(const std::string& case_name, const std::string& controller) const {
+    const SuiteCaseReport& c = Case(case_name);
+    const auto found = c.results.find(controller);
+    if (found == c.results.end()) {
       Missing("case '" + case_name + "' has no results for controller '" + controller + "'");
     }
-    return c["results"][controller];
+    return found->second;
   }
 
-  // A result's field; nothing when it is null (recovery_points: never).
-  std::optional<double> Field(const std::string& case_name, const std::string& controller,
-                              const std::string& field) const {
-    const json& r = Result(case_name, controller);
-    if (!r.contains(field)) {
-      Missing("case '" + case_name + "', controller '" + controller + "': no field '" + field + "'");
+  // The case's window figures (impulse).
+  const WindowFigures& Window(const std::string& case_name, const std::string& controller) const {
+    const CaseResult& r = Result(case_name, controller);
+    if (!r.window) {
+      Missing("case '" + case_name + "', controller '" + controller +
+              "': no window figures (peak_in_window_m, rmse_outside_window_m, recovery_points)");
     }
-    if (r[field].is_null()) return std::nullopt;
-    if (!r[field].is_number()) {
-      Missing("case '" + case_name + "', controller '" + controller + "': field '" + field + "' is not a number");
-    }
-    return r[field].get<double>();
-  }
-
-  double Number(const std::string& case_name, const std::string& controller, const std::string& field) const {
-    const std::optional<double> v = Field(case_name, controller, field);
-    if (!v) Missing("case '" + case_name + "', controller '" + controller + "': field '" + field + "' is null");
-    return *v;
+    return *r.window;
   }
 
   double Rmse(const std::string& case_name, const std::string& controller) const {
-    return Number(case_name, controller, "position_rmse_m");
+    return Result(case_name, controller).episode.position_rmse;
   }
 };
 
@@ -154,17 +145,18 @@ Goal RecoveryGoal(const Source& s) {
                     "After the Fig. 7 impulse the error is back under 1 mm, for 50 points, within " +
                         std::to_string(kGoalRecoveryPoints) + " points of the window's end.",
                     "impulse recovery_points", "<=", static_cast<double>(kGoalRecoveryPoints), "points");
-  const std::optional<double> points = s.Field("impulse", "policy", "recovery_points");
+  const std::optional<std::int64_t> recovery = s.Window("impulse", "policy").recovery_points;
+  const std::optional<double> points = recovery ? std::optional<double>(static_cast<double>(*recovery)) : std::nullopt;
   Judge(g, points, points ? "" : "never back under 1 mm for 50 points");
   return g;
 }
 
 Goal PeakGoal(const Source& s) {
-  const double pid = s.Number("impulse", "pid", "peak_in_window_m") * 1e3;
+  const double pid = s.Window("impulse", "pid").peak_in_window * 1e3;
   Goal g = MakeGoal("impulse_peak",
                     "The Fig. 7 impulse's peak error in its window is no larger than PID+g's in the same suite.",
                     "impulse peak_in_window_m (PID+g's is the threshold)", "<=", pid, "mm");
-  Judge(g, s.Number("impulse", "policy", "peak_in_window_m") * 1e3);
+  Judge(g, s.Window("impulse", "policy").peak_in_window * 1e3);
   g.detail += " (PID+g's)";
   return g;
 }
@@ -174,11 +166,9 @@ Goal FrequencyGoal(const Source& s) {
                     "The tip stays under 1 mm RMSE on every cycles:N up to at least N = " +
                         std::to_string(kGoalCycles) + ".",
                     "largest_cycles_under_1mm.policy", ">=", static_cast<double>(kGoalCycles), "cycles");
-  const json& largest = s.suite.contains("largest_cycles_under_1mm") ? s.suite["largest_cycles_under_1mm"] : json();
-  if (!largest.is_object() || !largest.contains("policy") || !largest["policy"].is_number()) {
-    s.Missing("no number largest_cycles_under_1mm.policy");
-  }
-  Judge(g, largest["policy"].get<double>());
+  const auto largest = s.suite.largest_cycles_under_1mm.find("policy");
+  if (largest == s.suite.largest_cycles_under_1mm.end()) s.Missing("no number largest_cycles_under_1mm.policy");
+  Judge(g, static_cast<double>(largest->second));
   return g;
 }
 
@@ -208,10 +198,9 @@ Goal BeatsPdGoal(const Source& s) {
 
 std::vector<BetterBaseline> BetterBaselines(const Source& s) {
   std::vector<BetterBaseline> out;
-  for (const json& c : s.suite["cases"]) {
-    const std::string group = c.value("group", "");
-    if (group != "disturbance" && group != "mismatch") continue;
-    const std::string name = c.value("name", "");
+  for (const SuiteCaseReport& c : s.suite.cases) {
+    if (c.group != "disturbance" && c.group != "mismatch") continue;
+    const std::string& name = c.name;
     const double policy = s.Rmse(name, "policy");
     for (const char* controller : kComparedBaselines) {
       const double baseline = s.Rmse(name, controller);
@@ -234,9 +223,8 @@ std::vector<BetterBaseline> BetterBaselines(const Source& s) {
 }
 
 GoalsReport JudgeAll(const Source& s) {
-  if (!s.suite.is_object()) s.Missing("not a JSON object");
-  const json& controllers = s.suite.contains("controllers") ? s.suite["controllers"] : json();
-  if (!controllers.is_array() || std::find(controllers.begin(), controllers.end(), "policy") == controllers.end()) {
+  const std::vector<std::string>& controllers = s.suite.controllers;
+  if (std::find(controllers.begin(), controllers.end(), "policy") == controllers.end()) {
     s.Missing("no policy among its controllers (the goals are the policy's: evaluate --suite with --policy)");
   }
   GoalsReport r;
@@ -280,16 +268,16 @@ std::string ControllerLabel(const std::string& controller) {
   return baseline ? sim::Label(*baseline) : controller;
 }
 
-GoalsReport JudgeGoals(const nlohmann::json& suite) { return JudgeAll(Source{suite, "suite.json"}); }
+GoalsReport JudgeGoals(const SuiteReport& suite, const std::string& source) {
+  return JudgeAll(Source{suite, source});
+}
+
+GoalsReport JudgeGoals(const nlohmann::json& suite) {
+  return JudgeGoals(ReadSuiteReport(suite, "suite.json"), "suite.json");
+}
 
 GoalsReport JudgeGoalsFile(const std::string& suite_json_path) {
-  json suite;
-  try {
-    suite = json::parse(util::ReadTextFile(suite_json_path));
-  } catch (const json::exception& e) {
-    throw std::runtime_error(suite_json_path + ": not JSON: " + e.what());
-  }
-  return JudgeAll(Source{suite, suite_json_path});
+  return JudgeGoals(ReadSuiteReportFile(suite_json_path), suite_json_path);
 }
 
 nlohmann::json GoalsJson(const GoalsReport& report) { return util::ToJsonObject(report); }

@@ -44,6 +44,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "agent/experiments/suite_report.h"
+
 namespace armtwin::agent {
 
 /// helix3d: the policy's position RMSE at most this, m.
@@ -160,9 +162,13 @@ struct GoalsReport {
   }
 };
 
-/// Judges the goals from a suite.json document. @throws std::runtime_error
-/// naming what is missing (no policy, a case, a controller's results, a
-/// field).
+/// Judges the goals from a suite's results; `source` names it in errors.
+/// @throws std::runtime_error naming what is missing (no policy, a case, a
+/// controller's results, a case's window figures).
+GoalsReport JudgeGoals(const SuiteReport& suite, const std::string& source = "suite.json");
+
+/// The same from a suite.json document (ReadSuiteReport: a key missing or
+/// of the wrong type is named with its path).
 GoalsReport JudgeGoals(const nlohmann::json& suite);
 
 /// The same from a suite.json file; errors start with its path.

@@ -1,19 +1,16 @@
 #include "agent/experiments/suite.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <filesystem>
-#include <mutex>
 #include <optional>
 #include <stdexcept>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "agent/experiments/goals.h"
+#include "agent/experiments/twin_pool.h"
 #include "sim/csv.h"
 #include "sim/scenario.h"
 #include "util/file.h"
@@ -40,22 +37,17 @@ std::pair<std::int64_t, std::int64_t> LastWindow(const std::string& scenario_pat
   return window;
 }
 
-// The scenario's disturbance windows, in its order: id, start_step and
-// end_step (null: open to the episode's end).
-nlohmann::json Windows(const std::string& scenario_path) {
-  nlohmann::json windows = nlohmann::json::array();
+// The scenario's disturbance windows, in its order.
+std::vector<ScenarioWindow> Windows(const std::string& scenario_path) {
+  std::vector<ScenarioWindow> windows;
   for (const sim::NamedDisturbance& d : sim::LoadScenario(scenario_path)) {
     const bool open = d.profile.end_step == sim::kOpenEnded;
-    windows.push_back({{"id", d.id},
-                       {"start_step", d.profile.start_step},
-                       {"end_step", open ? nlohmann::json(nullptr) : nlohmann::json(d.profile.end_step)}});
+    windows.push_back({d.id, d.profile.start_step, open ? std::nullopt : std::optional<std::int64_t>(d.profile.end_step)});
   }
   return windows;
 }
 
 double Rms(double sum_sq, std::int64_t n) { return n > 0 ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
-
-nlohmann::json Triple(const sim::Vector3& v) { return {v(0), v(1), v(2)}; }
 
 }  // namespace
 
@@ -119,52 +111,65 @@ std::string DefaultScenariosDir() {
   return ARMTWIN_SCENARIOS_SOURCE_DIR;
 }
 
-void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
-              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
-  RunSuite(spec, std::vector<EnvironmentProvider*>{&environments}, progress);
+namespace {
+
+// One evaluation of the suite: a case under one controller.
+struct Job {
+  std::size_t case_index;
+  std::string controller;
+  EvaluationSpec run;
+  // The scenario's last finite window, for cases measuring it ({-1, -1}: none).
+  std::pair<std::int64_t, std::int64_t> window{-1, -1};
+  CaseResult result;
+  std::string environment;
+  std::size_t twin = 0;  // which twin ran it
+};
+
+// Everything to run, made before any twin runs: the cases, the report's
+// entries (results to come), the evaluations in the suite's order.
+struct SuitePlan {
+  std::vector<SuiteCase> cases;
+  SuiteReport report;
+  std::vector<Job> jobs;
+};
+
+// The suite's cases, or those of spec.cases in the suite's order.
+std::vector<SuiteCase> SelectCases(const SuiteSpec& spec) {
+  std::vector<SuiteCase> cases = SuiteByName(spec.suite);
+  if (spec.cases.empty()) return cases;
+  for (const std::string& name : spec.cases) {
+    if (std::none_of(cases.begin(), cases.end(), [&](const SuiteCase& c) { return c.name == name; })) {
+      std::string names;
+      for (const SuiteCase& c : cases) names += (names.empty() ? "" : ", ") + c.name;
+      throw std::invalid_argument("--cases: the " + spec.suite + " suite has no case '" + name + "' (it has " +
+                                  names + ")");
+    }
+  }
+  cases.erase(std::remove_if(cases.begin(), cases.end(),
+                             [&](const SuiteCase& c) {
+                               return std::find(spec.cases.begin(), spec.cases.end(), c.name) == spec.cases.end();
+                             }),
+              cases.end());
+  return cases;
 }
 
-void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& twins,
-              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
-  if (twins.empty()) throw std::invalid_argument("the suite needs at least one twin");
-  std::vector<SuiteCase> cases = SuiteByName(spec.suite);
-  if (!spec.cases.empty()) {
-    for (const std::string& name : spec.cases) {
-      if (std::none_of(cases.begin(), cases.end(), [&](const SuiteCase& c) { return c.name == name; })) {
-        std::string names;
-        for (const SuiteCase& c : cases) names += (names.empty() ? "" : ", ") + c.name;
-        throw std::invalid_argument("--cases: the " + spec.suite + " suite has no case '" + name + "' (it has " +
-                                    names + ")");
-      }
-    }
-    cases.erase(std::remove_if(cases.begin(), cases.end(),
-                               [&](const SuiteCase& c) {
-                                 return std::find(spec.cases.begin(), spec.cases.end(), c.name) == spec.cases.end();
-                               }),
-                cases.end());
-  }
+// Plans the suite and writes each case's scenario file as it will run.
+SuitePlan PlanSuite(const SuiteSpec& spec) {
+  SuitePlan plan;
+  plan.cases = SelectCases(spec);
   const std::string scenarios_dir = spec.scenarios_dir.empty() ? DefaultScenariosDir() : spec.scenarios_dir;
-  std::vector<std::string> controllers = sim::ControllerNames();
-  if (!spec.policy.empty()) controllers.insert(controllers.begin(), "policy");
+  plan.report.suite = spec.suite;
+  plan.report.policy = spec.policy;
+  plan.report.controllers = sim::ControllerNames();
+  if (!spec.policy.empty()) plan.report.controllers.insert(plan.report.controllers.begin(), "policy");
   fs::create_directories(fs::path(spec.out) / "scenarios");
-  const auto start = Clock::now();
-
-  // Every evaluation, in the suite's order: the cases' files are written
-  // and the options made here, before any twin runs.
-  struct Job {
-    std::size_t case_index;
-    std::string controller;
-    EvaluationSpec run;
-    std::pair<std::int64_t, std::int64_t> window{-1, -1};
-    nlohmann::json figures;
-    std::string environment;
-    std::size_t twin = 0;  // which of `twins` ran it
-  };
-  std::vector<Job> jobs;
-  std::vector<nlohmann::json> entries;
-  for (std::size_t i = 0; i < cases.size(); ++i) {
-    const SuiteCase& c = cases[i];
-    nlohmann::json entry = {{"name", c.name}, {"group", c.group}, {"trajectory", c.trajectory}};
+  for (std::size_t i = 0; i < plan.cases.size(); ++i) {
+    const SuiteCase& c = plan.cases[i];
+    SuiteCaseReport entry;
+    entry.name = c.name;
+    entry.group = c.group;
+    entry.trajectory = c.trajectory;
+    entry.mass_scale = c.mass_scale;
     EvaluationSpec run;
     run.trajectory = c.trajectory;
     run.mass_scale = c.mass_scale;
@@ -175,132 +180,135 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
       util::AtomicFile copy(run.scenario);
       copy.stream() << util::ReadTextFile((fs::path(scenarios_dir) / c.scenario_file).string());
       copy.Commit();
-      entry["scenario"] = run.scenario;
-      entry["windows"] = Windows(run.scenario);
+      entry.scenario = run.scenario;
+      entry.windows = Windows(run.scenario);
       if (c.measure_recovery) window = LastWindow(run.scenario);
     }
-    if (c.mass_scale) entry["mass_scale"] = Triple(*c.mass_scale);
-    entries.push_back(entry);
-    for (const std::string& controller : controllers) {
+    plan.report.cases.push_back(entry);
+    for (const std::string& controller : plan.report.controllers) {
       run.controller = controller;
       run.policy = controller == "policy" ? spec.policy : std::string();
       run.gains_path = controller == "policy" ? std::string() : spec.gains_path;
       run.out = (fs::path(spec.out) / "cases" / c.name / controller).string();
-      jobs.push_back({i, controller, run, window, nullptr, ""});
+      plan.jobs.push_back({i, controller, run, window, {}, "", 0});
     }
   }
+  return plan;
+}
+
+// Runs one evaluation and measures the case's own figures on it.
+EvaluationResult RunJob(const SuiteCase& c, Job& job, EnvironmentProvider& environments) {
+  std::vector<std::pair<std::int64_t, double>> errors;
+  const auto observe = [&](const TraceRow& row) { errors.emplace_back(row.step, (row.p_desired - row.p_actual).norm()); };
+  EvaluationResult result = Evaluate(job.run, environments, observe);
+  job.environment = result.environment;
+  job.result.episode = result.report;
+  job.result.dir = job.run.out;
+  if (c.measure_recovery && job.window.second >= 0) {
+    job.result.window = MeasureWindow(errors, job.window.first, job.window.second, kGoal);
+  }
+  if (c.rmse_from_step >= 0) {
+    double sum_sq = 0.0;
+    std::int64_t n = 0;
+    for (const auto& [step, error] : errors) {
+      if (step < c.rmse_from_step) continue;
+      sum_sq += error * error;
+      ++n;
+    }
+    job.result.from_step = RmseFromStep{Rms(sum_sq, n), c.rmse_from_step};
+  }
+  return result;
+}
+
+// The results into the report in the suite's order, whichever twin ran
+// them; the frequency sweep's largest N; the twins that ran, each once.
+void Aggregate(SuitePlan& plan, std::size_t twins) {
+  SuiteReport& report = plan.report;
+  for (const std::string& controller : report.controllers) report.largest_cycles_under_1mm[controller] = 0;
+  std::vector<std::string> environments(twins);
+  for (Job& job : plan.jobs) {
+    const SuiteCase& c = plan.cases[job.case_index];
+    const EpisodeReport& e = job.result.episode;
+    int& largest = report.largest_cycles_under_1mm[job.controller];
+    // Every N' <= N under the goal: the sweep runs in increasing N.
+    if (c.cycles > 0 && !e.terminated && e.position_rmse < kGoal && largest == c.cycles - 1) largest = c.cycles;
+    report.cases[job.case_index].results[job.controller] = std::move(job.result);
+    environments[job.twin] = job.environment;
+  }
+  // Each named once: in-process twins all describe themselves alike.
+  std::vector<std::string> named;
+  for (const std::string& e : environments) {
+    if (e.empty() || std::find(named.begin(), named.end(), e) != named.end()) continue;
+    report.environment += (report.environment.empty() ? "" : "; ") + e;
+    named.push_back(e);
+  }
+}
+
+}  // namespace
+
+void RunSuite(const SuiteSpec& spec, EnvironmentProvider& environments,
+              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
+  RunSuite(spec, std::vector<EnvironmentProvider*>{&environments}, progress);
+}
+
+void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& twins,
+              const std::function<void(const EvaluationSpec&, const EvaluationResult&)>& progress) {
+  if (twins.empty()) throw std::invalid_argument("the suite needs at least one twin");
+  SuitePlan plan = PlanSuite(spec);
+  const auto start = Clock::now();
   // Every case sets its own disturbances: each twin must start without any.
-  const EvaluationTwin first = TwinOf(jobs.front().run);
+  const EvaluationTwin first = TwinOf(plan.jobs.front().run);
   for (EnvironmentProvider* twin : twins) {
     twin->Get(first.model, first.config)
         .AwaitHeldDisturbances(0, false,
                                "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
   }
-
-  const auto evaluate = [&](EnvironmentProvider& environments, Job& job) {
-    const SuiteCase& c = cases[job.case_index];
-    std::vector<std::pair<std::int64_t, double>> errors;
-    const auto observe = [&](const TraceRow& row) { errors.emplace_back(row.step, (row.p_desired - row.p_actual).norm()); };
-    const EvaluationResult result = Evaluate(job.run, environments, observe);
-    const EpisodeReport& r = result.report;
-    job.environment = result.environment;
-    nlohmann::json one = util::ToJsonObject(r);
-    one["dir"] = job.run.out;
-    if (c.measure_recovery && job.window.second >= 0) {
-      const WindowFigures f = MeasureWindow(errors, job.window.first, job.window.second, kGoal);
-      one["peak_in_window_m"] = f.peak_in_window;
-      one["rmse_outside_window_m"] = f.rmse_outside_window;
-      one["recovery_points"] = f.recovery_points ? nlohmann::json(*f.recovery_points) : nlohmann::json(nullptr);
-    }
-    if (c.rmse_from_step >= 0) {
-      double sum_sq = 0.0;
-      std::int64_t n = 0;
-      for (const auto& [step, error] : errors) {
-        if (step < c.rmse_from_step) continue;
-        sum_sq += error * error;
-        ++n;
-      }
-      one["rmse_from_step_m"] = Rms(sum_sq, n);
-      one["rmse_from_step"] = c.rmse_from_step;
-    }
-    job.figures = std::move(one);
-    return result;
-  };
-
-  if (twins.size() == 1) {
-    for (Job& job : jobs) {
-      const EvaluationResult result = evaluate(*twins.front(), job);
-      if (progress) progress(job.run, result);
-    }
-  } else {
-    // One thread a twin, each taking the next job; the first error stops
-    // them all (each after its current evaluation) and is rethrown here.
-    std::atomic<std::size_t> next{0};
-    std::atomic<bool> failed{false};
-    std::exception_ptr error;
-    std::mutex mutex;
-    std::vector<std::thread> workers;
-    for (std::size_t t = 0; t < twins.size(); ++t) {
-      workers.emplace_back([&, t] {
-        try {
-          for (std::size_t j = next++; j < jobs.size() && !failed.load(); j = next++) {
-            jobs[j].twin = t;
-            const EvaluationResult result = evaluate(*twins[t], jobs[j]);
-            const std::lock_guard<std::mutex> lock(mutex);
-            if (progress) progress(jobs[j].run, result);
-          }
-        } catch (...) {
-          const std::lock_guard<std::mutex> lock(mutex);
-          if (!error) error = std::current_exception();
-          failed = true;
-        }
+  std::vector<EvaluationResult> ended(plan.jobs.size());
+  ForEachOnTwins(
+      plan.jobs.size(), twins.size(),
+      [&](std::size_t j, std::size_t t) {
+        Job& job = plan.jobs[j];
+        job.twin = t;
+        ended[j] = RunJob(plan.cases[job.case_index], job, *twins[t]);
+      },
+      [&](std::size_t j) {
+        if (progress) progress(plan.jobs[j].run, ended[j]);
+        ended[j] = EvaluationResult{};  // a trace's worth of memory per job is not kept
       });
-    }
-    for (std::thread& w : workers) w.join();
-    if (error) std::rethrow_exception(error);
-  }
-
-  // The results in the suite's order, whichever twin ran them.
-  nlohmann::json largest_n = nlohmann::json::object();
-  for (const std::string& controller : controllers) largest_n[controller] = 0;
-  // The twins that ran a job, in the twins' order.
-  std::vector<std::string> environments(twins.size());
-  for (const Job& job : jobs) {
-    const SuiteCase& c = cases[job.case_index];
-    const nlohmann::json& one = job.figures;
-    // Every N' <= N under the goal: the sweep runs in increasing N.
-    if (c.cycles > 0 && !one["terminated"].get<bool>() && one["position_rmse_m"].get<double>() < kGoal &&
-        largest_n[job.controller].get<int>() == c.cycles - 1) {
-      largest_n[job.controller] = c.cycles;
-    }
-    entries[job.case_index]["results"][job.controller] = one;
-    environments[job.twin] = job.environment;
-  }
-  // Each named once: in-process twins all describe themselves alike.
-  std::string environment;
-  std::vector<std::string> named;
-  for (const std::string& e : environments) {
-    if (e.empty() || std::find(named.begin(), named.end(), e) != named.end()) continue;
-    environment += (environment.empty() ? "" : "; ") + e;
-    named.push_back(e);
-  }
-  nlohmann::json results = nlohmann::json::array();
-  for (nlohmann::json& entry : entries) results.push_back(std::move(entry));
-  const nlohmann::json suite = {
-      {"suite", spec.suite},
-      {"policy", spec.policy},
-      {"environment", environment},
-      {"controllers", controllers},
-      {"cases", results},
-      {"largest_cycles_under_1mm", largest_n},
-      {"wall_seconds", std::chrono::duration<double>(Clock::now() - start).count()},
-  };
-  util::AtomicFile out((fs::path(spec.out) / "suite.json").string());
-  out.stream() << suite.dump(2) << "\n";
-  out.Commit();
+  Aggregate(plan, twins.size());
+  plan.report.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  WriteSuiteReport(plan.report, (fs::path(spec.out) / "suite.json").string());
   if (!spec.policy.empty() && spec.cases.empty()) {
-    WriteGoals(JudgeGoals(suite), (fs::path(spec.out) / "goals.json").string());
+    WriteGoals(JudgeGoals(plan.report), (fs::path(spec.out) / "goals.json").string());
   }
+}
+
+nlohmann::json SuiteJson(const SuiteReport& report) { return util::ToJsonObject(report); }
+
+SuiteReport ReadSuiteReport(const nlohmann::json& document, const std::string& source) {
+  SuiteReport report;
+  try {
+    util::ReadFields(document, "", &report, util::JsonReadRules{true, true});
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(source + ": " + e.what());
+  }
+  return report;
+}
+
+SuiteReport ReadSuiteReportFile(const std::string& path) {
+  nlohmann::json document;
+  try {
+    document = nlohmann::json::parse(util::ReadTextFile(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(path + ": not JSON: " + e.what());
+  }
+  return ReadSuiteReport(document, path);
+}
+
+void WriteSuiteReport(const SuiteReport& report, const std::string& path) {
+  util::AtomicFile out(path);
+  out.stream() << SuiteJson(report).dump(2) << "\n";
+  out.Commit();
 }
 
 }  // namespace armtwin::agent

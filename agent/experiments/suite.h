@@ -6,18 +6,8 @@
 /// constant disturbances, a drifted twin, and the Figs. 9–10 frequency
 /// sweep) for a policy, when given, and the classical baselines, each case
 /// an Evaluate() into OUT/cases/CASE/CONTROLLER/, and the figures in
-/// OUT/suite.json:
-///
-///   suite, policy, environment, controllers, cases[] (name, group,
-///   trajectory, scenario, windows[] {id, start_step, end_step (null: to
-///   the end)} of the scenario's disturbances, mass_scale,
-///   results.CONTROLLER.{the episode's figures as summary.json has them
-///   (EpisodeReport's Serialize: position_rmse_m, max_position_error_m,
-///   steps, terminated, limit_violation_steps, first_limit_violation_step,
-///   first_limit_violation, max_joint_rate_rad_s), dir; impulse:
-///   peak_in_window_m, rmse_outside_window_m, recovery_points (null:
-///   never); constant: rmse_from_step_m}),
-///   largest_cycles_under_1mm.CONTROLLER, wall_seconds
+/// OUT/suite.json: a SuiteReport (agent/experiments/suite_report.h has its
+/// keys; docs/schema/suite.schema.json is their schema).
 ///
 /// A case's disturbances come from a scenario file of the scenarios
 /// directory (scenarios/ in the source tree, share/armtwin/scenarios when
@@ -36,6 +26,7 @@
 #include <vector>
 
 #include "agent/experiments/evaluation.h"
+#include "agent/experiments/suite_report.h"
 #include "sim/types.h"
 
 namespace armtwin::agent {
@@ -60,17 +51,6 @@ struct SuiteCase {
   /// Also report the RMSE over the states from this step on
   /// (rmse_from_step_m); −1: not.
   std::int64_t rmse_from_step = -1;
-};
-
-/// A disturbance window's figures from an evaluation's tip errors.
-struct WindowFigures {
-  /// Largest error of the states the window acted on, steps (start, end], m.
-  double peak_in_window = 0.0;
-  /// RMSE of the other states, m.
-  double rmse_outside_window = 0.0;
-  /// Points after the window's end until the error is under `goal` and
-  /// stays under it for `hold` points; nothing when it never does.
-  std::optional<std::int64_t> recovery_points;
 };
 
 /// `errors`: (step, tip error in m) of every state after the start, in

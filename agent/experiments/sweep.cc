@@ -11,19 +11,17 @@
 #include <nlohmann/json.hpp>
 
 #include "agent/train/run_directory.h"
+#include "agent/train/run_files.h"
 #include "agent/train/training_config.h"
 #include "sim/csv.h"
 #include "util/file.h"
+#include "util/schema_json.h"
 
 namespace armtwin::agent {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-constexpr char kMedianSeedRule[] =
-    "the seeds ranked by goals met (more first), then by helix3d RMSE (smaller first), then by name; the median "
-    "seed is the one at rank ceil(n/2)";
 
 // A value's place in a goal's order, worst last: a null (never) is the worst.
 double Rank(const std::optional<double>& v, const std::string& comparison) {
@@ -62,22 +60,22 @@ SweepTraining ReadTraining(const RunDirectory& run) {
     segment = m(i, 3);
   }
   t.wall_seconds += segment;
-  json stages = json::array();
+  StagesRecord record;
   if (fs::exists(run.stages())) {
     try {
-      stages = json::parse(util::ReadTextFile(run.stages())).at("stages");
-    } catch (const json::exception& e) {
+      util::ReadFields(json::parse(util::ReadTextFile(run.stages())), "", &record, util::JsonReadRules{true, true});
+    } catch (const std::exception& e) {
       throw std::runtime_error(run.stages() + ": " + e.what());
     }
   }
   for (int stage = 1; stage <= 2; ++stage) {
-    SweepStage s{stage, episodes[stage - 1], "", false};
-    for (const json& entry : stages) {
-      if (entry.value("stage", 0) != stage) continue;
-      s.ending = entry.value("ending", "");
-      s.reached_threshold = entry.value("reached_threshold", false);
+    SweepStage s{stage, episodes[stage - 1], std::nullopt, false};
+    for (const StageRecord& entry : record.stages) {
+      if (entry.stage != stage) continue;
+      s.ending = entry.ending;
+      s.reached_threshold = entry.reached_threshold;
     }
-    if (s.episodes > 0 || !s.ending.empty()) t.stages.push_back(s);
+    if (s.episodes > 0 || s.ending) t.stages.push_back(s);
   }
   return t;
 }
@@ -106,13 +104,11 @@ std::string Target(const SweepRow& row) {
          (same ? FormatGoalThreshold(row.thresholds.front(), row.unit) : "per seed (" + row.unit + ")");
 }
 
-json Optional(const std::optional<double>& v) { return v && std::isfinite(*v) ? json(*v) : json(nullptr); }
-
 std::string StageText(const SweepStage& s) {
   std::string text = std::to_string(s.episodes) + (s.episodes == 1 ? " episode, " : " episodes, ");
-  if (s.ending.empty()) return text + "ending not recorded";
+  if (!s.ending || s.ending->empty()) return text + "ending not recorded";
   if (s.reached_threshold) return text + "reached its threshold";
-  return text + s.ending + (s.ending == "episode limit" ? ": threshold NOT reached" : "");
+  return text + *s.ending + (*s.ending == "episode limit" ? ": threshold NOT reached" : "");
 }
 
 }  // namespace
@@ -174,12 +170,19 @@ SweepTable AggregateSweep(std::vector<SweepSeed> seeds) {
       row.seed_met.push_back(g.met);
       row.met += g.met ? 1 : 0;
     }
+    row.of = static_cast<int>(seeds.size());
     row.median = SweepMedian(row.values, row.comparison);
     row.worst = SweepWorst(row.values, row.comparison);
     table.rows.push_back(row);
   }
-  for (const SweepSeed& s : seeds) table.all_met += s.goals.all_met ? 1 : 0;
+  for (SweepSeed& s : seeds) {
+    table.all_met += s.goals.all_met ? 1 : 0;
+    s.goals_met = GoalsMet(s);
+    s.goals_of = static_cast<int>(s.goals.goals.size());
+  }
   table.median_seed = MedianSeed(seeds);
+  table.median_seed_name = seeds[table.median_seed].name;
+  table.seed_count = static_cast<int>(seeds.size());
   table.seeds = std::move(seeds);
   return table;
 }
@@ -201,54 +204,7 @@ SweepSeed ReadSweepSeed(const std::string& suite_dir) {
   return s;
 }
 
-nlohmann::json SweepJson(const SweepTable& table) {
-  json seeds = json::array();
-  for (const SweepSeed& s : table.seeds) {
-    json training = nullptr;
-    if (s.training) {
-      json stages = json::array();
-      for (const SweepStage& st : s.training->stages) {
-        stages.push_back({{"stage", st.stage},
-                          {"episodes", st.episodes},
-                          {"ending", st.ending.empty() ? json(nullptr) : json(st.ending)},
-                          {"reached_threshold", st.reached_threshold}});
-      }
-      training = {{"run", s.training->run},
-                  {"wall_seconds", s.training->wall_seconds},
-                  {"training_steps", s.training->training_steps},
-                  {"check_steps", s.training->check_steps},
-                  {"stages", stages}};
-    }
-    seeds.push_back({{"name", s.name},
-                     {"seed", s.seed ? json(*s.seed) : json(nullptr)},
-                     {"suite", s.suite},
-                     {"goals_met", GoalsMet(s)},
-                     {"goals_of", s.goals.goals.size()},
-                     {"all_met", s.goals.all_met},
-                     {"training", training}});
-  }
-  json goals = json::array();
-  for (const SweepRow& row : table.rows) {
-    json values = json::array();
-    for (const std::optional<double>& v : row.values) values.push_back(Optional(v));
-    goals.push_back({{"id", row.id},
-                     {"description", row.description},
-                     {"comparison", row.comparison},
-                     {"unit", row.unit},
-                     {"thresholds", row.thresholds},
-                     {"values", values},
-                     {"seeds_met", row.seed_met},
-                     {"median", Optional(row.median)},
-                     {"worst", Optional(row.worst)},
-                     {"met", row.met},
-                     {"of", table.seeds.size()}});
-  }
-  return {{"seeds", seeds},
-          {"goals", goals},
-          {"all_goals", {{"met", table.all_met}, {"of", table.seeds.size()}}},
-          {"median_seed", table.seeds[table.median_seed].name},
-          {"median_seed_rule", kMedianSeedRule}};
-}
+nlohmann::json SweepJson(const SweepTable& table) { return util::ToJsonObject(table); }
 
 std::string SweepMarkdown(const SweepTable& table) {
   const std::size_t n = table.seeds.size();

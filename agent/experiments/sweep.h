@@ -26,19 +26,11 @@
 /// helix3d RMSE (smaller first), then by name; the median seed is the one
 /// at rank ⌈n/2⌉ (of two seeds the better, of three the second).
 ///
-/// OUT/sweep.json:
-///
-///   seeds[]        name, seed (null without a training run), suite,
-///                  goals_met (of goals_of), all_met, training (null
-///                  without a run): run, wall_seconds, training_steps,
-///                  check_steps, stages[] {stage, episodes, ending (null:
-///                  not recorded), reached_threshold}
-///   goals[]        id, description, comparison, unit, thresholds[],
-///                  values[] and seeds_met[] (one per seed, in seeds'
-///                  order; a value null: never), median, worst, met, of
-///   all_goals      met, of: the seeds meeting every goal
-///   median_seed    its name
-///   median_seed_rule  the rule above, in words
+/// OUT/sweep.json: a SweepTable, under the keys its Serialize names
+/// (docs/schema/sweep.schema.json): seeds[] (name, seed, suite, goals_met
+/// of goals_of, all_met, training), goals[] (each goal's values, median,
+/// worst, met of `of`), all_goals {met, of}, median_seed and its rule. A
+/// value that is none (recovery: never) or not finite is null.
 ///
 /// OUT/sweep.md: the same as Markdown tables.
 
@@ -60,8 +52,16 @@ struct SweepStage {
   int episodes = 0;
   /// "threshold", "episode limit", "skipped (joint mode)"; empty: not
   /// recorded (no stages.json, or the stage did not end).
-  std::string ending;
+  std::optional<std::string> ending;
   bool reached_threshold = false;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("stage", &stage);
+    a->Visit("episodes", &episodes);
+    a->Visit("ending", &ending);
+    a->Visit("reached_threshold", &reached_threshold);
+  }
 };
 
 /// What one seed's training cost.
@@ -75,6 +75,15 @@ struct SweepTraining {
   std::int64_t training_steps = 0;
   std::int64_t check_steps = 0;
   std::vector<SweepStage> stages;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("run", &run);
+    a->Visit("wall_seconds", &wall_seconds);
+    a->Visit("training_steps", &training_steps);
+    a->Visit("check_steps", &check_steps);
+    a->Visit("stages", &stages);
+  }
 };
 
 /// One seed of a sweep.
@@ -86,7 +95,22 @@ struct SweepSeed {
   /// The suite directory.
   std::string suite;
   GoalsReport goals;
+  /// Goals met, of how many (AggregateSweep counts them).
+  int goals_met = 0;
+  int goals_of = 0;
   std::optional<SweepTraining> training;
+
+  /// sweep.json's keys for a seed: its goals only counted.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("name", &name);
+    a->Visit("seed", &seed);
+    a->Visit("suite", &suite);
+    a->Visit("goals_met", &goals_met);
+    a->Visit("goals_of", &goals_of);
+    a->Visit("all_met", &goals.all_met);
+    a->Visit("training", &training);
+  }
 };
 
 /// One goal across the seeds.
@@ -101,9 +125,30 @@ struct SweepRow {
   std::vector<bool> seed_met;
   std::optional<double> median;
   std::optional<double> worst;
-  /// Seeds meeting the goal.
+  /// Seeds meeting the goal, of how many.
   int met = 0;
+  int of = 0;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("id", &id);
+    a->Visit("description", &description);
+    a->Visit("comparison", &comparison);
+    a->Visit("unit", &unit);
+    a->Visit("thresholds", &thresholds);
+    a->Visit("values", &values);
+    a->Visit("seeds_met", &seed_met);
+    a->Visit("median", &median);
+    a->Visit("worst", &worst);
+    a->Visit("met", &met);
+    a->Visit("of", &of);
+  }
 };
+
+/// How the median seed is chosen, in words (sweep.json, sweep.md).
+inline constexpr char kMedianSeedRule[] =
+    "the seeds ranked by goals met (more first), then by helix3d RMSE (smaller first), then by name; the median "
+    "seed is the one at rank ceil(n/2)";
 
 /// The whole table.
 struct SweepTable {
@@ -112,8 +157,26 @@ struct SweepTable {
   std::vector<SweepRow> rows;
   /// Seeds meeting every goal.
   int all_met = 0;
-  /// Index in `seeds` of the median seed.
+  /// Index in `seeds` of the median seed, its name, and the rule.
   std::size_t median_seed = 0;
+  std::string median_seed_name;
+  std::string median_seed_rule = kMedianSeedRule;
+
+  /// sweep.json (util/schema.h).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("seeds", &seeds);
+    a->Visit("goals", &rows);
+    a->Group("all_goals", [this](auto* g) {
+      g->Visit("met", &all_met);
+      g->Visit("of", &seed_count);
+    });
+    a->Visit("median_seed", &median_seed_name);
+    a->Visit("median_seed_rule", &median_seed_rule);
+  }
+
+  /// How many seeds.
+  int seed_count = 0;
 };
 
 /// Median, as defined above, of values to be compared by `comparison`.

@@ -3,7 +3,7 @@
 /// @file
 /// The learner's window on the world: reset the arm, apply a torque for one
 /// control period, read the state. Two implementations: the in-process
-/// twin (here) and the DDS twin client (services/dds/dds_environment.h).
+/// twin (here) and the DDS twin client (services/protocol/dds_environment.h).
 /// The same seed and inputs give the same states through either, bit for
 /// bit, because both end in the same sim::TwinSession.
 

@@ -16,6 +16,7 @@
 #include "sim/arm_model.h"
 #include "sim/trajectory.h"
 #include "sim/twin.h"
+#include "util/schema.h"
 
 namespace armtwin::agent {
 
@@ -68,7 +69,8 @@ struct EpisodeReport {
     a->Visit("terminated", &terminated);
     a->Visit("limit_violation_steps", &limit_violation_steps);
     a->Visit("first_limit_violation_step", &first_limit_violation_step);
-    a->Visit("first_limit_violation", &first_limit_violation);
+    // suite.json gained it after summary.json: older suites lack it.
+    a->Visit("first_limit_violation", &first_limit_violation, util::MayBeAbsent{});
     a->Visit("max_joint_rate_rad_s", &max_joint_rate);
   }
 };

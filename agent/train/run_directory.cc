@@ -8,6 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agent/train/run_files.h"
+#include "util/schema_json.h"
+
 #include "agent/train/checkpoint.h"
 #include "sim/csv.h"
 #include "util/file.h"
@@ -16,6 +19,24 @@
 
 namespace armtwin::agent {
 namespace {
+
+// A run file's struct, whole or not at all.
+template <typename Record>
+void WriteJsonFile(const std::string& path, const Record& record) {
+  util::AtomicFile file(path);
+  file.stream() << util::ToJsonObject(record).dump(2) << "\n";
+  file.Commit();
+}
+
+BestCheck ReadBestCheck(const std::string& path) {
+  BestCheck best;
+  try {
+    util::ReadFields(nlohmann::json::parse(util::ReadTextFile(path)), "", &best, util::JsonReadRules{true, true});
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  return best;
+}
 
 namespace fs = std::filesystem;
 
@@ -67,7 +88,7 @@ std::string RunDirectory::AdoptScenario(const std::string& given, bool resume) {
 
 double RunDirectory::BestRmse(bool resume) const {
   if (resume && fs::exists(best()) && fs::exists(best_json())) {
-    return nlohmann::json::parse(util::ReadTextFile(best_json())).at("evaluation_rmse_m").get<double>();
+    return ReadBestCheck(best_json()).evaluation_rmse;
   }
   return std::numeric_limits<double>::infinity();
 }
@@ -83,7 +104,7 @@ RunDirectory::Resumed RunDirectory::Resume(Trainer& trainer, const std::string& 
   // the resumed run trains again and finds again.
   const bool pair = fs::exists(best()) && fs::exists(best_json());
   const bool covered =
-      pair && nlohmann::json::parse(util::ReadTextFile(best_json())).at("episode").get<int>() <= trainer.episodes();
+      pair && ReadBestCheck(best_json()).episode <= trainer.episodes();
   if (!covered && (fs::exists(best()) || fs::exists(best_json()))) {
     fs::remove(best_json());
     fs::remove(best());
@@ -158,29 +179,19 @@ void RunDirectory::SaveBest(Trainer& trainer, const std::string& config_text, co
   // best.json last, and never beside a best.ckpt it does not describe.
   fs::remove(best_json());
   SaveCheckpoint(best(), trainer, config_text, CheckpointKind::kPolicy);
-  util::AtomicFile file(best_json());
-  file.stream() << nlohmann::json{{"evaluation_rmse_m", r.evaluation_rmse},
-                                  {"episode", r.episode},
-                                  {"stage_episode", r.stage_episode}}
-                       .dump(2)
-                << "\n";
-  file.Commit();
+  WriteJsonFile(best_json(), BestCheck{r.evaluation_rmse, r.episode, r.stage_episode});
 }
 
 void RunDirectory::SaveStages(const Trainer& trainer, const TrainingConfig& config) {
-  nlohmann::json stages = nlohmann::json::array();
+  StagesRecord record;
+  record.finished = trainer.finished();
   for (std::size_t i = 0; i < trainer.stage_endings().size(); ++i) {
     const StageEnding ending = trainer.stage_endings()[i];
     const StageConfig& sc = i == 0 ? config.stage1 : config.stage2;
-    stages.push_back({{"stage", i + 1},
-                      {"ending", util::NameOf(ending)},
-                      {"reached_threshold", ending == StageEnding::kThreshold},
-                      {"threshold_m", sc.threshold},
-                      {"max_episodes", sc.max_episodes}});
+    record.stages.push_back({static_cast<int>(i) + 1, util::NameOf(ending), ending == StageEnding::kThreshold,
+                             sc.threshold, sc.max_episodes});
   }
-  util::AtomicFile file(this->stages());
-  file.stream() << nlohmann::json{{"finished", trainer.finished()}, {"stages", stages}}.dump(2) << "\n";
-  file.Commit();
+  WriteJsonFile(this->stages(), record);
 }
 
 void RunDirectory::SaveCheckpoints(Trainer& trainer, const std::string& config_text) {

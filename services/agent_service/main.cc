@@ -3,7 +3,7 @@
 // episode, or the paper suite), deploys one against a realtime twin, and
 // judges and sweeps suites: train, evaluate, deploy, goals, sweep (their
 // options: --help, docs/tools.md). The work is agent/'s, the wiring and the
-// option groups the subcommands share services/dds/agent_wiring.h's; this
+// option groups the subcommands share services/agent_service/agent_wiring.h's; this
 // file declares one struct per subcommand.
 // Exit codes: 0 done; 1 an error (the message says which); 2 the twin
 // stopped answering; 4 goals --require with a goal missed; 130 stopped by a
@@ -22,7 +22,7 @@
 #include "agent/experiments/suite.h"
 #include "agent/experiments/sweep.h"
 #include "agent/train/training_run.h"
-#include "services/dds/agent_wiring.h"
+#include "services/agent_service/agent_wiring.h"
 #include "services/process.h"
 #include "util/realtime.h"
 #include "util/schema_cli.h"

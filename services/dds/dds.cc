@@ -14,14 +14,10 @@
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-#include <fastdds/dds/topic/IContentFilter.hpp>
-#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
-#include "sim/id.h"
-#include "util/file.h"
 
 namespace armtwin::services {
 namespace {
@@ -29,58 +25,63 @@ namespace {
 namespace dds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-std::string ShippedQosFile() {
-  if (const std::optional<std::string> bin = util::ExecutableDir()) {
-    const auto next_to_binaries = std::filesystem::path(*bin).parent_path() / "share/armtwin/armtwin_qos.xml";
-    if (std::filesystem::exists(next_to_binaries)) return next_to_binaries.string();
-  }
-  return ARMTWIN_QOS_SOURCE_FILE;
+std::mutex& QosMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+std::string& QosInUse() {
+  static std::string in_use;
+  return in_use;
 }
 
 }  // namespace
 
-std::string LoadQosProfiles() {
-  static std::once_flag once;
-  static std::string in_use;
-  std::call_once(once, [] {
-    const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
-    if (env != nullptr && *env != '\0') {
-      // Fast DDS loads it when the factory starts; make sure it exists.
-      if (!std::filesystem::exists(env)) {
-        throw std::runtime_error(std::string("FASTRTPS_DEFAULT_PROFILES_FILE='") + env +
-                                 "' does not exist");
-      }
-      // Fast DDS reads it when the factory first loads its profiles, which
-      // a profile lookup alone does not trigger: load them now, or the
-      // participant profile would not apply.
-      if (dds::DomainParticipantFactory::get_instance()->load_profiles() != ReturnCode_t::RETCODE_OK) {
-        throw std::runtime_error(std::string("cannot load the QoS profiles file FASTRTPS_DEFAULT_PROFILES_FILE='") +
-                                 env + "'");
-      }
-      in_use = env;
-      return;
+std::string LoadQosProfilesFile(const std::string& default_file) {
+  const std::lock_guard<std::mutex> lock(QosMutex());
+  std::string& in_use = QosInUse();
+  if (!in_use.empty()) return in_use;
+  const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  if (env != nullptr && *env != '\0') {
+    // Fast DDS loads it when the factory starts; make sure it exists.
+    if (!std::filesystem::exists(env)) {
+      throw std::runtime_error(std::string("FASTRTPS_DEFAULT_PROFILES_FILE='") + env + "' does not exist");
     }
-    const std::string file = ShippedQosFile();
-    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) !=
-        ReturnCode_t::RETCODE_OK) {
-      throw std::runtime_error("cannot load the QoS profiles file '" + file + "'");
+    // Fast DDS reads it when the factory first loads its profiles, which
+    // a profile lookup alone does not trigger: load them now, or the
+    // participant profile would not apply.
+    if (dds::DomainParticipantFactory::get_instance()->load_profiles() != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error(std::string("cannot load the QoS profiles file FASTRTPS_DEFAULT_PROFILES_FILE='") +
+                               env + "'");
     }
-    in_use = file;
-  });
+    in_use = env;
+    return in_use;
+  }
+  if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(default_file) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load the QoS profiles file '" + default_file + "'");
+  }
+  in_use = default_file;
   return in_use;
 }
 
-Participant::Participant(int domain, const std::string& name, const std::optional<Security>& security)
-    : domain_(domain), security_(security) {
+std::string QosProfilesInUse() {
+  const std::lock_guard<std::mutex> lock(QosMutex());
+  return QosInUse();
+}
+
+DdsParticipant::DdsParticipant(int domain, const std::string& name, ParticipantOptions options)
+    : domain_(domain), options_(std::move(options)) {
   if (domain < 0 || domain > 232) {
     throw std::invalid_argument("--domain " + std::to_string(domain) + ": a DDS domain id is 0 to 232");
   }
-  LoadQosProfiles();
+  const std::string qos_file = LoadQosProfilesFile(options_.qos_file);
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos = factory->get_default_participant_qos();
-  if (factory->get_participant_qos_from_profile("armtwin_participant", qos) != ReturnCode_t::RETCODE_OK) {
-    spdlog::warn("QoS profiles '{}' have no participant profile 'armtwin_participant': Fast DDS's defaults",
-                 LoadQosProfiles());
+  if (!options_.participant_profile.empty() &&
+      factory->get_participant_qos_from_profile(options_.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
+    spdlog::warn("QoS profiles '{}' have no participant profile '{}': Fast DDS's defaults", qos_file,
+                 options_.participant_profile);
   }
   qos.name(name);
   const Transport transport = TransportFromEnvironment();
@@ -97,11 +98,12 @@ Participant::Participant(int domain, const std::string& name, const std::optiona
   if (std::getenv(kTransportVariable) != nullptr) {
     spdlog::info("DDS transport: {} ({})", ToString(transport), kTransportVariable);
   }
-  if (security_) ApplySecurity(*security_, qos);
+  const std::optional<SecurityFiles>& security = options_.security;
+  if (security) ApplySecurity(*security, qos);
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos);
-  if (participant_ == nullptr && security_) {
+  if (participant_ == nullptr && security) {
     throw std::runtime_error("cannot create a secured DDS participant on domain " + std::to_string(domain) +
-                             " with the " + ToString(security_->role) + " role's files in '" + security_->dir +
+                             " with the " + security->identity + " role's files in '" + security->dir +
                              "': Fast DDS refused them (its log above says why: a certificate not signed by "
                              "ca.pem, or expired; permissions or governance not signed by ca.pem, for another "
                              "subject, expired, or not granting this domain)");
@@ -111,41 +113,48 @@ Participant::Participant(int domain, const std::string& name, const std::optiona
   }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-  // The twin-id filter, for this participant's filtered readers and for its
+  // The key filter, for this participant's filtered readers and for its
   // writers to evaluate other participants' filters on their side.
+  const std::optional<KeyFilter>& filter = options_.key_filter;
   const bool registered =
-      participant_->register_content_filter_factory(kTwinFilterClass, &TwinFilterFactory()) ==
-      ReturnCode_t::RETCODE_OK;
+      !filter || participant_->register_content_filter_factory(filter->filter_class, filter->factory) ==
+                     ReturnCode_t::RETCODE_OK;
   if (publisher_ == nullptr || subscriber_ == nullptr || !registered) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
     throw std::runtime_error(registered ? "cannot create a DDS publisher/subscriber"
-                                        : std::string("cannot register the DDS content filter ") + kTwinFilterClass);
+                                        : std::string("cannot register the DDS content filter ") +
+                                              filter->filter_class);
   }
 }
 
-Participant::~Participant() {
+DdsParticipant::~DdsParticipant() {
   // The readers use the filtered topics, which use the topics.
   subscriber_->delete_contained_entities();
-  for (const auto& [name, topic] : twin_topics_) participant_->delete_contentfilteredtopic(topic);
+  for (const auto& [name, topic] : key_topics_) participant_->delete_contentfilteredtopic(topic);
   participant_->delete_contained_entities();
   if (dds::DomainParticipantFactory::get_instance()->delete_participant(participant_) != ReturnCode_t::RETCODE_OK) {
     spdlog::warn("the DDS participant of domain {} could not be deleted: an entity of it is left", domain_);
   }
 }
 
-dds::ContentFilteredTopic* Participant::CreateTwinTopic(dds::Topic* topic, const std::string& twin_id) {
-  sim::CheckId(twin_id, "twin id");
-  const std::string name = topic->get_name() + " [" + kTwinFilterExpression + ", %0 = '" + twin_id + "']";
-  auto it = twin_topics_.find(name);
-  if (it != twin_topics_.end()) return it->second;
+dds::ContentFilteredTopic* DdsParticipant::CreateKeyTopic(dds::Topic* topic, const std::string& key) {
+  const std::optional<KeyFilter>& filter = options_.key_filter;
+  if (!filter) {
+    throw std::runtime_error("cannot read only some samples of '" + topic->get_name() +
+                             "': the participant has no key filter");
+  }
+  filter->check_key(key);
+  const std::string name = topic->get_name() + " [" + filter->expression + ", %0 = '" + key + "']";
+  auto it = key_topics_.find(name);
+  if (it != key_topics_.end()) return it->second;
   dds::ContentFilteredTopic* filtered = participant_->create_contentfilteredtopic(
-      name, topic, kTwinFilterExpression, {"'" + twin_id + "'"}, kTwinFilterClass);
+      name, topic, filter->expression, {"'" + key + "'"}, filter->filter_class);
   if (filtered == nullptr) {
     throw std::runtime_error("cannot create the DDS content-filtered topic '" + name + "' (filter class " +
-                             kTwinFilterClass + ")");
+                             filter->filter_class + ")");
   }
-  twin_topics_.emplace(name, filtered);
+  key_topics_.emplace(name, filtered);
   return filtered;
 }
 
@@ -180,22 +189,25 @@ bool Matches::WithParticipantOf(const dds::InstanceHandle_t& remote) const {
                      [&](const dds::InstanceHandle_t& h) { return SameParticipant(h, remote); });
 }
 
-Matches* Participant::NewMatches() {
+Matches* DdsParticipant::NewMatches() {
   matches_.push_back(std::make_unique<Matches>());
   return matches_.back().get();
 }
 
-dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string& profile, Matches* matches) {
+dds::DataWriter* DdsParticipant::CreateWriter(dds::Topic* topic, const std::string& profile, Matches* matches) {
   dds::DataWriterQos qos = publisher_->get_default_datawriter_qos();
   const bool found = publisher_->get_datawriter_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK;
   if (!found) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
-                 LoadQosProfiles(), topic->get_name());
+                 QosProfilesInUse(), topic->get_name());
     qos = publisher_->get_default_datawriter_qos();
   }
   // Not in the XML (Fast DDS 2.9 has no form of it): filter on this side for
-  // every twin of a full domain, not Fast DDS's 32.
-  qos.writer_resource_limits().reader_filters_allocation.maximum = kFilteredReadersPerWriter;
+  // as many readers as the key filter says, not Fast DDS's 32.
+  if (options_.key_filter) {
+    qos.writer_resource_limits().reader_filters_allocation.maximum =
+        static_cast<std::size_t>(options_.key_filter->readers_per_writer);
+  }
   // The listener is given at creation: a match may come before set_listener.
   dds::DataWriter* writer =
       publisher_->create_datawriter(topic, qos, matches, dds::StatusMask::publication_matched());
@@ -203,13 +215,13 @@ dds::DataWriter* Participant::CreateWriter(dds::Topic* topic, const std::string&
   return writer;
 }
 
-dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const std::string& profile,
+dds::DataReader* DdsParticipant::CreateReader(dds::TopicDescription* topic, const std::string& profile,
                                           Matches* matches) {
   const dds::StatusMask mask = dds::StatusMask::subscription_matched();
   dds::DataReaderQos qos = subscriber_->get_default_datareader_qos();
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     spdlog::warn("QoS profile '{}' not found in '{}': using Fast DDS defaults for {}", profile,
-                 LoadQosProfiles(), topic->get_name());
+                 QosProfilesInUse(), topic->get_name());
     qos = subscriber_->get_default_datareader_qos();
   }
   dds::DataReader* reader = subscriber_->create_datareader(topic, qos, matches, mask);
@@ -221,21 +233,22 @@ dds::DataReader* Participant::CreateReader(dds::TopicDescription* topic, const s
   return reader;
 }
 
-void Participant::Refused(const std::string& what, const std::string& topic, const std::string& action) const {
+void DdsParticipant::Refused(const std::string& what, const std::string& topic, const std::string& action) const {
   const std::string text = "cannot create " + what + " for " + topic;
-  if (!security_) throw std::runtime_error(text);
-  const bool allowed = action == "publish"        ? security_->MayPublish(topic)
-                       : action == "subscribe to" ? security_->MaySubscribe(topic)
-                                                  : security_->MayPublish(topic) || security_->MaySubscribe(topic);
+  const std::optional<SecurityFiles>& security = options_.security;
+  if (!security) throw std::runtime_error(text);
+  const bool allowed = action == "publish"        ? security->MayPublish(topic)
+                       : action == "subscribe to" ? security->MaySubscribe(topic)
+                                                  : security->MayPublish(topic) || security->MaySubscribe(topic);
   if (allowed) {
-    throw std::runtime_error(text + ": refused by DDS Security, though the " + ToString(security_->role) +
-                             " role may " + action + " it: the files in '" + security_->dir +
+    throw std::runtime_error(text + ": refused by DDS Security, though the " + security->identity +
+                             " role may " + action + " it: the files in '" + security->dir +
                              "' may not be for domain " + std::to_string(domain_) +
                              " (scripts/make-pki.sh --domains), or have expired; Fast DDS's log above says which");
   }
-  throw AccessDenied(text + ": refused by DDS Security, the " + ToString(security_->role) + " role may not " +
-                     action + " it (its permissions, " + security_->permissions() + ", say: it " +
-                     security_->Grants() + ")");
+  throw AccessDenied(text + ": refused by DDS Security, the " + security->identity + " role may not " +
+                     action + " it (its permissions, " + security->permissions + ", say: it " +
+                     security->Grants() + ")");
 }
 
 namespace {
@@ -264,7 +277,7 @@ std::string WriteFailure(dds::DataWriter& writer, void* sample, const std::strin
   if (writer.register_instance(sample) == dds::HANDLE_NIL) {
     text += ": the writer cannot take another instance (key); it holds the most its QoS profile '" + profile +
             "' allows, max_instances " + std::to_string(limits.max_instances) +
-            " (services/qos/armtwin_qos.xml, docs/protocol.md)";
+            " (" + QosProfilesInUse() + ")";
   } else {
     text += "; the writer's limits (QoS profile '" + profile + "'): max_instances " +
             std::to_string(limits.max_instances) + ", max_samples " + std::to_string(limits.max_samples) +
@@ -296,7 +309,7 @@ std::string RejectedSamples(dds::DataReader& reader, const std::string& profile)
   }
   return std::to_string(status.total_count_change) + " sample(s) on '" + reader.get_topicdescription()->get_name() +
          "' rejected (" + std::to_string(status.total_count) + " in all): the reader reached its " + limit +
-         " of QoS profile '" + profile + "' (services/qos/armtwin_qos.xml, docs/protocol.md)";
+         " of QoS profile '" + profile + "' (" + QosProfilesInUse() + ")";
 }
 
 eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms) {

@@ -1,12 +1,15 @@
 #pragma once
 
 /// @file
-/// The thin layer between armtwin's services and Fast DDS 2.9: the QoS
+/// The generic layer between the services and Fast DDS 2.9: the QoS
 /// profiles file, a participant that owns every entity it creates (RAII),
-/// and typed writers and readers of a topic's traits (services/dds/
-/// topics.h). Its pieces beside: the content filter on the twin id
-/// (twin_filter.h) and the transports (transport.h). The only place, with
-/// services/, that includes Fast DDS.
+/// typed writers and readers of a topic's traits (a struct with Type,
+/// PubSubType, kName, kWriterProfile and kReaderProfile), readers of one
+/// key's samples through a content filter the participant registers, and
+/// DDS Security from a set of files. It knows nothing of armtwin's topics:
+/// those, the twin-id filter and the roles are the protocol's
+/// (services/protocol/). Beside it: the transports (transport.h) and the
+/// security files (dds_security.h).
 
 #include <chrono>
 #include <cstdint>
@@ -23,6 +26,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -32,18 +36,49 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
-#include "services/dds/security.h"
+#include "services/dds/dds_security.h"
 #include "services/dds/transport.h"
-#include "services/dds/twin_filter.h"
 
 namespace armtwin::services {
 
-/// Makes sure the QoS profiles are loaded and returns the file in use:
-/// FASTRTPS_DEFAULT_PROFILES_FILE if set (Fast DDS loads it itself), else
-/// the file shipped with armtwin (build/share/armtwin/armtwin_qos.xml next
-/// to the executables, or the source tree's services/qos/armtwin_qos.xml).
-/// Throws std::runtime_error if none can be loaded.
-std::string LoadQosProfiles();
+/// Makes sure the process's QoS profiles are loaded, once, and returns the
+/// file in use: FASTRTPS_DEFAULT_PROFILES_FILE if set (Fast DDS loads it
+/// itself), else `default_file`. Later calls return the file the first
+/// loaded. Throws std::runtime_error if none can be loaded.
+std::string LoadQosProfilesFile(const std::string& default_file);
+
+/// The file the first LoadQosProfilesFile loaded; empty before.
+std::string QosProfilesInUse();
+
+/// A content filter on a sample's leading key, for readers of one key's
+/// samples (DdsParticipant::GetKeyTopic). Every participant given one
+/// registers its class, so that its writers evaluate the filter on their
+/// side for remote readers of that class.
+struct KeyFilter {
+  const char* filter_class;
+  /// With one parameter, %0: the key in single quotes.
+  const char* expression;
+  /// Shared and never destroyed (Fast DDS may release a writer's filters as
+  /// late as the participant's deletion).
+  eprosima::fastdds::dds::IContentFilterFactory* factory;
+  /// Filtered readers a writer filters for on its own side.
+  int readers_per_writer;
+  /// Throws std::invalid_argument for a string that is no key.
+  void (*check_key)(const std::string& key);
+};
+
+/// How a participant is made, beyond its domain and name.
+struct ParticipantOptions {
+  /// The QoS profiles file to load unless FASTRTPS_DEFAULT_PROFILES_FILE
+  /// names one (LoadQosProfilesFile).
+  std::string qos_file;
+  /// Its participant profile in the file; Fast DDS's defaults, with a
+  /// warning, when the file lacks it.
+  std::string participant_profile;
+  std::optional<KeyFilter> key_filter;
+  /// Secured with these files when given.
+  std::optional<SecurityFiles> security;
+};
 
 /// Whether two endpoints (their handles: a sample's publication_handle, a
 /// match's) belong to one participant: they share the GUID prefix.
@@ -76,9 +111,9 @@ class Matches : public eprosima::fastdds::dds::DataWriterListener,
   std::vector<eprosima::fastdds::dds::InstanceHandle_t> matched_;
 };
 
-/// An entity DDS Security refused: the participant's role may not publish
-/// or subscribe to the topic (docs/security.md). The message names the role,
-/// the topic and what the role may do.
+/// An entity DDS Security refused: the participant's identity may not
+/// publish or subscribe to the topic. The message names the identity, the
+/// topic and what it may do.
 class AccessDenied : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -86,29 +121,27 @@ class AccessDenied : public std::runtime_error {
 
 /// A DDS domain participant that owns its publisher, subscriber, topics,
 /// writers and readers; all are deleted with it.
-class Participant {
+class DdsParticipant {
  public:
   /// Joins `domain` (0–232) as `name`, on the transports
-  /// TransportFromEnvironment() names, secured with `security`'s files
-  /// when given (docs/security.md; by default the process's). Throws
+  /// TransportFromEnvironment() names, as `options` say. Throws
   /// std::runtime_error when the participant cannot be created,
   /// std::invalid_argument for a bad domain or ARMTWIN_TRANSPORT value.
-  Participant(int domain, const std::string& name,
-              const std::optional<Security>& security = ProcessSecurity());
-  ~Participant();
-  Participant(const Participant&) = delete;
-  Participant& operator=(const Participant&) = delete;
+  DdsParticipant(int domain, const std::string& name, ParticipantOptions options);
+  virtual ~DdsParticipant();
+  DdsParticipant(const DdsParticipant&) = delete;
+  DdsParticipant& operator=(const DdsParticipant&) = delete;
 
   /// The topic `name` of type `PubSubType`, created on first use.
   template <typename PubSubType>
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name);
-  /// The topic `name` restricted to the samples of twin `twin_id`: a
-  /// content-filtered topic of kTwinFilterClass, created on first use and
-  /// shared by the readers of that twin. Throws std::runtime_error when Fast
-  /// DDS refuses it, std::invalid_argument for an id that is not one
-  /// (docs/protocol.md, "Identifiers").
+  /// The topic `name` restricted to the samples of key `key`: a
+  /// content-filtered topic of the options' KeyFilter, created on first use
+  /// and shared by the readers of that key. Throws std::runtime_error when
+  /// Fast DDS refuses it or the participant has no key filter, and what
+  /// the filter's check_key throws for a string that is no key.
   template <typename PubSubType>
-  eprosima::fastdds::dds::ContentFilteredTopic* GetTwinTopic(const std::string& name, const std::string& twin_id);
+  eprosima::fastdds::dds::ContentFilteredTopic* GetKeyTopic(const std::string& name, const std::string& key);
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
@@ -130,23 +163,23 @@ class Participant {
                                                    const std::string& profile, Matches* matches);
 
  private:
-  eprosima::fastdds::dds::ContentFilteredTopic* CreateTwinTopic(eprosima::fastdds::dds::Topic* topic,
-                                                               const std::string& twin_id);
+  eprosima::fastdds::dds::ContentFilteredTopic* CreateKeyTopic(eprosima::fastdds::dds::Topic* topic,
+                                                              const std::string& key);
 
   // Throws why the entity `what` ("a DDS writer", "a DDS reader", "the DDS
   // topic") of `topic` could not be created: AccessDenied, saying what the
-  // role may do, when its permissions do not allow `action` on it, else
+  // identity may do, when its permissions do not allow `action` on it, else
   // std::runtime_error.
   [[noreturn]] void Refused(const std::string& what, const std::string& topic, const std::string& action) const;
 
   int domain_;
-  std::optional<Security> security_;
+  ParticipantOptions options_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
-  // By their own name: the topic's and the twin id.
-  std::map<std::string, eprosima::fastdds::dds::ContentFilteredTopic*> twin_topics_;
+  // By their own name: the topic's and the key.
+  std::map<std::string, eprosima::fastdds::dds::ContentFilteredTopic*> key_topics_;
   // Destroyed after the entities (the destructor deletes them first).
   std::vector<std::unique_ptr<Matches>> matches_;
 };
@@ -163,14 +196,14 @@ std::string WriteFailure(eprosima::fastdds::dds::DataWriter& writer, void* sampl
 std::string RejectedSamples(eprosima::fastdds::dds::DataReader& reader, const std::string& profile);
 
 /// A typed writer of a topic, with its type, name and writer profile from
-/// the topic's traits (services/dds/topics.h: Type, PubSubType, kName,
-/// kWriterProfile). A handle: the participant owns the entity and must
-/// outlive it.
+/// the topic's traits (Type, PubSubType, kName, kWriterProfile; armtwin's
+/// are services/protocol/topics.h). A handle: the participant owns the
+/// entity and must outlive it.
 template <typename Topic>
 class Writer {
  public:
   using T = typename Topic::Type;
-  explicit Writer(Participant& participant)
+  explicit Writer(DdsParticipant& participant)
       : matches_(participant.NewMatches()),
         writer_(participant.CreateWriter(participant.GetTopic<typename Topic::PubSubType>(Topic::kName),
                                          Topic::kWriterProfile, matches_)),
@@ -212,14 +245,14 @@ template <typename Topic>
 class Reader {
  public:
   using T = typename Topic::Type;
-  /// Every sample of the topic; with `only_twin`, only the samples of that
-  /// twin (Participant::GetTwinTopic): another twin's are filtered out by
-  /// the writer or on arrival, and never taken. Samples of other vendors'
-  /// encodings may pass the filter, so a reader of one twin still compares
-  /// the id of what it takes.
-  explicit Reader(Participant& participant, const std::optional<std::string>& only_twin = std::nullopt)
+  /// Every sample of the topic; with `only_key`, only the samples of that
+  /// key (DdsParticipant::GetKeyTopic; armtwin's key is the twin id):
+  /// another key's are filtered out by the writer or on arrival, and never
+  /// taken. Samples of other vendors' encodings may pass the filter, so a
+  /// reader of one key still compares the key of what it takes.
+  explicit Reader(DdsParticipant& participant, const std::optional<std::string>& only_key = std::nullopt)
       : matches_(participant.NewMatches()),
-        reader_(participant.CreateReader(Describe(participant, only_twin), Topic::kReaderProfile, matches_)),
+        reader_(participant.CreateReader(Describe(participant, only_key), Topic::kReaderProfile, matches_)),
         profile_(Topic::kReaderProfile) {
     reader_->get_statuscondition().set_enabled_statuses(
         eprosima::fastdds::dds::StatusMask::data_available());
@@ -255,9 +288,9 @@ class Reader {
 
  private:
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
-  static eprosima::fastdds::dds::TopicDescription* Describe(Participant& participant,
-                                                            const std::optional<std::string>& only_twin) {
-    if (only_twin) return participant.GetTwinTopic<typename Topic::PubSubType>(Topic::kName, *only_twin);
+  static eprosima::fastdds::dds::TopicDescription* Describe(DdsParticipant& participant,
+                                                            const std::optional<std::string>& only_key) {
+    if (only_key) return participant.GetKeyTopic<typename Topic::PubSubType>(Topic::kName, *only_key);
     return participant.GetTopic<typename Topic::PubSubType>(Topic::kName);
   }
   Matches* matches_;
@@ -276,7 +309,7 @@ bool Writer<Topic>::WaitForReaders(int count, std::chrono::milliseconds timeout)
 }
 
 template <typename PubSubType>
-eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
+eprosima::fastdds::dds::Topic* DdsParticipant::GetTopic(const std::string& name) {
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
   eprosima::fastdds::dds::TypeSupport type(new PubSubType());
@@ -291,9 +324,9 @@ eprosima::fastdds::dds::Topic* Participant::GetTopic(const std::string& name) {
 }
 
 template <typename PubSubType>
-eprosima::fastdds::dds::ContentFilteredTopic* Participant::GetTwinTopic(const std::string& name,
-                                                                        const std::string& twin_id) {
-  return CreateTwinTopic(GetTopic<PubSubType>(name), twin_id);
+eprosima::fastdds::dds::ContentFilteredTopic* DdsParticipant::GetKeyTopic(const std::string& name,
+                                                                         const std::string& key) {
+  return CreateKeyTopic(GetTopic<PubSubType>(name), key);
 }
 
 /// Milliseconds as a Fast DDS duration.

@@ -16,9 +16,9 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include "services/dds/convert.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "services/process.h"
 #include "sim/id.h"
 #include "sim/arm_model.h"

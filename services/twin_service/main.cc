@@ -9,8 +9,8 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include "services/dds/convert.h"
-#include "services/dds/dds.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/participant.h"
 #include "services/process.h"
 #include "services/twin_service/twin_server.h"
 #include "sim/arm_model.h"

@@ -6,7 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "services/dds/convert.h"
+#include "services/protocol/convert.h"
 #include "sim/id.h"
 
 namespace armtwin::services {

@@ -16,8 +16,8 @@
 #include <string>
 
 #include "idl/armtwinPubSubTypes.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "sim/arm_model.h"
 #include "sim/twin.h"
 #include "sim/twin_session.h"

@@ -5,7 +5,7 @@
 
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
-#include "services/dds/convert.h"
+#include "services/protocol/convert.h"
 #include "sim/arm_kinematics.h"
 #include "sim/disturbance.h"
 #include "sim/id.h"

@@ -20,9 +20,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "services/dds/dds.h"
-#include "services/dds/disturbance_publisher.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/disturbance_publisher.h"
+#include "services/protocol/twin_client.h"
 #include "sim/arm_model.h"
 
 namespace armtwin::services {

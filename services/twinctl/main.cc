@@ -25,8 +25,8 @@
 #include <spdlog/spdlog.h>
 
 #include "services/cli_parse.h"
-#include "services/dds/convert.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/twin_client.h"
 #include "services/twinctl/twinctl.h"
 #include "sim/disturbance.h"
 #include "sim/id.h"

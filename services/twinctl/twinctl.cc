@@ -14,9 +14,9 @@
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
 #include "services/cli_parse.h"
-#include "services/dds/convert.h"
-#include "services/dds/disturbance_publisher.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/disturbance_publisher.h"
+#include "services/protocol/twin_client.h"
 #include "services/process.h"
 #include "sim/id.h"
 #include "sim/replay.h"

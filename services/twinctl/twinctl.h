@@ -14,7 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "idl/armtwin.h"
-#include "services/dds/security.h"
+#include "services/protocol/security.h"
 
 namespace armtwin::services {
 

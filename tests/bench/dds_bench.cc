@@ -52,9 +52,9 @@
 #include <CLI/CLI.hpp>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 
-#include "services/dds/convert.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "services/process.h"
 #include "sim/arm_dynamics.h"
 #include "sim/ode_twin.h"

@@ -50,8 +50,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "services/process.h"
 
 namespace armtwin::services {

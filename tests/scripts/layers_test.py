@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
 """The layers' includes run one way: util -> sim -> agent (rl -> task ->
-train -> experiments) -> services. Every #include "..." of the project's
-own headers is checked against the layers its file may use; a file that
-reaches up (sim/ including agent/, agent/rl/ including agent/task/, ...)
-or a library that includes a Fast DDS header fails, naming file and line.
+train -> experiments) -> services, and inside services the generic DDS
+layer (services/dds/: util and Fast DDS only) under armtwin's protocol
+(services/protocol/). Every #include "..." of the project's own headers is
+checked against the layers its file may use; a file that reaches up (sim/
+including agent/, agent/rl/ including agent/task/, services/dds/ including
+the protocol, the IDL or sim/, ...) or a library below services that
+includes a Fast DDS header fails, naming file and line.
 
     layers_test.py SOURCE_DIR
 """
@@ -20,7 +23,15 @@ ALLOWED = {
     "agent/task": ["util", "sim", "agent/rl"],
     "agent/train": ["util", "sim", "agent/rl", "agent/task"],
     "agent/experiments": ["util", "sim", "agent/rl", "agent/task", "agent/train"],
+    "services/dds": ["util"],
+    "services/protocol": ["util", "sim", "idl", "services/dds", "agent/rl", "agent/task", "agent/train",
+                          "agent/experiments", "services/process.h"],
+    # Known to the include check, to be refused where they are not allowed.
+    "idl": [],
+    "services/process.h": ["util"],
 }
+# Layers that may include Fast DDS.
+DDS_LAYERS = ("services/dds", "services/protocol", "idl")
 # Headers of the libraries that no layer below services may include.
 DDS = re.compile(r"#include\s*<(fastdds|fastrtps|fastcdr)/")
 INCLUDE = re.compile(r'#include\s*"([^"]+)"')
@@ -30,7 +41,7 @@ def layer_of(path):
     """The longest layer name that prefixes `path` (relative, POSIX)."""
     best = None
     for layer in ALLOWED:
-        if path.startswith(layer + "/") and (best is None or len(layer) > len(best)):
+        if (path == layer or path.startswith(layer + "/")) and (best is None or len(layer) > len(best)):
             best = layer
     return best
 
@@ -49,7 +60,7 @@ def main():
         checked += 1
         allowed = [layer] + ALLOWED[layer]
         for number, line in enumerate(file.read_text().splitlines(), 1):
-            if DDS.search(line):
+            if DDS.search(line) and layer not in DDS_LAYERS:
                 errors.append(f"{rel}:{number}: {layer} includes a DDS header: {line.strip()}")
             match = INCLUDE.search(line)
             if not match:

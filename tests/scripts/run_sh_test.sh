@@ -105,6 +105,9 @@ case_quick() {
   [[ "$(status_field "$s" active)" == 0 && "$(status_field "$s" accepted)" == 2 && "$(status_field "$s" rejected)" == 0 \
      && "$(status_field "$s" last)" == "*" ]] || fail "the loads were not cancelled before the suite: $(cat "$s" 2>&1)"
   grep -q '"environment": "DDS twin' "$out/suite/suite.json" || fail "the suite did not run over DDS"
+  # Every result file the run wrote is what its schema says.
+  /usr/bin/python3 "$root/tests/scripts/validate_results.py" "$root/docs/schema" "$out" >"$work/validate.log" 2>&1 \
+    || { fail "result files do not match docs/schema"; head -n 20 "$work/validate.log" >&2; }
   expect_goals "$out" "$log"
   expect_all_stopped "$out" $domain
 }

@@ -11,8 +11,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "services/dds/convert.h"
-#include "services/dds/disturbance_publisher.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/disturbance_publisher.h"
 #include "sim/disturbance.h"
 #include "sim/scenario.h"
 #include "test_util.h"

@@ -13,8 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "process.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "test_util.h"
 
 namespace armtwin::testing {

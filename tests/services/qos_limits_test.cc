@@ -15,8 +15,8 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 
 #include "process.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "test_util.h"
 
 namespace armtwin::services {

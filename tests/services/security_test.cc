@@ -15,10 +15,10 @@
 #include <nlohmann/json.hpp>
 
 #include "process.h"
-#include "services/dds/convert.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
-#include "services/dds/security.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
+#include "services/protocol/security.h"
 #include "sim/disturbance.h"
 #include "test_util.h"
 

@@ -18,8 +18,8 @@
 
 #include <gtest/gtest.h>
 
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 
 namespace armtwin::services {
 namespace {

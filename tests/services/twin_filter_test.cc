@@ -1,19 +1,22 @@
-// The content filter on the twin id (services/dds/twin_filter.h, SampleMayBeForTwin;
+// The content filter on the twin id (services/protocol/twin_filter.h, SampleMayBeForTwin;
 // docs/protocol.md, "Filtering"): its check of serialized samples of every
 // armtwin type as Fast DDS writes them, and by hand in the encodings another
 // vendor may write; the writers' QoS that goes with it. Nothing is written
 // (its participant has a domain of its own, 136): the
 // DDS tests of the filter are in twin_service_test and qos_limits_test.
 
+#include <chrono>
 #include <cstdint>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "idl/armtwinPubSubTypes.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_filter.h"
+#include "services/protocol/twin_client.h"
 
 namespace armtwin::services {
 namespace {
@@ -143,16 +146,46 @@ TEST(TwinFilterTest, WritersFilterForAFullDomainAndSendNoHeartbeatWithEachSample
   }
   // A reader of one twin reads a filtered topic of the twin-id class, one
   // for every twin and topic, shared by its readers.
-  auto* a = participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm7");
-  EXPECT_EQ(a, participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm7"));
-  EXPECT_NE(a, participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm8"));
+  auto* a = participant.GetKeyTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm7");
+  EXPECT_EQ(a, participant.GetKeyTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm7"));
+  EXPECT_NE(a, participant.GetKeyTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm8"));
   EXPECT_EQ(a->get_related_topic()->get_name(), CommandTopic::kName);
   EXPECT_EQ(a->get_filter_expression(), kTwinFilterExpression);
   std::vector<std::string> parameters;
   a->get_expression_parameters(parameters);
   EXPECT_EQ(parameters, std::vector<std::string>{"'arm7'"});
-  EXPECT_THROW(participant.GetTwinTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm 7"),
+  EXPECT_THROW(participant.GetKeyTopic<msg::JointCommandPubSubType>(CommandTopic::kName, "arm 7"),
                std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace armtwin::services
+
+namespace armtwin::services {
+namespace {
+
+// The generic layer knows no twin: a participant made without a key filter
+// registers none, its writers keep Fast DDS's filtering limit, and a reader
+// of one key's samples is refused, saying why.
+TEST(TwinFilterTest, AGenericParticipantHasNoKeyFilter) {
+  ParticipantOptions options;
+  options.qos_file = LoadQosProfiles();
+  DdsParticipant plain(137, "generic", options);
+  Writer<CommandTopic> commands(plain);
+  EXPECT_LT(commands.get()->get_qos().writer_resource_limits().reader_filters_allocation.maximum,
+            static_cast<std::size_t>(kFilteredReadersPerWriter));
+  try {
+    Reader<CommandTopic> one(plain, std::string("arm7"));
+    FAIL() << "a generic participant made a filtered reader";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no key filter"), std::string::npos) << e.what();
+  }
+  Reader<CommandTopic> all(plain);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (all.MatchedWriters() < 1 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(all.MatchedWriters(), 1);
 }
 
 }  // namespace

@@ -15,9 +15,9 @@
 #include <gtest/gtest.h>
 
 #include "process.h"
-#include "services/dds/convert.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 #include "sim/arm_dynamics.h"
 #include "sim/ode_twin.h"
 #include "test_util.h"

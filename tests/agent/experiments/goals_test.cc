@@ -204,12 +204,22 @@ TEST(GoalsTest, MissingFiguresAreNamed) {
   EXPECT_EQ(Error(suite), "suite.json: case 'impulse' has no results for controller 'pid'");
   suite = GoodSuite();
   Results(suite, "impulse", "policy").erase("recovery_points");
-  EXPECT_EQ(Error(suite), "suite.json: case 'impulse', controller 'policy': no field 'recovery_points'");
+  EXPECT_EQ(Error(suite), "suite.json: cases[5].results.policy.recovery_points: missing");
+  suite = GoodSuite();
+  for (const char* key : {"peak_in_window_m", "rmse_outside_window_m", "recovery_points"}) {
+    Results(suite, "impulse", "policy").erase(key);
+  }
+  EXPECT_EQ(Error(suite),
+            "suite.json: case 'impulse', controller 'policy': no window figures (peak_in_window_m, "
+            "rmse_outside_window_m, recovery_points)");
   suite = GoodSuite();
   Results(suite, "helix3d", "policy")["position_rmse_m"] = "small";
-  EXPECT_EQ(Error(suite), "suite.json: case 'helix3d', controller 'policy': field 'position_rmse_m' is not a number");
+  EXPECT_EQ(Error(suite), "suite.json: cases[1].results.policy.position_rmse_m: expected a number, got \"small\"");
   suite = GoodSuite();
   suite.erase("largest_cycles_under_1mm");
+  EXPECT_EQ(Error(suite), "suite.json: largest_cycles_under_1mm: missing");
+  suite = GoodSuite();
+  suite["largest_cycles_under_1mm"].erase("policy");
   EXPECT_EQ(Error(suite), "suite.json: no number largest_cycles_under_1mm.policy");
 }
 

@@ -124,14 +124,14 @@ TEST(SweepTest, ASeedIsItsSuiteAndTheTrainingBesideIt) {
       << "stage,steps,evaluation_steps,wall_seconds,evaluation_rmse_m\n1,100,0,1.5,\n1,100,0,3,\n2,400,400,2,0.001\n"
          "2,400,0,4,\n";
   std::ofstream(dir + "/seed-4/train/stages.json")
-      << R"({"finished": true, "stages": [{"stage": 1, "ending": "threshold", "reached_threshold": true},
-             {"stage": 2, "ending": "threshold", "reached_threshold": true}]})";
+      << R"({"finished": true, "stages": [{"stage": 1, "ending": "threshold", "reached_threshold": true, "threshold_m": 0.001, "max_episodes": 10},
+             {"stage": 2, "ending": "threshold", "reached_threshold": true, "threshold_m": 0.001, "max_episodes": 10}]})";
   std::ofstream(dir + "/seed-7/train/config.yaml") << "seed: 7\n";
   std::ofstream(dir + "/seed-7/train/metrics.csv")
       << "stage,steps,evaluation_steps,wall_seconds\n1,100,0,1\n2,400,400,2\n";
   std::ofstream(dir + "/seed-7/train/stages.json")
-      << R"({"finished": true, "stages": [{"stage": 1, "ending": "threshold", "reached_threshold": true},
-             {"stage": 2, "ending": "episode limit", "reached_threshold": false}]})";
+      << R"({"finished": true, "stages": [{"stage": 1, "ending": "threshold", "reached_threshold": true, "threshold_m": 0.001, "max_episodes": 10},
+             {"stage": 2, "ending": "episode limit", "reached_threshold": false, "threshold_m": 0.001, "max_episodes": 10}]})";
   const SweepTable t = RunSweep({dir + "/seed-4/suite", dir + "/seed-7/suite/"}, dir + "/sweep");
   ASSERT_EQ(t.seeds.size(), 2u);
   EXPECT_EQ(t.seeds[0].name, "seed 4");

@@ -14,7 +14,7 @@ namespace armtwin::agent::testing {
 inline nlohmann::json Result(double rmse) {
   return {{"position_rmse_m", rmse},       {"max_position_error_m", 3.0 * rmse}, {"steps", 4000},
           {"terminated", false},           {"limit_violation_steps", 0},         {"first_limit_violation_step", -1},
-          {"max_joint_rate_rad_s", {1, 1, 1}}};
+          {"max_joint_rate_rad_s", {1, 1, 1}}, {"first_limit_violation", ""},  {"dir", "cases/made-up"}};
 }
 
 /// A suite.json with every case the goals read, every goal met by the

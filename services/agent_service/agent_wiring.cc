@@ -1,4 +1,4 @@
-#include "services/dds/agent_wiring.h"
+#include "services/agent_service/agent_wiring.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "services/dds/convert.h"
-#include "services/dds/security.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/security.h"
 #include "services/process.h"
 #include "sim/controllers.h"
 #include "sim/id.h"

@@ -1,4 +1,4 @@
-#include "services/dds/disturbance_publisher.h"
+#include "services/protocol/disturbance_publisher.h"
 
 namespace armtwin::services {
 

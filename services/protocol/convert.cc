@@ -1,4 +1,4 @@
-#include "services/dds/convert.h"
+#include "services/protocol/convert.h"
 
 #include <cmath>
 #include <limits>

@@ -1,10 +1,10 @@
-#include "services/dds/twin_client.h"
+#include "services/protocol/twin_client.h"
 
 #include <algorithm>
 #include <stdexcept>
 #include <thread>
 
-#include "services/dds/convert.h"
+#include "services/protocol/convert.h"
 #include "sim/id.h"
 
 namespace armtwin::services {

@@ -1,4 +1,4 @@
-#include "services/dds/twin_filter.h"
+#include "services/protocol/twin_filter.h"
 
 #include <cstring>
 

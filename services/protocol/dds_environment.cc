@@ -1,4 +1,4 @@
-#include "services/dds/dds_environment.h"
+#include "services/protocol/dds_environment.h"
 
 #include <algorithm>
 #include <thread>
@@ -6,8 +6,8 @@
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
-#include "services/dds/convert.h"
-#include "services/dds/disturbance_publisher.h"
+#include "services/protocol/convert.h"
+#include "services/protocol/disturbance_publisher.h"
 
 namespace armtwin::services {
 

@@ -1,15 +1,16 @@
 #pragma once
 
 /// @file
-/// DDS Security for armtwin's participants (docs/security.md): which role's
-/// files a participant uses, and the Fast DDS properties that turn on
-/// authentication (PKI-DH), access control (permissions) and cryptography
-/// (AES-GCM-GMAC) with them. Without a security directory nothing changes.
+/// DDS Security for armtwin's participants (docs/security.md): the roles,
+/// which files of a security directory each uses, and what its permissions
+/// grant on armtwin's topics. The generic layer turns the files on
+/// (services/dds/dds_security.h). Without a security directory nothing
+/// changes.
 
 #include <optional>
 #include <string>
 
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include "services/dds/dds_security.h"
 
 namespace armtwin::services {
 
@@ -45,6 +46,8 @@ struct Security {
   /// to it (the lists make-pki.sh writes).
   bool MayPublish(const std::string& topic) const;
   bool MaySubscribe(const std::string& topic) const;
+  /// The files and grants, for the generic layer.
+  SecurityFiles Files() const;
 };
 
 /// The environment variable that gives the security directory when no
@@ -61,10 +64,5 @@ std::optional<Security> SecurityFor(Role role, const std::string& flag);
 /// own (none until an executable sets it).
 void SetProcessSecurity(const std::optional<Security>& security);
 const std::optional<Security>& ProcessSecurity();
-
-/// Adds to `qos` the properties that make the participant authenticate with
-/// `security`'s identity, enforce its governance and permissions, and
-/// encrypt as the governance says.
-void ApplySecurity(const Security& security, eprosima::fastdds::dds::DomainParticipantQos& qos);
 
 }  // namespace armtwin::services

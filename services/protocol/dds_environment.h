@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "agent/task/environment.h"
-#include "services/dds/dds.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/twin_client.h"
 
 namespace armtwin::services {
 

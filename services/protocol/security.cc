@@ -1,4 +1,4 @@
-#include "services/dds/security.h"
+#include "services/protocol/security.h"
 
 #include <unistd.h>
 
@@ -8,8 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "services/dds/dds.h"
-#include "services/dds/topics.h"
+#include "services/protocol/topics.h"
 
 namespace armtwin::services {
 namespace {
@@ -33,19 +32,10 @@ Grant GrantOf(Role role) {
   return {};
 }
 
-std::string Join(const std::vector<std::string>& items) {
-  if (items.empty()) return "nothing";
-  std::string text;
-  for (const std::string& item : items) text += (text.empty() ? "" : ", ") + item;
-  return text;
-}
-
 std::optional<Security>& TheProcessSecurity() {
   static std::optional<Security> security;
   return security;
 }
-
-std::string FileUri(const std::string& path) { return "file://" + std::filesystem::absolute(path).string(); }
 
 }  // namespace
 
@@ -66,20 +56,17 @@ Role ParseRole(const std::string& text, const std::string& option) {
   throw std::invalid_argument(option + " '" + text + "': expected twin, agent, injector or observer");
 }
 
-std::string Security::Grants() const {
+SecurityFiles Security::Files() const {
   const Grant grant = GrantOf(role);
-  return "publishes " + Join(grant.publish) + "; subscribes to " + Join(grant.subscribe);
+  return {dir, ToString(role), ca(), governance(), certificate(), private_key(), permissions(), grant.publish,
+          grant.subscribe};
 }
 
-bool Security::MayPublish(const std::string& topic) const {
-  const Grant grant = GrantOf(role);
-  return std::find(grant.publish.begin(), grant.publish.end(), topic) != grant.publish.end();
-}
+std::string Security::Grants() const { return Files().Grants(); }
 
-bool Security::MaySubscribe(const std::string& topic) const {
-  const Grant grant = GrantOf(role);
-  return std::find(grant.subscribe.begin(), grant.subscribe.end(), topic) != grant.subscribe.end();
-}
+bool Security::MayPublish(const std::string& topic) const { return Files().MayPublish(topic); }
+
+bool Security::MaySubscribe(const std::string& topic) const { return Files().MaySubscribe(topic); }
 
 std::optional<Security> SecurityFor(Role role, const std::string& flag) {
   std::string dir = flag, option = "--security";
@@ -107,21 +94,5 @@ std::optional<Security> SecurityFor(Role role, const std::string& flag) {
 void SetProcessSecurity(const std::optional<Security>& security) { TheProcessSecurity() = security; }
 
 const std::optional<Security>& ProcessSecurity() { return TheProcessSecurity(); }
-
-void ApplySecurity(const Security& security, eprosima::fastdds::dds::DomainParticipantQos& qos) {
-  auto& properties = qos.properties().properties();
-  const auto set = [&](const std::string& name, const std::string& value) {
-    properties.emplace_back(name, value);
-  };
-  set("dds.sec.auth.plugin", "builtin.PKI-DH");
-  set("dds.sec.auth.builtin.PKI-DH.identity_ca", FileUri(security.ca()));
-  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", FileUri(security.certificate()));
-  set("dds.sec.auth.builtin.PKI-DH.private_key", FileUri(security.private_key()));
-  set("dds.sec.access.plugin", "builtin.Access-Permissions");
-  set("dds.sec.access.builtin.Access-Permissions.permissions_ca", FileUri(security.ca()));
-  set("dds.sec.access.builtin.Access-Permissions.governance", FileUri(security.governance()));
-  set("dds.sec.access.builtin.Access-Permissions.permissions", FileUri(security.permissions()));
-  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
-}
 
 }  // namespace armtwin::services

@@ -9,7 +9,7 @@
 /// docs/protocol.md tells the whole contract.
 
 #include "idl/armtwinPubSubTypes.h"
-#include "services/dds/dds.h"
+#include "services/protocol/participant.h"
 
 namespace armtwin::services {
 

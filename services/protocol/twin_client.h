@@ -18,8 +18,8 @@
 
 #include "agent/task/environment.h"
 #include "idl/armtwinPubSubTypes.h"
-#include "services/dds/dds.h"
-#include "services/dds/topics.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/topics.h"
 #include "sim/types.h"
 
 namespace armtwin::services {

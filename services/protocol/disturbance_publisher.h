@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "services/dds/topics.h"
-#include "services/dds/twin_client.h"
+#include "services/protocol/topics.h"
+#include "services/protocol/twin_client.h"
 
 namespace armtwin::services {
 

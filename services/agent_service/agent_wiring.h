@@ -20,9 +20,9 @@
 #include "agent/task/episode.h"
 #include "agent/task/fleet.h"
 #include "agent/train/training_run.h"
-#include "services/dds/dds.h"
-#include "services/dds/dds_environment.h"
-#include "services/dds/topics.h"
+#include "services/protocol/participant.h"
+#include "services/protocol/dds_environment.h"
+#include "services/protocol/topics.h"
 #include "util/realtime.h"
 
 namespace armtwin::services {
