@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "services/protocol/topics.h"
 #include "services/protocol/twin_filter.h"
 #include "sim/id.h"
 #include "util/file.h"

@@ -21,9 +21,6 @@ namespace armtwin::services {
 /// Throws std::runtime_error if none can be loaded.
 std::string LoadQosProfiles();
 
-/// The participant profile of armtwin's QoS file.
-inline constexpr char kParticipantProfile[] = "armtwin_participant";
-
 /// A participant of an armtwin domain. Its readers of one twin
 /// (Reader<Topic>(participant, twin_id)) filter on the twin id.
 class Participant : public DdsParticipant {

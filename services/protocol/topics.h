@@ -13,6 +13,9 @@
 
 namespace armtwin::services {
 
+/// The participant profile every armtwin participant takes (Participant).
+inline constexpr char kParticipantProfile[] = "armtwin_participant";
+
 /// agent → twin: one control period's joint torques, answering a state.
 struct CommandTopic {
   using Type = msg::JointCommand;
