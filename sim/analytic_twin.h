@@ -17,7 +17,8 @@ class AnalyticTwin final : public ArmTwin {
 
  private:
   void DoReset(const Vector3& q, const Vector3& qd, TwinState* state) override;
-  void DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) override;
+  void DoAdvance(const Vector3& tau_first, int first_substeps, const Vector3& tau, const Vector6& wrench_WE,
+                 TwinState* next) override;
 
   Vector3 q_ = Vector3::Zero();
   Vector3 qd_ = Vector3::Zero();

@@ -140,12 +140,13 @@ void OdeTwin::DoReset(const Vector3& q, const Vector3& qd, TwinState* state) {
   state->p_WE = TipPosition();
 }
 
-void OdeTwin::DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) {
+void OdeTwin::DoAdvance(const Vector3& tau_first, int first_substeps, const Vector3& tau, const Vector6& wrench_WE,
+                        TwinState* next) {
   EnsureOdeReadyOnThisThread();
   // ODE signals failure by exception (ThrowOdeError); report it as a
   // non-finite state so the caller restores the last good one.
   try {
-    Integrate(tau, wrench_WE, next);
+    Integrate(tau_first, first_substeps, tau, wrench_WE, next);
   } catch (const std::runtime_error&) {
     next->q.setConstant(std::nan(""));
     // A step left by an exception leaves its job in the implementation's
@@ -164,7 +165,8 @@ void OdeTwin::NewThreading() {
                                        threading_.get());
 }
 
-void OdeTwin::Integrate(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) {
+void OdeTwin::Integrate(const Vector3& tau_first, int first_substeps, const Vector3& tau, const Vector6& wrench_WE,
+                        TwinState* next) {
   const int substeps = config().Substeps();
   const double h = config().ode_step;
   const bool has_wrench = (wrench_WE.array() != 0.0).any();
@@ -172,9 +174,10 @@ void OdeTwin::Integrate(const Vector3& tau, const Vector6& wrench_WE, TwinState*
   Vector3 rate_before_last = Vector3::Zero();
   for (int s = 0; s < substeps; ++s) {
     const bool last = (s == substeps - 1);
+    const Vector3& acting = s < first_substeps ? tau_first : tau;
     for (int j = 0; j < kNumJoints; ++j) {
       dJointID joint = joints_[j].get();
-      double torque = tau(j);
+      double torque = acting(j);
       if (has_friction_ || last) {
         const double rate = dJointGetHingeAngleRate(joint);
         torque -= b(j) * rate;

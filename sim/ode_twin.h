@@ -48,8 +48,10 @@ class OdeTwin final : public ArmTwin {
   };
 
   void DoReset(const Vector3& q, const Vector3& qd, TwinState* state) override;
-  void DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) override;
-  void Integrate(const Vector3& tau, const Vector6& wrench_WE, TwinState* next);
+  void DoAdvance(const Vector3& tau_first, int first_substeps, const Vector3& tau, const Vector6& wrench_WE,
+                 TwinState* next) override;
+  void Integrate(const Vector3& tau_first, int first_substeps, const Vector3& tau, const Vector6& wrench_WE,
+                 TwinState* next);
   Vector3 TipPosition() const;
   // Gives the world a threading implementation of its own (threading_).
   void NewThreading();

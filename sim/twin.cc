@@ -27,6 +27,8 @@ int TwinConfig::Substeps() const {
   return static_cast<int>(std::lround(control_period / ode_step));
 }
 
+int TwinConfig::DelaySubsteps() const { return static_cast<int>(std::lround(command_delay / ode_step)); }
+
 void Validate(const TwinConfig& config) {
   util::ValidateFields(config, "twin");
   const double ratio = config.control_period / config.ode_step;
@@ -34,6 +36,9 @@ void Validate(const TwinConfig& config) {
           "a whole fraction of twin.control_period (" + util::ShowValue(config.control_period) + " s)", config.ode_step);
   util::Require(ratio <= kMaxSubsteps, "twin.ode_step",
           "at least control_period / " + std::to_string(kMaxSubsteps) + " (that many steps a period)", config.ode_step);
+  const double delay = config.command_delay / config.ode_step;
+  util::Require(std::abs(delay - std::round(delay)) <= 1e-9 * std::max(delay, 1.0), "twin.command_delay",
+                "a multiple of twin.ode_step (" + util::ShowValue(config.ode_step) + " s)", config.command_delay);
 }
 
 TwinConfig ParseTwinConfig(const std::string& yaml_text) {
@@ -84,6 +89,7 @@ void ArmTwin::Reset(const Vector3& q, const Vector3& qd) {
   fresh.qd = qd;
   DoReset(q, qd, &fresh);
   state_ = fresh;
+  previous_[0] = previous_[1] = Vector3::Zero();
 }
 
 TwinState ArmTwin::Step(const TwinInput& input) {
@@ -104,13 +110,23 @@ TwinState ArmTwin::Step(const TwinInput& input) {
   }
   const Vector3 applied = input.torque.cwiseMax(-model_.torque_limit).cwiseMin(model_.torque_limit);
 
+  // With a delay of D integration steps (n a period): the command before
+  // acts for the period's first D steps and this one after (D <= n), or the
+  // two before it (D > n), this one acting only from the next period on.
+  const int n = config_.Substeps();
+  const int delay = config_.DelaySubsteps();
+  const Vector3& first = delay <= n ? previous_[0] : previous_[1];
+  const Vector3& then = delay <= n ? applied : previous_[0];
+  const int first_steps = delay <= n ? delay : delay - n;
+
   TwinState next;
   next.step = state_.step + 1;
   next.t = static_cast<double>(next.step) * config_.control_period;
-  next.applied_torque = applied;
+  next.applied_torque =
+      first_steps == 0 ? then : Vector3((first * first_steps + then * (n - first_steps)) / static_cast<double>(n));
   next.disturbance_torque = input.joint_disturbance +
                             EndEffectorJacobian(model_, state_.q).transpose() * input.wrench_WE;
-  DoAdvance(applied + input.joint_disturbance, input.wrench_WE, &next);
+  DoAdvance(first + input.joint_disturbance, first_steps, then + input.joint_disturbance, input.wrench_WE, &next);
   if (!AllFinite(next.q) || !AllFinite(next.qd) || !AllFinite(next.qdd) || !AllFinite(next.p_WE)) {
     const TwinState before = state_;
     TwinState restored = before;
@@ -121,6 +137,8 @@ TwinState ArmTwin::Step(const TwinInput& input) {
     throw std::runtime_error(msg.str());
   }
   state_ = next;
+  previous_[1] = previous_[0];
+  previous_[0] = applied;
   return state_;
 }
 

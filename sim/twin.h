@@ -58,11 +58,20 @@ struct TwinConfig {
   /// of 0.5–1 rad per joint, 0.5 ms gave up to 0.44 mm at the tip, beyond
   /// the 0.4 mm bound docs/architecture.md sets; 0.25 ms halves that (tests/sim/ode_twin_test).
   double ode_step = 0.00025;
+  /// How late a command starts to act, s: from 0 (at once, the default) to
+  /// two control periods, a multiple of ode_step. In lockstep the command
+  /// answering state k acts from command_delay after state k, and the one
+  /// before it acts until then (after a reset: no torque). A delay of one
+  /// period is an agent one period late, as a real arm behind a network or
+  /// a slow computer is; the realtime deployment measures the real one.
+  double command_delay = 0.0;
   /// The realtime loop's settings (realtime mode; twin_service only).
   RealtimeSettings realtime;
 
   /// Integration steps per control period (control_period / ode_step).
   int Substeps() const;
+  /// Integration steps of command_delay (command_delay / ode_step).
+  int DelaySubsteps() const;
 
   /// The `twin:` keys, units and checks (util/schema.h); Validate adds
   /// that the step divides the period.
@@ -72,13 +81,17 @@ struct TwinConfig {
     const std::string period = util::ShowValue(control_period);
     a->Visit("ode_step", &ode_step,
              util::Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + period + "]"));
+    const std::string two = util::ShowValue(2.0 * control_period);
+    a->Visit("command_delay", &command_delay,
+             util::Range::Closed(0.0, 2.0 * control_period, "s").Says("in [0, 2 control periods = " + two + "]"));
     a->Section("realtime", &realtime);
   }
 };
 
 /// Throws std::invalid_argument naming the key ("twin.ode_step") when the
 /// config is invalid: a non-positive or non-finite period or step, a step
-/// that does not divide the period, or more than 100000 steps a period.
+/// that does not divide the period, more than 100000 steps a period, or a
+/// command delay beyond two periods or not a multiple of the step.
 void Validate(const TwinConfig& config);
 
 /// Reads the `twin:` mapping of a YAML document (absent keys keep their
@@ -133,7 +146,8 @@ struct TwinState {
   /// End-effector position in the world frame in m. (dim 3)
   Vector3 p_WE = Vector3::Zero();
   /// Actuator torque applied during the last period, after saturation, in
-  /// N·m. (dim 3)
+  /// N·m: the commanded one, or with a command delay the mean over the
+  /// period of the ones that acted in it. (dim 3)
   Vector3 applied_torque = Vector3::Zero();
   /// The last period's external disturbance expressed as joint torque,
   /// τ_d + Jᵀ(q) w at the period's start, in N·m. (dim 3)
@@ -174,7 +188,8 @@ class ArmTwin {
   void Reset(const Vector3& q, const Vector3& qd);
 
   /// Advances one control period under `input`, the commanded torque
-  /// saturated to ±τmax.
+  /// saturated to ±τmax (and, with a command delay, acting from
+  /// command_delay into the period on; TwinConfig::command_delay).
   /// @throws std::invalid_argument on a non-finite input or a disturbance
   ///   component beyond ArmModel::max_disturbance (the integrator is not
   ///   touched); std::runtime_error if the integration produced a
@@ -196,15 +211,20 @@ class ArmTwin {
 
   /// Sets the integrator to (q, q̇) and fills `state->p_WE`.
   virtual void DoReset(const Vector3& q, const Vector3& qd, TwinState* state) = 0;
-  /// Integrates one control period with the (saturated) joint torque
-  /// `tau` (N·m) and the world-frame tip wrench `wrench_WE`, and fills q,
-  /// q̇, q̈ and p_WE of `next` (the rest is filled by the caller).
-  virtual void DoAdvance(const Vector3& tau, const Vector6& wrench_WE, TwinState* next) = 0;
+  /// Integrates one control period with the joint torque `tau_first` (N·m)
+  /// for its first `first_substeps` integration steps and `tau` for the
+  /// rest, and the world-frame tip wrench `wrench_WE`, and fills q, q̇, q̈
+  /// and p_WE of `next` (the rest is filled by the caller).
+  virtual void DoAdvance(const Vector3& tau_first, int first_substeps, const Vector3& tau,
+                         const Vector6& wrench_WE, TwinState* next) = 0;
 
  private:
   ArmModel model_;
   TwinConfig config_;
   TwinState state_;
+  // The saturated commands of the last two periods (most recent first),
+  // for a command delay; zero after a reset.
+  Vector3 previous_[2] = {Vector3::Zero(), Vector3::Zero()};
 };
 
 }  // namespace armtwin::sim

@@ -35,6 +35,7 @@ TwinState TwinSession::Reset(const EpisodeStart& start) {
     config.control_period = start.control_period;
     config.ode_step = std::min(config.ode_step, config.control_period);
   }
+  if (start.command_delay) config.command_delay = *start.command_delay;
   ArmModel model = base_model_;
   if (start.model_options) {
     model.mass_scale = start.model_options->mass_scale;
@@ -48,8 +49,7 @@ TwinState TwinSession::Reset(const EpisodeStart& start) {
   if (const auto violation = JointLimitViolation(model, initial)) {
     throw std::invalid_argument("initial state outside the joint limits: " + *violation);
   }
-  if (!util::FieldsEqual(model, twin_->model()) || config.control_period != twin_->config().control_period ||
-      config.ode_step != twin_->config().ode_step) {
+  if (!util::FieldsEqual(model, twin_->model()) || !util::FieldsEqual(config, twin_->config())) {
     twin_ = std::make_unique<OdeTwin>(model, config);
   }
   twin_->Reset(start.q0, start.qd0);

@@ -70,6 +70,9 @@ struct EpisodeStart {
   /// The arm with these options instead of the configured mass scale and
   /// friction; nothing: the configured arm.
   std::optional<ModelOptions> model_options;
+  /// The command delay for this episode (TwinConfig::command_delay, s);
+  /// nothing: the configured one.
+  std::optional<double> command_delay;
 };
 
 /// One twin's episodes. Every method that takes input checks it first and

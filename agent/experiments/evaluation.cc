@@ -122,6 +122,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   const EvaluationTwin twin = TwinOf(spec, policy_config);
   sim::ArmModel model = twin.model;
   EpisodeStart start;
+  start.command_delay = spec.command_delay;
   if (spec.mass_scale) {
     model.mass_scale = *spec.mass_scale;
     start.model_options = sim::ModelOptions{model.mass_scale, model.viscous_friction};

@@ -63,6 +63,9 @@ struct EvaluationSpec {
   /// Links this much heavier than the arm's (a drifted twin), applied at
   /// the episode's reset (EpisodeStart::model_options).
   std::optional<sim::Vector3> mass_scale;
+  /// The twin's command delay for the episode, s (sim::TwinConfig::
+  /// command_delay), asked for at its reset; nothing: the twin's own.
+  std::optional<double> command_delay;
   /// Output directory.
   std::string out;
   /// The environment is a realtime twin (deploy): the files gain the

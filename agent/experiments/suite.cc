@@ -173,6 +173,7 @@ SuitePlan PlanSuite(const SuiteSpec& spec) {
     EvaluationSpec run;
     run.trajectory = c.trajectory;
     run.mass_scale = c.mass_scale;
+    run.command_delay = spec.command_delay;
     std::pair<std::int64_t, std::int64_t> window{-1, -1};
     if (!c.scenario_file.empty()) {
       // The file as it ran, beside the results.

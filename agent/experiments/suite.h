@@ -89,6 +89,9 @@ struct SuiteSpec {
   std::vector<std::string> cases;
   /// Output directory.
   std::string out;
+  /// Every evaluation's command delay, s (EvaluationSpec::command_delay);
+  /// nothing: the twins' own.
+  std::optional<double> command_delay;
 };
 
 /// Runs every case for the policy (when given) and the baselines

@@ -38,8 +38,8 @@ struct ActionConfig {
   /// cost to the network: the actor learns only how to change it, from the
   /// errors, the accelerations asked for and the ones the last torque
   /// produced (the structure of time-delay control, with no model in it).
-  /// Needs observation.load (the last torque is then in s1) and is not for
-  /// joint 1, whose pair does not see its torque. (dim 3)
+  /// Needs observation.load (the last torque is then in s1), and at joint 1
+  /// observation.load_pair2 too (its last torque in s2). (dim 3)
   sim::Vector3 increment = sim::Vector3::Zero();
   /// Training episodes also end, as the owning pair's terminal state, when
   /// joint i's tracking error |θd − θ| exceeds entry i (rad); 0: that joint

@@ -47,7 +47,11 @@ EpisodeReport RunEvaluation(Environment& env, const sim::ArmModel& model, const 
   while (!task.done()) {
     // A realtime environment that already holds a newer state skips this
     // one: a command for it would answer an old state (deploy, docs/deploy.md).
-    if (!env.Behind()) env.Send(act(task, state));
+    if (!env.Behind()) {
+      const sim::Vector3 torque = act(task, state);
+      env.Send(torque);
+      task.RecordCommand(torque);
+    }
     state = env.Receive();
     task.Advance(state);
     if (trace) trace(MakeTraceRow(trajectory, task, state));

@@ -67,10 +67,14 @@ Rewards WorstRewards(const RewardConfig& c, double reach) {
 TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& trajectory)
     : config_(config),
       trajectory_(trajectory),
-      // Only s1 has the load features; s2 the reference ones with desired_pair2.
+      // s2 has the reference features with desired_pair2, the load ones
+      // with load_pair2.
       layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load,
                         config.observation.desired_acceleration)),
-      layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2, false)),
+      layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2,
+                        config.observation.load && config.observation.load_pair2,
+                        config.observation.load && config.observation.load_pair2 &&
+                            config.observation.desired_acceleration)),
       symlog_(config.observation.transform == ObservationTransform::kSymlog) {
   Validate(config_);
   s1_.resize(state1_size());
@@ -92,6 +96,7 @@ void TrackingTask::Measure(const sim::TwinState& state) {
 
 void TrackingTask::Begin(const sim::TwinState& state) {
   integral_.setZero();
+  command_.setZero();
   sum_sq_ = max_error_ = 0.0;
   counted_ = 0;
   return1_ = return2_ = 0.0;
@@ -118,13 +123,28 @@ Rewards TrackingTask::Advance(const sim::TwinState& state) {
   return r;
 }
 
-std::vector<int> TrackingTask::actor1_inputs() const {
+namespace {
+
+// The rows of a state of layout `l` an actor sees: all but the load
+// block's torques when `actor_torque` is off.
+std::vector<int> ActorRows(const StateLayout& l, int joints, bool actor_torque) {
   std::vector<int> rows;
-  for (int i = 0; i < layout1_.size; ++i) {
-    const bool torque = layout1_.load >= 0 && i >= layout1_.load && i < layout1_.load + kPair1.size();
-    if (!torque || config_.observation.actor_torque) rows.push_back(i);
+  for (int i = 0; i < l.size; ++i) {
+    const bool torque = l.load >= 0 && i >= l.load && i < l.load + joints;
+    if (!torque || actor_torque) rows.push_back(i);
   }
   return rows;
+}
+
+}  // namespace
+
+std::vector<int> TrackingTask::actor1_inputs() const {
+  return ActorRows(layout1_, kPair1.size(), config_.observation.actor_torque);
+}
+
+std::vector<int> TrackingTask::actor2_inputs() const {
+  if (layout2_.load < 0) return {};
+  return ActorRows(layout2_, kPair2.size(), config_.observation.actor_torque);
 }
 
 namespace {
@@ -164,7 +184,8 @@ std::vector<int> TrackingTask::actor1_anchor() const {
 }
 
 std::vector<int> TrackingTask::actor2_anchor() const {
-  return AnchorOf(layout2_, kPair2.size(), AllRows(layout2_.size));
+  const std::vector<int> inputs = actor2_inputs();
+  return AnchorOf(layout2_, kPair2.size(), inputs.empty() ? AllRows(layout2_.size) : inputs);
 }
 
 double TrackingTask::position_rmse() const {
@@ -182,12 +203,19 @@ void TrackingTask::BuildStates() {
     Put(kPair1, Feature(torque_, sim::Vector3::Constant(o.torque_scale), o, symlog_), layout1_.load, &s1_);
     Put(kPair1, Feature(qdd_, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout1_.load + kPair1.size(), &s1_);
   }
+  if (layout2_.load >= 0) {
+    Put(kPair2, Feature(torque_, sim::Vector3::Constant(o.torque_scale), o, symlog_), layout2_.load, &s2_);
+    Put(kPair2, Feature(qdd_, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout2_.load + kPair2.size(), &s2_);
+  }
   // The reference for the period about to be commanded (point k + 1).
   const auto next = static_cast<std::size_t>(std::min<std::int64_t>(
       step_ + 1, static_cast<std::int64_t>(trajectory_.size()) - 1));
   const sim::TrajectoryPoint& ref = trajectory_.points()[next];
   if (layout1_.desired_acceleration >= 0) {
     Put(kPair1, Feature(ref.qdd, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout1_.desired_acceleration, &s1_);
+  }
+  if (layout2_.desired_acceleration >= 0) {
+    Put(kPair2, Feature(ref.qdd, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout2_.desired_acceleration, &s2_);
   }
   if (layout1_.desired < 0) return;
   // The pose of the pitch links (absolute angles of links 2 and 3): the

@@ -173,6 +173,13 @@ struct ObservationConfig {
   /// control's law has no torque in it), so a load it never felt cannot
   /// move where its output crosses zero. Not in the paper.
   bool actor_torque = true;
+  /// With `load`: s2 gets the same for joint 1, the yaw: its last torque and
+  /// acceleration, and with `desired_acceleration` the reference's
+  /// acceleration; `actor_torque` applies to pair 2's actor too. What the
+  /// increment form at joint 1 needs (task.action_increment[0]): a load
+  /// about the base axis (a torque about z, a sideways push at the tip) is
+  /// held by the yaw alone. Not in the paper.
+  bool load_pair2 = false;
 
   /// The keys of `task.observation:` and their checks (util/schema.h).
   template <typename Archive>
@@ -194,6 +201,7 @@ struct ObservationConfig {
     a->Visit("acceleration_scale", &acceleration_scale, Range::Above(0.0, "rad/s^2"));
     a->Visit("desired_acceleration", &desired_acceleration);
     a->Visit("actor_torque", &actor_torque);
+    a->Visit("load_pair2", &load_pair2);
     a->Visit("desired", &desired);
   }
 
@@ -238,6 +246,8 @@ class TrackingTask {
   /// The rows of s1 that pair 1's actor sees, in order: all of them unless
   /// observation.actor_torque is off (then all but the torque features).
   std::vector<int> actor1_inputs() const;
+  /// The same for pair 2's actor and s2; empty: all of s2.
+  std::vector<int> actor2_inputs() const;
   int state2_size() const { return layout2_.size; }
   /// The anchor maps of the pairs' actors (DdpgConfig::anchor), over their
   /// inputs (actor1_inputs(), all of s2): x̄_i = x_{map[i]}, or 0 at −1. The
@@ -266,10 +276,16 @@ class TrackingTask {
 
   /// Joint errors at the current point, rad (dim 3).
   const sim::Vector3& joint_error() const { return e_; }
-  /// The torque applied during the last period (zero before the first),
+  /// The torque last commanded (RecordCommand; zero before the first),
   /// N·m: what an incremental action adds to (TrainingConfig::
-  /// action_increment). (dim 3)
-  const sim::Vector3& last_torque() const { return torque_; }
+  /// action_increment). The policy's own history, not the twin's report:
+  /// with a command late by a period (a delay, a realtime deadline missed)
+  /// the torque that acted is an older one, and adding to it would drop
+  /// the increments in between. Without a delay it is the applied one.
+  /// (dim 3)
+  const sim::Vector3& last_torque() const { return command_; }
+  /// The torque just sent to the twin for the period about to start.
+  void RecordCommand(const sim::Vector3& torque) { command_ = torque; }
   /// Position error vector p_d − p at the current point, m (dim 3).
   const sim::Vector3& position_error() const { return e_p_; }
 
@@ -295,6 +311,7 @@ class TrackingTask {
   sim::Vector3 e_ = sim::Vector3::Zero(), ed_ = sim::Vector3::Zero(), edd_ = sim::Vector3::Zero();
   sim::Vector3 integral_ = sim::Vector3::Zero();
   sim::Vector3 qdd_ = sim::Vector3::Zero(), torque_ = sim::Vector3::Zero();  // the last period's
+  sim::Vector3 command_ = sim::Vector3::Zero();  // the last commanded torque
   sim::Vector3 e_p_ = sim::Vector3::Zero();
   double sum_sq_ = 0.0, max_error_ = 0.0;
   std::int64_t counted_ = 0;

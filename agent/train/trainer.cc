@@ -21,8 +21,13 @@ constexpr std::size_t kMaxCheckPaths = 100;
 
 void Validate(const TrainingConfig& c) {
   util::ValidateFields(c, "");
-  if (c.action.increment(0) > 0.0) {
-    throw std::invalid_argument("task.action_increment[0] must be 0: joint 1's pair does not see its torque");
+  if (c.action.increment(0) > 0.0 && !(c.task.observation.load && c.task.observation.load_pair2)) {
+    throw std::invalid_argument(
+        "task.action_increment[0] > 0 needs task.observation.load and load_pair2: true (joint 1's last torque in "
+        "s2)");
+  }
+  if (c.task.observation.load_pair2 && !c.task.observation.load) {
+    throw std::invalid_argument("task.observation.load_pair2: true needs task.observation.load: true");
   }
   if (!c.task.observation.actor_torque && !c.task.observation.load) {
     throw std::invalid_argument(
@@ -36,6 +41,12 @@ void Validate(const TrainingConfig& c) {
       throw std::invalid_argument("stage" + std::string(stage == &c.stage1 ? "1" : "2") +
                                   ".check_trajectories: at most " + std::to_string(kMaxCheckPaths) + " paths, got " +
                                   std::to_string(paths));
+    }
+  }
+  for (const StageConfig* stage : {&c.stage1, &c.stage2}) {
+    for (double delay : stage->command_delays) {
+      util::Require(std::isfinite(delay) && delay >= 0.0,
+                    "stage" + std::string(stage == &c.stage1 ? "1" : "2") + ".command_delays", ">= 0 s each", delay);
     }
   }
   for (int i = 1; i < 3; ++i) {
@@ -111,7 +122,7 @@ Trainer::Trainer(const TrainingConfig& config, const sim::ArmModel& model, std::
   pair1_ = std::make_unique<DdpgAgent>(probe.state1_size(), kPair1.size(), kPair1.Scale(actor_scale),
                                        config_.pair1, rng_, probe.actor1_inputs(), probe.actor1_anchor());
   pair2_ = std::make_unique<DdpgAgent>(probe.state2_size(), kPair2.size(), kPair2.Scale(actor_scale),
-                                       config_.pair2, rng_, std::vector<int>{}, probe.actor2_anchor());
+                                       config_.pair2, rng_, probe.actor2_inputs(), probe.actor2_anchor());
   if (twins_.size() > 1) {
     pair1_->SetStreams(twins());
     pair2_->SetStreams(twins());
@@ -139,6 +150,15 @@ const sim::Trajectory& Trainer::TrainingTrajectory(int stage) {
   return mix[static_cast<std::size_t>(pick)];
 }
 
+std::optional<double> Trainer::TrainingDelay(const StageConfig& sc) {
+  const std::vector<double>& delays = sc.command_delays;
+  if (delays.empty()) return std::nullopt;
+  if (delays.size() == 1) return delays.front();
+  const auto n = static_cast<std::int64_t>(delays.size());
+  const auto pick = std::min<std::int64_t>(n - 1, static_cast<std::int64_t>(rng_.Uniform() * static_cast<double>(n)));
+  return delays[static_cast<std::size_t>(pick)];
+}
+
 void Trainer::RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
                               const std::vector<StageEnding>& stage_endings) {
   stage_ = stage;
@@ -164,8 +184,10 @@ std::vector<EpisodeReport> Trainer::TrainRound() {
   const int count = std::clamp(sc.max_episodes - stage_episodes_, 1, twins());
   std::vector<const sim::Trajectory*> paths;
   for (int k = 0; k < count; ++k) paths.push_back(&TrainingTrajectory(stage));
+  std::vector<std::optional<double>> delays;
+  for (int k = 0; k < count; ++k) delays.push_back(TrainingDelay(sc));
   std::vector<EpisodeReport> reports =
-      RunEpisodes(paths, stage == 2, static_cast<std::uint32_t>(episodes_ + 1));
+      RunEpisodes(paths, stage == 2, static_cast<std::uint32_t>(episodes_ + 1), delays);
   bool reached = false;
   int check_at = -1;
   for (std::size_t k = 0; k < reports.size(); ++k) {
@@ -197,6 +219,9 @@ void Trainer::RunCheck(int stage, EpisodeReport* report) {
   EpisodeStart start;
   start.undisturbed = sc.evaluate_undisturbed;
   start.model_options = twins_.front().model_options;
+  if (!sc.command_delays.empty()) {
+    start.command_delay = *std::max_element(sc.command_delays.begin(), sc.command_delays.end());
+  }
   std::vector<const sim::Trajectory*> paths{&StageTrajectory(stage)};
   for (const sim::Trajectory& t : stage == 1 ? checks1_ : checks2_) paths.push_back(&t);
   report->evaluation_rmse = 0.0;
@@ -232,7 +257,8 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
 }
 
 std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
-                                                std::uint32_t first_id) {
+                                                std::uint32_t first_id,
+                                                const std::vector<std::optional<double>>& delays) {
   const auto start_time = Clock::now();
   const std::size_t n = paths.size();
   std::vector<std::unique_ptr<TrackingTask>> tasks;
@@ -242,6 +268,7 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
     EpisodeStart start;
     start.episode = first_id + static_cast<std::uint32_t>(k);
     start.model_options = twins_[k].model_options;
+    if (k < delays.size()) start.command_delay = delays[k];
     twins_[k].env->AnnouncePath(start.episode, *paths[k]);
     tasks[k]->Begin(twins_[k].env->Reset(StartOf(*paths[k], start)));
     pair1_->BeginEpisode(static_cast<int>(k));
@@ -278,6 +305,7 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
       charge(&times_.act);
       // Each twin starts on its period as soon as it has its command.
       twins_[k].env->Send(torque);
+      tasks[k]->RecordCommand(torque);
       charge(&times_.send);
     }
     // The updates need only the replay buffer, not the new states: they run

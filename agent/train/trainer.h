@@ -75,6 +75,11 @@ struct StageConfig {
   /// that tracks paths it has not seen, not one that fits the stage's path.
   /// Empty: `trajectory` alone.
   std::vector<std::string> check_trajectories;
+  /// The twin's command delay (s, sim::TwinConfig::command_delay) for the
+  /// stage's episodes, asked for at each reset: one entry for all of them,
+  /// several for a draw per training episode (uniform, from the run's
+  /// generator); the checks run with the largest. Empty: the twin's own.
+  std::vector<double> command_delays;
 
   /// A stage on `trajectory` with its threshold (m), episode limit and
   /// points (0: the trajectory's default); the other fields at their defaults.
@@ -102,6 +107,7 @@ struct StageConfig {
     a->Visit("points", &points, Range::AtLeast(0.0).Says(">= 0 (0: the default)"));
     a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
+    a->Visit("command_delays", &command_delays);
   }
 };
 
@@ -264,13 +270,16 @@ class Trainer {
   /// The reference of the stage's next training episode (a draw from its
   /// trajectory_mix, or StageTrajectory()).
   const sim::Trajectory& TrainingTrajectory(int stage);
+  /// The command delay of a training episode of a stage with config `sc`
+  /// (a draw from command_delays when it has several; nothing: the twin's).
+  std::optional<double> TrainingDelay(const StageConfig& sc);
 
  private:
   // One training episode on each of the first paths.size() twins, in
   // lockstep (exploring, learning); pair 2 acts in stage 2. Ids from
-  // first_id on.
+  // first_id on, each with its command delay (nothing: the twin's).
   std::vector<EpisodeReport> RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
-                                         std::uint32_t first_id);
+                                         std::uint32_t first_id, const std::vector<std::optional<double>>& delays);
   // The stage's check of the policy alone, into `report`.
   void RunCheck(int stage, EpisodeReport* report);
   // Records why the current stage ended.

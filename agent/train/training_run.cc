@@ -134,6 +134,12 @@ TrainingPlan PlanTraining(const TrainingRunSpec& spec, RunDirectory& run, Enviro
   // The run's config.yaml and checkpoints carry the seed it ran with.
   if (spec.seed) plan.config_text = WithSeed(plan.config_text, *spec.seed);
   for (const std::string& assignment : spec.set) plan.config_text = WithValue(plan.config_text, assignment);
+  if (spec.command_delay) {
+    const std::string delays = "=[" + util::FormatDouble(*spec.command_delay) + "]";
+    for (const char* stage : {"stage1", "stage2"}) {
+      plan.config_text = WithValue(plan.config_text, std::string(stage) + ".command_delays" + delays);
+    }
+  }
   plan.config = ParseTrainingConfig(plan.config_text);
   plan.model = sim::ParseArmModel(plan.config_text);
   const sim::TwinConfig twin_config = sim::ParseTwinConfig(plan.config_text);

@@ -50,6 +50,9 @@ struct TrainingRunSpec {
   /// transitions dropped, the learner as it was before the round) and run
   /// again from its resets. 0: give up at once (the error propagates).
   double reconnect_timeout = 60.0;
+  /// Every episode's command delay, s (StageConfig::command_delays of both
+  /// stages, recorded in the run's config.yaml); nothing: the config's.
+  std::optional<double> command_delay;
 };
 
 /// Where a run stands after an episode.

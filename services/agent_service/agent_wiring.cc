@@ -117,8 +117,43 @@ CLI::Option* AddEvaluationOptions(CLI::App* command, agent::EvaluationSpec* spec
       command->add_option("--trajectory", spec->trajectory, "trajectory name (circle2d, helix3d, cycles:N...)");
   trajectory->excludes(command->add_option("--trajectory-file", spec->trajectory_file, "CSV of t,x,y,z"));
   command->add_option("--scenario", spec->scenario, "disturbance scenario YAML");
+  command->add_option("--command-delay", spec->command_delay,
+                      "seconds each command acts late (0 to two control periods, a multiple of the ODE step; the "
+                      "twin's twin.command_delay; default: the twin's own)")
+      ->check(CLI::NonNegativeNumber);
   command->add_option("--out", spec->out, "output directory")->required();
   return trajectory;
+}
+
+void AddTrainingOptions(CLI::App* command, agent::TrainingRunSpec* spec, CLI::Option* resume) {
+  command->add_option("--seed", spec->seed, "override the config's seed (the run's config.yaml records it)")
+      ->excludes(resume);
+  command->add_option("--set", spec->set,
+                      "KEY=VALUE: change the config (stage1.max_episodes=50; repeatable; the run's config.yaml has it)")
+      ->excludes(resume);
+  command->add_option("--command-delay", spec->command_delay,
+                      "seconds every episode's commands act late (stage1/stage2.command_delays: [S]; the run's "
+                      "config.yaml has it)")
+      ->check(CLI::NonNegativeNumber)
+      ->excludes(resume);
+  command->add_option("--scenario", spec->scenario,
+                      "disturbance scenario YAML to train under (in-process: applied; DDS: published to the twin)");
+  command->add_option("--reconnect-timeout", spec->reconnect_timeout,
+                      "DDS: when a twin stops answering, wait this many seconds for it to answer again, then run the "
+                      "interrupted episodes again from their resets (0: exit 2 at once)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  command->add_option("--wait-disturbances", spec->wait_disturbances,
+                      "DDS: start only once the twin holds at least N disturbances (e.g. disturbance_service's)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+agent::SuiteSpec SuiteSpecFor(const agent::EvaluationSpec& spec, agent::SuiteSpec suite_spec) {
+  suite_spec.policy = spec.policy;
+  suite_spec.gains_path = spec.gains_path;
+  suite_spec.out = spec.out;
+  suite_spec.command_delay = spec.command_delay;
+  return suite_spec;
 }
 
 void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationResult& result) {

@@ -19,6 +19,7 @@
 #include "agent/task/environment.h"
 #include "agent/task/episode.h"
 #include "agent/task/fleet.h"
+#include "agent/experiments/suite.h"
 #include "agent/train/training_run.h"
 #include "services/protocol/participant.h"
 #include "services/protocol/dds_environment.h"
@@ -105,9 +106,17 @@ struct AgentWiring {
 void AddTargetOptions(CLI::App* command, RunTarget* target, const char* in_process_help, const char* fleet_help);
 /// What to evaluate, the options evaluate and deploy share: --controller,
 /// --policy, --gains, --twin-config, --trajectory (returned) and
-/// --trajectory-file, --scenario, --out.
+/// --trajectory-file, --scenario, --command-delay, --out.
 CLI::Option* AddEvaluationOptions(CLI::App* command, agent::EvaluationSpec* spec, const char* controller_help,
                                   const char* twin_config_help);
+/// How to train, beside the target and --config/--out/--resume: --seed,
+/// --set, --scenario, --reconnect-timeout, --wait-disturbances,
+/// --command-delay (those that change the config exclude `resume`).
+void AddTrainingOptions(CLI::App* command, agent::TrainingRunSpec* spec, CLI::Option* resume);
+/// The suite `suite_spec` (its suite and cases already set) with what
+/// `spec`, evaluate's options, says of the policy, the baselines' gains,
+/// the command delay and the output.
+agent::SuiteSpec SuiteSpecFor(const agent::EvaluationSpec& spec, agent::SuiteSpec suite_spec);
 /// The evaluation's line: "evaluate helix3d (policy) on the DDS twin 'arm0'
 /// on domain 0: RMSE 0.2436 mm, max ... -> OUT".
 void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationResult& result);

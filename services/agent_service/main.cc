@@ -49,22 +49,7 @@ struct TrainCommand {
         ->excludes("--twin")
         ->excludes("--envs");
     app->add_option("--out", spec.out, "run directory (runs/NAME)")->required();
-    auto* resume = app->add_flag("--resume", spec.resume, "continue from OUT/checkpoint.ckpt");
-    app->add_option("--seed", spec.seed, "override the config's seed (the run's config.yaml records it)")
-        ->excludes(resume);
-    app->add_option("--set", spec.set,
-                    "KEY=VALUE: change the config (stage1.max_episodes=50; repeatable; the run's config.yaml has it)")
-        ->excludes(resume);
-    app->add_option("--scenario", spec.scenario,
-                    "disturbance scenario YAML to train under (in-process: applied; DDS: published to the twin)");
-    app->add_option("--reconnect-timeout", spec.reconnect_timeout,
-                    "DDS: when a twin stops answering, wait this many seconds for it to answer again, then run the "
-                    "interrupted episodes again from their resets (0: exit 2 at once)")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
-    app->add_option("--wait-disturbances", spec.wait_disturbances,
-                    "DDS: start only once the twin holds at least N disturbances (e.g. disturbance_service's)")
-        ->check(CLI::NonNegativeNumber);
+    AddTrainingOptions(app, &spec, app->add_flag("--resume", spec.resume, "continue from OUT/checkpoint.ckpt"));
   }
 
   int Run() {
@@ -131,9 +116,7 @@ struct EvaluateCommand {
       throw std::invalid_argument("evaluate --suite: the suite sets the trajectories and scenarios itself");
     }
     suite_spec.suite = suite;
-    suite_spec.policy = spec.policy;
-    suite_spec.gains_path = spec.gains_path;
-    suite_spec.out = spec.out;
+    suite_spec = SuiteSpecFor(spec, suite_spec);
     agent::RunSuite(suite_spec, wiring.PerTwin(target), PrintEvaluation);
     std::printf("suite %s -> %s/suite.json\n", suite_spec.suite.c_str(), suite_spec.out.c_str());
     return 0;

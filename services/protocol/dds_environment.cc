@@ -41,6 +41,10 @@ sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
     reset.mass_scale(ToArray(start.model_options->mass_scale));
     reset.viscous_friction(ToArray(start.model_options->viscous_friction));
   }
+  if (start.command_delay) {
+    reset.use_command_delay(true);
+    reset.command_delay(*start.command_delay);
+  }
   return FromStateMessage(client_.Reset(reset));
 }
 

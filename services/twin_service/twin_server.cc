@@ -289,6 +289,12 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset, const dds::SampleInf
   } else {
     start.model_options = sim::ModelOptions{ToVector(reset.mass_scale()), ToVector(reset.viscous_friction())};
   }
+  if (reset.use_command_delay()) {
+    start.command_delay = reset.command_delay();
+  } else if (reset.command_delay() != 0.0) {
+    return Reject(what, "command_delay must be 0 unless use_command_delay (it would not apply)",
+                  status_.resets_rejected());
+  }
   try {
     session_.Reset(start);
   } catch (const std::invalid_argument& e) {

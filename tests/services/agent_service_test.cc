@@ -556,3 +556,40 @@ TEST(AgentServiceTest, BadConfigsAreRejectedWithTheKeyNamed) {
 
 }  // namespace
 }  // namespace armtwin::testing
+
+namespace armtwin::testing {
+namespace {
+
+// --command-delay: the reset asks the DDS twin for the delay, and the
+// episode is the in-process one bit for bit; one period late, PD+g's
+// tracking is worse than on time; a delay beyond two periods is refused,
+// naming the key, and the twin serves on.
+TEST(AgentServiceTest, ACommandDelayOverDdsIsTheInProcessOne) {
+  const std::string dir = TestDir();
+  std::string out;
+  const std::vector<std::string> base = {"evaluate", "--controller", "pd",     "--trajectory",
+                                         "circle3d", "--domain",     "144"};
+  std::vector<std::string> local = base, dds = base, on_time = base;
+  local.insert(local.end(), {"--command-delay", "0.01", "--in-process", "--out", dir + "/local"});
+  dds.insert(dds.end(), {"--command-delay", "0.01", "--out", dir + "/dds"});
+  on_time.insert(on_time.end(), {"--in-process", "--out", dir + "/on_time"});
+  ASSERT_EQ(RunTool("agent_service", local, dir + "/local.log", &out), 0) << out;
+  ASSERT_EQ(RunTool("agent_service", on_time, dir + "/on_time.log", &out), 0) << out;
+  {
+    Process twin("twin_service", {"--domain", "144"}, dir + "/twin.log");
+    ASSERT_EQ(RunTool("agent_service", dds, dir + "/dds.log", &out), 0) << out;
+    // The same twin, asked for a delay beyond two periods: refused, named.
+    std::vector<std::string> too_late = base;
+    too_late.insert(too_late.end(), {"--command-delay", "0.05", "--out", dir + "/late"});
+    EXPECT_NE(RunTool("agent_service", too_late, dir + "/late.log", &out), 0);
+    EXPECT_NE(out.find("twin.command_delay"), std::string::npos) << out;
+  }
+  EXPECT_EQ(ReadText(dir + "/local/trace.csv"), ReadText(dir + "/dds/trace.csv"));
+  const auto rmse = [&](const std::string& name) {
+    return nlohmann::json::parse(ReadText(dir + "/" + name + "/summary.json"))["position_rmse_m"].get<double>();
+  };
+  EXPECT_GT(rmse("local"), rmse("on_time"));
+}
+
+}  // namespace
+}  // namespace armtwin::testing

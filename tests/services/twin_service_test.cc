@@ -127,6 +127,19 @@ TEST(TwinServiceTest, HostileInputIsRejectedAndTheTwinServesOn) {
   bad_reset.mass_scale({1.0, 1.0, 1.0});
   client.SendRaw(bad_reset);
   expect_rejected("unless use_model_options");
+  // A command delay: without use_command_delay it would not apply; a NaN
+  // or one beyond two periods is named.
+  bad_reset.mass_scale({0.0, 0.0, 0.0});
+  bad_reset.command_delay(0.01);
+  client.SendRaw(bad_reset);
+  expect_rejected("unless use_command_delay");
+  bad_reset.use_command_delay(true);
+  bad_reset.command_delay(kNaN);
+  client.SendRaw(bad_reset);
+  expect_rejected("twin.command_delay");
+  bad_reset.command_delay(0.025);
+  client.SendRaw(bad_reset);
+  expect_rejected("twin.command_delay");
 
   client.Reset(MakeReset(7));
   client.Step(sim::Vector3(0.0, 0.3, 0.05));

@@ -387,3 +387,76 @@ TEST(OdeTwinTest, RawWorldIsTheTwinsWorld) {
 
 }  // namespace
 }  // namespace armtwin::sim
+
+namespace armtwin::sim {
+namespace {
+
+// A command delay is a hold of the previous command for the delay's
+// integration steps. Checked against a twin without delay whose periods
+// are a fifth as long, fed by hand the command that acts in each fifth: the
+// states at the delayed twin's period ends are the same (the rates bit for
+// bit; the angles, unwrapped once a period, to rounding).
+TEST(OdeTwinTest, ACommandDelayHoldsThePreviousCommandForTheDelay) {
+  TwinConfig fine;
+  fine.control_period = 0.002;  // a fifth of 0.01
+  const std::vector<Vector3> commands = {Vector3(0.01, 0.30, 0.05), Vector3(-0.02, 0.45, 0.02),
+                                         Vector3(0.03, 0.20, -0.04), Vector3(0.0, 0.40, 0.06)};
+  // (delay, fifths of a period each command holds late): 0.004 s is two
+  // fifths of the period it answers; 0.01 one whole period; 0.016 a period
+  // and three fifths (then the command two periods back acts first).
+  for (const double delay : {0.004, 0.01, 0.016}) {
+    TwinConfig late;
+    late.command_delay = delay;
+    OdeTwin delayed(ArmModel{}, late);
+    OdeTwin by_hand(ArmModel{}, fine);
+    const int lag = static_cast<int>(std::lround(delay / fine.control_period));  // in fifths
+    // The command acting in fifth j (of all the fifths since the reset):
+    // the one of period floor((j - lag) / 5), or none before the first.
+    const auto acting = [&](int j) {
+      const int period = j - lag < 0 ? -1 : (j - lag) / 5;
+      return period < 0 ? Vector3::Zero().eval() : commands[static_cast<std::size_t>(period)];
+    };
+    for (std::size_t k = 0; k < commands.size(); ++k) {
+      TwinInput input;
+      input.torque = commands[k];
+      const TwinState after = delayed.Step(input);
+      Vector3 mean = Vector3::Zero();
+      for (int f = 0; f < 5; ++f) {
+        TwinInput fifth;
+        fifth.torque = acting(static_cast<int>(k) * 5 + f);
+        mean += fifth.torque / 5.0;
+        by_hand.Step(fifth);
+      }
+      EXPECT_TRUE(CompareMatrices(after.q, by_hand.state().q, 1e-15)) << "delay " << delay << ", period " << k;
+      EXPECT_TRUE(CompareMatrices(after.qd, by_hand.state().qd, 0.0)) << "delay " << delay << ", period " << k;
+      // What it says acted: the mean over the period of the torques that did.
+      EXPECT_TRUE(CompareMatrices(after.applied_torque, mean, 1e-15)) << "delay " << delay << ", period " << k;
+    }
+  }
+  // A reset forgets the commands: the first period after it holds none.
+  TwinConfig late;
+  late.command_delay = 0.01;
+  OdeTwin twin(ArmModel{}, late), calm;
+  TwinInput push;
+  push.torque = Vector3(0.0, 0.5, 0.1);
+  twin.Step(push);
+  twin.Reset(HangingPose(), Vector3::Zero());
+  twin.Step(push);
+  calm.Step(TwinInput{});
+  EXPECT_TRUE(CompareMatrices(twin.state().q, calm.state().q, 0.0));
+}
+
+TEST(OdeTwinTest, ACommandDelayIsCheckedWithItsKeyNamed) {
+  const auto error = [](const std::string& yaml) {
+    return testing::InvalidArgumentMessage([&] { ParseTwinConfig(yaml); });
+  };
+  EXPECT_TRUE(testing::Contains(error("twin: {command_delay: 0.03}"), "twin.command_delay"));
+  EXPECT_TRUE(testing::Contains(error("twin: {command_delay: -0.001}"), "twin.command_delay"));
+  EXPECT_TRUE(testing::Contains(error("twin: {command_delay: .nan}"), "twin.command_delay"));
+  EXPECT_TRUE(testing::Contains(error("twin: {command_delay: 0.0001}"), "a multiple of twin.ode_step"));
+  EXPECT_DOUBLE_EQ(ParseTwinConfig("twin: {command_delay: 0.02}").command_delay, 0.02);
+  EXPECT_EQ(ParseTwinConfig("twin: {command_delay: 0.005}").DelaySubsteps(), 20);
+}
+
+}  // namespace
+}  // namespace armtwin::sim

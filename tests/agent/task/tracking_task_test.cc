@@ -219,7 +219,7 @@ TEST(TrackingTaskTest, LoadFeaturesAreTheLastPeriodsTorqueAndAcceleration) {
                                 "task.observation.torque_scale"));
 }
 
-TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsTheAppliedOne) {
+TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsTheLastCommand) {
   const sim::ArmModel model;
   const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
@@ -237,7 +237,11 @@ TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsT
   s.q = traj.points()[4].q;
   s.applied_torque = Vector3(0.01, 0.3, -0.1);
   task.Advance(s);
-  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), s.applied_torque, 0.0));
+  // What an increment adds to is the last command, not what the twin says
+  // acted (with a delay an older one).
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), Vector3::Zero(), 0.0));
+  task.RecordCommand(Vector3(0.02, 0.25, -0.05));
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), Vector3(0.02, 0.25, -0.05), 0.0));
   // The period about to be commanded: point 5's accelerations, scaled.
   const sim::Vector3 qdd = traj.points()[5].qdd;
   ASSERT_GT(qdd.tail<2>().norm(), 0.0);
@@ -327,6 +331,53 @@ TEST(PairLayoutTest, PairsOwnTheirJointsAndTheStatesSayWhereEachPartIs) {
   EXPECT_EQ(s2.desired, -1);
   EXPECT_EQ(s2.load, -1);
   EXPECT_EQ(s2.size, 3);
+}
+
+}  // namespace
+}  // namespace armtwin::agent
+
+namespace armtwin::agent {
+namespace {
+
+// load_pair2: the yaw's state gets its own joint's last torque and
+// acceleration and the reference's acceleration, placed after the paper's
+// three; the actor and the anchor treat them as pair 1's.
+TEST(TrackingTaskTest, TheYawsLoadFeaturesAreItsOwnJointsWithLoadPair2) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.desired_acceleration = true;
+  config.observation.acceleration_scale = 0.5;
+  config.observation.torque_scale = 0.2;
+  config.observation.load_pair2 = true;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 12);
+  EXPECT_EQ(task.state2_size(), 6);  // 3 of the paper, torque, acceleration, reference acceleration
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  task.Begin(s);
+  s.step = 4;
+  s.q = traj.points()[4].q;
+  s.applied_torque = Vector3(0.05, 0.3, -0.1);
+  s.qdd = Vector3(-1.5, 2.0, 8.0);
+  task.Advance(s);
+  EXPECT_FLOAT_EQ(task.state2()(3), 0.25f);
+  EXPECT_FLOAT_EQ(task.state2()(4), -3.0f);
+  EXPECT_NEAR(task.state2()(5), traj.points()[5].qdd(0) / 0.5, 1e-5);
+  // s1 is unchanged by it.
+  config.observation.load_pair2 = false;
+  TrackingTask without(config, traj);
+  without.Begin(s);
+  task.Begin(s);
+  EXPECT_EQ(task.state1(), without.state1());
+  EXPECT_TRUE(without.actor2_inputs().empty());
+  config.observation.load_pair2 = true;
+  EXPECT_EQ(TrackingTask(config, traj).actor2_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(TrackingTask(config, traj).actor2_anchor(), (std::vector<int>{-1, -1, -1, 3, 5, 5}));
+  config.observation.actor_torque = false;
+  EXPECT_EQ(TrackingTask(config, traj).actor2_inputs(), (std::vector<int>{0, 1, 2, 4, 5}));
+  EXPECT_EQ(TrackingTask(config, traj).actor2_anchor(), (std::vector<int>{-1, -1, -1, 4, 4}));
 }
 
 }  // namespace
