@@ -36,6 +36,8 @@ target_link_libraries(armtwin_agent_train
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 
 armtwin_library(agent_experiments
+  experiments/envelope.cc
+  experiments/envelope_suite.cc
   experiments/evaluation.cc
   experiments/goals.cc
   experiments/suite.cc

@@ -48,6 +48,7 @@ armtwin_test(agent/experiments/suite_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/goals_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/sweep_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/result_schema_test armtwin_agent_experiments)
+armtwin_test(agent/experiments/envelope_test armtwin_agent_experiments)
 armtwin_test(services/arm_sim_test)
 add_dependencies(arm_sim_test arm_sim)
 

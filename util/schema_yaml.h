@@ -93,6 +93,27 @@ class YamlReader {
       section_.Read(key, value);
     }
   }
+  /// A list of an enum's words.
+  template <typename E, typename... Check>
+  void Visit(const char* key, std::vector<E>* value, const Check&...) {
+    if constexpr (std::is_enum_v<E>) {
+      if (!section_.Child(key)) return;
+      std::vector<std::string> names;
+      section_.Read(key, &names);
+      std::vector<E> parsed;
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        const std::optional<E> one = ValueOf<E>(names[i]);
+        if (!one) {
+          throw std::invalid_argument(section_.KeyPath(key) + "[" + std::to_string(i) + "]: must be " +
+                                      Alternatives<E>() + ", got '" + names[i] + "'");
+        }
+        parsed.push_back(*one);
+      }
+      *value = std::move(parsed);
+    } else {
+      section_.Read(key, value);
+    }
+  }
   /// An optional field: set when its key is present.
   template <typename T, typename... Check>
   void Visit(const char* key, std::optional<T>* value, const Check&... checks) {
@@ -180,7 +201,8 @@ class YamlWriter {
       *out_ << NameOf(value);
     } else if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
       *out_ << YAML::Flow << YAML::BeginSeq << value(0) << value(1) << value(2) << YAML::EndSeq;
-    } else if constexpr (std::is_same_v<T, std::vector<int>> || std::is_same_v<T, std::vector<std::string>>) {
+    } else if constexpr (std::is_same_v<T, std::vector<int>> || std::is_same_v<T, std::vector<std::string>> ||
+                         std::is_same_v<T, std::vector<double>>) {
       *out_ << YAML::Flow << YAML::BeginSeq;
       for (const auto& item : value) *out_ << item;
       *out_ << YAML::EndSeq;

@@ -250,6 +250,14 @@ GoalsReport JudgeAll(const Source& s) {
 
 }  // namespace
 
+Goal JudgeGoal(std::string id, std::string description, std::string figure, std::string comparison,
+               double threshold, std::string unit, std::optional<double> value) {
+  Goal g = MakeGoal(std::move(id), std::move(description), std::move(figure), std::move(comparison), threshold,
+                    std::move(unit));
+  Judge(g, value);
+  return g;
+}
+
 std::string FormatGoalValue(double value, const std::string& unit) {
   if (unit == "mm") return Format("%.3f", value) + " mm";
   if (unit == "ratio") return Format("%.3f", value);

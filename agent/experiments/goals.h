@@ -188,6 +188,12 @@ GoalsReport UpdateGoals(const std::string& suite_dir);
 /// per better baseline, "better: constant: CTC+DOB ...".
 std::vector<std::string> GoalLines(const GoalsReport& report);
 
+/// A goal judged: `value` (in `unit`; nothing: none, never met) against
+/// `threshold` by `comparison` ("<=", "<" or ">="), with met, margin and
+/// detail filled as every goal's are.
+Goal JudgeGoal(std::string id, std::string description, std::string figure, std::string comparison,
+               double threshold, std::string unit, std::optional<double> value);
+
 /// A figure in its unit as reports print it: "0.412 mm", "0.233" (a ratio),
 /// "35 points", "16 cycles".
 std::string FormatGoalValue(double value, const std::string& unit);

@@ -148,6 +148,34 @@ void AddTrainingOptions(CLI::App* command, agent::TrainingRunSpec* spec, CLI::Op
       ->check(CLI::NonNegativeNumber);
 }
 
+int RunEnvelope(const agent::EvaluationSpec& spec, agent::EnvelopeSpec envelope,
+                const std::vector<agent::EnvironmentProvider*>& twins) {
+  envelope.policy = spec.policy;
+  envelope.gains_path = spec.gains_path;
+  envelope.out = spec.out;
+  envelope.command_delay = spec.command_delay;
+  if (!spec.trajectory.empty()) envelope.trajectory = spec.trajectory;
+  const agent::EnvelopeReport r = agent::RunEnvelopeSuite(envelope, twins, PrintEvaluation);
+  std::printf("envelope: %d scenarios of seed %llu on %s\n", r.scenarios,
+              static_cast<unsigned long long>(r.seed), r.trajectory.c_str());
+  for (const auto& [controller, f] : r.controllers) {
+    std::printf("envelope %-8s median %.3f mm, p90 %.3f mm, worst %.3f mm, %d scenario(s) outside the limits\n",
+                controller.c_str(), f.median * 1e3, f.p90 * 1e3, f.worst * 1e3, f.limit_violation_scenarios);
+  }
+  if (r.policy_better_than_pid_fraction) {
+    std::printf("envelope: the policy is better than PID+g on %.1f %% of the scenarios\n",
+                *r.policy_better_than_pid_fraction * 100.0);
+  }
+  agent::GoalsReport goals;
+  goals.goals = r.goals;
+  goals.all_met = r.all_met;
+  if (!r.goals.empty()) {
+    for (const std::string& line : agent::GoalLines(goals)) std::printf("%s\n", line.c_str());
+  }
+  std::printf("suite envelope -> %s/envelope.json\n", envelope.out.c_str());
+  return 0;
+}
+
 agent::SuiteSpec SuiteSpecFor(const agent::EvaluationSpec& spec, agent::SuiteSpec suite_spec) {
   suite_spec.policy = spec.policy;
   suite_spec.gains_path = spec.gains_path;

@@ -19,6 +19,7 @@
 #include "agent/task/environment.h"
 #include "agent/task/episode.h"
 #include "agent/task/fleet.h"
+#include "agent/experiments/envelope_suite.h"
 #include "agent/experiments/suite.h"
 #include "agent/train/training_run.h"
 #include "services/protocol/participant.h"
@@ -117,6 +118,13 @@ void AddTrainingOptions(CLI::App* command, agent::TrainingRunSpec* spec, CLI::Op
 /// `spec`, evaluate's options, says of the policy, the baselines' gains,
 /// the command delay and the output.
 agent::SuiteSpec SuiteSpecFor(const agent::EvaluationSpec& spec, agent::SuiteSpec suite_spec);
+/// evaluate --suite envelope: `envelope` (its count, seed and file set) with
+/// evaluate's policy, gains, trajectory (helix3d unless given), command
+/// delay and output, on `twins`; prints each evaluation, then each
+/// controller's figures, the policy's goals and where envelope.json is.
+/// Returns the exit code (0).
+int RunEnvelope(const agent::EvaluationSpec& spec, agent::EnvelopeSpec envelope,
+                const std::vector<agent::EnvironmentProvider*>& twins);
 /// The evaluation's line: "evaluate helix3d (policy) on the DDS twin 'arm0'
 /// on domain 0: RMSE 0.2436 mm, max ... -> OUT".
 void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationResult& result);

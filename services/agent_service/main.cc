@@ -78,20 +78,26 @@ struct TrainCommand {
 struct EvaluateCommand {
   agent::EvaluationSpec spec;
   agent::SuiteSpec suite_spec;
+  agent::EnvelopeSpec envelope;
   std::string suite;
   RunTarget target;
   CLI::App* app = nullptr;
 
   void Add(CLI::App& parent) {
     app = parent.add_subcommand("evaluate", "run one deterministic episode of a policy or a baseline");
-    auto* trajectory = AddEvaluationOptions(
+    AddEvaluationOptions(
         app, &spec,
         "policy (a trained one), pd (PD + gravity), pid (PID + gravity), ctc (computed torque) or "
         "ctc-dob (computed torque with a disturbance observer)",
         "YAML with arm: and twin: sections for the in-process twin and the trajectory (e.g. mass_scale)");
-    auto* named = app->add_option(
-        "--suite", suite, "run the named suite (paper): every case for the policy (if given) and the four baselines");
-    trajectory->excludes(named);
+    auto* named = app->add_option("--suite", suite,
+                                  "run the named suite: paper (every case) or envelope (loads drawn from "
+                                  "scenarios/envelope.yaml), for the policy (if given) and the four baselines")
+                      ->check(CLI::IsMember({"paper", "envelope"}));
+    app->add_option("--count", envelope.count, "--suite envelope: scenarios to draw")->capture_default_str();
+    app->add_option("--seed", envelope.seed, "--suite envelope: the draw's seed (held out: no training uses it)")
+        ->capture_default_str();
+    app->add_option("--envelope", envelope.envelope_path, "--suite envelope: the envelope file");
     app->add_option("--scenarios", suite_spec.scenarios_dir,
                     "--suite: the directory of the cases' scenario files (default: the installed or source scenarios/)")
         ->needs(named);
@@ -112,9 +118,10 @@ struct EvaluateCommand {
       PrintEvaluation(spec, agent::Evaluate(spec, *wiring.provider));
       return 0;
     }
-    if (!spec.trajectory_file.empty() || !spec.scenario.empty()) {
+    if (!spec.trajectory_file.empty() || !spec.scenario.empty() || (suite == "paper" && !spec.trajectory.empty())) {
       throw std::invalid_argument("evaluate --suite: the suite sets the trajectories and scenarios itself");
     }
+    if (suite == "envelope") return RunEnvelope(spec, envelope, wiring.PerTwin(target));
     suite_spec.suite = suite;
     suite_spec = SuiteSpecFor(spec, suite_spec);
     agent::RunSuite(suite_spec, wiring.PerTwin(target), PrintEvaluation);

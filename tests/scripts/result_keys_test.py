@@ -44,8 +44,8 @@ def csv_columns(source, pattern):
 def main():
     root = Path(sys.argv[1])
     schemas = sorted((root / "docs/schema").glob("*.schema.json"))
-    if len(schemas) < 7:
-        raise SystemExit(f"expected the 7 result schemas in docs/schema, found {len(schemas)}")
+    if len(schemas) < 8:
+        raise SystemExit(f"expected the 8 result schemas in docs/schema, found {len(schemas)}")
     keys = set()
     for path in schemas:
         schema_keys(json.loads(path.read_text()), keys)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Every result file under a directory is valid against its schema in
 docs/schema/ (suite.json, goals.json, summary.json, sweep.json,
-stages.json, best.json, timing.json, each by its file name). Prints one
+stages.json, best.json, timing.json, envelope.json, each by its file name). Prints one
 line per invalid file, naming the key path; exits 1 if there is one, or if
 no file was checked.
 

@@ -593,3 +593,48 @@ TEST(AgentServiceTest, ACommandDelayOverDdsIsTheInProcessOne) {
 
 }  // namespace
 }  // namespace armtwin::testing
+
+namespace armtwin::testing {
+namespace {
+
+// The envelope suite: the shipped default, whose yaw is bounded at 0.02
+// N*m, cannot hold loads about the base axis and misses the envelope's
+// goals where PID+g holds them; over a DDS twin the suite is the
+// in-process one, row for row and trace for trace.
+TEST(AgentServiceTest, TheEnvelopeSuiteFailsAPolicyWithoutLoadAuthorityAndIsTheSameOverDds) {
+  const std::string dir = TestDir();
+  std::string out;
+  const std::string policy = std::string(ARMTWIN_SOURCE_DIR) + "/models/default.ckpt";
+  const std::vector<std::string> base = {"evaluate", "--suite", "envelope", "--count", "2", "--seed", "42",
+                                         "--policy", policy,     "--domain", "145"};
+  std::vector<std::string> local = base, dds = base;
+  local.insert(local.end(), {"--in-process", "--out", dir + "/local"});
+  dds.insert(dds.end(), {"--out", dir + "/dds"});
+  ASSERT_EQ(RunTool("agent_service", local, dir + "/local.log", &out), 0) << out;
+  {
+    Process twin("twin_service", {"--domain", "145"}, dir + "/twin.log");
+    ASSERT_EQ(RunTool("agent_service", dds, dir + "/dds.log", &out), 0) << out;
+  }
+  const nlohmann::json a = nlohmann::json::parse(ReadText(dir + "/local/envelope.json"));
+  const nlohmann::json b = nlohmann::json::parse(ReadText(dir + "/dds/envelope.json"));
+  EXPECT_EQ(a["scenarios"], 2);
+  EXPECT_EQ(a["seed"], 42);
+  ASSERT_EQ(a["rows"].size(), 10u);  // 2 scenarios x (policy and four baselines)
+  for (std::size_t i = 0; i < a["rows"].size(); ++i) {
+    EXPECT_EQ(a["rows"][i]["position_rmse_m"], b["rows"][i]["position_rmse_m"]) << i;
+    const std::string tail = "/cases/00" + std::to_string(a["rows"][i]["scenario"].get<int>()) + "/" +
+                             a["rows"][i]["controller"].get<std::string>() + "/trace.csv";
+    EXPECT_EQ(ReadText(dir + "/local" + tail), ReadText(dir + "/dds" + tail)) << tail;
+  }
+  EXPECT_EQ(a["controllers"], b["controllers"]);
+  const nlohmann::json& policy_figures = a["controllers"]["policy"];
+  EXPECT_GT(policy_figures["worst_m"].get<double>(), 10 * a["controllers"]["pid"]["worst_m"].get<double>());
+  EXPECT_FALSE(a["all_met"].get<bool>());
+  bool worst_missed = false;
+  for (const auto& g : a["goals"]) worst_missed |= g["id"] == "envelope_worst" && !g["met"].get<bool>();
+  EXPECT_TRUE(worst_missed);
+  EXPECT_NE(out.find("goal envelope_worst: MISSED"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace armtwin::testing

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "agent/experiments/envelope_suite.h"
 #include "agent/experiments/evaluation.h"
 #include "agent/experiments/goals.h"
 #include "agent/experiments/suite_report.h"
@@ -34,6 +35,7 @@ std::vector<std::pair<std::string, nlohmann::ordered_json>> Schemas() {
       {"stages", util::JsonSchemaOf<StagesRecord>("stages.json", "How each stage of a training ended.")},
       {"best", util::JsonSchemaOf<BestCheck>("best.json", "The check of the policy alone best.ckpt holds.")},
       {"timing", util::JsonSchemaOf<TimingRecord>("timing.json", "Where a training's time went.")},
+      {"envelope", util::JsonSchemaOf<EnvelopeReport>("envelope.json", "The envelope suite's figures and rows.")},
   };
 }
 
