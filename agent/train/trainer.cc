@@ -187,7 +187,7 @@ std::vector<EpisodeReport> Trainer::TrainRound() {
   std::vector<std::optional<double>> delays;
   for (int k = 0; k < count; ++k) delays.push_back(TrainingDelay(sc));
   std::vector<EpisodeReport> reports =
-      RunEpisodes(paths, stage == 2, static_cast<std::uint32_t>(episodes_ + 1), delays);
+      RunEpisodes(paths, stage == 2 || sc.both_pairs, static_cast<std::uint32_t>(episodes_ + 1), delays);
   bool reached = false;
   int check_at = -1;
   for (std::size_t k = 0; k < reports.size(); ++k) {
@@ -231,7 +231,8 @@ void Trainer::RunCheck(int stage, EpisodeReport* report) {
     // The stage's path keeps the check's id; each further path its own.
     start.episode = EvaluationEpisodeId() + static_cast<std::uint32_t>(i) * kCheckPathIdStride;
     const EpisodeReport check =
-        RunEvaluation(env_, model_, config_.task, *paths[i], start, PolicyActor(stage == 2), nullptr, AtLimits::kEnd);
+        RunEvaluation(env_, model_, config_.task, *paths[i], start, PolicyActor(stage == 2 || sc.both_pairs), nullptr,
+                      AtLimits::kEnd);
     report->evaluation_rmse = std::max(report->evaluation_rmse, check.position_rmse);
     report->evaluation_steps += check.steps;
     report->evaluation_terminated = report->evaluation_terminated || check.terminated;

@@ -80,6 +80,12 @@ struct StageConfig {
   /// several for a draw per training episode (uniform, from the run's
   /// generator); the checks run with the largest. Empty: the twin's own.
   std::vector<double> command_delays;
+  /// Stage 1 only: pair 2 (the yaw) acts and learns in it too, as in stage
+  /// 2 (sequential training's stage 1 has it idle). A load about the base
+  /// axis spins an idle yaw: with loads on every channel both pairs must
+  /// act from the start, and stage 2 is then a second stage of the same
+  /// learners (a curriculum: e.g. its command_delays).
+  bool both_pairs = false;
 
   /// A stage on `trajectory` with its threshold (m), episode limit and
   /// points (0: the trajectory's default); the other fields at their defaults.
@@ -108,6 +114,7 @@ struct StageConfig {
     a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
     a->Visit("command_delays", &command_delays);
+    a->Visit("both_pairs", &both_pairs);
   }
 };
 

@@ -322,6 +322,14 @@ TEST(TrainerTest, IncrementalActionsNeedTheLoadBlockAndNotTheYaw) {
   TrainingConfig yaw = c;
   yaw.action.increment(0) = 0.01;
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(yaw); }), "task.action_increment[0]"));
+  // The yaw in increments needs its own load features.
+  yaw.task.observation.load_pair2 = true;
+  Validate(yaw);
+  TrainingConfig yaw_blind = yaw;
+  yaw_blind.task.observation.load = false;
+  yaw_blind.action.increment = sim::Vector3::Zero();
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(yaw_blind); }),
+                                "task.observation.load_pair2"));
   EXPECT_TRUE(testing::Contains(
       testing::InvalidArgumentMessage([] { ParseTrainingConfig("task: {action_increment: [0, -0.1, 0]}\n"); }),
       "task.action_increment"));
@@ -420,6 +428,46 @@ TEST(TrainingConfigTest, SeedsAreUnsigned64AndChoicesAreWords) {
     EXPECT_EQ(util::ValueOf<StageEnding>(util::NameOf(e)), e);
   }
   EXPECT_STREQ(util::NameOf(StageEnding::kEpisodeLimit), "episode limit");
+}
+
+}  // namespace
+}  // namespace armtwin::agent
+
+namespace armtwin::agent {
+namespace {
+
+// stage1.both_pairs: pair 2 acts and learns from the first stage on (an
+// idle yaw spins under a load about the base axis); without it stage 1
+// leaves pair 2 untouched. Each stage's command_delays reach every
+// episode's reset, a list drawn from per episode.
+TEST(TrainerTest, BothPairsLearnInStageOneWhenAskedAndDelaysReachTheResets) {
+  TrainingConfig c = SmallConfig();
+  c.stage1.max_episodes = 3;
+  c.stage1.threshold = 1e-9;
+  InProcessEnvironment env(LooseModel(), sim::TwinConfig{});
+  Trainer idle(c, LooseModel(), env);
+  for (int i = 0; i < 3; ++i) idle.TrainEpisode();
+  EXPECT_EQ(idle.pair2().updates(), 0);
+  c.stage1.both_pairs = true;
+  InProcessEnvironment env2(LooseModel(), sim::TwinConfig{});
+  Trainer both(c, LooseModel(), env2);
+  for (int i = 0; i < 3; ++i) both.TrainEpisode();
+  EXPECT_GT(both.pair2().updates(), 0);
+  EXPECT_EQ(both.stage(), 2);
+
+  // A stage's delays: one for all, or drawn from several.
+  StageConfig one = c.stage2;
+  one.command_delays = {0.01};
+  EXPECT_EQ(*both.TrainingDelay(one), 0.01);
+  StageConfig none = c.stage2;
+  EXPECT_FALSE(both.TrainingDelay(none));
+  StageConfig several = c.stage2;
+  several.command_delays = {0.0, 0.005, 0.01};
+  std::set<double> drawn;
+  for (int i = 0; i < 60; ++i) drawn.insert(*both.TrainingDelay(several));
+  EXPECT_EQ(drawn, (std::set<double>{0.0, 0.005, 0.01}));
+  c.stage2.command_delays = {-0.01};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(c); }), "stage2.command_delays"));
 }
 
 }  // namespace

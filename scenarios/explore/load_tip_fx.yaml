@@ -1,0 +1,3 @@
+# One constant load from step 0 (docs/envelope.md, "Where the policies stand").
+disturbances:
+  - {id: fx, kind: ee_wrench, shape: constant, values: [0.5, 0, 0, 0, 0, 0], start_step: 0}
