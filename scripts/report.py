@@ -3,11 +3,13 @@
 C++ wrote: SUITE_DIR/suite.json and the cases' trace.csv files
 (`agent_service evaluate --suite paper`), and the training runs' metrics.csv.
 
-    scripts/report.py SUITE_DIR [--training RUN_DIR] [--joint RUN_DIR] [--note TEXT]
+    scripts/report.py SUITE_DIR [--training RUN_DIR] [--joint RUN_DIR] [--envelope DIR] [--note TEXT]
 
 --training: the sequential run whose policy the suite evaluated (its
 metrics.csv and config.yaml); --joint: a non-sequential run to draw beside it
-(Fig. 5); --note: a line for the report's header (e.g. "quick run").
+(Fig. 5); --envelope: an envelope suite's directory (its envelope.json,
+`agent_service evaluate --suite envelope`): a section and a figure; --note: a
+line for the report's header (e.g. "quick run").
 Exits non-zero, naming the file, when an input is missing or malformed.
 """
 import argparse
@@ -26,6 +28,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 CONTROLLERS = [("policy", "policy"), ("pd", "PD+g"), ("pid", "PID+g"), ("ctc", "CTC"), ("ctc-dob", "CTC+DOB")]
+# The envelope suite's default seed, which no training uses (agent/experiments/envelope_suite.h).
+HELD_OUT_SEED = 1000
 # The paper's claims, where it gives one.
 PAPER = {
     "helix3d": "< 1 mm",
@@ -237,11 +241,54 @@ def goals(suite_dir, suite):
     return lines
 
 
+def envelope_section(env_dir, figures):
+    """The envelope suite's figures per controller, its goals, and the RMSE's distribution (a CDF)."""
+    path = Path(env_dir) / "envelope.json"
+    try:
+        env = json.load(open(path))
+    except (OSError, json.JSONDecodeError) as e:
+        fail(f"{path}: {e}")
+    figs = env["controllers"]
+    lines = ["", "## The load envelope", "",
+             f"{env['scenarios']} scenarios drawn from the envelope (seed {env['seed']}"
+             f"{', the held-out one' if env['seed'] == HELD_OUT_SEED else ''}) on "
+             f"`{env['trajectory']}`: each controller's position RMSE over them, mm (`{path}`).", "",
+             "| controller | median | p90 | worst | scenarios outside the limits |", "|---|---|---|---|---|"]
+    for key, label in CONTROLLERS:
+        if key in figs:
+            f = figs[key]
+            lines.append(f"| {label} | {mm(f['median_m'])} | {mm(f['p90_m'])} | {mm(f['worst_m'])} | "
+                         f"{f['limit_violation_scenarios']} |")
+    share = env.get("policy_better_than_pid_fraction")
+    if share is not None:
+        lines += ["", f"The policy's RMSE is below PID+g's on {share * 100:.1f} % of the scenarios."]
+    if env.get("goals"):
+        met = sum(1 for g in env["goals"] if g["met"])
+        lines += ["", f"{met} of {len(env['goals'])} envelope goals met.", "",
+                  "| goal | figure | the figure against the goal | met |", "|---|---|---|---|"]
+        for g in env["goals"]:
+            lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for key, label in CONTROLLERS:
+        values = sorted(r["position_rmse_m"] * 1e3 for r in env["rows"] if r["controller"] == key)
+        if values:
+            ax.step(values, [(i + 1) / len(values) for i in range(len(values))], where="post", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("position RMSE (mm)")
+    ax.set_ylabel("share of scenarios at or below")
+    ax.set_title("the load envelope: RMSE over the scenarios")
+    ax.legend(fontsize=7)
+    fig.savefig(figures / "envelope.png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return lines + ["", "![the envelope's RMSE distribution](figures/envelope.png)"]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("suite_dir")
     ap.add_argument("--training")
     ap.add_argument("--joint")
+    ap.add_argument("--envelope")
     ap.add_argument("--note", default="")
     a = ap.parse_args()
     suite_dir = Path(a.suite_dir)
@@ -281,6 +328,8 @@ def main():
     out.append("| frequency: largest cycles:N under 1 mm | " +
                " | ".join(str(largest[k]) if k in largest else "—" for k, _ in CONTROLLERS) + " | 16 |")
     out += ["", "## Goals (the policy)", ""] + goals(suite_dir, suite)
+    if a.envelope:
+        out += envelope_section(a.envelope, figures)
     out += ["", "## Figures", ""]
     for c in cases:
         if c["group"] in ("tracking", "shapes", "mismatch"):

@@ -16,6 +16,8 @@
 #      are cancelled (twinctl cancel --all);
 #   3. agent_service runs `evaluate --suite paper` against the same twin,
 #      and `agent_service goals` judges the policy's goals (OUT/suite/goals.json);
+#      then `evaluate --suite envelope`, the held-out loads of
+#      scenarios/envelope.yaml, with the envelope's goals (OUT/envelope/envelope.json);
 #   4. scripts/report.py writes OUT/suite/report.md and its figures.
 # Its last lines: one per goal (met or MISSED, the figure against the goal),
 # the baselines that beat the policy on a disturbed or drifted case, a line
@@ -34,7 +36,9 @@
 # twinctl cancel --all, and runs the suite against the same twin.
 #
 # Options:
-#   --quick                 short training (stage 1 and 2 episode limits cut), marked in the report
+#   --quick                 short training (stage 1 and 2 episode limits cut) and 2 envelope
+#                           scenarios, marked in the report
+#   --envelope-count N      scenarios of the envelope suite (default 64)
 #   --require-goals         exit 4 when any goal is missed (after writing the report)
 #   --policy FILE           skip training; evaluate this policy
 #   --config FILE           training config (default configs/default.yaml)
@@ -65,6 +69,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
 quick=0
+envelope_count=
 require_goals=0
 policy=""
 sets=()
@@ -89,6 +94,7 @@ need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --quick) quick=1 ;;
+    --envelope-count) need_value "$@"; envelope_count=$2; shift ;;
     --require-goals) require_goals=1 ;;
     --policy) need_value "$@"; policy=$2; shift ;;
     --config) need_value "$@"; config=$2; shift ;;
@@ -308,14 +314,34 @@ await_twin suite 0 ""
 step suite "$bin/agent_service" evaluate --suite paper --policy "$policy" --twins "$fleet_csv" --domain "$domain" \
   --out "$out/suite"
 evaluated=$(date +%s)
-# The policy's goals, judged from suite.json (goals.json beside it): exit 4
-# is a goal missed, anything else but 0 a failure.
+# The held-out loads of the envelope (docs/envelope.md), on the same twins.
+[[ -n "$envelope_count" ]] || { envelope_count=64; [[ $quick -eq 0 ]] || envelope_count=2; }
+step envelope "$bin/agent_service" evaluate --suite envelope --count "$envelope_count" --policy "$policy" \
+  --twins "$fleet_csv" --domain "$domain" --out "$out/envelope"
+enveloped=$(date +%s)
+# The policy's goals, judged from suite.json (goals.json beside it), then
+# the envelope's (envelope.json): exit 4 is a goal missed, anything else
+# but 0 a failure.
 goals_rc=0
 "$bin/agent_service" goals "$out/suite" --require >"$logs/goals.log" 2>&1 || goals_rc=$?
 [[ $goals_rc -eq 0 || $goals_rc -eq 4 ]] || die "goals failed (exit $goals_rc); see $logs/goals.log"
+envelope_rc=0
+/usr/bin/python3 - "$out/envelope/envelope.json" >"$logs/envelope_goals.log" 2>&1 <<'EOF' || envelope_rc=$?
+import json
+import sys
+
+goals = json.load(open(sys.argv[1]))["goals"]
+for g in goals:
+    print(f"goal {g['id']}: {'met' if g['met'] else 'MISSED':<6} ({g['detail']})")
+met = sum(1 for g in goals if g["met"])
+print(f"goals: {met} of {len(goals)} envelope goals met")
+sys.exit(0 if met == len(goals) else 4)
+EOF
+[[ $envelope_rc -eq 0 || $envelope_rc -eq 4 ]] || die "the envelope's goals failed (exit $envelope_rc); see $logs/envelope_goals.log"
+[[ $envelope_rc -eq 0 ]] || goals_rc=4
 
 # --- 5. the report -------------------------------------------------------
-report_args=("$out/suite")
+report_args=("$out/suite" --envelope "$out/envelope")
 where="on domain $domain"
 [[ $twins_n -eq 1 ]] || where="on domain $domain, $twins_n twins ($fleet_csv)"
 note="run.sh $where: build $((built - start)) s"
@@ -327,12 +353,13 @@ if [[ -d "$train_dir" ]]; then
 else
   note+=", no training (--policy $policy)"
 fi
-note+=", suite $((evaluated - trained)) s"
-[[ $quick -eq 0 ]] || note="QUICK RUN (--quick: training cut to 40 + 2 episodes; the policy is not trained, its figures mean nothing). $note"
+note+=", suite $((evaluated - trained)) s, envelope ($envelope_count scenarios) $((enveloped - evaluated)) s"
+[[ $quick -eq 0 ]] || note="QUICK RUN (--quick: training cut to 40 + 2 episodes, 2 envelope scenarios; the policy is not trained, its figures mean nothing). $note"
 step report /usr/bin/python3 scripts/report.py "${report_args[@]}" --note "$note"
 
 # --- 6. the goals, and how training ended, last ---------------------------
 sed 's/^/run.sh: /' "$logs/goals.log"
+sed 's/^/run.sh: /' "$logs/envelope_goals.log"
 if [[ -f "$train_dir/stages.json" ]]; then
   /usr/bin/python3 - "$train_dir/stages.json" <<'EOF'
 import json

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agent/experiments/envelope_suite.h"
 #include "agent/train/run_directory.h"
 #include "agent/train/run_files.h"
 #include "agent/train/training_config.h"
@@ -192,6 +193,18 @@ SweepSeed ReadSweepSeed(const std::string& suite_dir) {
   s.suite = suite_dir;
   s.goals = UpdateGoals(suite_dir);
   const fs::path parent = fs::weakly_canonical(fs::absolute(suite_dir)).parent_path();
+  // The envelope suite beside it (scripts/run.sh's OUT/envelope): its goals too.
+  const fs::path envelope = parent / "envelope" / "envelope.json";
+  if (fs::exists(envelope)) {
+    EnvelopeReport report;
+    try {
+      util::ReadFields(json::parse(util::ReadTextFile(envelope.string())), "", &report, util::JsonReadRules{true, true});
+    } catch (const std::exception& e) {
+      throw std::runtime_error(envelope.string() + ": " + e.what());
+    }
+    s.goals.goals.insert(s.goals.goals.end(), report.goals.begin(), report.goals.end());
+    s.goals.all_met = s.goals.all_met && report.all_met;
+  }
   const fs::path train = parent / "train";
   if (fs::exists(train / "metrics.csv")) {
     const RunDirectory run(train.string());

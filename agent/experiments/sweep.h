@@ -8,7 +8,9 @@
 /// stage ended); and the median seed.
 ///
 /// One seed is a suite directory SUITE: SUITE/suite.json, and goals.json
-/// beside it (written when absent or stale, UpdateGoals). Its training run,
+/// beside it (written when absent or stale, UpdateGoals); the goals of the
+/// envelope suite of SUITE/../envelope/envelope.json follow them when it is
+/// there. Its training run,
 /// when there is one, is SUITE/../train (agent/train/run_directory.h): the
 /// layout of scripts/run.sh's and scripts/seed-sweep.sh's output. A seed
 /// is named by its training run's seed ("seed 3"), or by SUITE's parent

@@ -1,9 +1,16 @@
 #include "services/protocol/disturbance_publisher.h"
 
+#include <algorithm>
+
 namespace armtwin::services {
 
 std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, const msg::ServiceStatus& now,
-                                            const std::string& last_id, std::size_t count) {
+                                            const std::string& id) {
+  return VerdictOf(before, now, std::vector<std::string>{id});
+}
+
+std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, const msg::ServiceStatus& now,
+                                            const std::vector<std::string>& ids) {
   // Counters that went down belong to a restarted twin: not an answer.
   if (now.disturbances_accepted() < before.disturbances_accepted() ||
       now.disturbances_rejected() < before.disturbances_rejected()) {
@@ -11,7 +18,8 @@ std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, co
   }
   const std::uint64_t answered = (now.disturbances_accepted() - before.disturbances_accepted()) +
                                  (now.disturbances_rejected() - before.disturbances_rejected());
-  if (now.last_disturbance_id().to_string() != last_id || answered < count) return std::nullopt;
+  const std::string last = now.last_disturbance_id().to_string();
+  if (answered < ids.size() || std::find(ids.begin(), ids.end(), last) == ids.end()) return std::nullopt;
   DisturbanceVerdict verdict;
   verdict.status = now;
   if (now.disturbances_rejected() > before.disturbances_rejected()) {
@@ -43,14 +51,19 @@ DisturbanceVerdict DisturbancePublisher::Publish(const std::vector<msg::Disturba
     verdict.reason = "the twin never answered";
     return verdict;
   }
-  const std::string last_id = messages.back().disturbance_id().to_string();
+  std::vector<std::string> ids;
+  std::string named;
+  for (const msg::Disturbance& m : messages) {
+    ids.push_back(m.disturbance_id().to_string());
+    named += (named.empty() ? "'" : ", '") + ids.back() + "'";
+  }
   std::optional<DisturbanceVerdict> heard;
   statuses_.Await(deadline, [&](const msg::ServiceStatus& s) {
-    heard = VerdictOf(*before, s, last_id, messages.size());
+    heard = VerdictOf(*before, s, ids);
     return heard.has_value();
   });
   if (heard) return *heard;
-  verdict.reason = "the twin did not acknowledge '" + last_id + "'";
+  verdict.reason = "the twin did not acknowledge " + named;
   verdict.status = statuses_.last();
   return verdict;
 }

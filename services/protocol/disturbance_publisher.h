@@ -33,12 +33,17 @@ struct DisturbanceVerdict {
   std::optional<msg::ServiceStatus> status;
 };
 
-/// The twin's verdict on `count` disturbance samples published after its
-/// status `before`, the last of them with id `last_id`, as its status `now`
-/// tells it; none while it has not answered them all (its last
-/// disturbance is another, or its counters have not grown by `count`).
+/// The twin's verdict on the disturbance samples with ids `ids` (one
+/// each) published after its status `before`, as its status `now` tells
+/// it; none while it has not answered them all (its counters have not grown
+/// by their number, or its last disturbance is none of them). The twin may
+/// take samples of different ids in any order (each id is its own DDS
+/// instance), so the last one it answered may be any of them.
 std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, const msg::ServiceStatus& now,
-                                            const std::string& last_id, std::size_t count);
+                                            const std::vector<std::string>& ids);
+/// The same for one sample, of id `id`.
+std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, const msg::ServiceStatus& now,
+                                            const std::string& id);
 
 /// Publishes disturbances to one twin and waits for its verdict.
 class DisturbancePublisher {

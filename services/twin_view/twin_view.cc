@@ -297,7 +297,7 @@ TwinView::Sent TwinView::Publish(const std::string& twin, const msg::Disturbance
   if (!before) return sent;
   std::optional<DisturbanceVerdict> heard;
   status_arrived_.wait_for(lock, timeout, [&] {
-    heard = VerdictOf(*before, *twins_[twin].status, sent.id, 1);
+    heard = VerdictOf(*before, *twins_[twin].status, sent.id);
     return heard.has_value();
   });
   if (!heard) {

@@ -600,12 +600,13 @@ namespace {
 // The envelope suite: the shipped default, whose yaw is bounded at 0.02
 // N*m, cannot hold loads about the base axis and misses the envelope's
 // goals where PID+g holds them; over a DDS twin the suite is the
-// in-process one, row for row and trace for trace.
+// in-process one, row for row and trace for trace (scenario 2 of the seed
+// holds two loads at once, which the twin may take in either order).
 TEST(AgentServiceTest, TheEnvelopeSuiteFailsAPolicyWithoutLoadAuthorityAndIsTheSameOverDds) {
   const std::string dir = TestDir();
   std::string out;
   const std::string policy = std::string(ARMTWIN_SOURCE_DIR) + "/models/default.ckpt";
-  const std::vector<std::string> base = {"evaluate", "--suite", "envelope", "--count", "2", "--seed", "42",
+  const std::vector<std::string> base = {"evaluate", "--suite", "envelope", "--count", "3", "--seed", "42",
                                          "--policy", policy,     "--domain", "145"};
   std::vector<std::string> local = base, dds = base;
   local.insert(local.end(), {"--in-process", "--out", dir + "/local"});
@@ -617,9 +618,10 @@ TEST(AgentServiceTest, TheEnvelopeSuiteFailsAPolicyWithoutLoadAuthorityAndIsTheS
   }
   const nlohmann::json a = nlohmann::json::parse(ReadText(dir + "/local/envelope.json"));
   const nlohmann::json b = nlohmann::json::parse(ReadText(dir + "/dds/envelope.json"));
-  EXPECT_EQ(a["scenarios"], 2);
+  EXPECT_EQ(a["scenarios"], 3);
   EXPECT_EQ(a["seed"], 42);
-  ASSERT_EQ(a["rows"].size(), 10u);  // 2 scenarios x (policy and four baselines)
+  ASSERT_EQ(a["rows"].size(), 15u);  // 3 scenarios x (policy and four baselines)
+  EXPECT_NE(a["rows"][10]["loads"].get<std::string>().find("; "), std::string::npos) << a["rows"][10]["loads"];
   for (std::size_t i = 0; i < a["rows"].size(); ++i) {
     EXPECT_EQ(a["rows"][i]["position_rmse_m"], b["rows"][i]["position_rmse_m"]) << i;
     const std::string tail = "/cases/00" + std::to_string(a["rows"][i]["scenario"].get<int>()) + "/" +

@@ -141,27 +141,29 @@ TEST(DisturbanceRulesTest, AMessageCarriesItsRequestFieldForField) {
             "shape: must be constant, impulse, sine, random or random_hold, got 11");
 }
 
-// The one rule for "did the twin take it": its last disturbance is the last
-// sample sent, and its counters grew by the samples' number.
+// The one rule for "did the twin take it": its counters grew by the
+// samples' number, and its last disturbance is one of them (the twin takes
+// samples of different ids in any order).
 TEST(DisturbanceRulesTest, TheVerdictIsReadFromTheTwinsCounters) {
   msg::ServiceStatus before;
   before.disturbances_accepted(4);
   before.disturbances_rejected(1);
   before.last_disturbance_id("old");
   msg::ServiceStatus now = before;
-  EXPECT_FALSE(VerdictOf(before, now, "push", 1));  // nothing answered yet
+  EXPECT_FALSE(VerdictOf(before, now, "push"));  // nothing answered yet
   now.last_disturbance_id("push");
-  EXPECT_FALSE(VerdictOf(before, now, "push", 1));  // the id, but no counter grew
+  EXPECT_FALSE(VerdictOf(before, now, "push"));  // the id, but no counter grew
   now.disturbances_accepted(5);
   now.active_disturbances(2);
-  auto verdict = VerdictOf(before, now, "push", 1);
+  auto verdict = VerdictOf(before, now, "push");
   ASSERT_TRUE(verdict);
   EXPECT_EQ(verdict->outcome, DisturbanceVerdict::Outcome::kAccepted);
   EXPECT_EQ(verdict->status->active_disturbances(), 2u);
-  EXPECT_FALSE(VerdictOf(before, now, "push", 2));  // one of two answered
+  EXPECT_FALSE(VerdictOf(before, now, std::vector<std::string>{"pull", "push"}));  // one of two answered
+  EXPECT_FALSE(VerdictOf(before, now, std::vector<std::string>{"pull", "poke"}));  // the last is neither
   now.disturbances_rejected(2);
   now.last_rejection("disturbance: disturbance 'push': values[1]: must be finite, got nan");
-  verdict = VerdictOf(before, now, "push", 2);
+  verdict = VerdictOf(before, now, std::vector<std::string>{"push", "pull"});  // "push" answered last, though sent first
   ASSERT_TRUE(verdict);
   EXPECT_EQ(verdict->outcome, DisturbanceVerdict::Outcome::kRejected);
   EXPECT_EQ(verdict->reason, "disturbance: disturbance 'push': values[1]: must be finite, got nan");
@@ -169,7 +171,7 @@ TEST(DisturbanceRulesTest, TheVerdictIsReadFromTheTwinsCounters) {
   msg::ServiceStatus restarted;
   restarted.last_disturbance_id("push");
   restarted.disturbances_accepted(1);
-  EXPECT_FALSE(VerdictOf(before, restarted, "push", 1));
+  EXPECT_FALSE(VerdictOf(before, restarted, "push"));
 }
 
 }  // namespace
