@@ -149,12 +149,7 @@ EnvelopeReport RunEnvelopeSuite(const EnvelopeSpec& spec, const std::vector<Envi
     }
   }
   // Every scenario sets its own loads: each twin must start without any.
-  for (EnvironmentProvider* provider : twins) {
-    provider->Get(twin.model, twin.config)
-        .AwaitHeldDisturbances(0, false,
-                               "the envelope suite needs a twin without disturbances (twinctl cancel --all removes "
-                               "them)");
-  }
+  RequireCalmTwins(twins, twin.model, twin.config, "the envelope suite");
   const auto start = Clock::now();
   std::vector<EvaluationResult> ended(jobs.size());
   std::vector<std::string> environments(twins.size());
@@ -177,12 +172,7 @@ EnvelopeReport RunEnvelopeSuite(const EnvelopeSpec& spec, const std::vector<Envi
   report.trajectory = spec.trajectory;
   report.policy = spec.policy;
   report.command_delay = spec.command_delay;
-  std::vector<std::string> named;
-  for (const std::string& e : environments) {
-    if (e.empty() || std::find(named.begin(), named.end(), e) != named.end()) continue;
-    report.environment += (report.environment.empty() ? "" : "; ") + e;
-    named.push_back(e);
-  }
+  report.environment = DescribeTwins(environments);
   report.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   util::AtomicFile out((fs::path(spec.out) / "envelope.json").string());
   out.stream() << util::ToJsonObject(report).dump(2) << "\n";

@@ -236,13 +236,7 @@ void Aggregate(SuitePlan& plan, std::size_t twins) {
     report.cases[job.case_index].results[job.controller] = std::move(job.result);
     environments[job.twin] = job.environment;
   }
-  // Each named once: in-process twins all describe themselves alike.
-  std::vector<std::string> named;
-  for (const std::string& e : environments) {
-    if (e.empty() || std::find(named.begin(), named.end(), e) != named.end()) continue;
-    report.environment += (report.environment.empty() ? "" : "; ") + e;
-    named.push_back(e);
-  }
+  report.environment = DescribeTwins(environments);
 }
 
 }  // namespace
@@ -259,11 +253,7 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
   const auto start = Clock::now();
   // Every case sets its own disturbances: each twin must start without any.
   const EvaluationTwin first = TwinOf(plan.jobs.front().run);
-  for (EnvironmentProvider* twin : twins) {
-    twin->Get(first.model, first.config)
-        .AwaitHeldDisturbances(0, false,
-                               "the suite needs a twin without disturbances (twinctl cancel --all removes them)");
-  }
+  RequireCalmTwins(twins, first.model, first.config, "the suite");
   std::vector<EvaluationResult> ended(plan.jobs.size());
   ForEachOnTwins(
       plan.jobs.size(), twins.size(),

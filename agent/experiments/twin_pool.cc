@@ -1,5 +1,6 @@
 #include "agent/experiments/twin_pool.h"
 
+#include <algorithm>
 #include <atomic>
 #include <exception>
 #include <mutex>
@@ -8,6 +9,26 @@
 #include <vector>
 
 namespace armtwin::agent {
+
+void RequireCalmTwins(const std::vector<EnvironmentProvider*>& twins, const sim::ArmModel& model,
+                      const sim::TwinConfig& config, const std::string& experiment) {
+  for (EnvironmentProvider* twin : twins) {
+    twin->Get(model, config)
+        .AwaitHeldDisturbances(0, false,
+                               experiment + " needs a twin without disturbances (twinctl cancel --all removes them)");
+  }
+}
+
+std::string DescribeTwins(const std::vector<std::string>& environments) {
+  std::string described;
+  std::vector<std::string> named;
+  for (const std::string& e : environments) {
+    if (e.empty() || std::find(named.begin(), named.end(), e) != named.end()) continue;
+    described += (described.empty() ? "" : "; ") + e;
+    named.push_back(e);
+  }
+  return described;
+}
 
 void ForEachOnTwins(std::size_t jobs, std::size_t twins, const std::function<void(std::size_t, std::size_t)>& run,
                     const std::function<void(std::size_t)>& done) {
