@@ -85,12 +85,16 @@ struct StateLayout {
   int load = -1;
   /// The reference's accelerations (size joints); −1 when the state has none.
   int desired_acceleration = -1;
+  /// The commanded torque that has not acted yet (size joints); −1 when the
+  /// state has none.
+  int pending = -1;
   int size = 0;
 };
 
 /// The layout of a pair of `joints` joints, with or without the reference,
 /// the load and the reference-acceleration features.
-constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired_acceleration = false) {
+constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired_acceleration = false,
+                               bool pending = false) {
   const int blocks = 3 * joints;
   const int after_desired = blocks + (desired ? kDesiredFeatures : 0);
   const int after_load = after_desired + (load ? 2 * joints : 0);
@@ -101,7 +105,9 @@ constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired
   l.desired = desired ? blocks : -1;
   l.load = load ? after_desired : -1;
   l.desired_acceleration = desired_acceleration ? after_load : -1;
-  l.size = after_load + (desired_acceleration ? joints : 0);
+  const int after_acceleration = after_load + (desired_acceleration ? joints : 0);
+  l.pending = pending ? after_acceleration : -1;
+  l.size = after_acceleration + (pending ? joints : 0);
   return l;
 }
 

@@ -70,11 +70,14 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
       // s2 has the reference features with desired_pair2, the load ones
       // with load_pair2.
       layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load,
-                        config.observation.desired_acceleration)),
+                        config.observation.desired_acceleration,
+                        config.observation.load && config.observation.pending_command)),
       layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2,
                         config.observation.load && config.observation.load_pair2,
                         config.observation.load && config.observation.load_pair2 &&
-                            config.observation.desired_acceleration)),
+                            config.observation.desired_acceleration,
+                        config.observation.load && config.observation.load_pair2 &&
+                            config.observation.pending_command)),
       symlog_(config.observation.transform == ObservationTransform::kSymlog) {
   Validate(config_);
   s1_.resize(state1_size());
@@ -216,6 +219,11 @@ void TrackingTask::BuildStates() {
   }
   if (layout2_.desired_acceleration >= 0) {
     Put(kPair2, Feature(ref.qdd, sim::Vector3::Constant(o.acceleration_scale), o, symlog_), layout2_.desired_acceleration, &s2_);
+  }
+  if (layout1_.pending >= 0 || layout2_.pending >= 0) {
+    const sim::Vector3 pending = Feature(command_ - torque_, sim::Vector3::Constant(o.torque_scale), o, symlog_);
+    if (layout1_.pending >= 0) Put(kPair1, pending, layout1_.pending, &s1_);
+    if (layout2_.pending >= 0) Put(kPair2, pending, layout2_.pending, &s2_);
   }
   if (layout1_.desired < 0) return;
   // The pose of the pitch links (absolute angles of links 2 and 3): the

@@ -180,6 +180,13 @@ struct ObservationConfig {
   /// about the base axis (a torque about z, a sideways push at the tip) is
   /// held by the yaw alone. Not in the paper.
   bool load_pair2 = false;
+  /// With `load`: append to s1 (and with load_pair2 to s2) the torque
+  /// commanded last minus the one that acted in the last period, scaled by
+  /// torque_scale: the part of the last command still to act. Zero without
+  /// a command delay; one period late it is the increment in flight, which
+  /// the torque and accelerations the state shows have not felt yet. Not in
+  /// the paper.
+  bool pending_command = false;
 
   /// The keys of `task.observation:` and their checks (util/schema.h).
   template <typename Archive>
@@ -202,6 +209,7 @@ struct ObservationConfig {
     a->Visit("desired_acceleration", &desired_acceleration);
     a->Visit("actor_torque", &actor_torque);
     a->Visit("load_pair2", &load_pair2);
+    a->Visit("pending_command", &pending_command);
     a->Visit("desired", &desired);
   }
 

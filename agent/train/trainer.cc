@@ -29,6 +29,9 @@ void Validate(const TrainingConfig& c) {
   if (c.task.observation.load_pair2 && !c.task.observation.load) {
     throw std::invalid_argument("task.observation.load_pair2: true needs task.observation.load: true");
   }
+  if (c.task.observation.pending_command && !c.task.observation.load) {
+    throw std::invalid_argument("task.observation.pending_command: true needs task.observation.load: true");
+  }
   if (!c.task.observation.actor_torque && !c.task.observation.load) {
     throw std::invalid_argument(
         "task.observation.actor_torque: false needs task.observation.load: true (it hides the load block's torques "

@@ -382,3 +382,46 @@ TEST(TrackingTaskTest, TheYawsLoadFeaturesAreItsOwnJointsWithLoadPair2) {
 
 }  // namespace
 }  // namespace armtwin::agent
+
+namespace armtwin::agent {
+namespace {
+
+// pending_command: the part of the last command that has not acted yet,
+// after the other features of each state that has the load block; zero
+// when the twin applied what was commanded.
+TEST(TrackingTaskTest, ThePendingCommandIsWhatWasCommandedLessWhatActed) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.load_pair2 = true;
+  config.observation.torque_scale = 0.1;
+  config.observation.pending_command = true;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 12);  // 6 of the paper, 4 load, 2 pending
+  EXPECT_EQ(task.state2_size(), 6);   // 3 of the paper, 2 load, 1 pending
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  task.Begin(s);
+  task.RecordCommand(Vector3(0.03, 0.4, -0.2));
+  s.step = 1;
+  s.q = traj.points()[1].q;
+  s.applied_torque = Vector3(0.01, 0.3, -0.1);  // an older command acted
+  task.Advance(s);
+  EXPECT_NEAR(task.state1()(10), 1.0, 1e-6);
+  EXPECT_NEAR(task.state1()(11), -1.0, 1e-6);
+  EXPECT_NEAR(task.state2()(5), 0.2, 1e-6);
+  // What was commanded acted: nothing pending.
+  task.RecordCommand(Vector3(0.02, 0.5, 0.1));
+  s.step = 2;
+  s.applied_torque = Vector3(0.02, 0.5, 0.1);
+  task.Advance(s);
+  EXPECT_EQ(task.state1()(10), 0.0f);
+  EXPECT_EQ(task.state2()(5), 0.0f);
+  // The actor sees it even when the torques are hidden from it.
+  config.observation.actor_torque = false;
+  EXPECT_EQ(TrackingTask(config, traj).actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11}));
+}
+
+}  // namespace
+}  // namespace armtwin::agent
