@@ -374,7 +374,9 @@ TEST(AgentServiceTest, TrainingGoesOnWhenItsTwinIsRestarted) {
   // repeats of the lost episode's command that reached the new twin before
   // the agent saw it was new (it has no episode yet).
   EXPECT_EQ(status->resets_rejected, 0) << out;
-  if (status->commands_rejected > 0) EXPECT_NE(out.find("no episode yet"), std::string::npos) << out;
+  if (status->commands_rejected > 0) {
+    EXPECT_NE(out.find("no episode yet"), std::string::npos) << out;
+  }
   EXPECT_LE(status->commands_rejected, 100) << out;
   EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
   EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"))

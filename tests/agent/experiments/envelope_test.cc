@@ -74,7 +74,7 @@ TEST(EnvelopeTest, DrawsAreRepeatableBoundedAndReadBack) {
         EXPECT_LE(l.request.frequency, c.max_frequency);
       }
       if (impulse) {
-        EXPECT_LE((*l.request.end_step - l.request.start_step) * 0.01, c.impulse_duration + 1e-9);
+        EXPECT_LE(static_cast<double>(*l.request.end_step - l.request.start_step) * 0.01, c.impulse_duration + 1e-9);
       }
       EXPECT_LT(l.request.start_step, 3999);
     }
