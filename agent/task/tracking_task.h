@@ -284,14 +284,18 @@ class TrackingTask {
 
   /// Joint errors at the current point, rad (dim 3).
   const sim::Vector3& joint_error() const { return e_; }
-  /// The torque last commanded (RecordCommand; zero before the first),
+  /// The torque applied during the last period (zero before the first),
   /// N·m: what an incremental action adds to (TrainingConfig::
-  /// action_increment). The policy's own history, not the twin's report:
-  /// with a command late by a period (a delay, a realtime deadline missed)
-  /// the torque that acted is an older one, and adding to it would drop
-  /// the increments in between. Without a delay it is the applied one.
-  /// (dim 3)
-  const sim::Vector3& last_torque() const { return command_; }
+  /// action_increment). With a command late by a period (a delay, a
+  /// realtime deadline missed) it is an older command than the last one,
+  /// and the increment between them is dropped: that halves the loop's
+  /// gain and keeps a late incremental policy stable (adding to the last
+  /// command instead took the default policy deployed 6 ms late from 6.5
+  /// to 76.6 mm; docs/experiments.md). (dim 3)
+  const sim::Vector3& last_torque() const { return torque_; }
+  /// The torque last commanded (RecordCommand; zero before the first), N·m:
+  /// with last_torque() the part still to act (observation.pending_command).
+  const sim::Vector3& last_command() const { return command_; }
   /// The torque just sent to the twin for the period about to start.
   void RecordCommand(const sim::Vector3& torque) { command_ = torque; }
   /// Position error vector p_d − p at the current point, m (dim 3).

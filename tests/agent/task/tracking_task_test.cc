@@ -219,7 +219,7 @@ TEST(TrackingTaskTest, LoadFeaturesAreTheLastPeriodsTorqueAndAcceleration) {
                                 "task.observation.torque_scale"));
 }
 
-TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsTheLastCommand) {
+TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsTheAppliedOne) {
   const sim::ArmModel model;
   const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
   TaskConfig config;
@@ -237,11 +237,12 @@ TEST(TrackingTaskTest, DesiredAccelerationFollowsTheLoadFeaturesAndLastTorqueIsT
   s.q = traj.points()[4].q;
   s.applied_torque = Vector3(0.01, 0.3, -0.1);
   task.Advance(s);
-  // What an increment adds to is the last command, not what the twin says
-  // acted (with a delay an older one).
-  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), Vector3::Zero(), 0.0));
+  // What an increment adds to is what the twin says acted; the last command
+  // is kept beside it.
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), s.applied_torque, 0.0));
   task.RecordCommand(Vector3(0.02, 0.25, -0.05));
-  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), Vector3(0.02, 0.25, -0.05), 0.0));
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), s.applied_torque, 0.0));
+  EXPECT_TRUE(testing::CompareMatrices(task.last_command(), Vector3(0.02, 0.25, -0.05), 0.0));
   // The period about to be commanded: point 5's accelerations, scaled.
   const sim::Vector3 qdd = traj.points()[5].qdd;
   ASSERT_GT(qdd.tail<2>().norm(), 0.0);
