@@ -325,18 +325,12 @@ enveloped=$(date +%s)
 goals_rc=0
 "$bin/agent_service" goals "$out/suite" --require >"$logs/goals.log" 2>&1 || goals_rc=$?
 [[ $goals_rc -eq 0 || $goals_rc -eq 4 ]] || die "goals failed (exit $goals_rc); see $logs/goals.log"
+# The envelope's goal lines are those agent_service printed (GoalLines);
+# whether all were met is envelope.json's all_met.
+grep -E '^(goal |goals: )' "$logs/envelope.log" >"$logs/envelope_goals.log" || true
 envelope_rc=0
-/usr/bin/python3 - "$out/envelope/envelope.json" >"$logs/envelope_goals.log" 2>&1 <<'EOF' || envelope_rc=$?
-import json
-import sys
-
-goals = json.load(open(sys.argv[1]))["goals"]
-for g in goals:
-    print(f"goal {g['id']}: {'met' if g['met'] else 'MISSED':<6} ({g['detail']})")
-met = sum(1 for g in goals if g["met"])
-print(f"goals: {met} of {len(goals)} envelope goals met")
-sys.exit(0 if met == len(goals) else 4)
-EOF
+/usr/bin/python3 -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1]))["all_met"] else 4)' \
+  "$out/envelope/envelope.json" 2>>"$logs/envelope_goals.log" || envelope_rc=$?
 [[ $envelope_rc -eq 0 || $envelope_rc -eq 4 ]] || die "the envelope's goals failed (exit $envelope_rc); see $logs/envelope_goals.log"
 [[ $envelope_rc -eq 0 ]] || goals_rc=4
 

@@ -11,6 +11,7 @@
 
 #include "agent/experiments/envelope.h"
 #include "agent/experiments/suite.h"
+#include "agent/experiments/sweep.h"
 #include "agent/experiments/twin_pool.h"
 #include "sim/trajectory.h"
 #include "util/file.h"
@@ -52,9 +53,8 @@ std::vector<Goal> EnvelopeGoals(const EnvelopeReport& r) {
 
 double EnvelopeMedian(std::vector<double> values) {
   if (values.empty()) throw std::invalid_argument("a median of no values");
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2.0;
+  // The sweep's median (of an even count the mean of the two middle ones).
+  return *SweepMedian(std::vector<std::optional<double>>(values.begin(), values.end()), "<=");
 }
 
 double EnvelopeP90(std::vector<double> values) {

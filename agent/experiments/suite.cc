@@ -28,15 +28,6 @@ constexpr int kMaxCycles = 20;
 // An error under this is "tracking" (the paper's 3D goal), m.
 constexpr double kGoal = 1e-3;
 
-// The scenario's last finite window [start, end) ({-1, -1} when none).
-std::pair<std::int64_t, std::int64_t> LastWindow(const std::string& scenario_path) {
-  std::pair<std::int64_t, std::int64_t> window{-1, -1};
-  for (const sim::NamedDisturbance& d : sim::LoadScenario(scenario_path)) {
-    if (d.profile.end_step > window.second) window = {d.profile.start_step, d.profile.end_step};
-  }
-  return window;
-}
-
 // The scenario's disturbance windows, in its order.
 std::vector<ScenarioWindow> Windows(const std::string& scenario_path) {
   std::vector<ScenarioWindow> windows;
@@ -45,6 +36,16 @@ std::vector<ScenarioWindow> Windows(const std::string& scenario_path) {
     windows.push_back({d.id, d.profile.start_step, open ? std::nullopt : std::optional<std::int64_t>(d.profile.end_step)});
   }
   return windows;
+}
+
+// The last finite window [start, end) of `windows` (the one that ends
+// last; {-1, -1} when none ends).
+std::pair<std::int64_t, std::int64_t> LastWindow(const std::vector<ScenarioWindow>& windows) {
+  std::pair<std::int64_t, std::int64_t> window{-1, -1};
+  for (const ScenarioWindow& w : windows) {
+    if (w.end_step && *w.end_step > window.second) window = {w.start_step, *w.end_step};
+  }
+  return window;
 }
 
 double Rms(double sum_sq, std::int64_t n) { return n > 0 ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
@@ -183,7 +184,7 @@ SuitePlan PlanSuite(const SuiteSpec& spec) {
       copy.Commit();
       entry.scenario = run.scenario;
       entry.windows = Windows(run.scenario);
-      if (c.measure_recovery) window = LastWindow(run.scenario);
+      if (c.measure_recovery) window = LastWindow(*entry.windows);
     }
     plan.report.cases.push_back(entry);
     for (const std::string& controller : plan.report.controllers) {

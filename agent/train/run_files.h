@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "agent/train/trainer.h"
+
 namespace armtwin::agent {
 
 /// best.json: which check of the policy alone best.ckpt holds.
@@ -58,14 +60,13 @@ struct StagesRecord {
   }
 };
 
-/// timing.json: where this process's training time went (TrainerTimes).
+/// timing.json: where this process's training time went.
 struct TimingRecord {
   std::size_t twins = 0;
   double wall_seconds = 0.0;
-  std::int64_t lockstep_steps = 0;
-  std::int64_t env_steps = 0;
-  /// Seconds spent acting, sending, updating, receiving and observing.
-  double act = 0.0, send = 0.0, update = 0.0, receive = 0.0, observe = 0.0;
+  /// The trainer's own account: seconds acting, sending, updating,
+  /// receiving and observing, and the steps.
+  TrainerTimes times;
   /// Gradient updates of each pair.
   std::int64_t pair1_updates = 0, pair2_updates = 0;
 
@@ -73,14 +74,14 @@ struct TimingRecord {
   void Serialize(Archive* a) {
     a->Visit("twins", &twins);
     a->Visit("wall_seconds", &wall_seconds);
-    a->Visit("lockstep_steps", &lockstep_steps);
-    a->Visit("env_steps", &env_steps);
+    a->Visit("lockstep_steps", &times.lockstep_steps);
+    a->Visit("env_steps", &times.env_steps);
     a->Group("seconds", [this](auto* s) {
-      s->Visit("act", &act);
-      s->Visit("send", &send);
-      s->Visit("update", &update);
-      s->Visit("receive", &receive);
-      s->Visit("observe", &observe);
+      s->Visit("act", &times.act);
+      s->Visit("send", &times.send);
+      s->Visit("update", &times.update);
+      s->Visit("receive", &times.receive);
+      s->Visit("observe", &times.observe);
     });
     a->Group("updates", [this](auto* u) {
       u->Visit("pair1", &pair1_updates);

@@ -76,17 +76,10 @@ class RoundMark {
 
 // timing.json: where this process's training time went (TrainerTimes).
 void SaveTiming(const std::string& path, Trainer& trainer, std::size_t twins, double wall_seconds) {
-  const TrainerTimes& t = trainer.times();
   TimingRecord timing;
   timing.twins = twins;
   timing.wall_seconds = wall_seconds;
-  timing.lockstep_steps = t.lockstep_steps;
-  timing.env_steps = t.env_steps;
-  timing.act = t.act;
-  timing.send = t.send;
-  timing.update = t.update;
-  timing.receive = t.receive;
-  timing.observe = t.observe;
+  timing.times = trainer.times();
   timing.pair1_updates = trainer.pair1().updates();
   timing.pair2_updates = trainer.pair2().updates();
   util::AtomicFile out(path);

@@ -173,7 +173,7 @@ TEST(ResultSchemaTest, StagesAndTimingRoundTrip) {
   EXPECT_EQ(util::ToJsonObject(read), util::ToJsonObject(stages));
   TimingRecord timing;
   timing.twins = 2;
-  timing.update = 3.5;
+  timing.times.update = 3.5;
   timing.pair2_updates = 7;
   const json t = util::ToJsonObject(timing);
   EXPECT_DOUBLE_EQ(t["seconds"]["update"].get<double>(), 3.5);
