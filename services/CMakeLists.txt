@@ -63,7 +63,7 @@ target_link_libraries(armtwin_twinctl
 add_executable(twinctl twinctl/main.cc)
 target_link_libraries(twinctl PRIVATE armtwin_twinctl spdlog::spdlog armtwin_warnings)
 
-add_executable(twin_view twin_view/main.cc twin_view/http_server.cc twin_view/twin_view.cc)
+add_executable(twin_view twin_view/main.cc twin_view/http_guard.cc twin_view/http_server.cc twin_view/twin_view.cc)
 target_compile_definitions(twin_view PRIVATE
   ARMTWIN_TWIN_VIEW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/twin_view/web")
 target_link_libraries(twin_view PRIVATE armtwin_protocol CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json

@@ -43,6 +43,13 @@ struct ArmModel {
   /// as a uniform change of density would: the twin that has drifted. (dim 3)
   Vector3 mass_scale{1.0, 1.0, 1.0};
 
+  /// The mass scales a twin takes: a tenth to ten times Table I's links
+  /// (beyond, another arm, and a step the integrator is not tuned for).
+  static util::Range MassScaleRange() { return util::Range::Closed(0.1, 10.0); }
+  /// The viscous friction a twin takes, N·m·s/rad: 0 to 1, fifty times what
+  /// the fleet's worn twin has and still stable at the default ODE step.
+  static util::Range FrictionRange() { return util::Range::Closed(0.0, 1.0, "N*m*s/rad"); }
+
   /// Link masses actually simulated: link_mass ∘ mass_scale, in kg. (dim 3)
   Vector3 EffectiveMass() const { return link_mass.cwiseProduct(mass_scale); }
 
@@ -59,8 +66,8 @@ struct ArmModel {
     a->Visit("position_max", &position_max, util::Range::Finite("rad"));
     a->Visit("velocity_limit", &velocity_limit, util::Range::Above(0.0, "rad/s"));
     a->Visit("max_disturbance", &max_disturbance, util::Range::Above(0.0, "N*m or N"));
-    a->Visit("viscous_friction", &viscous_friction, util::Range::AtLeast(0.0, "N*m*s/rad"));
-    a->Visit("mass_scale", &mass_scale, util::Range::Above(0.0));
+    a->Visit("viscous_friction", &viscous_friction, FrictionRange());
+    a->Visit("mass_scale", &mass_scale, MassScaleRange());
   }
 };
 

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "util/text.h"
+
 namespace armtwin::sim {
 namespace {
 
@@ -23,11 +25,11 @@ bool IsValidId(const std::string& id) {
 void CheckId(const std::string& id, const std::string& what, bool allow_wildcard) {
   if (id.empty() || id.size() > kMaxIdLength) {
     throw std::invalid_argument(what + ": must have 1 to " + std::to_string(kMaxIdLength) + " characters, got '" +
-                                id + "'");
+                                util::Printable(id, 80) + "' (" + std::to_string(id.size()) + " bytes)");
   }
   if (allow_wildcard && id == "*") return;
   if (!IsValidId(id)) {
-    throw std::invalid_argument(what + ": may only hold letters, digits and _ - . :, got '" + id + "'");
+    throw std::invalid_argument(what + ": may only hold letters, digits and _ - . :, got '" + util::Printable(id, 80) + "'");
   }
 }
 

@@ -32,7 +32,7 @@ std::vector<TwinState> ReplayOpenLoop(ArmTwin& twin, const std::vector<Vector3>&
 
 void WriteStateCsv(const std::string& path, const std::vector<TwinState>& states) {
   util::AtomicFile file(path);
-  std::ofstream& out = file.stream();
+  std::ostream& out = file.stream();
   out << kStateCsvHeader << '\n';
   for (const TwinState& s : states) {
     out << s.step << ',' << util::FormatDouble(s.t);

@@ -49,6 +49,11 @@ struct RealtimeSettings : util::RealtimeRequest {
   }
 };
 
+/// The control periods a twin takes, s (TwinConfig::control_period, and a
+/// reset's period).
+inline constexpr double kMinControlPeriod = 1e-4;
+inline constexpr double kMaxControlPeriod = 1.0;
+
 struct TwinConfig {
   /// Control period in s: the twin advances this much per Step().
   double control_period = 0.01;
@@ -77,7 +82,9 @@ struct TwinConfig {
   /// that the step divides the period.
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("control_period", &control_period, util::Range::Above(0.0, "s"));
+    // 0.1 ms to 1 s: a realtime twin's clock counts in periods, and
+    // nothing faster or slower is a control loop.
+    a->Visit("control_period", &control_period, util::Range::Closed(kMinControlPeriod, kMaxControlPeriod, "s"));
     const std::string period = util::ShowValue(control_period);
     a->Visit("ode_step", &ode_step,
              util::Range::OpenClosed(0.0, control_period, "s").Says("in (0, control_period = " + period + "]"));

@@ -27,9 +27,10 @@ TwinState TwinSession::Reset(const EpisodeStart& start) {
     throw std::invalid_argument("q0 " + Triple(start.q0) + " or qd0 " + Triple(start.qd0) + " not finite");
   }
   TwinConfig config = base_config_;
-  if (!std::isfinite(start.control_period) || start.control_period < 0.0) {
-    throw std::invalid_argument("control_period " + std::to_string(start.control_period) +
-                                " must be >= 0 (0: keep)");
+  if (!(start.control_period == 0.0 ||
+        (start.control_period >= kMinControlPeriod && start.control_period <= kMaxControlPeriod))) {
+    throw std::invalid_argument("control_period " + util::ShowValue(start.control_period) + " s must be 0 (keep) or in [" +
+                                util::ShowValue(kMinControlPeriod) + ", " + util::ShowValue(kMaxControlPeriod) + "]");
   }
   if (start.control_period > 0.0) {
     config.control_period = start.control_period;

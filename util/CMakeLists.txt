@@ -5,6 +5,7 @@
 armtwin_library(util
   file.cc
   format.cc
+  text.cc
   realtime.cc
   schema_yaml.cc
 )

@@ -46,8 +46,8 @@ struct FleetMember {
   void Serialize(Archive* a) {
     a->Visit("id", &id);
     a->Visit("scenario", &scenario);
-    a->Visit("mass_scale", &mass_scale, util::Range::Above(0.0));
-    a->Visit("viscous_friction", &viscous_friction, util::Range::AtLeast(0.0, "N*m*s/rad"));
+    a->Visit("mass_scale", &mass_scale, sim::ArmModel::MassScaleRange());
+    a->Visit("viscous_friction", &viscous_friction, sim::ArmModel::FrictionRange());
   }
 
   /// The model options its episodes ask for, the unset ones `model`'s;

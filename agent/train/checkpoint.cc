@@ -378,7 +378,7 @@ void SaveCheckpoint(const std::string& path, Trainer& trainer, const std::string
                     CheckpointKind kind) {
   const std::string payload = EncodePayload(trainer, config_text, kind);
   util::AtomicFile file(path);
-  std::ofstream& out = file.stream();
+  std::ostream& out = file.stream();
   out.write(kMagic, sizeof(kMagic));
   const std::uint32_t version = kCheckpointVersion;
   const std::uint64_t length = payload.size(), checksum = Fnv1a64(payload);

@@ -109,8 +109,11 @@ void TwinServer::ServeLockstepOnce() {
 
 void TwinServer::ServeRealtimeTick() {
   const sim::RealtimeSettings& rt = options_.config.realtime;
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(session_.config().control_period));
+  // The period is validated to at least 1e-4 s (sim::TwinConfig); the floor
+  // keeps the clock arithmetic below sound whatever reaches it.
+  const auto period = std::max<Clock::duration>(
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(session_.config().control_period)),
+      std::chrono::microseconds(100));
   const auto to_deadline = std::chrono::duration_cast<Clock::duration>(period * rt.command_deadline);
   const auto wake_ahead =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rt.wake_ahead));
@@ -142,10 +145,10 @@ void TwinServer::ServeRealtimeTick() {
   if (now > publish_at) {
     // Overran the period: count the periods gone and skip them rather than
     // burst to catch up (the hold is on the wall clock).
-    while (publish_at < now) {
-      ++status_.missed_deadlines();
-      publish_at += period;
-    }
+    // Counted, not looped: a period's count cannot spin however short.
+    const auto missed = (now - publish_at) / period + 1;
+    status_.missed_deadlines() += static_cast<std::uint64_t>(missed);
+    publish_at += missed * period;
     last_rejection_time_ = now;
   }
   SleepUntil(publish_at, wake_ahead);
@@ -191,7 +194,10 @@ void TwinServer::DrainDisturbances() {
     if (d.twin_id().to_string() != options_.twin_id) continue;
     const std::string id = d.disturbance_id().to_string();
     const std::int64_t stamp = info.source_timestamp.to_ns();
-    status_.last_disturbance_id(id);
+    // The status names the sample it answers, but never echoes an id that
+    // is not one: it may be any bytes, and every client reads the status.
+    const bool named = sim::IsValidId(id) || (d.cancel() && id == "*");
+    status_.last_disturbance_id(named ? id : sim::kInvalidIdMark);
     if (d.cancel()) {
       try {
         sim::CheckId(id, "disturbance id", true);

@@ -9,7 +9,9 @@
 /// verdict, over one TwinView whose DDS loop it runs beside.
 
 #include <string>
+#include <vector>
 
+#include "services/twin_view/http_guard.h"
 #include "services/twin_view/twin_view.h"
 
 namespace armtwin::services {
@@ -20,6 +22,12 @@ struct HttpOptions {
   int port = 8080;
   /// States a second sent to each page, at most.
   double max_rate = 100.0;
+  /// Host names the page may be reached by besides the loopback names and
+  /// the bind address (--allow-host).
+  std::vector<std::string> allowed_hosts;
+  /// The limits and the access token (http_guard.h); its hosts, port and
+  /// page token are filled from the above when serving.
+  HttpGuardOptions guard;
 };
 
 /// Joins `options.domain` (TwinView), serves the page on `http` until a

@@ -1,6 +1,8 @@
 #include "services/twin_view/twin_view.h"
 
 #include <stdexcept>
+
+#include <spdlog/spdlog.h>
 #include <thread>
 
 #include <fastdds/dds/core/condition/WaitSet.hpp>
@@ -10,6 +12,7 @@
 #include "sim/disturbance.h"
 #include "sim/id.h"
 #include "util/schema_json.h"
+#include "util/text.h"
 
 namespace armtwin::services {
 namespace {
@@ -76,10 +79,30 @@ void TwinView::Run(const std::atomic<bool>& stop) {
   }
 }
 
+namespace {
+
+// A sample from DDS names its twin (and a disturbance its own id) with a
+// valid id or is dropped here: every page and every log shows these names,
+// and a name may be any bytes a foreign writer put in it.
+bool Named(const std::string& twin, const char* topic, std::uint64_t* dropped) {
+  if (sim::IsValidId(twin)) return true;
+  if ((*dropped)++ % 1000 == 0) {
+    spdlog::warn("dropped a {} sample for twin '{}': not a valid id ({} such so far)", topic,
+                 util::Printable(twin, 80), *dropped);
+  }
+  return false;
+}
+
+}  // namespace
+
 void TwinView::Take() {
   msg::ServiceStatus status;
   while (statuses_.Take(&status)) {
     if (status.service().to_string() != kTwinServiceName) continue;
+    if (!Named(status.twin_id().to_string(), "status", &dropped_)) continue;
+    // Its free text is shown as it can be (a foreign twin may write anything).
+    status.last_rejection(util::Printable(status.last_rejection().to_string(), 500));
+    status.last_disturbance_id(util::Printable(status.last_disturbance_id().to_string(), 80));
     std::lock_guard<std::mutex> lock(mutex_);
     Twin& twin = twins_[status.twin_id().to_string()];
     twin.status = status;
@@ -88,6 +111,7 @@ void TwinView::Take() {
   }
   msg::JointState state;
   while (states_.Take(&state)) {
+    if (!Named(state.twin_id().to_string(), "state", &dropped_)) continue;
     std::lock_guard<std::mutex> lock(mutex_);
     Twin& twin = twins_[state.twin_id().to_string()];
     twin.state = state;
@@ -95,6 +119,7 @@ void TwinView::Take() {
   }
   msg::EpisodeMetrics m;
   while (metrics_.Take(&m)) {
+    if (!Named(m.twin_id().to_string(), "metrics", &dropped_)) continue;
     std::lock_guard<std::mutex> lock(mutex_);
     Twin& twin = twins_[m.twin_id().to_string()];
     twin.metrics.push_back(m);
@@ -103,6 +128,8 @@ void TwinView::Take() {
   msg::TrackingReference reference;
   while (references_.Take(&reference)) {
     if (reference.p_desired().size() % 3 != 0) continue;  // not a path
+    if (!Named(reference.twin_id().to_string(), "reference", &dropped_)) continue;
+    reference.trajectory(util::Printable(reference.trajectory().to_string(), 200));
     std::lock_guard<std::mutex> lock(mutex_);
     Twin& twin = twins_[reference.twin_id().to_string()];
     twin.reference = reference;
@@ -110,9 +137,12 @@ void TwinView::Take() {
   }
   msg::Disturbance d;
   while (disturbances_.Take(&d)) {
+    const std::string id = d.disturbance_id().to_string();
+    if (!Named(d.twin_id().to_string(), "disturbance", &dropped_)) continue;
+    // The twin refuses a disturbance whose id is not valid: none to show.
+    if (!sim::IsValidId(id) && !(d.cancel() && id == "*")) continue;
     std::lock_guard<std::mutex> lock(mutex_);
     Twin& twin = twins_[d.twin_id().to_string()];
-    const std::string id = d.disturbance_id().to_string();
     if (d.cancel()) {
       if (id == "*") {
         twin.disturbances.clear();

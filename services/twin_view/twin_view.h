@@ -110,6 +110,7 @@ class TwinView {
   mutable std::mutex mutex_;
   std::condition_variable status_arrived_;
   std::map<std::string, Twin> twins_;
+  std::uint64_t dropped_ = 0;  // samples whose twin id was not valid (Take's thread)
 };
 
 }  // namespace armtwin::services

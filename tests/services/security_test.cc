@@ -31,6 +31,8 @@
 // parameters of that name in any header after it.
 #include <httplib.h>
 
+#include "twin_view_page.h"
+
 namespace armtwin::testing {
 namespace {
 
@@ -293,19 +295,6 @@ TEST(SecurityTest, AnObserverWatchesButOnlyAnInjectorDisturbs) {
   EXPECT_EQ(loads.Stop(SIGTERM), 0) << loads.log();
 }
 
-// A TCP port free on the loopback now.
-int FreePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t size = sizeof(address);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&address), size);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size);
-  ::close(fd);
-  return ntohs(address.sin_port);
-}
-
 // The twins a twin_view lists (its /api/twins), waiting up to `timeout`
 // for it to list at least one; nothing if it never answered.
 std::optional<std::vector<std::string>> Listed(int port, std::chrono::milliseconds timeout) {
@@ -334,11 +323,11 @@ TEST(SecurityTest, TwinViewReadsAsAnObserverAndInjectsAsAnInjector) {
   Process view("twin_view", {"--domain", "106", "--port", std::to_string(secured_port), "--security", dir + "/pki"},
                dir + "/view.log");
   EXPECT_EQ(Listed(secured_port, 30s), std::optional(std::vector<std::string>{"arm0"})) << view.log();
-  httplib::Client client("127.0.0.1", secured_port);
-  const auto res = client.Post("/api/disturb",
-                               R"({"twin":"arm0","id":"viewpoke","kind":"ee_wrench","values":[0,0,-1,0,0,0],)"
-                               R"("now":true,"duration":1})",
-                               "application/json");
+  const std::optional<std::string> token = PageToken(secured_port);
+  ASSERT_TRUE(token.has_value()) << view.log();
+  const auto res = PostAsPage(secured_port, *token, "/api/disturb",
+                              R"({"twin":"arm0","id":"viewpoke","kind":"ee_wrench","values":[0,0,-1,0,0,0],)"
+                              R"("now":true,"duration":1})");
   ASSERT_TRUE(res) << view.log();
   EXPECT_EQ(res->status, 200) << res->body;
   std::string out;

@@ -74,14 +74,17 @@ TEST(OdeTwinTest, ResetReadsBackTheStateAndTheTip) {
   EXPECT_TRUE(CompareMatrices(twin.state().q, q, 0.0));
   EXPECT_TRUE(CompareMatrices(twin.state().qd, qd, 0.0));
   EXPECT_TRUE(CompareMatrices(twin.state().p_WE, ForwardKinematics(twin.model(), q), 1e-15));
-  // One tiny step later the hinges report the same angles and rates.
+  // One short step later (the shortest period a twin takes) the hinges
+  // report the angles and rates the analytic model predicts to first order.
   TwinConfig short_period;
-  short_period.control_period = short_period.ode_step = 1e-6;
+  short_period.control_period = short_period.ode_step = 1e-4;
   OdeTwin probe(ArmModel{}, short_period);
   probe.Reset(q, qd);
   const TwinState& s = probe.Step({});
-  EXPECT_TRUE(CompareMatrices(s.q, q + 1e-6 * qd, 1e-9));
-  EXPECT_TRUE(CompareMatrices(s.qd, qd, 1e-4));
+  const Vector3 qdd = ForwardDynamics(probe.model(), q, qd, Vector3::Zero());
+  EXPECT_TRUE(CompareMatrices(s.q, q + 1e-4 * qd, 1e-6));
+  EXPECT_TRUE(CompareMatrices(s.qd, qd + 1e-4 * qdd, 2e-4));
+  EXPECT_FALSE(CompareMatrices(s.qd, qd, 2e-4));  // it did move
 }
 
 TEST(OdeTwinTest, FrameConventionsMatchTheAnalyticModel) {

@@ -112,6 +112,13 @@ TEST(TwinSessionTest, BadInputIsRefusedAndChangesNothing) {
   bad = StartAt(5);
   bad.control_period = -1.0;
   ExpectInvalid([&] { session.Reset(bad); }, "control_period");
+  // A period too short to count in (a realtime loop would spin on it) or
+  // too long to be a control loop.
+  for (const double period : {1e-10, 9e-5, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.control_period = period;
+    ExpectInvalid([&] { session.Reset(bad); }, "control_period");
+  }
+  bad.control_period = 0.0;
   bad = StartAt(5);
   bad.model_options = ModelOptions{Vector3(1.0, -1.0, 1.0), Vector3::Zero()};
   ExpectInvalid([&] { session.Reset(bad); }, "mass_scale");

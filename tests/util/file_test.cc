@@ -42,7 +42,10 @@ TEST(AtomicFileTest, OnlyTheTemporariesOfEndedWritersAreStale) {
   long pid = 0;
   EXPECT_TRUE(IsAtomicTemporary("checkpoint.ckpt.tmp.4242", &pid));
   EXPECT_EQ(pid, 4242);
-  for (const char* name : {"checkpoint.ckpt", "x.tmp", "x.tmp.", "x.tmp.12a", ".tmp.12", "x.tmp.-3", "x.tmp.0"}) {
+  EXPECT_TRUE(IsAtomicTemporary("checkpoint.ckpt.tmp.4242.k3x9q0", &pid));
+  EXPECT_EQ(pid, 4242);
+  for (const char* name : {"checkpoint.ckpt", "x.tmp", "x.tmp.", "x.tmp.12a", ".tmp.12", "x.tmp.-3", "x.tmp.0",
+                           "x.tmp.12.", "x.tmp.12.a.b"}) {
     EXPECT_FALSE(IsAtomicTemporary(name)) << name;
   }
   const std::string dir = ::testing::TempDir() + "/stale_temporaries";
@@ -70,6 +73,35 @@ TEST(AtomicFileTest, OnlyTheTemporariesOfEndedWritersAreStale) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/b.csv.tmp." + std::to_string(::getpid())));
   EXPECT_EQ(ReadTextFile(dir + "/b.csv"), "b\n");
+}
+
+// A temporary's name cannot be guessed and is never written through a link:
+// a symlink planted at the name an older writer used (NAME.tmp.<pid>) leaves
+// its target untouched, and two writers of one file in one process do not
+// share a temporary.
+TEST(AtomicFileTest, TemporariesAreFreshFilesNotPlantedLinks) {
+  const std::string dir = ::testing::TempDir() + "/planted";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string target = dir + "/victim.txt", path = dir + "/out.json";
+  std::ofstream(target) << "precious\n";
+  std::filesystem::create_symlink(target, path + ".tmp." + std::to_string(::getpid()));
+  {
+    AtomicFile first(path), second(path);
+    first.stream() << "first\n";
+    second.stream() << "second\n";
+    first.Commit();
+    EXPECT_EQ(ReadTextFile(path), "first\n");
+    second.Commit();
+  }
+  EXPECT_EQ(ReadTextFile(path), "second\n");
+  EXPECT_EQ(ReadTextFile(target), "precious\n");
+  int temporaries = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("out.json.tmp.", 0) == 0 && !entry.is_symlink()) ++temporaries;
+  }
+  EXPECT_EQ(temporaries, 0);
 }
 
 TEST(FileTest, ReadTextFileReadsItWholeOrSaysWhichFile) {

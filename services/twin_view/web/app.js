@@ -719,11 +719,15 @@ function disturbBody() {
   return body;
 }
 
+// The page's token: twin_view takes a POST only with it (and only from its
+// own origin), so a page on another site cannot send one.
+const pageToken = document.querySelector('meta[name="armtwin-token"]').content;
+
 // POST JSON; resolves to {ok, data} where data is the parsed reply (or null).
 async function postJson(url, body) {
   const r = await fetch(url, {
     method: 'POST',
-    headers: { 'Content-Type': 'application/json' },
+    headers: { 'Content-Type': 'application/json', 'X-Armtwin-Token': pageToken },
     body: JSON.stringify(body),
   });
   const text = await r.text();

@@ -277,7 +277,7 @@ TEST_F(FleetFileTest, RejectsWhatIsWrongByEntryAndKey) {
   EXPECT_TRUE(testing::Contains(error("twin: [{id: a}]\n"), "twin"));
   EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: a, mass: [1, 1, 1]}\n"), "mass"));
   EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: a}\n  - {id: b, mass_scale: [1, 0, 1]}\n"), "twins[1]"));
-  EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: a, mass_scale: [1, -1, 1]}\n"), "mass_scale[1]: must be > 0, got -1"));
+  EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: a, mass_scale: [1, -1, 1]}\n"), "mass_scale[1]: must be in [0.1, 10], got -1"));
   EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: a, viscous_friction: [0, -1, 0]}\n"), "viscous_friction"));
   EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: a}\n  - {id: a}\n"), "'a' is used twice"));
   EXPECT_TRUE(testing::Contains(error("twins:\n  - {id: 'a b'}\n"), "id"));
