@@ -1,23 +1,31 @@
 #!/usr/bin/env bash
 # make-pki.sh: the DDS Security files of one armtwin domain (docs/security.md).
 #
-#   scripts/make-pki.sh DIR [--domains MIN-MAX] [--days N] [--renew]
+#   scripts/make-pki.sh DIR [--ca-dir CADIR] [--domains MIN-MAX] [--days N] [--renew]
 #
-# Makes, with openssl, in DIR:
+# Makes, with openssl, in DIR (what the services load: nothing secret to
+# the domain as a whole is in it):
 #   ca.pem                 the CA: identity CA and permissions CA of the domain
-#   private/ca.key         its private key (keep it off the hosts: see --renew)
 #   governance.xml/.p7s    the domain's rules, signed by the CA: discovery,
 #                          liveliness and data encrypted, every topic's readers
 #                          and writers checked, unauthenticated participants refused
-#   ROLE/cert.pem          for each ROLE of twin, agent, injector, observer: its
-#   ROLE/key.pem           identity (subject "CN=armtwin ROLE,O=armtwin"), its
-#   ROLE/permissions.xml   key, and what it may publish and subscribe to, signed
-#   ROLE/permissions.p7s   by the CA
+#   ROLE/cert.pem          for each ROLE of twin, agent, injector, observer,
+#   ROLE/key.pem           viewer: its identity (subject "CN=armtwin ROLE,O=armtwin"),
+#   ROLE/permissions.xml   its key (readable by its owner only), and what it may
+#   ROLE/permissions.p7s   publish and subscribe to, signed by the CA
+# and in CADIR (default DIR.ca, beside DIR; keep it off the hosts):
+#   ca.key, ca.srl         the CA's private key and serial, mode 0600 in a 0700
+#                          directory: only --renew needs them
+# A host gets DIR's ca.pem, governance and the ROLE directories of the roles
+# it runs; never CADIR.
 #
+# --ca-dir CADIR     where the CA's key is made, or read with --renew
+#                    (default DIR.ca); must not be inside DIR
 # --domains MIN-MAX  the domain ids the files are for (default 0-232)
 # --days N           how long the identities and permissions are valid (default 365)
-# --renew            DIR exists: keep its CA and issue every role's identity,
-#                    permissions and the governance again (rotation)
+# --renew            DIR exists: keep its CA (the key from CADIR; an older
+#                    DIR/private/ca.key is moved out to CADIR) and issue every
+#                    role's identity, permissions and the governance again
 # --no-payload-encryption
 #                    encrypt each message once, as a whole (submessage protection,
 #                    which covers the payload), not the payload a second time
@@ -31,12 +39,14 @@ set -euo pipefail
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 
 dir=""
+ca_dir=""
 domains="0-232"
 days=365
 renew=0
 data_protection=ENCRYPT
 while [[ $# -gt 0 ]]; do
   case "$1" in
+    --ca-dir) ca_dir="${2:?--ca-dir needs a directory}"; shift 2 ;;
     --domains) domains="${2:?--domains needs MIN-MAX}"; shift 2 ;;
     --days) days="${2:?--days needs a number}"; shift 2 ;;
     --renew) renew=1; shift ;;
@@ -58,11 +68,33 @@ domain_max="${BASH_REMATCH[2]}"
 if ! [[ "$days" =~ ^[0-9]+$ ]] || (( days < 1 )); then
   echo "make-pki.sh: --days '$days': expected a whole number of days, at least 1" >&2; exit 1
 fi
+dir="${dir%/}"
+ca_dir="${ca_dir:-$dir.ca}"
+ca_dir="${ca_dir%/}"
+# The CA's key never where the services look: not DIR, nothing inside it.
+dir_abs="$(realpath -m "$dir")"
+ca_abs="$(realpath -m "$ca_dir")"
+if [[ "$ca_abs" == "$dir_abs" || "$ca_abs" == "$dir_abs"/* ]]; then
+  echo "make-pki.sh: --ca-dir '$ca_dir' is inside '$dir', which the services load: give a directory beside it" >&2
+  exit 1
+fi
 if (( renew )); then
-  [[ -f "$dir/ca.pem" && -f "$dir/private/ca.key" ]] ||
-    { echo "make-pki.sh: --renew: '$dir' has no ca.pem and private/ca.key to keep" >&2; exit 1; }
+  [[ -f "$dir/ca.pem" ]] || { echo "make-pki.sh: --renew: '$dir' has no ca.pem to keep" >&2; exit 1; }
+  if [[ ! -f "$ca_dir/ca.key" && -f "$dir/private/ca.key" ]]; then
+    # The older layout kept the key inside DIR: moved out, once.
+    mkdir -p -m 0700 "$ca_dir"
+    mv "$dir/private/ca.key" "$ca_dir/ca.key"
+    [[ -f "$dir/private/ca.srl" ]] && mv "$dir/private/ca.srl" "$ca_dir/ca.srl"
+    rmdir "$dir/private" 2>/dev/null || true
+    echo "make-pki.sh: moved the CA's key out of '$dir' to '$ca_dir' (the services load '$dir')"
+  fi
+  [[ -f "$ca_dir/ca.key" ]] ||
+    { echo "make-pki.sh: --renew: no CA key in '$ca_dir' (ca.key; --ca-dir says where it is)" >&2; exit 1; }
 elif [[ -e "$dir" && -n "$(ls -A "$dir" 2>/dev/null)" ]]; then
   echo "make-pki.sh: '$dir' exists and is not empty; give a new directory, or --renew to keep its CA" >&2
+  exit 1
+elif [[ -e "$ca_dir/ca.key" ]]; then
+  echo "make-pki.sh: '$ca_dir' already holds a CA key; give another --ca-dir, or --renew to keep that CA" >&2
   exit 1
 fi
 
@@ -71,7 +103,10 @@ mkdir -p "$parent"
 work="$(mktemp -d "$parent/.make-pki.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 umask 077
-mkdir -p "$work/private"
+# The CA's key and serial while making: beside the work, never inside it.
+mkdir -p "$work/ca"
+ca_key="$work/ca/ca.key"
+ca_serial="$work/ca/ca.srl"
 
 # Keys: ECDSA on P-256, certificates signed with SHA-256 (PKI-DH's
 # ECDSA-SHA256 identities).
@@ -79,19 +114,20 @@ new_key() { openssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:P-256 -out 
 
 if (( renew )); then
   cp "$dir/ca.pem" "$work/ca.pem"
-  cp "$dir/private/ca.key" "$work/private/ca.key"
+  cp "$ca_dir/ca.key" "$ca_key"
+  [[ -f "$ca_dir/ca.srl" ]] && cp "$ca_dir/ca.srl" "$ca_serial"
 else
-  new_key "$work/private/ca.key"
+  new_key "$ca_key"
   # The CA lives ten times as long as what it signs, at least ten years.
   ca_days=$(( days * 10 > 3650 ? days * 10 : 3650 ))
-  openssl req -x509 -new -key "$work/private/ca.key" -sha256 -days "$ca_days" \
+  openssl req -x509 -new -key "$ca_key" -sha256 -days "$ca_days" \
     -subj "/O=armtwin/CN=armtwin CA" -out "$work/ca.pem" \
     -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,keyCertSign,cRLSign,digitalSignature" 2>/dev/null
 fi
 
 # Signs $1 (XML) into $2 (S/MIME, as DDS Security reads it) with the CA.
 sign() {
-  openssl smime -sign -in "$1" -text -out "$2" -signer "$work/ca.pem" -inkey "$work/private/ca.key" 2>/dev/null
+  openssl smime -sign -in "$1" -text -out "$2" -signer "$work/ca.pem" -inkey "$ca_key" 2>/dev/null
 }
 
 not_before="$(date -u +%Y-%m-%dT%H:%M:%S)"
@@ -137,8 +173,8 @@ role() {
   mkdir -p "$out"
   new_key "$out/key.pem"
   openssl req -new -key "$out/key.pem" -subj "/O=armtwin/CN=armtwin $name" -out "$out/cert.csr" 2>/dev/null
-  openssl x509 -req -in "$out/cert.csr" -CA "$work/ca.pem" -CAkey "$work/private/ca.key" -CAcreateserial \
-    -CAserial "$work/private/ca.srl" -sha256 -days "$days" -out "$out/cert.pem" 2>/dev/null
+  openssl x509 -req -in "$out/cert.csr" -CA "$work/ca.pem" -CAkey "$ca_key" -CAcreateserial \
+    -CAserial "$ca_serial" -sha256 -days "$days" -out "$out/cert.pem" 2>/dev/null
   rm -f "$out/cert.csr"
   local rules=""
   # shellcheck disable=SC2086
@@ -172,10 +208,21 @@ role twin "state status" "command reset disturbance"
 role agent "command reset metrics disturbance reference" "state status"
 role injector "disturbance" "state status"
 role observer "" "state status metrics disturbance command reset reference"
+# twin_view: what the page shows, and the form's disturbances, on one identity.
+role viewer "disturbance" "state status metrics disturbance reference"
+
+# The CA's key out of the work before it becomes DIR: into CADIR, 0700.
+mkdir -p -m 0700 "$ca_dir"
+chmod 0700 "$ca_dir"
+mv "$ca_key" "$ca_dir/ca.key.new"
+mv "$ca_dir/ca.key.new" "$ca_dir/ca.key"
+[[ -f "$ca_serial" ]] && mv "$ca_serial" "$ca_dir/ca.srl"
+cp "$work/ca.pem" "$ca_dir/ca.pem"
+rmdir "$work/ca"
 
 # Readable by the services that use them, the keys by their owner only.
 chmod 0644 "$work/ca.pem" "$work"/governance.* "$work"/*/cert.pem "$work"/*/permissions.*
-chmod 0755 "$work" "$work"/twin "$work"/agent "$work"/injector "$work"/observer
+chmod 0755 "$work" "$work"/twin "$work"/agent "$work"/injector "$work"/observer "$work"/viewer
 if (( renew )); then
   # Keep the old files beside, until the new are in place.
   old="$dir.old.$$"
@@ -188,4 +235,4 @@ else
 fi
 trap - EXIT
 echo "make-pki.sh: made the DDS Security files of domains $domain_min-$domain_max in '$dir'" \
-  "(roles twin, agent, injector, observer; valid until $not_after UTC)"
+  "(roles twin, agent, injector, observer, viewer; valid until $not_after UTC); the CA's key is in '$ca_dir'"

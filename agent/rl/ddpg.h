@@ -115,19 +115,24 @@ struct DdpgConfig {
   template <typename Archive>
   void Serialize(Archive* a) {
     using util::Range;
+    // Bounded so that no config (a checkpoint's included) can ask for more
+    // memory than a machine has: a network of 8 layers of 4096 at most, a
+    // buffer of 4 M transitions (about 1 GB at 30 floats a state).
     a->Visit("hidden", &hidden,
-             util::Rule<std::vector<int>>{"a non-empty list of positive widths", [](const std::vector<int>& h) {
-               return !h.empty() && std::all_of(h.begin(), h.end(), [](int n) { return n > 0; });
+             util::Rule<std::vector<int>>{"1 to 8 widths, each in [1, 4096]", [](const std::vector<int>& h) {
+               return !h.empty() && h.size() <= 8 &&
+                      std::all_of(h.begin(), h.end(), [](int n) { return n > 0 && n <= 4096; });
              }});
     a->Visit("gamma", &gamma, Range::ClosedOpen(0.0, 1.0));
     a->Visit("actor_lr", &actor_lr, Range::Above(0.0));
     a->Visit("critic_lr", &critic_lr, Range::Above(0.0));
     a->Visit("rho", &rho, Range::OpenClosed(0.0, 1.0));
-    a->Visit("batch_size", &batch_size, Range::Above(0.0));
-    a->Visit("buffer_size", &buffer_size, Range::AtLeast(batch_size).Says(">= batch_size"));
+    a->Visit("batch_size", &batch_size, Range::OpenClosed(0.0, 65536.0));
+    a->Visit("buffer_size", &buffer_size,
+             Range::Closed(batch_size, 4e6).Says("in [batch_size, 4000000]"));
     a->Visit("warmup_steps", &warmup_steps, Range::AtLeast(0.0));
     a->Visit("random_steps", &random_steps, Range::AtLeast(0.0));
-    a->Visit("updates_per_step", &updates_per_step, Range::AtLeast(0.0));
+    a->Visit("updates_per_step", &updates_per_step, Range::Closed(0.0, 100.0));
     a->Visit("grad_clip", &grad_clip, Range::AtLeast(0.0));
     a->Visit("noise", &noise);
     a->Visit("noise_sigma", &noise_sigma, Range::AtLeast(0.0));

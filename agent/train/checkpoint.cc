@@ -1,6 +1,7 @@
 #include "agent/train/checkpoint.h"
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -10,6 +11,8 @@
 
 namespace armtwin::agent {
 namespace {
+
+constexpr std::uintmax_t kMaxCheckpointBytes = std::uintmax_t{8} << 30;  // 8 GiB
 
 constexpr char kMagic[12] = {'A', 'R', 'M', 'T', 'W', 'I', 'N', '\0', 'C', 'K', 'P', 'T'};
 
@@ -71,7 +74,11 @@ class Reader {
   }
   Vector GetVector() {
     const auto n = Get<std::uint64_t>();
-    Need(n * sizeof(float));
+    // Checked before anything is allocated or multiplied (n * 4 could wrap).
+    if (n > (data_.size() - pos_) / sizeof(float)) {
+      Fail("truncated: a vector of " + std::to_string(n) + " floats where " +
+           std::to_string(data_.size() - pos_) + " bytes are left");
+    }
     Vector v(static_cast<Eigen::Index>(n));
     // memcpy with a null pointer is undefined even for 0 bytes (an empty
     // Eigen vector's data() is null).
@@ -79,16 +86,29 @@ class Reader {
     pos_ += n * sizeof(float);
     return v;
   }
-  // Fills the first columns of `m` (already sized rows × capacity).
-  void GetColumns(Matrix* m, const char* what) {
-    const auto rows = Get<std::int64_t>();
+  // Reads `rows` × cols floats, cols from the file and at most `capacity`,
+  // into the first columns of `*m` (sized rows × capacity), or past them
+  // when `m` is null; returns cols.
+  Eigen::Index GetColumns(Matrix* m, Eigen::Index rows, Eigen::Index capacity, const char* what) {
+    const auto file_rows = Get<std::int64_t>();
     const auto cols = Get<std::int64_t>();
-    if (rows != m->rows() || cols < 0 || cols > m->cols()) Fail(std::string("replay buffer ") + what + " shape differs");
-    const Vector flat = GetVector();
-    if (flat.size() != rows * cols) Fail(std::string("replay buffer ") + what + " size differs");
-    if (flat.size() > 0) {
-      std::memcpy(m->data(), flat.data(), static_cast<std::size_t>(flat.size()) * sizeof(float));
-    }
+    if (file_rows != rows || cols < 0 || cols > capacity) Fail(std::string("replay buffer ") + what + " shape differs");
+    const auto n = Get<std::uint64_t>();
+    if (n != static_cast<std::uint64_t>(rows * cols)) Fail(std::string("replay buffer ") + what + " size differs");
+    Need(n * sizeof(float));  // n <= rows * capacity: no wrap
+    if (m != nullptr && n > 0) std::memcpy(m->data(), data_.data() + pos_, n * sizeof(float));
+    pos_ += n * sizeof(float);
+    return cols;
+  }
+  // Reads a vector of at most `capacity` floats into `data` (room for
+  // `capacity`), or past it when `data` is null; returns its length.
+  Eigen::Index GetEntries(float* data, Eigen::Index capacity, const char* what) {
+    const auto n = Get<std::uint64_t>();
+    if (n > static_cast<std::uint64_t>(capacity)) Fail(std::string("replay buffer ") + what + " size differs");
+    Need(n * sizeof(float));  // n <= capacity: no wrap
+    if (data != nullptr && n > 0) std::memcpy(data, data_.data() + pos_, n * sizeof(float));
+    pos_ += n * sizeof(float);
+    return static_cast<Eigen::Index>(n);
   }
   [[noreturn]] void Fail(const std::string& why) const {
     throw CheckpointError("checkpoint '" + path_ + "': " + why);
@@ -97,7 +117,7 @@ class Reader {
 
  private:
   void Need(std::uint64_t n) const {
-    if (pos_ + n > data_.size()) Fail("truncated");
+    if (n > data_.size() - pos_) Fail("truncated");
   }
   const std::string& data_;
   std::string path_;
@@ -118,9 +138,9 @@ class Saver {
   void Text(const std::string& s) { w_.PutString(s); }
   void Floats(const Vector& v) { w_.PutVector(v); }
   // The first `cols` columns of `m`.
-  void Columns(const Matrix& m, Eigen::Index cols, const char*) { w_.PutColumns(m, cols); }
+  void Columns(const Matrix& m, Eigen::Index cols, Eigen::Index, Eigen::Index, const char*) { w_.PutColumns(m, cols); }
   // The first `n` entries of `v`.
-  void Entries(const Vector& v, Eigen::Index n, const char*) {
+  void Entries(const Vector& v, Eigen::Index n, Eigen::Index, const char*) {
     w_.PutFloats(v.data(), static_cast<std::uint64_t>(n));
   }
   const std::string& bytes() const { return w_.bytes(); }
@@ -139,15 +159,20 @@ class Loader {
   }
   void Text(std::string& s) { s = r_.GetString(); }
   void Floats(Vector& v) { v = r_.GetVector(); }
-  // Fills the first columns of `m` (sized rows × capacity): as many as the
-  // file says, never more than the capacity.
-  void Columns(Matrix& m, Eigen::Index, const char* what) { r_.GetColumns(&m, what); }
-  // Fills the first `n` entries of `v`; the file must hold exactly `n`,
-  // and `n` must fit.
-  void Entries(Vector& v, Eigen::Index n, const char* what) {
-    const Vector part = r_.GetVector();
-    if (part.size() != n || n > v.size()) Fail(std::string("replay buffer ") + what + " size differs");
-    v.head(part.size()) = part;
+  // Fills the first columns of `m` (sized rows × capacity, or empty to
+  // read past them): as many as the file says, never more than the
+  // capacity; they must be `n`.
+  void Columns(Matrix& m, Eigen::Index n, Eigen::Index rows, Eigen::Index capacity, const char* what) {
+    if (r_.GetColumns(m.size() > 0 ? &m : nullptr, rows, capacity, what) != n) {
+      Fail(std::string("replay buffer ") + what + " size differs");
+    }
+  }
+  // Fills the first `n` entries of `v` (sized capacity, or empty to read
+  // past them); the file must hold exactly `n`, at most the capacity.
+  void Entries(Vector& v, Eigen::Index n, Eigen::Index capacity, const char* what) {
+    if (r_.GetEntries(v.size() > 0 ? v.data() : nullptr, capacity, what) != n) {
+      Fail(std::string("replay buffer ") + what + " size differs");
+    }
   }
   [[noreturn]] void Fail(const std::string& why) const { r_.Fail(why); }
   Reader& reader() { return r_; }
@@ -229,7 +254,8 @@ void VisitPair(Archive& a, DdpgAgent& pair, const char* name, CheckpointKind kin
   // read. Loading: a storage of the buffer's capacity, filled from the file.
   ReplayBuffer::Storage loaded;
   ReplayBuffer::Storage& st = Archive::kLoading ? loaded : const_cast<ReplayBuffer::Storage&>(buffer.storage());
-  if constexpr (Archive::kLoading) {
+  // Allocated only to be restored: a policy's load reads past the buffer.
+  if (Archive::kLoading && restore_buffer) {
     st.states = Matrix::Zero(buffer.state_size(), buffer.capacity());
     st.actions = Matrix::Zero(buffer.action_size(), buffer.capacity());
     st.rewards = Vector::Zero(buffer.capacity());
@@ -246,12 +272,13 @@ void VisitPair(Archive& a, DdpgAgent& pair, const char* name, CheckpointKind kin
     st.head = head;
     st.size = size;
   }
-  a.Columns(st.states, size, "states");
-  a.Columns(st.actions, size, "actions");
-  a.Entries(st.rewards, size, "rewards");
-  a.Entries(st.terminals, size, "terminals");
-  a.Columns(st.next_states, size, "next states");
-  a.Entries(st.discounts, size, "discounts");
+  const Eigen::Index capacity = buffer.capacity();
+  a.Columns(st.states, size, buffer.state_size(), capacity, "states");
+  a.Columns(st.actions, size, buffer.action_size(), capacity, "actions");
+  a.Entries(st.rewards, size, capacity, "rewards");
+  a.Entries(st.terminals, size, capacity, "terminals");
+  a.Columns(st.next_states, size, buffer.state_size(), capacity, "next states");
+  a.Entries(st.discounts, size, capacity, "discounts");
   if constexpr (Archive::kLoading) {
     if (!restore_buffer) return;
     try {
@@ -266,6 +293,14 @@ void VisitPair(Archive& a, DdpgAgent& pair, const char* name, CheckpointKind kin
 std::string ReadPayload(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CheckpointError("checkpoint '" + path + "': cannot open");
+  // The largest a config can make (two buffers of 4 M transitions, their
+  // networks) is well under this; a larger file is not read into memory.
+  std::error_code error;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
+  if (!error && bytes > kMaxCheckpointBytes) {
+    throw CheckpointError("checkpoint '" + path + "': " + std::to_string(bytes) + " bytes, beyond the " +
+                          std::to_string(kMaxCheckpointBytes) + " any config can make");
+  }
   std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::size_t header = sizeof(kMagic) + sizeof(std::uint32_t) + 2 * sizeof(std::uint64_t);
   if (all.empty()) throw CheckpointError("checkpoint '" + path + "': empty file");

@@ -28,6 +28,9 @@ Grant GrantOf(Role role) {
     case Role::kObserver:
       return {{},
               {StateTopic::kName, StatusTopic::kName, MetricsTopic::kName, DisturbanceTopic::kName, CommandTopic::kName, ResetTopic::kName, ReferenceTopic::kName}};
+    case Role::kViewer:
+      return {{DisturbanceTopic::kName},
+              {StateTopic::kName, StatusTopic::kName, MetricsTopic::kName, DisturbanceTopic::kName, ReferenceTopic::kName}};
   }
   return {};
 }
@@ -45,15 +48,16 @@ std::string ToString(Role role) {
     case Role::kAgent: return "agent";
     case Role::kInjector: return "injector";
     case Role::kObserver: return "observer";
+    case Role::kViewer: return "viewer";
   }
   return "?";
 }
 
 Role ParseRole(const std::string& text, const std::string& option) {
-  for (Role role : {Role::kTwin, Role::kAgent, Role::kInjector, Role::kObserver}) {
+  for (Role role : {Role::kTwin, Role::kAgent, Role::kInjector, Role::kObserver, Role::kViewer}) {
     if (text == ToString(role)) return role;
   }
-  throw std::invalid_argument(option + " '" + text + "': expected twin, agent, injector or observer");
+  throw std::invalid_argument(option + " '" + text + "': expected twin, agent, injector, observer or viewer");
 }
 
 SecurityFiles Security::Files() const {

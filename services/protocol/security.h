@@ -21,10 +21,12 @@ namespace armtwin::services {
 ///   agent     publishes command, reset, metrics, disturbance (its
 ///             scenario's) and reference; subscribes to state and status;
 ///   injector  publishes disturbance; subscribes to state and status;
-///   observer  publishes nothing; subscribes to every armtwin topic.
-enum class Role { kTwin, kAgent, kInjector, kObserver };
+///   observer  publishes nothing; subscribes to every armtwin topic;
+///   viewer    twin_view: publishes disturbance (its form's); subscribes to
+///             state, status, metrics, disturbance and reference.
+enum class Role { kTwin, kAgent, kInjector, kObserver, kViewer };
 std::string ToString(Role role);
-/// "twin", "agent", "injector" or "observer"; throws std::invalid_argument
+/// "twin", "agent", "injector", "observer" or "viewer"; throws std::invalid_argument
 /// naming `option` otherwise.
 Role ParseRole(const std::string& text, const std::string& option);
 

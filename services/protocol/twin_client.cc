@@ -124,13 +124,29 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
                            what + " (episode " + std::to_string(episode) + ", step " + std::to_string(step) +
                            ") and the episode it belongs to are lost");
   };
+  const auto refused = [&](const std::string& why) {
+    return TwinUnavailable("twin '" + twin_id_ + "': the state answering the " + what + " (episode " +
+                           std::to_string(episode) + ", step " + std::to_string(step) + ") " + why +
+                           "; nothing was taken from it, and the twin is treated as lost");
+  };
   dds::ConditionSeq active;
   while (true) {
     msg::JointState state;
     dds::SampleInfo info;
     while (states_.Take(&state, &info)) {
       if (state.twin_id().to_string() == twin_id_ && state.episode() == episode && Answers(state, step)) {
-        if (twin_ && !SameParticipant(info.publication_handle, *twin_)) throw restarted();
+        if (twin_ && !SameParticipant(info.publication_handle, *twin_)) {
+          // Another twin_service's status under this id says restarted;
+          // without one, a foreign writer speaks for the twin.
+          bool other_twin = false;
+          DrainStatus(&rejections, &other_twin);
+          if (other_twin) throw restarted();
+          throw refused("came from a participant that is not the twin_service this client found (a restart "
+                        "not yet announced, or a foreign writer under its id)");
+        }
+        // A twin never publishes a non-finite state (twin_server.cc); one
+        // that says it is not a twin to learn from.
+        if (!AllFinite(state)) throw refused("holds a non-finite value");
         last_state_ = state;
         DrainStatus(&rejections);
         return last_state_;

@@ -61,8 +61,8 @@ int Run(int argc, char** argv) {
                  "/?token=SECRET once, or send Authorization: Bearer SECRET)")
       ->check(CLI::ExistingFile);
   app.add_option("--security", security_dir,
-                 "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): read as the observer "
-                 "role, send the form's disturbances as the injector");
+                 "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): its viewer role reads "
+                 "what the page shows and sends the form's disturbances");
   app.add_option("--config", config_path, "YAML with an arm: section (the arm the twins run)");
   app.add_option("--max-rate", max_rate, "states a second sent to each page, at most")
       ->check(CLI::Range(1.0, 1000.0))
@@ -77,7 +77,7 @@ int Run(int argc, char** argv) {
                                 " serves beyond this host, and the page can inject disturbances: give --token-file "
                                 "FILE (a secret every request must carry), or tunnel the port (docs/twin_view.md)");
   }
-  SetProcessSecurity(SecurityFor(Role::kObserver, security_dir));
+  SetProcessSecurity(SecurityFor(Role::kViewer, security_dir));
   TwinViewOptions options;
   options.domain = domain;
   if (!config_path.empty()) options.model = sim::LoadArmModel(config_path);

@@ -21,17 +21,6 @@ namespace dds = eprosima::fastdds::dds;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-std::unique_ptr<Participant> InjectorParticipant(int domain) {
-  const auto& security = ProcessSecurity();
-  if (!security) return nullptr;
-  return std::make_unique<Participant>(domain, "twin_view:injector", Security{security->dir, Role::kInjector});
-}
-
-std::optional<Security> AsObserver() {
-  const auto& security = ProcessSecurity();
-  if (!security) return std::nullopt;
-  return Security{security->dir, Role::kObserver};
-}
 
 std::string ShapeName(msg::DisturbanceShape shape) {
   const std::optional<sim::DisturbanceShape> known = FromShapeMessage(shape);
@@ -56,14 +45,13 @@ T Field(const json& body, const char* name) {
 
 TwinView::TwinView(const TwinViewOptions& options)
     : options_(options),
-      observer_(options.domain, "twin_view", AsObserver()),
-      injector_(InjectorParticipant(options.domain)),
+      observer_(options.domain, "twin_view", ProcessSecurity()),
       statuses_(observer_),
       states_(observer_),
       metrics_(observer_),
       disturbances_(observer_),
       references_(observer_),
-      writer_(injector_ ? *injector_ : observer_) {}
+      writer_(observer_) {}
 
 void TwinView::Run(const std::atomic<bool>& stop) {
   dds::WaitSet waitset;

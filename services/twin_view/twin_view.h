@@ -38,8 +38,9 @@ struct TwinViewOptions {
 
 class TwinView {
  public:
-  /// Joins `options.domain`: as the observer role, and as the injector for
-  /// the form, when the process runs secured (ProcessSecurity()).
+  /// Joins `options.domain`, secured as ProcessSecurity() says (the viewer
+  /// role: one identity that reads what the page shows and sends the
+  /// form's disturbances).
   explicit TwinView(const TwinViewOptions& options);
 
   /// Takes the DDS samples as they come, until `stop`.
@@ -100,7 +101,6 @@ class TwinView {
 
   TwinViewOptions options_;
   Participant observer_;
-  std::unique_ptr<Participant> injector_;  // secured: its own identity
   StatusReader statuses_;
   StateReader states_;
   MetricsReader metrics_;

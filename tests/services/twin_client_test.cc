@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <thread>
@@ -108,6 +109,62 @@ TEST(TwinClientTest, SaysWhenNoStatusOfTheTwinWasHeard) {
   EXPECT_NE(what.find("no twin 'armZ' answered on DDS domain 78 within 1000 ms: no status of it was heard"),
             std::string::npos)
       << what;
+}
+
+// A state the agent must not learn from: a non-finite one from the twin
+// itself, or one under the twin's id from another participant (a spoofed
+// twin). Each is refused by name, and the twin treated as lost, instead of
+// reaching the replay buffer (domain 139).
+TEST(TwinClientTest, NonFiniteAndForeignStatesAreRefusedByName) {
+  constexpr int kOwnDomain = 139;
+  Participant twin_participant(kOwnDomain, "bare twin armN");
+  StateWriter states(twin_participant);
+  StatusWriter statuses(twin_participant);
+  CommandReader commands(twin_participant, "armN");
+  ResetReader resets(twin_participant, "armN");
+  statuses.Write(TwinStatus("armN"));
+  Participant client_participant(kOwnDomain, "client");
+  TwinClient client(client_participant, "armN", 3000ms);
+  client.WaitForTwin();
+  const auto refusal = [&](std::uint32_t episode) {
+    msg::EpisodeReset reset;
+    reset.episode(episode);
+    try {
+      client.Reset(reset);
+    } catch (const TwinUnavailable& e) {
+      return std::string(e.what());
+    }
+    return std::string("taken");
+  };
+  // The twin's own answer to a reset, with a NaN in it (written ahead: the
+  // client takes the states that came).
+  msg::JointState nan;
+  nan.twin_id("armN");
+  nan.episode(1);
+  nan.step(0);
+  nan.q({0.0, std::numeric_limits<double>::quiet_NaN(), 0.0});
+  states.Write(nan);
+  std::this_thread::sleep_for(200ms);
+  std::string what = refusal(1);
+  EXPECT_NE(what.find("holds a non-finite value"), std::string::npos) << what;
+  EXPECT_NE(what.find("treated as lost"), std::string::npos) << what;
+  // A finite answer under the twin's id from a participant that is not the
+  // twin's.
+  Participant spoof(kOwnDomain, "spoof");
+  StateWriter spoofed(spoof);
+  ASSERT_TRUE(spoofed.WaitForReaders(1, 30000ms));
+  msg::JointState fine = nan;
+  fine.episode(2);
+  fine.q({0.0, 0.0, 0.0});
+  spoofed.Write(fine);
+  std::this_thread::sleep_for(200ms);
+  what = refusal(2);
+  EXPECT_NE(what.find("not the twin_service this client found"), std::string::npos) << what;
+  // The twin's own finite answer is taken.
+  fine.episode(3);
+  states.Write(fine);
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(refusal(3), "taken");
 }
 
 }  // namespace

@@ -515,6 +515,40 @@ TEST(TwinServiceTest, ResetCarriesThePeriodAndTheDriftedModel) {
   }
 }
 
+// A reset's period too short to count in used to pass, and the realtime
+// loop then spun on it for good (100 % CPU, deaf to SIGTERM): refused now,
+// by name, and the twin runs on and stops when told.
+TEST(TwinServiceTest, ARealtimeResetTooShortToCountInIsRefused) {
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 138, "arm0", {"--mode", "realtime"});
+  Participant participant(138, "test");
+  TwinClient client(participant, "arm0", 5s);
+  StateReader states(participant);
+  client.WaitForTwin();
+  std::uint64_t rejections = client.last_status().rejections();
+  msg::EpisodeReset reset = MakeReset(1);
+  reset.twin_id("arm0");
+  reset.control_period(1e-10);
+  std::optional<msg::ServiceStatus> status;
+  for (int i = 0; i < 150 && !status; ++i) {
+    client.SendRaw(reset);
+    status = client.WaitForRejection(rejections, 20ms);
+  }
+  ASSERT_TRUE(status.has_value()) << twin.log();
+  EXPECT_NE(status->last_rejection().to_string().find("control_period"), std::string::npos) << status->last_rejection().to_string();
+  EXPECT_EQ(status->resets_accepted(), 0u);
+  // Still on the clock: new states keep coming.
+  msg::JointState s;
+  while (states.Take(&s)) {
+  }
+  int fresh = 0;
+  for (int i = 0; i < 100 && fresh < 10; ++i, std::this_thread::sleep_for(10ms)) {
+    while (states.Take(&s)) ++fresh;
+  }
+  EXPECT_GE(fresh, 10) << twin.log();
+  EXPECT_EQ(twin.Stop(SIGTERM, 3000ms), 0) << twin.log();
+}
+
 // Realtime mode, as behaviour (its rate and jitter are dds_bench's to
 // measure): it advances on its own, step after step, holds the last
 // command, and counts the deadlines it misses in its status.

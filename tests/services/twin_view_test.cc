@@ -89,6 +89,14 @@ std::optional<std::vector<std::string>> Listed(int port) {
   return ids;
 }
 
+// Waits up to 30 s for twin_view to list arm0 (its status heard).
+bool ListsArm0(int port) {
+  for (int i = 0; i < 300; ++i, std::this_thread::sleep_for(100ms)) {
+    if (Listed(port) == std::optional(std::vector<std::string>{"arm0"})) return true;
+  }
+  return false;
+}
+
 // The demonstrations of a page on another site (CSRF), a rebound DNS name,
 // oversized and wrongly typed bodies: each refused, with a reason, and the
 // page's own request still taken.
@@ -100,6 +108,7 @@ TEST(TwinViewTest, OnlyItsOwnPageMayPoke) {
   const std::optional<std::string> token = PageToken(port);
   ASSERT_TRUE(token.has_value()) << view.log();
   EXPECT_EQ(token->size(), 32u);
+  ASSERT_TRUE(ListsArm0(port)) << view.log();
   httplib::Client client("127.0.0.1", port);
   const std::string origin = "http://127.0.0.1:" + std::to_string(port);
 
@@ -266,10 +275,7 @@ TEST(TwinViewTest, NamesThatAreNotUtf8NeitherCrashNorShow) {
   Process view("twin_view", {"--domain", "149", "--port", std::to_string(port)}, dir + "/view.log");
   ASSERT_TRUE(PageToken(port).has_value()) << view.log();
   // The twin's status reaches twin_view before anything hostile is sent.
-  for (int i = 0; i < 300 && Listed(port) != std::optional(std::vector<std::string>{"arm0"}); ++i) {
-    std::this_thread::sleep_for(100ms);
-  }
-  ASSERT_EQ(Listed(port), std::optional(std::vector<std::string>{"arm0"})) << view.log();
+  ASSERT_TRUE(ListsArm0(port)) << view.log();
   {
     Participant participant(149, "hostile");
     DisturbanceWriter disturbances(participant);

@@ -199,15 +199,15 @@ TEST(CheckpointTest, ALeftoverTemporaryDoesNotConfuseLoading) {
   LoadCheckpoint(path, loaded);
   EXPECT_EQ(loaded.episodes(), 1);
   EXPECT_THROW(LoadCheckpoint(dead, loaded), CheckpointError);
-  // The next save writes over this process's own leftover and renames it.
+  // The next save writes a temporary of its own (a fresh name, never one
+  // found in place) and renames it.
   t.TrainEpisode();
   SaveCheckpoint(path, t, kConfig, CheckpointKind::kFull);
-  EXPECT_FALSE(fs::exists(live));
+  EXPECT_EQ(Bytes(live), "half");
   Trainer later(config, Loose(), env);
   LoadCheckpoint(path, later);
   EXPECT_EQ(later.episodes(), 2);
   // Only the dead writer's temporary is stale.
-  std::ofstream(live, std::ios::binary) << "half";
   EXPECT_EQ(util::RemoveStaleTemporaries(dir), 1);
   EXPECT_FALSE(fs::exists(dead));
   EXPECT_TRUE(fs::exists(live));
@@ -267,8 +267,63 @@ TEST(CheckpointTest, AReplayPartLargerThanTheBuffersCapacityIsRefused) {
   } catch (const CheckpointError& e) {
     message = e.what();
   }
-  EXPECT_TRUE(testing::Contains(message, "replay buffer rewards size differs")) << message;
+  // Refused at the first part that disagrees with the size it claims.
+  EXPECT_TRUE(testing::Contains(message, "replay buffer states size differs")) << message;
   EXPECT_EQ(trainer.pair2().buffer().size(), 0);
+}
+
+// A count so large that its size in bytes wraps to a few (2^62 floats are
+// 2^64 bytes, 0 mod 2^64) is refused as truncated, before any allocation.
+TEST(CheckpointTest, ACountWhoseSizeWrapsIsRefusedBeforeAnyAllocation) {
+  const TrainingConfig config = ParseTrainingConfig(kConfig);
+  InProcessEnvironment env(Loose(), sim::TwinConfig{});
+  Trainer trainer(config, Loose(), env);
+  const std::string state = SaveTrainerState(trainer);
+  // Pair 2's discounts' count is the last field (its buffer is empty).
+  std::string crafted = state.substr(0, state.size() - 8);
+  const std::uint64_t wraps = std::uint64_t{1} << 62;
+  crafted.append(reinterpret_cast<const char*>(&wraps), 8);
+  std::string message = "accepted";
+  try {
+    RestoreTrainerState(crafted, trainer);
+  } catch (const CheckpointError& e) {
+    message = e.what();
+  }
+  EXPECT_TRUE(testing::Contains(message, "replay buffer discounts size differs")) << message;
+  // And a vector of the networks' parameters claiming as much.
+  std::string params = state;
+  // The first network's layer count (4: input, 64, 64, output), then its
+  // sizes, then its parameter count.
+  std::string hidden(8, '\0');
+  hidden[0] = 64;
+  const std::size_t at = params.find(hidden + hidden);
+  ASSERT_NE(at, std::string::npos);
+  message = "accepted";
+  try {
+    std::memcpy(params.data() + at + 3 * 8, &wraps, 8);
+    RestoreTrainerState(params, trainer);
+  } catch (const CheckpointError& e) {
+    message = e.what();
+  }
+  EXPECT_TRUE(testing::Contains(message, "truncated: a vector of 4611686018427387904 floats")) << message;
+}
+
+// No config, a checkpoint's included, can ask for more memory than a
+// machine has: the buffer and the networks are bounded.
+TEST(CheckpointTest, AConfigCannotAskForAnAbsurdBuffer) {
+  std::string config = kConfig;
+  const std::string small = "buffer_size: 5000, warmup_steps: 50, td3: true";
+  config.replace(config.find(small), small.size(), "buffer_size: 5000000, warmup_steps: 50, td3: true");
+  try {
+    ParseTrainingConfig(config);
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(testing::Contains(e.what(), "pair1.buffer_size")) << e.what();
+    EXPECT_TRUE(testing::Contains(e.what(), "4000000")) << e.what();
+  }
+  config = kConfig;
+  config.replace(config.find("td3: true}"), 10, "td3: true, hidden: [100000000]}");
+  EXPECT_THROW(ParseTrainingConfig(config), std::invalid_argument);
 }
 
 }  // namespace
