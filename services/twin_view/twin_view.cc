@@ -274,7 +274,7 @@ std::optional<json> TwinView::ReferenceAfter(const std::string& id, std::uint64_
   return json{{"twin", id}, {"episode", r.episode()}, {"trajectory", r.trajectory().to_string()}, {"points", points}};
 }
 
-TwinView::Sent TwinView::Disturb(const json& body, std::chrono::milliseconds timeout) {
+msg::Disturbance TwinView::ParseDisturb(const json& body, const sim::ArmModel& model) {
   const std::string twin = Field<std::string>(body, "twin");
   sim::CheckId(twin, "twin");
   // The body is a sim::DisturbanceRequest beside its twin: its fields, and
@@ -286,11 +286,11 @@ TwinView::Sent TwinView::Disturb(const json& body, std::chrono::milliseconds tim
   // The twin's own check, so that the page hears of a bad input at once
   // (the twin would reject it all the same). The step and period only place
   // a `now` window, which the twin places itself on its own clock.
-  sim::ToProfile(request, 0, 1.0, options_.model.max_disturbance);
-  return Publish(twin, ToDisturbanceMessage(twin, request), timeout);
+  sim::ToProfile(request, 0, 1.0, model.max_disturbance);
+  return ToDisturbanceMessage(twin, request);
 }
 
-TwinView::Sent TwinView::Cancel(const json& body, std::chrono::milliseconds timeout) {
+msg::Disturbance TwinView::ParseCancel(const json& body) {
   const std::string twin = Field<std::string>(body, "twin");
   sim::CheckId(twin, "twin");
   const bool all = body.contains("all") && Field<bool>(body, "all");
@@ -301,7 +301,17 @@ TwinView::Sent TwinView::Cancel(const json& body, std::chrono::milliseconds time
   d.disturbance_id(id);
   d.cancel(true);
   CheckCancel(d);
-  return Publish(twin, d, timeout);
+  return d;
+}
+
+TwinView::Sent TwinView::Disturb(const json& body, std::chrono::milliseconds timeout) {
+  const msg::Disturbance d = ParseDisturb(body, options_.model);
+  return Publish(d.twin_id().to_string(), d, timeout);
+}
+
+TwinView::Sent TwinView::Cancel(const json& body, std::chrono::milliseconds timeout) {
+  const msg::Disturbance d = ParseCancel(body);
+  return Publish(d.twin_id().to_string(), d, timeout);
 }
 
 TwinView::Sent TwinView::Publish(const std::string& twin, const msg::Disturbance& message,

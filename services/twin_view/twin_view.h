@@ -75,6 +75,12 @@ class TwinView {
   Sent Disturb(const nlohmann::json& body, std::chrono::milliseconds timeout);
   Sent Cancel(const nlohmann::json& body, std::chrono::milliseconds timeout);
 
+  /// The message Disturb() (or Cancel()) publishes for `body`, checked by
+  /// the twin's rules for `model`'s arm; throws std::invalid_argument
+  /// naming the field otherwise. Pure: no DDS (the fuzz target's entry).
+  static msg::Disturbance ParseDisturb(const nlohmann::json& body, const sim::ArmModel& model);
+  static msg::Disturbance ParseCancel(const nlohmann::json& body);
+
   /// The joint positions of the arm at `q`: base, shoulder (joint 2),
   /// elbow (joint 3), tip; world frame, m.
   static nlohmann::json JointPositions(const sim::ArmModel& model, const sim::Vector3& q);

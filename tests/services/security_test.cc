@@ -73,7 +73,7 @@ std::optional<TwinStatus> SecuredStatus(const std::string& dir, int domain, cons
 TEST(SecurityTest, MakePkiMakesEveryRolesFilesAndRefusesToOverwrite) {
   const std::string dir = TestDir();
   ASSERT_EQ(MakePki(dir + "/pki"), 0) << ReadText(dir + "/pki.log");
-  for (Role role : {Role::kTwin, Role::kAgent, Role::kInjector, Role::kObserver}) {
+  for (Role role : {Role::kTwin, Role::kAgent, Role::kInjector, Role::kObserver, Role::kViewer}) {
     EXPECT_NO_THROW(services::SecurityFor(role, dir + "/pki")) << services::ToString(role);
     // Each role's permissions are signed by the CA and for its own subject.
     const std::string role_dir = dir + "/pki/" + services::ToString(role);
@@ -83,6 +83,21 @@ TEST(SecurityTest, MakePkiMakesEveryRolesFilesAndRefusesToOverwrite) {
     EXPECT_TRUE(Contains(ReadText(role_dir + "/permissions.xml"),
                          "<subject_name>CN=armtwin " + services::ToString(role) + ",O=armtwin</subject_name>"));
   }
+  // The CA's key is beside the directory the services load, never in it:
+  // the only private keys in pki/ are the roles' own, each 0600.
+  namespace fs = std::filesystem;
+  for (const auto& entry : fs::recursive_directory_iterator(dir + "/pki")) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_NE(name, "ca.key") << entry.path();
+    if (name == "key.pem") {
+      EXPECT_EQ(fs::status(entry.path()).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write)
+          << entry.path();
+    }
+  }
+  ASSERT_TRUE(fs::exists(dir + "/pki.ca/ca.key"));
+  EXPECT_EQ(fs::status(dir + "/pki.ca").permissions() & fs::perms::all, fs::perms::owner_all);
+  EXPECT_NE(MakePki(dir + "/inside", "--ca-dir '" + dir + "/inside/ca'"), 0);
+  EXPECT_TRUE(Contains(ReadText(dir + "/inside.log"), "inside")) << ReadText(dir + "/inside.log");
   const std::string ca = ReadText(dir + "/pki/ca.pem");
   const std::string twin_cert = ReadText(dir + "/pki/twin/cert.pem");
   // Not over a domain's files, but --renew keeps the CA and issues anew.
@@ -92,6 +107,15 @@ TEST(SecurityTest, MakePkiMakesEveryRolesFilesAndRefusesToOverwrite) {
   ASSERT_EQ(MakePki(dir + "/pki", "--renew"), 0) << ReadText(dir + "/pki.log");
   EXPECT_EQ(ReadText(dir + "/pki/ca.pem"), ca);
   EXPECT_NE(ReadText(dir + "/pki/twin/cert.pem"), twin_cert);
+  // An older directory with its CA key inside: --renew moves it out.
+  fs::create_directories(dir + "/pki/private");
+  fs::rename(dir + "/pki.ca/ca.key", dir + "/pki/private/ca.key");
+  fs::remove_all(dir + "/pki.ca");
+  ASSERT_EQ(MakePki(dir + "/pki", "--renew"), 0) << ReadText(dir + "/pki.log");
+  EXPECT_TRUE(Contains(ReadText(dir + "/pki.log"), "moved the CA's key out")) << ReadText(dir + "/pki.log");
+  EXPECT_FALSE(fs::exists(dir + "/pki/private"));
+  EXPECT_TRUE(fs::exists(dir + "/pki.ca/ca.key"));
+  EXPECT_EQ(ReadText(dir + "/pki/ca.pem"), ca);
   EXPECT_NE(MakePki(dir + "/bad", "--domains 3-300"), 0);
   EXPECT_TRUE(Contains(ReadText(dir + "/bad.log"), "--domains '3-300'")) << ReadText(dir + "/bad.log");
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad"));
@@ -312,9 +336,9 @@ std::optional<std::vector<std::string>> Listed(int port, std::chrono::millisecon
   return ids;
 }
 
-// twin_view on a secured domain reads as an observer and sends its form's
-// disturbances as an injector; an open one sees no twin.
-TEST(SecurityTest, TwinViewReadsAsAnObserverAndInjectsAsAnInjector) {
+// twin_view on a secured domain reads and sends its form's disturbances as
+// the viewer role, one identity; an open one sees no twin.
+TEST(SecurityTest, TwinViewReadsAndInjectsAsTheViewer) {
   const std::string dir = TestDir();
   ASSERT_EQ(MakePki(dir + "/pki"), 0);
   Process twin("twin_service", {"--domain", "106", "--mode", "realtime", "--security", dir + "/pki"},
