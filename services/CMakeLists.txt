@@ -63,11 +63,16 @@ target_link_libraries(armtwin_twinctl
 add_executable(twinctl twinctl/main.cc)
 target_link_libraries(twinctl PRIVATE armtwin_twinctl spdlog::spdlog armtwin_warnings)
 
-add_executable(twin_view twin_view/main.cc twin_view/http_guard.cc twin_view/http_server.cc twin_view/twin_view.cc)
+# twin_view's DDS side and its HTTP rules, a library of their own so that
+# the fuzz target (fuzz/twin_view_request_fuzzer.cc) runs the code twin_view runs.
+add_library(armtwin_twin_view STATIC twin_view/http_guard.cc twin_view/twin_view.cc)
+target_include_directories(armtwin_twin_view PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(armtwin_twin_view PUBLIC armtwin_protocol spdlog::spdlog nlohmann_json::nlohmann_json
+  PkgConfig::HTTPLIB PRIVATE armtwin_warnings)
+add_executable(twin_view twin_view/main.cc twin_view/http_server.cc)
 target_compile_definitions(twin_view PRIVATE
   ARMTWIN_TWIN_VIEW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/twin_view/web")
-target_link_libraries(twin_view PRIVATE armtwin_protocol CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
-  PkgConfig::HTTPLIB armtwin_warnings)
+target_link_libraries(twin_view PRIVATE armtwin_twin_view CLI11::CLI11 armtwin_warnings)
 # The page, next to the executables (twin_view serves it from there).
 configure_file(twin_view/web/index.html ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/index.html COPYONLY)
 configure_file(twin_view/web/app.js ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/app.js COPYONLY)

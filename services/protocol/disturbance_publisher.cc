@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "util/text.h"
+
 namespace armtwin::services {
 
 std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, const msg::ServiceStatus& now,
@@ -24,7 +26,7 @@ std::optional<DisturbanceVerdict> VerdictOf(const msg::ServiceStatus& before, co
   verdict.status = now;
   if (now.disturbances_rejected() > before.disturbances_rejected()) {
     verdict.outcome = DisturbanceVerdict::Outcome::kRejected;
-    verdict.reason = now.last_rejection().to_string();
+    verdict.reason = util::Printable(now.last_rejection().to_string(), 500);
   } else {
     verdict.outcome = DisturbanceVerdict::Outcome::kAccepted;
   }

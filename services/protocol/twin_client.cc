@@ -6,6 +6,7 @@
 
 #include "services/protocol/convert.h"
 #include "sim/id.h"
+#include "util/text.h"
 
 namespace armtwin::services {
 namespace {
@@ -160,13 +161,13 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
     const auto now = Clock::now();
     if (rejected_at && now - *rejected_at > kRejectionGrace) {
       throw InputRejected(std::string(what) + " rejected by twin '" + twin_id_ +
-                          "': " + last_status_.last_rejection().to_string());
+                          "': " + util::Printable(last_status_.last_rejection().to_string(), 500));
     }
     if (now >= deadline) {
       std::string message = "twin '" + twin_id_ + "' did not answer the " + what + " (episode " +
                             std::to_string(episode) + ", step " + std::to_string(step) + ") within " +
                             std::to_string(timeout_.count()) + " ms";
-      const std::string last_rejection = last_status_.last_rejection().to_string();
+      const std::string last_rejection = util::Printable(last_status_.last_rejection().to_string(), 500);
       if (!last_rejection.empty()) message += "; its last rejection: " + last_rejection;
       throw TwinUnavailable(message);
     }

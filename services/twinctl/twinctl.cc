@@ -21,6 +21,7 @@
 #include "sim/id.h"
 #include "sim/replay.h"
 #include "sim/twin_session.h"
+#include "util/text.h"
 
 namespace armtwin::services {
 namespace {
@@ -70,9 +71,9 @@ std::string Describe(const msg::ServiceStatus& s) {
       << s.disturbances_rejected() << " rejected) missed " << s.missed_deadlines() << " stale "
       << s.stale_periods();
   if (!s.last_disturbance_id().to_string().empty()) {
-    out << " last disturbance '" << s.last_disturbance_id().to_string() << "'";
+    out << " last disturbance '" << util::Printable(s.last_disturbance_id().to_string(), 80) << "'";
   }
-  if (!s.last_rejection().to_string().empty()) out << " | last rejection: " << s.last_rejection().to_string();
+  if (!s.last_rejection().to_string().empty()) out << " | last rejection: " << util::Printable(s.last_rejection().to_string(), 500);
   return out.str();
 }
 
