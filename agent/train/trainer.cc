@@ -154,9 +154,17 @@ const sim::Trajectory& Trainer::TrainingTrajectory(int stage) {
 }
 
 std::optional<double> Trainer::TrainingDelay(const StageConfig& sc) {
-  const std::vector<double>& delays = sc.command_delays;
-  if (delays.empty()) return std::nullopt;
-  if (delays.size() == 1) return delays.front();
+  if (sc.command_delays.empty()) return std::nullopt;
+  if (sc.command_delays.size() == 1) return sc.command_delays.front();
+  std::vector<double> delays = sc.command_delays;
+  if (sc.command_delay_ramp > 0 && stage_episodes_ < sc.command_delay_ramp) {
+    const double largest = *std::max_element(delays.begin(), delays.end());
+    const double reach = largest * static_cast<double>(stage_episodes_) / sc.command_delay_ramp;
+    const double smallest = *std::min_element(delays.begin(), delays.end());
+    delays.erase(std::remove_if(delays.begin(), delays.end(),
+                                [&](double d) { return d > std::max(reach, smallest); }),
+                 delays.end());
+  }
   const auto n = static_cast<std::int64_t>(delays.size());
   const auto pick = std::min<std::int64_t>(n - 1, static_cast<std::int64_t>(rng_.Uniform() * static_cast<double>(n)));
   return delays[static_cast<std::size_t>(pick)];

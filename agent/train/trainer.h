@@ -80,6 +80,12 @@ struct StageConfig {
   /// several for a draw per training episode (uniform, from the run's
   /// generator); the checks run with the largest. Empty: the twin's own.
   std::vector<double> command_delays;
+  /// A curriculum on the delay: over the stage's first `command_delay_ramp`
+  /// episodes a training episode draws only among the command_delays up to
+  /// the largest × episode / ramp (the smallest at least), so that a policy
+  /// that tracks on time meets a period of delay a little at a time. 0: the
+  /// whole list from the first episode.
+  int command_delay_ramp = 0;
   /// Stage 1 only: pair 2 (the yaw) acts and learns in it too, as in stage
   /// 2 (sequential training's stage 1 has it idle). A load about the base
   /// axis spins an idle yaw: with loads on every channel both pairs must
@@ -114,6 +120,7 @@ struct StageConfig {
     a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
     a->Visit("command_delays", &command_delays);
+    a->Visit("command_delay_ramp", &command_delay_ramp, Range::AtLeast(0.0).Says(">= 0 episodes (0: none)"));
     a->Visit("both_pairs", &both_pairs);
   }
 };

@@ -466,6 +466,23 @@ TEST(TrainerTest, BothPairsLearnInStageOneWhenAskedAndDelaysReachTheResets) {
   std::set<double> drawn;
   for (int i = 0; i < 60; ++i) drawn.insert(*both.TrainingDelay(several));
   EXPECT_EQ(drawn, (std::set<double>{0.0, 0.005, 0.01}));
+  // A ramp: the draw reaches the largest delay only after its episodes.
+  StageConfig ramp = several;
+  ramp.command_delay_ramp = 2 * both.stage_episodes() + 4;
+  const auto draws = [&] {
+    std::set<double> got;
+    for (int i = 0; i < 60; ++i) got.insert(*both.TrainingDelay(ramp));
+    return got;
+  };
+  const double reach = 0.01 * both.stage_episodes() / ramp.command_delay_ramp;
+  std::set<double> expected;
+  for (double d : several.command_delays) {
+    if (d <= std::max(reach, 0.0)) expected.insert(d);
+  }
+  EXPECT_EQ(draws(), expected);
+  EXPECT_LT(expected.size(), 3u);
+  ramp.command_delay_ramp = both.stage_episodes();  // over: the whole list
+  EXPECT_EQ(draws(), (std::set<double>{0.0, 0.005, 0.01}));
   c.stage2.command_delays = {-0.01};
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(c); }), "stage2.command_delays"));
 }
