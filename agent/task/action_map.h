@@ -48,6 +48,11 @@ struct ActionConfig {
   /// filling it with a base that has spun away. Evaluations never stop on
   /// it. (dim 3)
   sim::Vector3 termination_error = sim::Vector3::Zero();
+  /// Where an increment is added, between the torque that acted during the
+  /// last period (0, the default) and the last command (1): the base is
+  /// applied + b · (command − applied). The two are one without a delay;
+  /// a period late the torque that acted is the command before the last.
+  double increment_base = 0.0;
 
   /// Its keys in `task:` (util/schema.h).
   template <typename Archive>
@@ -57,6 +62,7 @@ struct ActionConfig {
     a->Visit("action_linear_fraction", &linear_fraction, Range::OpenClosed(0.0, 1.0));
     a->Visit("action_increment", &increment, Range::AtLeast(0.0, "N*m"));
     a->Visit("termination_error", &termination_error, Range::AtLeast(0.0, "rad"));
+    a->Visit("action_increment_base", &increment_base, Range::Closed(0.0, 1.0));
   }
 };
 
@@ -75,6 +81,14 @@ sim::Vector3 ShapedTorque(const ActionConfig& config, const sim::Vector3& actor_
 /// within ±scale; at the others, ShapedTorque().
 sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
                            const sim::Vector3& last_torque);
+
+/// The torque the increments add to (ActionConfig::increment_base), from
+/// the torque that acted during the last period and the last command.
+inline sim::Vector3 IncrementBase(const ActionConfig& config, const sim::Vector3& applied,
+                                  const sim::Vector3& commanded) {
+  if (config.increment_base == 0.0) return applied;  // bit for bit the default
+  return applied + config.increment_base * (commanded - applied);
+}
 
 /// The first joint whose tracking error (rad, dim 3) is beyond
 /// config.termination_error, as a training episode's terminal state.

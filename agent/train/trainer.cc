@@ -264,7 +264,8 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
     const Vector a1 = pair1_->Act(task.state1(), false, rng_);
     const Vector a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_) : Vector(Vector::Zero(kPair2.size()));
-    return CommandTorque(config_.action, JointTorque(a1, a2), task.last_torque());
+    return CommandTorque(config_.action, JointTorque(a1, a2),
+                         IncrementBase(config_.action, task.last_torque(), task.last_command()));
   };
 }
 
@@ -313,7 +314,9 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
       s2[k] = tasks[k]->state2();
       a1[k] = pair1_->Act(s1[k], true, rng_, stream);
       if (pair2_acts) a2[k] = pair2_->Act(s2[k], true, rng_, stream);
-      const sim::Vector3 torque = CommandTorque(config_.action, JointTorque(a1[k], a2[k]), tasks[k]->last_torque());
+      const sim::Vector3 torque =
+          CommandTorque(config_.action, JointTorque(a1[k], a2[k]),
+                        IncrementBase(config_.action, tasks[k]->last_torque(), tasks[k]->last_command()));
       charge(&times_.act);
       // Each twin starts on its period as soon as it has its command.
       twins_[k].env->Send(torque);

@@ -77,5 +77,19 @@ TEST(ActionMapTest, TheTerminalPenaltyIsTheWorstRewardForEverAfter) {
   EXPECT_EQ(TerminalPenalty(-2.0, 0.0), 0.0);
 }
 
+// The base of an increment: the torque that acted (0), the last command
+// (1), or between; the default is the torque that acted, exactly.
+TEST(ActionMapTest, IncrementsAddToTheBaseAsked) {
+  ActionConfig c;
+  c.increment = sim::Vector3(0.0, 0.3, 0.3);
+  const sim::Vector3 applied(0.1, 0.2, -0.1), commanded(0.3, 0.6, 0.1);
+  EXPECT_EQ(IncrementBase(c, applied, commanded), applied);
+  c.increment_base = 1.0;
+  EXPECT_TRUE(testing::CompareMatrices(IncrementBase(c, applied, commanded), commanded, 1e-15));
+  c.increment_base = 0.5;
+  EXPECT_TRUE(testing::CompareMatrices(IncrementBase(c, applied, commanded), sim::Vector3(0.2, 0.4, 0.0), 1e-15));
+  EXPECT_NEAR(CommandTorque(c, sim::Vector3(0.0, 0.1, 0.0), IncrementBase(c, applied, commanded))(1), 0.5, 1e-12);
+}
+
 }  // namespace
 }  // namespace armtwin::agent
