@@ -1,5 +1,7 @@
 #include "sim/csv.h"
 
+#include <filesystem>
+
 #include <unistd.h>
 
 #include <cmath>
@@ -38,6 +40,13 @@ Eigen::MatrixXd ReadCsvColumns(const std::string& path,
   if (line_numbers != nullptr) line_numbers->clear();
   std::ifstream in(path);
   if (!in) throw CsvError(path + ":0: cannot open file");
+  // Bounded before anything is read into memory (a row a control period:
+  // a million rows is hours of data).
+  std::error_code size_error;
+  if (const std::uintmax_t bytes = std::filesystem::file_size(path, size_error);
+      !size_error && bytes > kMaxCsvBytes) {
+    Fail(path, 0, std::to_string(bytes) + " bytes, beyond the " + std::to_string(kMaxCsvBytes) + " a CSV may have");
+  }
   std::string line;
   int line_number = 0;
   // The header is the first non-blank line.
@@ -87,7 +96,7 @@ Eigen::MatrixXd ReadCsvColumns(const std::string& path,
       values.push_back(value);
     }
     if (line_numbers != nullptr) line_numbers->push_back(line_number);
-    ++rows;
+    if (++rows > kMaxCsvRows) Fail(path, line_number, "more than " + std::to_string(kMaxCsvRows) + " rows");
   }
   if (in.bad()) Fail(path, line_number, "read error");
   Eigen::MatrixXd table(rows, static_cast<Eigen::Index>(columns.size()));

@@ -7,6 +7,7 @@
 /// final name.
 
 #include <fstream>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -16,6 +17,10 @@
 namespace armtwin::sim {
 
 /// A malformed CSV file; the message starts with "path:line:".
+/// What a CSV file may hold: its size in bytes and its data rows.
+inline constexpr std::uintmax_t kMaxCsvBytes = std::uintmax_t{256} << 20;
+inline constexpr long kMaxCsvRows = 1000000;
+
 class CsvError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

@@ -410,9 +410,9 @@ std::vector<std::string> ExpandTrajectoryName(const std::string& name) {
 Trajectory MakeTrajectory(const ArmModel& model, const std::string& name,
                           const TrajectoryOptions& options) {
   CheckControlPeriod(options.control_period);
-  if (options.points < 0) {
-    throw std::invalid_argument("trajectory points (" + std::to_string(options.points) +
-                                ") must be >= 0 (0 takes the default)");
+  if (options.points < 0 || options.points > kMaxTrajectoryPoints) {
+    throw std::invalid_argument("trajectory points (" + std::to_string(options.points) + ") must be in [0, " +
+                                std::to_string(kMaxTrajectoryPoints) + "] (0 takes the default)");
   }
   const auto count = [&](int default_points) {
     return options.points > 0 ? options.points : default_points;

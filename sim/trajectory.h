@@ -31,6 +31,10 @@ struct TrajectoryPoint {
   Vector3 qdd = Vector3::Zero();
 };
 
+/// The most points a trajectory has (10^4 s at 100 Hz), from a name or a
+/// CSV file: what an episode can hold in memory many times over.
+inline constexpr int kMaxTrajectoryPoints = 1000000;
+
 /// Options shared by every trajectory.
 struct TrajectoryOptions {
   /// Time between points in s (one point a control period).

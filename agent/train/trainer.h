@@ -116,7 +116,8 @@ struct StageConfig {
     a->Visit("min_episodes", &min_episodes, Range::AtLeast(0.0));
     a->Visit("trajectory_mix", &trajectory_mix);
     a->Visit("check_trajectories", &check_trajectories);
-    a->Visit("points", &points, Range::AtLeast(0.0).Says(">= 0 (0: the default)"));
+    a->Visit("points", &points,
+             Range::Closed(0.0, sim::kMaxTrajectoryPoints).Says("in [0, 1000000] (0: the default)"));
     a->Visit("evaluate_every", &evaluate_every, Range::AtLeast(0.0).Says(">= 0 (0: judge training episodes)"));
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
     a->Visit("command_delays", &command_delays);

@@ -51,5 +51,24 @@ TEST(CsvTest, ErrorsNameTheFileAndLine) {
   EXPECT_THROW(ReadCsvColumns("/nonexistent.csv", {"a"}), CsvError);
 }
 
+// What a file may hold is bounded before it is read into memory: a million
+// rows (hours at 100 Hz), 256 MB.
+TEST(CsvTest, AFileBeyondItsBoundsIsRefused) {
+  std::string rows = "a,b\n";
+  rows.reserve(4 * 1000002);
+  for (long i = 0; i <= kMaxCsvRows; ++i) rows += "0,0\n";
+  ExpectCsvError(rows, "more than 1000000 rows");
+  const std::string big = ::testing::TempDir() + "/big.csv";
+  std::ofstream(big) << "a,b\n0,0\n";
+  std::filesystem::resize_file(big, kMaxCsvBytes + 1);  // a sparse file: nothing is written
+  try {
+    ReadCsvColumns(big, {"a", "b"});
+    FAIL() << "read";
+  } catch (const CsvError& e) {
+    EXPECT_NE(std::string(e.what()).find("beyond the 268435456"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(big);
+}
+
 }  // namespace
 }  // namespace armtwin::sim

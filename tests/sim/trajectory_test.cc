@@ -115,6 +115,10 @@ TEST(TrajectoryTest, OptionsSetCountAndPeriod) {
     EXPECT_EQ(traj.control_period(), 0.005) << entry.name;
     EXPECT_DOUBLE_EQ(traj.at(320).t, 320 * 0.005) << entry.name;
   }
+  // No config can ask for more points than memory holds (a billion would
+  // be tens of GB): a million at most.
+  options.points = kMaxTrajectoryPoints + 1;
+  EXPECT_THROW(MakeTrajectory(model, "helix3d", options), std::invalid_argument);
 }
 
 TEST(TrajectoryTest, ForwardKinematicsOfDesiredAnglesIsThePath) {
