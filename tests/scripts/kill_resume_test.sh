@@ -5,7 +5,7 @@
 # from a seeded generator (below, "When each kill lands"), and started again
 # (--resume once a checkpoint exists). After each kill:
 #   - every file in the run directory is one of the run's own files, or the
-#     temporary of a write the kill cut short (NAME.tmp.PID, PID a killed
+#     temporary of a write the kill cut short (NAME.tmp.PID.RANDOM, PID a killed
 #     process): no other name;
 #   - checkpoint.ckpt and policy.ckpt, when there, load (an evaluation of
 #     each exits 0);
@@ -81,6 +81,7 @@ check_after_kill() {
     [[ "$own_files" == *" $name "* ]] && continue
     base=${name%.tmp.*}
     pid=${name##*.tmp.}
+    pid=${pid%%.*}  # NAME.tmp.PID.RANDOM
     if [[ "$base" != "$name" && "$own_files" == *" $base "* && " ${killed[*]} " == *" $pid "* ]]; then
       continue
     fi
@@ -121,7 +122,8 @@ await_episodes() {
 await_write() {
   local pid=$1 until=$((SECONDS + 60))
   while kill -0 "$pid" 2>/dev/null && [[ $SECONDS -lt $until ]]; do
-    [[ -e "$run/checkpoint.ckpt.tmp.$pid" || -e "$run/policy.ckpt.tmp.$pid" ]] && return
+    compgen -G "$run/checkpoint.ckpt.tmp.$pid.*" >/dev/null && return
+    compgen -G "$run/policy.ckpt.tmp.$pid.*" >/dev/null && return
   done
 }
 
@@ -154,7 +156,7 @@ for ((k = 1; k <= kills; k++)); do
   if kill -KILL "$pid" 2>/dev/null; then
     wait "$pid" 2>/dev/null
     killed+=("$pid")
-    compgen -G "$run/*.tmp.$pid" >/dev/null && in_write=$((in_write + 1))
+    compgen -G "$run/*.tmp.$pid.*" >/dev/null && in_write=$((in_write + 1))
   else
     wait "$pid"
     rc=$?
