@@ -13,6 +13,16 @@ option(ARMTWIN_BUILD_TESTS "Build the GoogleTest suite and the benchmarks" ON)
 # it off to build binaries for another CPU (a container image to ship).
 option(ARMTWIN_NATIVE "Compile for this machine's CPU (-march=native)" ON)
 
+# Sanitizers, for a build of its own (scripts/test-sanitized.sh): a comma
+# list such as "address,undefined" compiles and links every target with
+# -fsanitize=LIST. Undefined behaviour then aborts, so that a report fails
+# its test instead of scrolling by. Empty (the default): no sanitizer.
+set(ARMTWIN_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (empty: none)")
+# libFuzzer targets (fuzz/, scripts/fuzz.sh): clang only. The project's
+# libraries get the fuzzer's coverage and ASan+UBSan; the fuzz targets link
+# libFuzzer's main.
+option(ARMTWIN_FUZZ "Build the libFuzzer targets in fuzz/ (clang)" OFF)
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -30,6 +40,26 @@ add_library(armtwin_arch INTERFACE)
 if(ARMTWIN_NATIVE)
   add_compile_options(-march=native)
   target_compile_options(armtwin_arch INTERFACE -march=native)
+endif()
+
+if(ARMTWIN_SANITIZE AND ARMTWIN_FUZZ)
+  message(FATAL_ERROR "ARMTWIN_FUZZ sets its own sanitizers: leave ARMTWIN_SANITIZE empty")
+endif()
+if(ARMTWIN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ARMTWIN_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  set(ARMTWIN_SANITIZE "address,undefined")
+  # Line tables, so that a crash's stack names file and line (cheap, unlike
+  # -g); -Wno-unknown-warning-option: the project's GCC-only warning flags.
+  add_compile_options(-fsanitize=fuzzer-no-link -gline-tables-only -Wno-unknown-warning-option)
+endif()
+if(ARMTWIN_SANITIZE)
+  add_compile_options(-fsanitize=${ARMTWIN_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${ARMTWIN_SANITIZE})
+  if(ARMTWIN_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
 endif()
 
 # armtwin_library(NAME sources...): the installed library armtwin_NAME,
@@ -73,6 +103,9 @@ add_subdirectory(util)
 add_subdirectory(sim)
 add_subdirectory(agent)
 add_subdirectory(services)
+if(ARMTWIN_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # cmake --install: the executables, the QoS profiles and scenarios they
 # read, the sim and agent libraries with their headers, and a CMake package:

@@ -42,6 +42,9 @@ build_packages=(
   libcpp-httplib-dev libjs-three chromium python3-websocket
   # report figures
   python3 python3-matplotlib
+  # coverage-guided fuzzing (scripts/fuzz.sh): clang, its libFuzzer and
+  # sanitizer runtimes, and libFuzzer's headers
+  clang-14 libclang-rt-14-dev libfuzzer-14-dev
 )
 # What the executables link (Debian 12's names) and what scripts/run.sh and
 # scripts/report.py call. python3-munkres answers python3-fonttools's

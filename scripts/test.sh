@@ -7,6 +7,10 @@
 #   scripts/test.sh --containers      # everything; fail if containers cannot run here
 #   scripts/test.sh --no-containers   # the native suite only
 #   BUILD_DIR=build-x JOBS=2 scripts/test.sh
+#   ARMTWIN_CI_SANITIZE=0 ARMTWIN_CI_FUZZ=0 scripts/test.sh   # without the two steps below
+# After the native suite come the unit tests built with ASan and UBSan
+# (scripts/test-sanitized.sh, build-asan/) and ten seconds of each fuzz
+# target (scripts/fuzz.sh, build-fuzz/); docs/testing.md says what each costs.
 # By default the container part runs where containers can: that is tried, not
 # guessed (docker/test-in-container.sh --probe: mount in a mount namespace,
 # debootstrap's device-node and exec check, the engine running a container).
@@ -61,4 +65,13 @@ fi
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DARMTWIN_BUILD_TESTS=ON
 cmake --build "$build_dir" -j"$jobs"
 ctest --test-dir "$build_dir" -j"$jobs" --output-on-failure
+if [[ ${ARMTWIN_CI_SANITIZE:-1} != 0 ]]; then
+  JOBS=$jobs scripts/test-sanitized.sh --build-dir build-asan --labels unit
+fi
+if [[ ${ARMTWIN_CI_FUZZ:-1} != 0 ]]; then
+  # 77: no clang or libFuzzer here, which fuzz.sh has said in one line.
+  rc=0
+  JOBS=$jobs scripts/fuzz.sh --build-dir build-fuzz --seconds 10 || rc=$?
+  if [[ $rc -ne 0 && $rc -ne 77 ]]; then exit "$rc"; fi
+fi
 if [[ $containers != off ]]; then JOBS=$jobs docker/test-in-container.sh; fi

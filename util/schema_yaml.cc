@@ -135,6 +135,11 @@ void YamlSection::RejectUnknownKeys() const {
   if (!node_ || !node_.IsMap()) return;
   std::string unknown;
   for (const auto& entry : node_) {
+    // A complex key ("? [a, b]: ...") or a null one has no name to check.
+    if (!entry.first.IsScalar()) {
+      throw std::invalid_argument((path_.empty() ? "" : path_ + ": ") +
+                                  "a key must be a name, not a list, a mapping or null");
+    }
     const std::string key = entry.first.as<std::string>();
     if (known_.count(key) == 0) unknown += (unknown.empty() ? "" : ", ") + KeyPath(key);
   }

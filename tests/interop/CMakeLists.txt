@@ -16,7 +16,8 @@ target_compile_definitions(armtwin_interop_format PRIVATE _POSIX_C_SOURCE=200809
 set(armtwin_c_warnings -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 target_compile_options(armtwin_interop_format PRIVATE ${armtwin_c_warnings})
 
-armtwin_test(shortest_double_test armtwin_interop_format)
+# In-process: the C formatting against the C++ one.
+armtwin_test(shortest_double_test LABEL unit armtwin_interop_format)
 
 set(interop_test ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_interop_test.sh)
 find_package(CycloneDDS 0.10 QUIET)
@@ -36,4 +37,4 @@ if(CycloneDDS_FOUND AND ARMTWIN_IDLC)
 else()
   add_test(NAME cyclone_interop COMMAND bash ${interop_test} --not-installed)
 endif()
-set_tests_properties(cyclone_interop PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+set_tests_properties(cyclone_interop PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS dds ${armtwin_dds_sanitizer_env})

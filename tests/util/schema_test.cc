@@ -197,6 +197,20 @@ TEST(SchemaTest, ValidationNamesTheKeyAndChecksOptionalsWhenSet) {
   EXPECT_EQ(testing::InvalidArgumentMessage([&] { ValidateFields(e, "e"); }), "e.inner.gain: must be > 0 1/s, got -1");
 }
 
+// A key that is a list, a mapping or null (YAML's "? " keys) is refused by
+// name like any unknown key, not with yaml-cpp's "bad conversion" (found by
+// fuzz/yaml_fuzzer.cc).
+TEST(SchemaTest, AKeyThatIsNotANameIsRefused) {
+  for (const std::string text : {"? [a, b]\n: 1\n", "? {a: 1}\n: 1\n", "? \n: 1\n", "count: 1\n? [x]\n: 2\n"}) {
+    Everything e;
+    EXPECT_EQ(testing::InvalidArgumentMessage([&] { ReadFields(YAML::Load(text), "e", &e); }),
+              "e: a key must be a name, not a list, a mapping or null")
+        << text;
+  }
+  EXPECT_EQ(testing::InvalidArgumentMessage([] { agent::ParseTrainingConfig("? [seed]\n: 1\n"); }),
+            "config: a key must be a name, not a list, a mapping or null");
+}
+
 // Parses `args` (argv[0] first) with flags for three of Everything's keys,
 // over a config whose count a file set to 5.
 std::optional<Everything> ParseFlags(std::vector<std::string> args, std::string* error = nullptr) {
