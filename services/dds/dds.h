@@ -308,11 +308,47 @@ bool Writer<Topic>::WaitForReaders(int count, std::chrono::milliseconds timeout)
   return true;
 }
 
+/// A generated type support that no sample can take down. Fast CDR throws
+/// BadParamException for a payload whose encapsulation is not one it knows
+/// or whose boolean byte is neither 0 nor 1; the generated deserialize
+/// catches only NotEnoughMemoryException, and Fast DDS 2.9 calls it with no
+/// try at all (on its receive thread, to key a sample, and in take), so one
+/// malformed 16-byte sample from any participant ended the process. Here
+/// any exception makes deserialize return false: Fast DDS then drops the
+/// sample (take skips it), and the object is reset, so that a sample keyed
+/// from it lands on an empty instance, not on a twin's.
+template <typename PubSubType>
+class GuardedType : public PubSubType {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      if (PubSubType::deserialize(payload, data)) return true;
+    } catch (...) {
+    }
+    *static_cast<typename PubSubType::type*>(data) = typename PubSubType::type();
+    return false;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    try {
+      return PubSubType::serialize(data, payload);
+    } catch (...) {
+      return false;
+    }
+  }
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5 = false) override {
+    try {
+      return PubSubType::getKey(data, handle, force_md5);
+    } catch (...) {
+      return false;
+    }
+  }
+};
+
 template <typename PubSubType>
 eprosima::fastdds::dds::Topic* DdsParticipant::GetTopic(const std::string& name) {
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
-  eprosima::fastdds::dds::TypeSupport type(new PubSubType());
+  eprosima::fastdds::dds::TypeSupport type(new GuardedType<PubSubType>());
   // Registering the same type twice is harmless (RETCODE_OK or
   // PRECONDITION_NOT_MET for an identical name); a failure shows below.
   type.register_type(participant_);

@@ -11,7 +11,13 @@
 #include <thread>
 #include <vector>
 
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <gtest/gtest.h>
 
 #include "process.h"
@@ -513,6 +519,92 @@ TEST(TwinServiceTest, ResetCarriesThePeriodAndTheDriftedModel) {
       EXPECT_EQ(got.qd()[static_cast<std::size_t>(i)], expected.qd(i)) << "step " << k;
     }
   }
+}
+
+// A writer of raw bytes under armtwin's type names: what a buggy or
+// hostile participant of any vendor can put on the wire.
+struct RawSample {
+  std::vector<unsigned char> bytes;
+};
+class RawType : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  explicit RawType(const std::string& name) {
+    setName(name.c_str());
+    m_typeSize = 4096;
+    m_isGetKeyDefined = true;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    const auto* raw = static_cast<RawSample*>(data);
+    std::memcpy(payload->data, raw->bytes.data(), raw->bytes.size());
+    payload->length = static_cast<std::uint32_t>(raw->bytes.size());
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<std::uint32_t>(static_cast<RawSample*>(data)->bytes.size()); };
+  }
+  void* createData() override { return new RawSample(); }
+  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool) override {
+    std::memset(handle->value, 0, 16);
+    handle->value[0] = 7;
+    return true;
+  }
+};
+
+// Samples that Fast CDR cannot read (an encapsulation it does not know, a
+// boolean byte of 2) used to end twin_service on the spot (BadParamException
+// escaping the generated deserialize, exit 134): each is dropped now, and
+// the twin serves a client after them. Found by fuzz/twin_samples_fuzzer.cc.
+TEST(TwinServiceTest, SamplesFastCdrCannotReadAreDropped) {
+  namespace dds = eprosima::fastdds::dds;
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 140);
+  ASSERT_EQ(armtwin::testing::WaitForTwin(dir, 140), 0) << twin.log();
+  dds::DomainParticipant* raw = dds::DomainParticipantFactory::get_instance()->create_participant(
+      140, dds::PARTICIPANT_QOS_DEFAULT);
+  ASSERT_NE(raw, nullptr);
+  dds::Publisher* publisher = raw->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  // A string "arm0" behind a header whose first byte is not 0, then a
+  // valid little-endian header with the same bytes and a boolean of 2.
+  const std::vector<std::vector<unsigned char>> payloads = {
+      {0x01, 0x01, 0x00, 0x00, 5, 0, 0, 0, 'a', 'r', 'm', '0', 0, 0, 0, 0},
+      {0x00, 0x01, 0x00, 0x00, 5, 0, 0, 0, 'a', 'r', 'm', '0', 0, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2}};
+  for (const auto& [topic_name, type_name] : std::vector<std::pair<std::string, std::string>>{
+           {"armtwin/reset", "armtwin::msg::EpisodeReset"},
+           {"armtwin/command", "armtwin::msg::JointCommand"},
+           {"armtwin/disturbance", "armtwin::msg::Disturbance"}}) {
+    dds::TypeSupport type(new RawType(type_name));
+    type.register_type(raw);
+    dds::Topic* topic = raw->create_topic(topic_name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    ASSERT_NE(topic, nullptr) << topic_name;
+    dds::DataWriterQos qos = dds::DATAWRITER_QOS_DEFAULT;
+    qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    dds::DataWriter* writer = publisher->create_datawriter(topic, qos);
+    ASSERT_NE(writer, nullptr) << topic_name;
+    for (int i = 0; i < 100; ++i) {
+      dds::PublicationMatchedStatus matched;
+      writer->get_publication_matched_status(matched);
+      if (matched.current_count > 0) break;
+      std::this_thread::sleep_for(50ms);
+    }
+    for (const auto& bytes : payloads) {
+      RawSample sample{bytes};
+      for (int i = 0; i < 5; ++i) writer->write(&sample);
+    }
+  }
+  std::this_thread::sleep_for(1s);
+  raw->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(raw);
+  EXPECT_TRUE(twin.running()) << twin.log();
+  // And it serves a client as before.
+  Participant participant(140, "test");
+  TwinClient client(participant, "arm0", 5s);
+  client.WaitForTwin();
+  const msg::JointState& s0 = client.Reset(MakeReset(1));
+  EXPECT_EQ(s0.step(), 0);
+  EXPECT_EQ(client.Step(sim::Vector3(0.0, 0.2, 0.0)).step(), 1);
+  EXPECT_TRUE(twin.running()) << twin.log();
 }
 
 // A reset's period too short to count in used to pass, and the realtime
