@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 
 import matplotlib
-from armtwin_tools.tables import write_atomic
+from armtwin_tools.tables import header, write_atomic
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -231,7 +231,7 @@ def goals(suite_dir, suite):
         fail(f"{path}: {e}")
     met = sum(1 for g in rows if g["met"])
     lines = [f"{met} of {len(rows)} goals met (`goals.json`; judged by `agent_service goals`).", "",
-             "| goal | figure | the figure against the goal | met |", "|---|---|---|---|"]
+             *header(["goal", "figure", "the figure against the goal", "met"])]
     for g in rows:
         lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
     lines += [""] + [f"- {g['id']}: {g['description']}" for g in rows]
@@ -253,7 +253,7 @@ def envelope_section(env_dir, figures):
              f"{env['scenarios']} scenarios drawn from the envelope (seed {env['seed']}"
              f"{', the held-out one' if env['seed'] == HELD_OUT_SEED else ''}) on "
              f"`{env['trajectory']}`: each controller's position RMSE over them, mm (`{path}`).", "",
-             "| controller | median | p90 | worst | scenarios outside the limits |", "|---|---|---|---|---|"]
+             *header(["controller", "median", "p90", "worst", "scenarios outside the limits"])]
     for key, label in CONTROLLERS:
         if key in figs:
             f = figs[key]
@@ -265,7 +265,7 @@ def envelope_section(env_dir, figures):
     if env.get("goals"):
         met = sum(1 for g in env["goals"] if g["met"])
         lines += ["", f"{met} of {len(env['goals'])} envelope goals met.", "",
-                  "| goal | figure | the figure against the goal | met |", "|---|---|---|---|"]
+                  *header(["goal", "figure", "the figure against the goal", "met"])]
         for g in env["goals"]:
             lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -317,8 +317,7 @@ def main():
     out += ["", "## Results", "",
             "Position RMSE / max error in mm over each case, the same twin, trajectory and disturbance for every "
             "controller.", "",
-            "| case | " + " | ".join(label for _, label in CONTROLLERS) + " | the paper |",
-            "|---|---|---|---|---|"]
+            *header(["case"] + [label for _, label in CONTROLLERS] + ["the paper"])]
     for c in cases:
         if c["group"] == "frequency":
             continue

@@ -40,6 +40,35 @@ def rule(columns, compact=False):
     return "|" + "---|" * columns if compact else row(["---"] * columns)
 
 
+def header(cells):
+    """A markdown table's header and the rule under it, the rule's columns
+    those of the header (a rule of fewer columns leaves the table as text)."""
+    return [row(cells), rule(len(cells), compact=True)]
+
+
+def malformed_tables(text):
+    """The problems of `text`'s markdown tables, as "line N: ..." strings: a
+    header without a rule under it, a rule or a row whose cells are not the
+    header's count. Empty when every table is well formed."""
+    problems, lines = [], text.splitlines()
+    cells = lambda line: len(line.strip().strip("|").split("|"))
+    i = 0
+    while i < len(lines):
+        if not lines[i].lstrip().startswith("|"):
+            i += 1
+            continue
+        width = cells(lines[i])
+        if i + 1 >= len(lines) or not set(lines[i + 1].replace("|", "").strip()) <= set("-: "):
+            problems.append(f"line {i + 1}: a table header with no rule under it")
+        j = i + 1
+        while j < len(lines) and lines[j].lstrip().startswith("|"):
+            if cells(lines[j]) != width:
+                problems.append(f"line {j + 1}: {cells(lines[j])} cells under a header of {width}")
+            j += 1
+        i = j
+    return problems
+
+
 def write_atomic(path, text):
     """Writes `text` to `path` as util::AtomicFile does: a temporary beside it
     (NAME.tmp.PID), synced, renamed over it, the directory synced; a benchmark
@@ -69,7 +98,13 @@ def main(argv=None):
     sub = p.add_subparsers(dest="command", required=True)
     m = sub.add_parser("median", help="the median of the values")
     m.add_argument("values", nargs="+")
+    c = sub.add_parser("check-tables", help="exit 1, naming each, if a markdown file's table is malformed")
+    c.add_argument("files", nargs="+")
     a = p.parse_args(argv)
+    if a.command == "check-tables":
+        bad = [f"{f}: {problem}" for f in a.files for problem in malformed_tables(open(f).read())]
+        print("\n".join(bad) if bad else f"every table of {len(a.files)} file(s) is well formed")
+        return 1 if bad else 0
     print(median(a.values))
     return 0
 

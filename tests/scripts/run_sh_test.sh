@@ -91,6 +91,9 @@ case_quick() {
     is_png "$out/suite/$f" || fail "$f is not a PNG"
   done
   grep -q "training curves" "$report" || fail "report.md has no training curves"
+  # Every table renders: a rule under each header, every row as wide as it.
+  PYTHONPATH=$root/scripts /usr/bin/python3 -m armtwin_tools.tables check-tables "$report" >"$work/tables.log" 2>&1 ||
+    { fail "report.md has a malformed table"; cat "$work/tables.log" >&2; }
   # Training ran over DDS, under the loads disturbance_service published
   # (the twin held them, and only them, when training started), and the
   # loads were cleared before the suite (the twin held none then, the

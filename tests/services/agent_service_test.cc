@@ -535,6 +535,12 @@ TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
   const std::size_t row = report.find("| helix3d |");
   ASSERT_NE(row, std::string::npos);
   EXPECT_TRUE(Contains(report.substr(row, report.find('\n', row) - row), helix_pd)) << helix_pd;
+  // Every table renders: a rule under each header, every row as wide as it
+  // (the results' rule had five columns under a header of seven).
+  const std::string check = "PYTHONPATH='" + std::string(ARMTWIN_SOURCE_DIR) +
+                            "/scripts' /usr/bin/python3 -m armtwin_tools.tables check-tables '" + dir +
+                            "/suite/report.md' > '" + dir + "/tables.log' 2>&1";
+  EXPECT_EQ(std::system(check.c_str()), 0) << ReadText(dir + "/tables.log");
 }
 
 TEST(AgentServiceTest, BadConfigsAreRejectedWithTheKeyNamed) {
