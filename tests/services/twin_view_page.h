@@ -14,6 +14,9 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include <httplib.h>
 
@@ -48,6 +51,19 @@ inline std::optional<std::string> PageToken(int port, std::chrono::milliseconds 
     return res->body.substr(start, res->body.find('"', start) - start);
   }
   return std::nullopt;
+}
+
+/// The ids of the twins twin_view on `port` lists (its /api/twins), read
+/// once; nothing when it did not answer 200.
+inline std::optional<std::vector<std::string>> ListedTwins(int port) {
+  httplib::Client client("127.0.0.1", port);
+  client.set_read_timeout(std::chrono::seconds(5));
+  const auto res = client.Get("/api/twins");
+  if (!res || res->status != 200) return std::nullopt;
+  const nlohmann::json listed = nlohmann::json::parse(res->body);
+  std::vector<std::string> ids;
+  for (const auto& twin : listed.at("twins")) ids.push_back(twin.at("id"));
+  return ids;
 }
 
 /// POSTs `body` to `path` as twin_view's page on `port` does: JSON, its

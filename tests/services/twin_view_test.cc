@@ -76,23 +76,10 @@ std::string Header(const httplib::Result& res, const char* name) {
   return res && res->has_header(name) ? res->get_header_value(name) : "";
 }
 
-// The twins twin_view lists (ids), or nothing when /api/twins did not
-// answer 200 with JSON.
-std::optional<std::vector<std::string>> Listed(int port) {
-  httplib::Client client("127.0.0.1", port);
-  client.set_read_timeout(5s);
-  const auto res = client.Get("/api/twins");
-  if (!res || res->status != 200) return std::nullopt;
-  std::vector<std::string> ids;
-  const nlohmann::json listed = nlohmann::json::parse(res->body);
-  for (const auto& twin : listed.at("twins")) ids.push_back(twin.at("id"));
-  return ids;
-}
-
 // Waits up to 30 s for twin_view to list arm0 (its status heard).
 bool ListsArm0(int port) {
   for (int i = 0; i < 300; ++i, std::this_thread::sleep_for(100ms)) {
-    if (Listed(port) == std::optional(std::vector<std::string>{"arm0"})) return true;
+    if (ListedTwins(port) == std::optional(std::vector<std::string>{"arm0"})) return true;
   }
   return false;
 }
@@ -190,7 +177,7 @@ TEST(TwinViewTest, HeldConnectionsLockNobodyOut) {
   }
   EXPECT_EQ(served, 16);
   EXPECT_EQ(refused, 4);
-  EXPECT_TRUE(Listed(port).has_value()) << "the list did not answer beside 16 streams";
+  EXPECT_TRUE(ListedTwins(port).has_value()) << "the list did not answer beside 16 streams";
   streams.clear();
 
   // A slowloris: 40 connections sending their headers a line at a time
@@ -201,7 +188,7 @@ TEST(TwinViewTest, HeldConnectionsLockNobodyOut) {
     slow.back()->Send("GET /api/twins HTTP/1.1\r\n");
   }
   std::this_thread::sleep_for(500ms);
-  EXPECT_TRUE(Listed(port).has_value()) << "40 slow senders locked the list out";
+  EXPECT_TRUE(ListedTwins(port).has_value()) << "40 slow senders locked the list out";
   // ... and beyond the cap every one of them is cut off within the request
   // deadline (5 s), so the list answers again.
   for (int i = 0; i < 40; ++i) {
@@ -213,7 +200,7 @@ TEST(TwinViewTest, HeldConnectionsLockNobodyOut) {
   while (!answered && std::chrono::steady_clock::now() < deadline) {
     for (auto& connection : slow) connection->Send("X-Slow: 1\r\n");
     std::this_thread::sleep_for(250ms);
-    answered = Listed(port).has_value();
+    answered = ListedTwins(port).has_value();
   }
   EXPECT_TRUE(answered) << "slow senders held twin_view beyond the request deadline";
 
@@ -303,7 +290,7 @@ TEST(TwinViewTest, NamesThatAreNotUtf8NeitherCrashNorShow) {
   EXPECT_TRUE(Contains(out, "!invalid")) << out;
   EXPECT_TRUE(Contains(out, "ok\\xff")) << out;
   // twin_view lists arm0 alone, and its streams still serve JSON.
-  const auto listed = Listed(port);
+  const auto listed = ListedTwins(port);
   ASSERT_TRUE(listed.has_value()) << view.log();
   EXPECT_EQ(*listed, std::vector<std::string>{"arm0"});
   RawConnection stream(port);
@@ -311,7 +298,7 @@ TEST(TwinViewTest, NamesThatAreNotUtf8NeitherCrashNorShow) {
   EXPECT_TRUE(Contains(stream.StatusLine(), " 200"));
   std::this_thread::sleep_for(1500ms);
   EXPECT_TRUE(view.running()) << view.log();
-  EXPECT_TRUE(Listed(port).has_value()) << view.log();
+  EXPECT_TRUE(ListedTwins(port).has_value()) << view.log();
 }
 
 }  // namespace

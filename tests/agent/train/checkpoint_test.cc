@@ -47,6 +47,17 @@ std::string Bytes(const std::string& path) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+// What RestoreTrainerState says when it refuses `state` ("accepted" when it
+// takes it).
+std::string Refusal(const std::string& state, Trainer& trainer) {
+  try {
+    RestoreTrainerState(state, trainer);
+  } catch (const CheckpointError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 TEST(CheckpointTest, RoundTripIsBitExact) {
   const std::string dir = Dir();
   const TrainingConfig config = ParseTrainingConfig(kConfig);
@@ -261,12 +272,7 @@ TEST(CheckpointTest, AReplayPartLargerThanTheBuffersCapacityIsRefused) {
   for (std::size_t k : {2, 3, 4, 5, 6, 7}) put(k == 3 || k == 6 ? 0 : field(k));  // states, actions: no columns
   put(claimed);  // rewards
   crafted.append(static_cast<std::size_t>(claimed) * sizeof(float), '\0');
-  std::string message = "accepted";
-  try {
-    RestoreTrainerState(crafted, trainer);
-  } catch (const CheckpointError& e) {
-    message = e.what();
-  }
+  const std::string message = Refusal(crafted, trainer);
   // Refused at the first part that disagrees with the size it claims.
   EXPECT_TRUE(testing::Contains(message, "replay buffer states size differs")) << message;
   EXPECT_EQ(trainer.pair2().buffer().size(), 0);
@@ -283,12 +289,7 @@ TEST(CheckpointTest, ACountWhoseSizeWrapsIsRefusedBeforeAnyAllocation) {
   std::string crafted = state.substr(0, state.size() - 8);
   const std::uint64_t wraps = std::uint64_t{1} << 62;
   crafted.append(reinterpret_cast<const char*>(&wraps), 8);
-  std::string message = "accepted";
-  try {
-    RestoreTrainerState(crafted, trainer);
-  } catch (const CheckpointError& e) {
-    message = e.what();
-  }
+  std::string message = Refusal(crafted, trainer);
   EXPECT_TRUE(testing::Contains(message, "replay buffer discounts size differs")) << message;
   // And a vector of the networks' parameters claiming as much.
   std::string params = state;
@@ -298,13 +299,8 @@ TEST(CheckpointTest, ACountWhoseSizeWrapsIsRefusedBeforeAnyAllocation) {
   hidden[0] = 64;
   const std::size_t at = params.find(hidden + hidden);
   ASSERT_NE(at, std::string::npos);
-  message = "accepted";
-  try {
-    std::memcpy(params.data() + at + 3 * 8, &wraps, 8);
-    RestoreTrainerState(params, trainer);
-  } catch (const CheckpointError& e) {
-    message = e.what();
-  }
+  std::memcpy(params.data() + at + 3 * 8, &wraps, 8);
+  message = Refusal(params, trainer);
   EXPECT_TRUE(testing::Contains(message, "truncated: a vector of 4611686018427387904 floats")) << message;
 }
 
