@@ -45,15 +45,20 @@ target_link_libraries(armtwin_dds_environment
   PUBLIC armtwin_protocol armtwin_agent
   PRIVATE spdlog::spdlog armtwin_warnings)
 
+# Every executable's command line, read one way (services/cli.h).
+add_library(armtwin_cli STATIC cli.cc)
+target_include_directories(armtwin_cli PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(armtwin_cli PUBLIC CLI11::CLI11 PRIVATE armtwin_warnings)
+
 add_executable(arm_sim arm_sim/main.cc)
 target_include_directories(arm_sim PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(arm_sim PRIVATE armtwin_sim CLI11::CLI11 armtwin_warnings)
+target_link_libraries(arm_sim PRIVATE armtwin_cli armtwin_sim CLI11::CLI11 armtwin_warnings)
 
 add_executable(twin_service twin_service/main.cc twin_service/twin_server.cc)
-target_link_libraries(twin_service PRIVATE armtwin_protocol CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+target_link_libraries(twin_service PRIVATE armtwin_cli armtwin_protocol CLI11::CLI11 spdlog::spdlog armtwin_warnings)
 
 add_executable(disturbance_service disturbance_service/main.cc)
-target_link_libraries(disturbance_service PRIVATE armtwin_protocol CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+target_link_libraries(disturbance_service PRIVATE armtwin_cli armtwin_protocol CLI11::CLI11 spdlog::spdlog armtwin_warnings)
 
 # twinctl's subcommands, a library its main.cc wires.
 add_library(armtwin_twinctl twinctl/twinctl.cc)
@@ -61,7 +66,7 @@ target_link_libraries(armtwin_twinctl
   PUBLIC armtwin_protocol CLI11::CLI11
   PRIVATE spdlog::spdlog armtwin_warnings)
 add_executable(twinctl twinctl/main.cc)
-target_link_libraries(twinctl PRIVATE armtwin_twinctl spdlog::spdlog armtwin_warnings)
+target_link_libraries(twinctl PRIVATE armtwin_cli armtwin_twinctl spdlog::spdlog armtwin_warnings)
 
 # twin_view's DDS side and its HTTP rules, a library of their own so that
 # the fuzz target (fuzz/twin_view_request_fuzzer.cc) runs the code twin_view runs.
@@ -72,10 +77,10 @@ target_link_libraries(armtwin_twin_view PUBLIC armtwin_protocol spdlog::spdlog n
 add_executable(twin_view twin_view/main.cc twin_view/http_server.cc)
 target_compile_definitions(twin_view PRIVATE
   ARMTWIN_TWIN_VIEW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/twin_view/web")
-target_link_libraries(twin_view PRIVATE armtwin_twin_view CLI11::CLI11 armtwin_warnings)
+target_link_libraries(twin_view PRIVATE armtwin_cli armtwin_twin_view CLI11::CLI11 armtwin_warnings)
 # The page, next to the executables (twin_view serves it from there).
 configure_file(twin_view/web/index.html ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/index.html COPYONLY)
 configure_file(twin_view/web/app.js ${CMAKE_BINARY_DIR}/share/armtwin/twin_view/app.js COPYONLY)
 
 add_executable(agent_service agent_service/main.cc agent_service/agent_wiring.cc)
-target_link_libraries(agent_service PRIVATE armtwin_dds_environment CLI11::CLI11 spdlog::spdlog armtwin_warnings)
+target_link_libraries(agent_service PRIVATE armtwin_cli armtwin_dds_environment CLI11::CLI11 spdlog::spdlog armtwin_warnings)

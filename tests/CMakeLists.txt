@@ -94,6 +94,10 @@ armtwin_test(agent/experiments/result_schema_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/envelope_test armtwin_agent_experiments)
 # arm_sim as a process: no DDS.
 armtwin_test(services/arm_sim_test LABEL unit)
+# Every executable's command line (services/cli.h): parsed in-process, and
+# each built tool's exit code for a mistake.
+armtwin_test(services/cli_test LABEL unit armtwin_cli)
+add_dependencies(cli_test arm_sim twin_service disturbance_service twinctl twin_view agent_service)
 add_dependencies(arm_sim_test arm_sim)
 
 # DDS integration tests: real service processes, each test on its own
@@ -133,7 +137,10 @@ add_dependencies(flood_test twin_service agent_service twinctl flood_client)
 add_test(NAME layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/layers_test.py ${PROJECT_SOURCE_DIR})
 # scripts/report.py reads only the keys docs/schema/ documents.
 add_test(NAME result_keys COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/result_keys_test.py ${PROJECT_SOURCE_DIR})
-set_tests_properties(layers result_keys PROPERTIES LABELS scripts)
+# docs/tools.md's option tables are what the tools' --help says.
+add_test(NAME tools_doc COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/tools-doc.py --check
+         --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR}/docs/tools.md)
+set_tests_properties(layers result_keys tools_doc PROPERTIES LABELS scripts)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)

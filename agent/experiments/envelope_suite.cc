@@ -138,6 +138,7 @@ EnvelopeReport RunEnvelopeSuite(const EnvelopeSpec& spec, const std::vector<Envi
       run.scenario = file;
       run.command_delay = spec.command_delay;
       run.out = (fs::path(spec.out) / "cases" / Index(s.index) / controller).string();
+      run.label = "envelope " + Index(s.index);
       jobs.push_back(run);
       EnvelopeRow row;
       row.scenario = s.index;

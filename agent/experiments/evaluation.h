@@ -68,6 +68,9 @@ struct EvaluationSpec {
   std::optional<double> command_delay;
   /// Output directory.
   std::string out;
+  /// What progress lines call this evaluation: a suite's case ("impulse",
+  /// "envelope 0007"); empty: the trajectory names it.
+  std::string label;
   /// The environment is a realtime twin (deploy): the files gain the
   /// command timing, and `agent_delay` (s) is the delay a test added to
   /// each command, reported.

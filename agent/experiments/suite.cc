@@ -175,6 +175,7 @@ SuitePlan PlanSuite(const SuiteSpec& spec) {
     run.trajectory = c.trajectory;
     run.mass_scale = c.mass_scale;
     run.command_delay = spec.command_delay;
+    run.label = c.name;
     std::pair<std::int64_t, std::int64_t> window{-1, -1};
     if (!c.scenario_file.empty()) {
       // The file as it ran, beside the results.

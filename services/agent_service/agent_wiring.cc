@@ -186,8 +186,13 @@ agent::SuiteSpec SuiteSpecFor(const agent::EvaluationSpec& spec, agent::SuiteSpe
 
 void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationResult& result) {
   const agent::EpisodeReport& r = result.report;
+  // A suite's case by its name, with its trajectory: "evaluate impulse:
+  // helix3d (pid) ...".
+  const std::string what = spec.label.empty() || spec.label == result.trajectory
+                               ? result.trajectory
+                               : spec.label + ": " + result.trajectory;
   std::printf("evaluate %s (%s) on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n",
-              result.trajectory.c_str(), spec.controller.c_str(), result.environment.c_str(), r.position_rmse * 1e3,
+              what.c_str(), spec.controller.c_str(), result.environment.c_str(), r.position_rmse * 1e3,
               r.max_position_error * 1e3, static_cast<long long>(r.steps), spec.out.c_str());
   std::fflush(stdout);
 }

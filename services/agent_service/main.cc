@@ -22,6 +22,7 @@
 #include "agent/experiments/suite.h"
 #include "agent/experiments/sweep.h"
 #include "agent/train/training_run.h"
+#include "services/cli.h"
 #include "services/agent_service/agent_wiring.h"
 #include "services/process.h"
 #include "util/realtime.h"
@@ -40,7 +41,8 @@ struct TrainCommand {
 
   void Add(CLI::App& parent) {
     app = parent.add_subcommand("train", "train both actor-critic pairs (Algorithm 1)");
-    app->add_option("--config", spec.config_path, "training config YAML (configs/tuned.yaml)");
+    app->add_option("--config", spec.config_path,
+                    "training config YAML, e.g. configs/default.yaml (required, but for --resume: the run's own)");
     AddTargetOptions(app, &target, "train against an in-process twin instead of DDS",
                      "train on these DDS twins at once, in lockstep (a vectorised environment)");
     app->add_option("--fleet", target.fleet_path,
@@ -202,6 +204,9 @@ struct SweepCommand {
   }
 };
 
+// The subcommand that runs, for main's last word on a lost twin.
+std::string running;
+
 int Run(int argc, char** argv) {
   CLI::App app{"agent_service: sequential DDPG training and evaluation against the arm twin"};
   app.require_subcommand(1);
@@ -215,8 +220,9 @@ int Run(int argc, char** argv) {
   deploy.Add(app);
   goals.Add(app);
   sweep.Add(app);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   spdlog::set_pattern("[%H:%M:%S.%e] [agent_service] [%l] %v");
+  running = app.get_subcommands().front()->get_name();
   if (*train.app) return train.Run();
   if (*goals.app) return goals.Run();
   if (*sweep.app) return sweep.Run();
@@ -231,7 +237,12 @@ int main(int argc, char** argv) {
   try {
     return armtwin::services::Run(argc, argv);
   } catch (const armtwin::services::TwinUnavailable& e) {
-    spdlog::error("{} — stopping; nothing was trained on a stale state", e.what());
+    // Only a training goes on after a loss (it waits, then retrains the
+    // round); past --reconnect-timeout, as every other subcommand at once,
+    // it stops.
+    spdlog::error("{} — stopping{}", e.what(),
+                  armtwin::services::running == "train" ? "; nothing was trained on a stale state"
+                                                        : "; no result was written");
     return 2;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

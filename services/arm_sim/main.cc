@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "services/cli.h"
 #include "services/cli_parse.h"
 #include "sim/analytic_twin.h"
 #include "sim/arm_model.h"
@@ -36,11 +37,7 @@ int Run(int argc, char** argv) {
   app.add_option("--control-period", control_period, "control period in s (default: config, 0.01)");
   app.add_option("--ode-step", ode_step, "integration step in s (default: config, 0.00025)");
   app.add_option("--config", config_path, "YAML file with arm: and twin: sections");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
 
   sim::ArmModel model;
   sim::TwinConfig config;

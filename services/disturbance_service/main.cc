@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "services/cli.h"
 #include "services/protocol/convert.h"
 #include "services/protocol/participant.h"
 #include "services/protocol/twin_client.h"
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
   std::string security_dir;
   app.add_option("--security", security_dir,
                  "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the injector role");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = services::ParseCommandLine(app, argc, argv)) return *code;
   spdlog::set_pattern("[%H:%M:%S.%e] [disturbance_service] [%l] %v");
   try {
     services::SetProcessSecurity(services::SecurityFor(services::Role::kInjector, security_dir));

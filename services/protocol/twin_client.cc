@@ -1,6 +1,8 @@
 #include "services/protocol/twin_client.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <thread>
 
@@ -17,6 +19,14 @@ using Clock = std::chrono::steady_clock;
 // After a rejection, how long a state may still take to arrive (the
 // rejection may have been someone else's).
 constexpr std::chrono::milliseconds kRejectionGrace(100);
+
+// A wait as every tool states it: in seconds ("10 s", "2.5 s").
+std::string Seconds(std::chrono::nanoseconds wait) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g s",
+                std::round(std::chrono::duration<double>(wait).count() * 1000.0) / 1000.0);
+  return text;
+}
 
 }  // namespace
 
@@ -88,9 +98,7 @@ msg::ServiceStatus TwinClient::WaitForTwin(Clock::time_point deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const std::string head = "no twin '" + twin_id_ + "' answered on DDS domain " +
-                           std::to_string(participant_.domain()) + " within " +
-                           std::to_string(std::chrono::round<std::chrono::milliseconds>(deadline - start).count()) +
-                           " ms: ";
+                           std::to_string(participant_.domain()) + " within " + Seconds(deadline - start) + ": ";
   if (!twin) {
     throw TwinUnavailable(head + "no status of it was heard (is twin_service running with --twin " + twin_id_ +
                           " --domain " + std::to_string(participant_.domain()) + "?)");
@@ -166,7 +174,7 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
     if (now >= deadline) {
       std::string message = "twin '" + twin_id_ + "' did not answer the " + what + " (episode " +
                             std::to_string(episode) + ", step " + std::to_string(step) + ") within " +
-                            std::to_string(timeout_.count()) + " ms";
+                            Seconds(timeout_);
       const std::string last_rejection = util::Printable(last_status_.last_rejection().to_string(), 500);
       if (!last_rejection.empty()) message += "; its last rejection: " + last_rejection;
       throw TwinUnavailable(message);

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "services/cli.h"
 #include "services/protocol/convert.h"
 #include "services/protocol/participant.h"
 #include "services/process.h"
@@ -48,7 +49,7 @@ int main(int argc, char** argv) {
              {"realtime.command_deadline", "--command-deadline",
               "when in a realtime period its command must have arrived, as a fraction of the period after its "
               "state was written"}});
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = services::ParseCommandLine(app, argc, argv)) return *code;
   spdlog::set_pattern("[%H:%M:%S.%e] [twin_service] [%l] %v");
   try {
     services::SetProcessSecurity(services::SecurityFor(services::Role::kTwin, security_dir));

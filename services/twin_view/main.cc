@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "services/cli.h"
 #include "services/twin_view/http_guard.h"
 #include "services/twin_view/http_server.h"
 #include "services/twin_view/twin_view.h"
@@ -67,7 +68,7 @@ int Run(int argc, char** argv) {
   app.add_option("--max-rate", max_rate, "states a second sent to each page, at most")
       ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   spdlog::set_pattern("[%H:%M:%S.%e] [twin_view] [%l] %v");
 
   HttpOptions http{bind, port, max_rate, allowed_hosts, {}};

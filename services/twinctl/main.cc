@@ -24,6 +24,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "services/cli.h"
 #include "services/cli_parse.h"
 #include "services/protocol/convert.h"
 #include "services/protocol/twin_client.h"
@@ -214,7 +215,7 @@ int Run(int argc, char** argv) {
   watch.Add(app);
   list.Add(app);
   wait.Add(app);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   spdlog::set_level(spdlog::level::warn);
   for (const auto& [sub, common] : {std::pair{disturb.app, &disturb.common}, {cancel.app, &cancel.common},
                                     {replay.app, &replay.common}, {watch.app, &watch.common},

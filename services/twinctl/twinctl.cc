@@ -51,8 +51,8 @@ void AddSecurity(CLI::App* sub, Common* c) {
 void UseSecurity(const Common& c) { SetProcessSecurity(SecurityFor(ParseRole(c.role, "--role"), c.security)); }
 
 void AddCommon(CLI::App* sub, Common* c, bool twin_optional) {
-  sub->add_option("--twin", c->twin_id, twin_optional ? "only this twin (default: all)" : "twin id")
-      ->capture_default_str();
+  auto* twin = sub->add_option("--twin", c->twin_id, twin_optional ? "only this twin (default: every twin)" : "twin id");
+  if (!twin_optional) twin->capture_default_str();
   sub->add_option("--domain", c->domain, "DDS domain id")->capture_default_str();
   sub->add_option("--timeout", c->timeout, "seconds to wait for the twin")
       ->check(CLI::PositiveNumber)
