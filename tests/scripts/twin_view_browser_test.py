@@ -67,16 +67,20 @@ def http_json(url, body=None):
 class Browser:
     """One headless Chromium page, spoken to over the DevTools protocol."""
 
-    def __init__(self, websocket, workdir):
+    def __init__(self, websocket, workdir, chromium):
         self.profile = tempfile.mkdtemp(prefix="chromium-", dir=workdir)
         port = free_port()
         self.process = subprocess.Popen(
-            [shutil.which("chromium"), "--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run",
+            [chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run",
              "--disable-extensions", "--disable-dev-shm-usage", f"--user-data-dir={self.profile}",
-             f"--remote-debugging-port={port}", "--window-size=1280,900", "about:blank"],
+             f"--remote-debugging-port={port}",
+             # Chromium 111 and later refuse a DevTools websocket whose
+             # Origin they were not told of (the 403 of bookworm's 150);
+             # the client sends none, and this one is allowed besides.
+             f"--remote-allow-origins=http://127.0.0.1:{port}", "--window-size=1280,900", "about:blank"],
             stdout=subprocess.DEVNULL, stderr=open(os.path.join(workdir, "chromium.log"), "w"))
         pages = wait_for("Chromium's DevTools endpoint", lambda: self._pages(port), timeout=60)
-        self.ws = websocket.create_connection(pages[0]["webSocketDebuggerUrl"], timeout=30)
+        self.ws = websocket.create_connection(pages[0]["webSocketDebuggerUrl"], timeout=30, suppress_origin=True)
         self.next_id = 0
 
     @staticmethod
@@ -121,8 +125,10 @@ def main():
     parser.add_argument("--shoot", metavar="URL", help="only a screenshot of a running twin_view's page")
     parser.add_argument("--wait", type=float, default=10.0, help="with --shoot: seconds before it")
     parser.add_argument("--twin", help="with --shoot: the twin to select")
+    parser.add_argument("--chromium", default=os.environ.get("ARMTWIN_CHROMIUM") or shutil.which("chromium"),
+                        help="the browser to drive (default: $ARMTWIN_CHROMIUM, else chromium on the PATH)")
     args = parser.parse_args()
-    if shutil.which("chromium") is None:
+    if args.chromium is None:
         print("SKIPPED: Chromium is not installed (scripts/install-deps.sh installs it)")
         return SKIP
     try:
@@ -154,7 +160,7 @@ def main():
         listed = lambda: len(http_json(base + "/api/twins")["twins"]) == len(ids)
         wait_for(f"twin_view to list {len(ids)} twins", lambda: _quiet(listed), timeout=60)
 
-        browser = Browser(websocket, args.out)
+        browser = Browser(websocket, args.out, args.chromium)
         browser.call("Page.enable")
         browser.call("Page.navigate", url=base + "/")
 
@@ -249,7 +255,7 @@ def main():
 
 
 def shoot(websocket, args):
-    browser = Browser(websocket, args.out)
+    browser = Browser(websocket, args.out, args.chromium)
     try:
         browser.call("Page.enable")
         browser.call("Page.navigate", url=args.shoot)
