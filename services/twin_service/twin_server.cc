@@ -3,6 +3,9 @@
 #include <sys/prctl.h>
 #include <time.h>
 
+#include <algorithm>
+#include <cmath>
+
 
 #include <spdlog/spdlog.h>
 
@@ -149,7 +152,7 @@ void TwinServer::ServeRealtimeTick() {
     const auto missed = (now - publish_at) / period + 1;
     status_.missed_deadlines() += static_cast<std::uint64_t>(missed);
     publish_at += missed * period;
-    last_rejection_time_ = now;
+    if (Driven()) last_rejection_time_ = now;
   }
   SleepUntil(publish_at, wake_ahead);
   if (ready) PublishState();
@@ -161,11 +164,18 @@ bool TwinServer::AdvanceRealtime() {
   const std::int64_t step = session_.state().step;
   // Fresh when the command held answers the state that begins this period.
   sim::CommandTiming timing = held_command_;
-  timing.stale = held_command_.step != step;
+  timing.stale = Driven() && held_command_.step != step;
   if (!Step(held_torque_)) return false;
   last_command_ = timing;
   if (timing.stale) ++status_.stale_periods();
   return true;
+}
+
+bool TwinServer::Driven() const {
+  if (held_command_.step < 0) return false;
+  const double period = session_.config().control_period;
+  const auto within = std::max<std::int64_t>(10, std::llround(1.0 / period));
+  return session_.state().step - held_command_.step <= within;
 }
 
 double TwinServer::LatencyOf(const msg::JointCommand& command, const dds::SampleInfo& info) const {

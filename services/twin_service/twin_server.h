@@ -76,6 +76,11 @@ class TwinServer {
   bool Step(const sim::Vector3& torque);
   // Realtime: takes the latest command and integrates the next period.
   bool AdvanceRealtime();
+  // Realtime: whether a client drives the episode: a command of it arrived
+  // for a state at most a second of periods old. Only a driven period can
+  // be stale or degrade the health by missing its deadline; an idle twin
+  // is healthy.
+  bool Driven() const;
   // The command's latency, s: from the first write of the state it answers
   // to its reception; -1 when that state is not among the last written.
   double LatencyOf(const msg::JointCommand& command, const eprosima::fastdds::dds::SampleInfo& info) const;

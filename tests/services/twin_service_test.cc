@@ -718,6 +718,61 @@ TEST(TwinServiceTest, RealtimeModeRunsOnTheClockAndHoldsTheCommand) {
   EXPECT_EQ(twin.Stop(SIGTERM), 0);
 }
 
+// An idle realtime twin is healthy: with nobody driving it, no period is
+// stale (the issue: 21641 stale periods of a twin nobody drove, shown
+// degraded). A command makes its episode driven, and each later period
+// without a fresher one stale, for a second of periods; then it is idle
+// again and the count stops.
+TEST(TwinServiceTest, OnlyADrivenRealtimeEpisodeCountsStalePeriods) {
+  const std::string dir = TestDir();
+  Process twin = StartTwin(dir, 151, "arm0", {"--mode", "realtime"});
+  Participant participant(151, "test");
+  StateReader states(participant);
+  StatusReader statuses(participant);
+  CommandWriter commands(participant);
+  ASSERT_TRUE(commands.WaitForReaders(1, 30000ms));
+  // The latest status once the twin is `periods` steps past `from`.
+  msg::ServiceStatus status;
+  auto status_after = [&](std::int64_t periods) {
+    std::int64_t from = -1;
+    for (const auto deadline = std::chrono::steady_clock::now() + 60000ms;
+         std::chrono::steady_clock::now() < deadline;) {
+      std::this_thread::sleep_for(20ms);
+      while (statuses.Take(&status)) {
+        if (from < 0) from = status.step();
+      }
+      if (from >= 0 && status.step() >= from + periods) return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(status_after(150)) << twin.log();
+  EXPECT_EQ(status.stale_periods(), 0u) << "periods nobody drove were counted stale";
+  EXPECT_EQ(status.health(), msg::HEALTH_OK);
+  // One command, answering the latest state, until a state shows it applied.
+  msg::JointState state;
+  std::int64_t applied_at = -1;
+  for (const auto deadline = std::chrono::steady_clock::now() + 30000ms;
+       applied_at < 0 && std::chrono::steady_clock::now() < deadline;) {
+    std::int64_t latest = -1;
+    while (states.Take(&state)) {
+      if (state.applied_torque()[1] == 0.2) applied_at = state.step();
+      latest = state.step();
+    }
+    if (latest >= 0 && applied_at < 0) commands.Write(MakeCommand("arm0", 0, latest, {0.0, 0.2, 0.0}));
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_GE(applied_at, 0) << "the command never took effect";
+  // Two seconds of periods later (100 Hz): the second after it counted,
+  // about 100, the one after that nothing.
+  ASSERT_TRUE(status_after(200)) << twin.log();
+  const std::uint64_t stale = status.stale_periods();
+  EXPECT_GE(stale, 50u);
+  EXPECT_LE(stale, 120u);
+  ASSERT_TRUE(status_after(100)) << twin.log();
+  EXPECT_EQ(status.stale_periods(), stale) << "an idle twin went on counting";
+  EXPECT_EQ(twin.Stop(SIGTERM), 0);
+}
+
 // SIGINT and SIGTERM end it by itself with exit 0 (not killed: Stop sends
 // SIGKILL only after its grace, and reports 137 then).
 TEST(TwinServiceTest, SignalsEndItCleanly) {
