@@ -210,10 +210,39 @@ agent::EvaluationResult RunDeployment(const agent::EvaluationSpec& spec, const R
                                       const util::RealtimeRequest& realtime) {
   ApplyAndLogRealtime(realtime);  // before the participant
   Participant participant(target.domain, "agent_service:" + target.twin_id);
+  {
+    // Deploying resets the twin into realtime mode: a lockstep twin is
+    // someone's training or evaluation, and is left as it is.
+    TwinStatuses twin(participant, target.twin_id);
+    twin.Await(std::chrono::steady_clock::now() + target.Timeout(), [](const msg::ServiceStatus&) { return true; });
+    if (twin.last() && twin.last()->mode() != msg::TWIN_MODE_REALTIME) {
+      throw std::invalid_argument("deploy: twin '" + target.twin_id + "' on DDS domain " +
+                                  std::to_string(target.domain) + " runs in " + ToString(twin.last()->mode()) +
+                                  " mode, and deploy runs on a realtime twin's clock; it was left as it is (start "
+                                  "one with twin_service --mode realtime, or use evaluate for a lockstep twin)");
+    }
+  }
   DdsProvider provider(participant, target, {target.twin_id});
   provider.SetRealtime(std::chrono::microseconds(static_cast<long long>(std::llround(spec.agent_delay * 1e6))));
   InstallStopSignals();
-  const agent::EvaluationResult result = agent::Evaluate(spec, provider);
+  // A line a simulated second or so: a deployment runs on the clock, 40 s
+  // for helix3d.
+  const auto started = std::chrono::steady_clock::now();
+  double squared = 0.0;
+  std::int64_t rows = 0, stale = 0;
+  const auto progress = [&](const agent::TraceRow& row) {
+    squared += (row.p_actual - row.p_desired).squaredNorm();
+    ++rows;
+    if (row.command.stale) ++stale;
+    if (row.step > 0 && row.step % 500 == 0) {
+      std::printf("deploy: step %lld, RMSE so far %.4f mm, %lld stale so far, elapsed %.0f s\n",
+                  static_cast<long long>(row.step), std::sqrt(squared / static_cast<double>(rows)) * 1e3,
+                  static_cast<long long>(stale),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+      std::fflush(stdout);
+    }
+  };
+  const agent::EvaluationResult result = agent::Evaluate(spec, provider, progress);
   if (DdsEnvironment* env = provider.first()) {
     msg::EpisodeReset rest;
     rest.mode(msg::TWIN_MODE_REALTIME);

@@ -66,6 +66,20 @@ TEST(DeployTest, TracksAsInLockstepAndLosesAccuracyWhenTheAgentIsSlow) {
   };
   evaluate("lockstep", {});
   evaluate("lockstep_scenario", {"--scenario", scenario});
+  // Deploying on the lockstep twin is refused, and leaves it in lockstep
+  // (it used to run, say "realtime DDS twin", and leave it realtime).
+  EXPECT_EQ(RunTool("agent_service",
+                    {"deploy", "--policy", policy, "--trajectory", "helix3d", "--twin", "lockstep", "--domain",
+                     std::to_string(kDomain), "--out", dir + "/refused"},
+                    dir + "/refused.log", &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("runs in lockstep mode"), std::string::npos) << out;
+  std::optional<TwinStatus> kept;
+  ASSERT_EQ(WaitForTwin(dir, kDomain, "lockstep", 0, 10.0, &kept), 0);
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_EQ(kept->mode, "lockstep");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/refused/summary.json"));
 
   // The three deployments run at once, each on its twin's clock.
   const auto deploy = [&](const std::string& twin, const std::vector<std::string>& extra) {
