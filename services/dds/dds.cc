@@ -4,16 +4,22 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <mutex>
+#include <set>
 
 #include <fastdds/dds/core/status/SampleRejectedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
@@ -70,8 +76,73 @@ std::string QosProfilesInUse() {
   return QosInUse();
 }
 
+namespace {
+
+// Fast DDS's log entries as one plain line each on stderr.
+class PlainLogLine : public eprosima::fastdds::dds::LogConsumer {
+ public:
+  void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
+    using Kind = eprosima::fastdds::dds::Log::Kind;
+    const char* kind = entry.kind == Kind::Error ? "error" : entry.kind == Kind::Warning ? "warning" : "info";
+    std::string message = entry.message;
+    std::replace(message.begin(), message.end(), '\n', ' ');
+    while (!message.empty() && message.back() == ' ') message.pop_back();
+    std::fprintf(stderr, "Fast DDS %s [%s]: %s\n", kind, entry.context.category ? entry.context.category : "",
+                 message.c_str());
+  }
+};
+
+}  // namespace
+
+void ShowFastDdsLog(bool shown) {
+  using eprosima::fastdds::dds::Log;
+  Log::ClearConsumers();
+  if (shown) Log::RegisterConsumer(std::make_unique<PlainLogLine>());
+}
+
+// Discovery's word on every other participant of the domain: who is
+// there, by name, and (secured) who failed to authenticate. Called on
+// Fast DDS's threads.
+class PeerListener : public dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    const auto prefix = info.info.m_guid.guidPrefix;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+      names_[prefix] = info.info.m_participantName.to_string();
+    } else {
+      names_.erase(prefix);
+    }
+  }
+#if HAVE_SECURITY
+  void onParticipantAuthentication(dds::DomainParticipant*,
+                                   eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      unauthenticated_.insert(info.guid.guidPrefix);
+    }
+  }
+#endif
+
+  Peers Count() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {static_cast<int>(names_.size()), static_cast<int>(unauthenticated_.size())};
+  }
+  std::string Name(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto found = names_.find(prefix);
+    return found == names_.end() ? std::string() : found->second;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> unauthenticated_;
+};
+
 DdsParticipant::DdsParticipant(int domain, const std::string& name, ParticipantOptions options)
-    : domain_(domain), options_(std::move(options)) {
+    : domain_(domain), options_(std::move(options)), peer_listener_(std::make_unique<PeerListener>()) {
   if (domain < 0 || domain > 232) {
     throw std::invalid_argument("--domain " + std::to_string(domain) + ": a DDS domain id is 0 to 232");
   }
@@ -100,7 +171,10 @@ DdsParticipant::DdsParticipant(int domain, const std::string& name, ParticipantO
   }
   const std::optional<SecurityFiles>& security = options_.security;
   if (security) ApplySecurity(*security, qos);
-  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos);
+  // The listener takes no entity's status (each reader and writer has its
+  // own Matches); discovery's callbacks reach it whatever the mask.
+  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos, peer_listener_.get(),
+                                             dds::StatusMask::none());
   if (participant_ == nullptr && security) {
     throw std::runtime_error("cannot create a secured DDS participant on domain " + std::to_string(domain) +
                              " with the " + security->identity + " role's files in '" + security->dir +
@@ -126,6 +200,15 @@ DdsParticipant::DdsParticipant(int domain, const std::string& name, ParticipantO
                                         : std::string("cannot register the DDS content filter ") +
                                               filter->filter_class);
   }
+}
+
+Peers DdsParticipant::peers() const { return peer_listener_->Count(); }
+
+std::string DdsParticipant::PeerName(const dds::InstanceHandle_t& handle) const {
+  // The handle is the entity's GUID: the participant's prefix first.
+  eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+  std::memcpy(prefix.value, handle.value, eprosima::fastrtps::rtps::GuidPrefix_t::size);
+  return peer_listener_->Name(prefix);
 }
 
 DdsParticipant::~DdsParticipant() {

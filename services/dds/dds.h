@@ -119,6 +119,23 @@ class AccessDenied : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// What a participant has heard of the other participants of its domain.
+struct Peers {
+  /// Discovered and not since removed or dropped.
+  int seen = 0;
+  /// Secured: participants whose authentication failed (an open one, or
+  /// one of another CA), as Fast DDS reported them.
+  int unauthenticated = 0;
+};
+
+class PeerListener;
+
+/// Fast DDS's own log lines (its SECURITY errors before a refusal, say):
+/// on stderr, one plain line each, when `shown`; dropped otherwise, for a
+/// tool whose own message says what went wrong (twinctl without
+/// --verbose). Without a call, Fast DDS prints them as it does.
+void ShowFastDdsLog(bool shown);
+
 /// A DDS domain participant that owns its publisher, subscriber, topics,
 /// writers and readers; all are deleted with it.
 class DdsParticipant {
@@ -148,6 +165,15 @@ class DdsParticipant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain() const { return domain_; }
 
+  /// The participants heard of so far. A participant that meets only
+  /// ones it cannot talk to (open against secured, secured against open)
+  /// sees them here, and nothing on its topics.
+  Peers peers() const;
+  /// The name the participant of an entity (its instance handle, e.g. a
+  /// sample's publication_handle) gave itself, as discovery announced
+  /// it; "" when not heard of.
+  std::string PeerName(const eprosima::fastdds::dds::InstanceHandle_t& handle) const;
+
   /// A Matches for one writer or reader, owned by the participant so that
   /// it outlives the entity it listens to.
   Matches* NewMatches();
@@ -174,6 +200,8 @@ class DdsParticipant {
 
   int domain_;
   ParticipantOptions options_;
+  // Outlives the participant it listens to (deleted in the destructor).
+  std::unique_ptr<PeerListener> peer_listener_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

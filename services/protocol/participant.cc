@@ -35,6 +35,23 @@ ParticipantOptions ArmtwinOptions(const std::optional<Security>& security) {
 std::string LoadQosProfiles() { return LoadQosProfilesFile(ShippedQosFile()); }
 
 Participant::Participant(int domain, const std::string& name, const std::optional<Security>& security)
-    : DdsParticipant(domain, name, ArmtwinOptions(security)) {}
+    : DdsParticipant(domain, name, ArmtwinOptions(security)), secured_(security.has_value()) {}
+
+std::string Participant::Silence() const {
+  const Peers p = peers();
+  const std::string domain = std::to_string(this->domain());
+  const auto count = [](int n) { return std::to_string(n) + (n == 1 ? " participant" : " participants"); };
+  if (p.unauthenticated > 0) {
+    return "; " + count(p.unauthenticated) + " of domain " + domain +
+           " failed DDS Security's authentication with this one: open, or secured by another CA (docs/security.md)";
+  }
+  if (p.seen == 0) return "";
+  const std::string head = "; " + count(p.seen) + " of domain " + domain + (p.seen == 1 ? " was" : " were") +
+                           " seen, but no twin answered";
+  return secured_ ? head + ": a twin that is open, or secured by another CA, looks like this to a secured "
+                           "participant (docs/security.md)"
+                  : head + ": a twin secured with DDS Security looks like this to an open participant (give "
+                           "--security DIR, or set ARMTWIN_SECURITY; docs/security.md)";
+}
 
 }  // namespace armtwin::services

@@ -29,6 +29,17 @@ class Participant : public DdsParticipant {
   /// given (docs/security.md; by default the process's). Throws as
   /// DdsParticipant does.
   Participant(int domain, const std::string& name, const std::optional<Security>& security = ProcessSecurity());
+
+  /// When nobody answered: what the participants this one did hear of
+  /// suggest, as a clause to append ("; 1 participant of domain 7 was seen
+  /// but none answered: ..."), or "" when it heard of none. A domain
+  /// secured with DDS Security looks empty to an open participant, and an
+  /// open one (or one of another CA) to a secured one; only discovery
+  /// sees across.
+  std::string Silence() const;
+
+ private:
+  bool secured_;
 };
 
 }  // namespace armtwin::services

@@ -101,7 +101,7 @@ msg::ServiceStatus TwinClient::WaitForTwin(Clock::time_point deadline) {
                            std::to_string(participant_.domain()) + " within " + Seconds(deadline - start) + ": ";
   if (!twin) {
     throw TwinUnavailable(head + "no status of it was heard (is twin_service running with --twin " + twin_id_ +
-                          " --domain " + std::to_string(participant_.domain()) + "?)");
+                          " --domain " + std::to_string(participant_.domain()) + "?)" + participant_.Silence());
   }
   std::string missing;
   const auto add = [&](bool matched, const char* what) {

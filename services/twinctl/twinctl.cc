@@ -44,11 +44,16 @@ void AddSecurity(CLI::App* sub, Common* c) {
                   "with security: the role whose files to use (disturb and cancel need injector, replay agent)")
       ->check(CLI::IsMember({"observer", "injector", "agent", "twin"}))
       ->capture_default_str();
+  sub->add_flag("--verbose", c->verbose,
+                "print Fast DDS's own log lines too (its SECURITY errors before a refusal, say)");
 }
 
 // Joins the subcommand's participants with the security it names (none
 // without --security or ARMTWIN_SECURITY).
-void UseSecurity(const Common& c) { SetProcessSecurity(SecurityFor(ParseRole(c.role, "--role"), c.security)); }
+void UseSecurity(const Common& c) {
+  ShowFastDdsLog(c.verbose);
+  SetProcessSecurity(SecurityFor(ParseRole(c.role, "--role"), c.security));
+}
 
 void AddCommon(CLI::App* sub, Common* c, bool twin_optional) {
   auto* twin = sub->add_option("--twin", c->twin_id, twin_optional ? "only this twin (default: every twin)" : "twin id");
@@ -94,9 +99,9 @@ std::string Describe(const msg::EpisodeMetrics& m) {
 }
 
 // The plain message for a twin that never answered; returns exit code 2.
-int NoTwin(const Common& c) {
+int NoTwin(const Common& c, const Participant& participant) {
   std::cerr << "twinctl: no twin '" << c.twin_id << "' answered on DDS domain " << c.domain << " within "
-            << c.timeout << " s\n";
+            << c.timeout << " s" << participant.Silence() << "\n";
   return 2;
 }
 
@@ -115,7 +120,7 @@ int SendDisturbance(const Common& c, const msg::Disturbance& d) {
   const std::string id = d.disturbance_id().to_string();
   const auto deadline = Clock::now() + c.Timeout();
   if (!publisher.AwaitTwin(deadline)) {
-    if (!publisher.statuses().last()) return NoTwin(c);
+    if (!publisher.statuses().last()) return NoTwin(c, participant);
     std::cerr << "twinctl: twin '" << c.twin_id << "' on DDS domain " << c.domain
               << " answered, but its disturbance reader did not match within " << c.timeout << " s\n";
     return 2;
@@ -147,7 +152,7 @@ int Wait(const Common& c, std::uint32_t disturbances) {
     std::cout << Describe(*twin.last()) << "\n";
     return 0;
   }
-  if (!twin.last()) return NoTwin(c);
+  if (!twin.last()) return NoTwin(c, participant);
   std::cerr << "twinctl: twin '" << c.twin_id << "' on DDS domain " << c.domain << " holds "
             << twin.last()->active_disturbances() << " disturbance(s), not the " << disturbances
             << " awaited, after " << c.timeout << " s\n";
@@ -216,7 +221,7 @@ int Watch(const Common& c, bool all_twins, long count) {
     std::cout.flush();
     if (printed == 0 && Clock::now() > deadline) {
       std::cerr << "twinctl: nothing heard from " << (all_twins ? "any twin" : "twin '" + c.twin_id + "'")
-                << " on DDS domain " << c.domain << " within " << c.timeout << " s\n";
+                << " on DDS domain " << c.domain << " within " << c.timeout << " s" << participant.Silence() << "\n";
       return 2;
     }
   }
@@ -236,7 +241,8 @@ int List(const Common& c) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (twins.empty()) {
-    std::cerr << "twinctl: no twins found on DDS domain " << c.domain << " within " << c.timeout << " s\n";
+    std::cerr << "twinctl: no twins found on DDS domain " << c.domain << " within " << c.timeout << " s"
+              << participant.Silence() << "\n";
     return 2;
   }
   std::printf("%-20s %-9s %-9s %10s %10s %8s\n", "twin", "mode", "health", "episode", "step", "active");

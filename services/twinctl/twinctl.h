@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "idl/armtwin.h"
+#include "services/protocol/participant.h"
 #include "services/protocol/security.h"
 
 namespace armtwin::services {
@@ -25,12 +26,13 @@ struct Common {
   double timeout = 5.0;  // s
   std::string security;  // --security DIR, else ARMTWIN_SECURITY
   std::string role = "observer";
+  bool verbose = false;  // --verbose: Fast DDS's own log lines too
   std::chrono::milliseconds Timeout() const {
     return std::chrono::milliseconds(static_cast<long>(timeout * 1000.0));
   }
 };
 
-/// --security and --role.
+/// --security, --role and --verbose.
 void AddSecurity(CLI::App* sub, Common* c);
 /// --twin, --domain, --timeout and AddSecurity's; `twin_optional`: --twin
 /// narrows to one twin (default: all).
@@ -44,8 +46,9 @@ std::string Describe(const msg::ServiceStatus& s);
 std::string Describe(const msg::JointState& s);
 std::string Describe(const msg::EpisodeMetrics& m);
 
-/// The plain message for a twin that never answered; returns exit code 2.
-int NoTwin(const Common& c);
+/// The plain message for a twin that never answered, with what
+/// `participant` heard instead (Participant::Silence); returns exit code 2.
+int NoTwin(const Common& c, const Participant& participant);
 /// disturb, cancel: publishes `d` and prints the twin's verdict
 /// (DisturbancePublisher).
 int SendDisturbance(const Common& c, const msg::Disturbance& d);

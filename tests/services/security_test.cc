@@ -232,6 +232,10 @@ TEST(SecurityTest, ParticipantsWithoutTheDomainsIdentityAreRefused) {
     EXPECT_EQ(RunTool("twinctl", with({"list", "--domain", "104", "--timeout", "2"}), dir + "/list.log", &out), 2)
         << who << ": " << out;
     EXPECT_TRUE(Contains(out, "no twins found")) << who << ": " << out;
+    // Not "an empty domain": what was seen, and why it did not answer.
+    EXPECT_TRUE(Contains(out, security.empty() ? "was seen, but no twin answered: a twin secured with DDS Security"
+                                               : "domain 104 was seen, but no twin answered"))
+        << who << ": " << out;
     std::vector<std::string> disturb = {"disturb",  "--domain", "104", "--joint-torque", "0,2,0", "--now",
                                         "--duration", "5",      "--id", "intruder",       "--timeout", "2"};
     if (!security.empty()) disturb.insert(disturb.end(), {"--role", "injector"});
@@ -298,6 +302,12 @@ TEST(SecurityTest, AnObserverWatchesButOnlyAnInjectorDisturbs) {
   EXPECT_EQ(RunTool("twinctl", disturb, dir + "/observer.log", &out, 60000ms, env), 4) << out;
   EXPECT_TRUE(Contains(out, "refused by DDS Security, the observer role may not publish it")) << out;
   EXPECT_TRUE(Contains(out, "--role injector")) << out;
+  // Its own refusal alone: Fast DDS's SECURITY lines only with --verbose.
+  EXPECT_FALSE(Contains(out, "SECURITY")) << out;
+  std::vector<std::string> verbose = disturb;
+  verbose.push_back("--verbose");
+  EXPECT_EQ(RunTool("twinctl", verbose, dir + "/verbose.log", &out, 60000ms, env), 4) << out;
+  EXPECT_TRUE(Contains(out, "Fast DDS error [SECURITY]")) << out;
   std::optional<TwinStatus> status = SecuredStatus(dir, 105, dir + "/pki");
   ASSERT_TRUE(status.has_value());
   EXPECT_EQ(status->disturbances_accepted + status->disturbances_rejected, 0);
