@@ -175,6 +175,20 @@ def main():
         wait_for("the step shown to advance", lambda: (step_shown() or 0) > first + 50)
         assert browser.eval("document.getElementById('selected').textContent") == "arm0"
 
+        # The first view frames the whole arm: at rest it hangs below its
+        # base, and every joint shows, well inside the view, the arm a good
+        # part of its height (the old camera looked down at the base's disc).
+        def arm_in_view():
+            text = browser.eval("document.getElementById('view').dataset.armNdc || ''")
+            points = json.loads(text) if text else []
+            return points if len(points) == 4 else None
+        points = wait_for("the arm's joints drawn", arm_in_view)
+        print(f"the arm at rest in the first view (x, y in -1..1): {points}")
+        assert all(abs(x) <= 0.9 and abs(y) <= 0.9 for x, y in points), f"a joint outside the view: {points}"
+        ys = [y for _, y in points]
+        assert max(ys) - min(ys) >= 0.3, f"the arm fills too little of the view: {points}"
+        assert ys[3] < ys[0], f"the tip does not hang below the base: {points}"
+
         # The page's rates at 100 Hz states, and twin_view's CPU meanwhile.
         counters = "[window.armtwinView.statesReceived, window.armtwinView.framesDrawn]"
         states0, frames0 = browser.eval(counters)

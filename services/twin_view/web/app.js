@@ -320,17 +320,15 @@ function buildScene(box, renderer) {
   const scene = new THREE.Scene();
   const camera = new THREE.PerspectiveCamera(45, 1, 0.01, 50);
   camera.up.set(0, 0, 1);                       // world z up; set before the controls
-  camera.position.set(0.55, -0.65, 0.4);          // the arm spans about 0.3 m
   const controls = new THREE.OrbitControls(camera, renderer.domElement);
-  controls.target.set(0, 0, 0.3);
-  controls.update();
 
   scene.add(new THREE.AmbientLight(0xffffff, 0.45));
   const sun = new THREE.DirectionalLight(0xffffff, 0.75);
   sun.position.set(1, -1.5, 2.5);
   scene.add(sun);
 
-  // Ground grid in z = 0 (GridHelper lies in x-z; rotate it into x-y).
+  // Floor grid under the reach (GridHelper lies in x-z; rotate it into
+  // x-y); frameArm puts it at the arm's lowest reach.
   const grid = new THREE.GridHelper(2, 20, 0x4a5058, 0x2a2e33);
   grid.rotation.x = Math.PI / 2;
   scene.add(grid);
@@ -382,12 +380,14 @@ function buildScene(box, renderer) {
   scene.add(refMarker);
 
   const s = {
-    renderer, scene, camera, controls, links, joints, linkMat, limitMat,
+    renderer, scene, camera, controls, grid, box, framed: false, userMoved: false,
+    links, joints, linkMat, limitMat,
     traceAttr, traceGeo, refLine, refMarker, refEpisode: null,
     forceArrows: [], torqueArrows: [], needsRender: true,
     yAxis: new THREE.Vector3(0, 1, 0), va: new THREE.Vector3(), vb: new THREE.Vector3(), vd: new THREE.Vector3(),
   };
   controls.addEventListener('change', () => { s.needsRender = true; });
+  controls.addEventListener('start', () => { s.userMoved = true; });
 
   // Keep the drawing buffer matched to the container.
   const resize = () => {
@@ -395,8 +395,11 @@ function buildScene(box, renderer) {
     renderer.setSize(w, h);
     camera.aspect = w / h;
     camera.updateProjectionMatrix();
+    if (!s.userMoved) frameArm(s, s.frameCenter, s.frameReach);
     s.needsRender = true;
   };
+  // Table I's arm (shoulder 0.04 m up, reach 0.302 m) until a state says.
+  frameArm(s, [0, 0, 0.04], 0.302);
   if (window.ResizeObserver) new ResizeObserver(resize).observe(box);
   window.addEventListener('resize', resize);
   resize();
@@ -406,6 +409,37 @@ function buildScene(box, renderer) {
     setText('conn', 'WebGL context lost');
   });
   return s;
+}
+
+// The camera on the whole workspace: the sphere of radius `reach` about
+// the shoulder, seen from the front right and a little above, so that an
+// arm hanging at rest shows whole (the base is at the workspace's top).
+function frameArm(s, center, reach) {
+  s.frameCenter = center;
+  s.frameReach = reach;
+  const halfFov = s.camera.fov * Math.PI / 360;
+  const fit = Math.min(halfFov, Math.atan(Math.tan(halfFov) * s.camera.aspect));
+  const distance = 1.1 * reach / Math.sin(fit);
+  const dir = new THREE.Vector3(0.62, -0.74, 0.26).normalize();
+  s.controls.target.set(center[0], center[1], center[2]);
+  s.camera.position.set(center[0] + dir.x * distance, center[1] + dir.y * distance, center[2] + dir.z * distance);
+  s.camera.near = distance / 100;
+  s.camera.far = distance * 10;
+  s.camera.updateProjectionMatrix();
+  s.controls.update();
+  s.grid.position.z = center[2] - reach - 0.01;
+  s.needsRender = true;
+}
+
+// Where the arm's joints fall in the view (normalised device coordinates,
+// -1..1 each way), on the view's element as data-arm-ndc: what the browser
+// test checks the framing by.
+function recordFraming(s) {
+  const points = s.joints.filter((j) => j.visible).map((j) => {
+    const p = j.position.clone().project(s.camera);
+    return [Number(p.x.toFixed(3)), Number(p.y.toFixed(3))];
+  });
+  s.box.dataset.armNdc = JSON.stringify(points);
 }
 
 // Place one link cylinder (unit length along +y) between two joint positions.
@@ -449,6 +483,14 @@ function updateScene(s, st) {
   for (let i = 0; i < 3; i++) {
     if (J) placeLink(s, s.links[i], J[i], J[i + 1]); else s.links[i].visible = false;
     s.links[i].material = st.limit ? s.limitMat : s.linkMat;
+  }
+  // The first state gives the arm's own lengths: frame its workspace once,
+  // unless the viewer has moved the camera already.
+  if (J && !s.framed && !s.userMoved) {
+    const d = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    const reach = d(J[1], J[2]) + d(J[2], J[3]);
+    if (reach > 0) frameArm(s, J[1], reach);
+    s.framed = true;
   }
 
   if (isVec3(st.reference)) {
@@ -824,6 +866,7 @@ function drawLatest(now) {
     if (scene3d.needsRender) {
       scene3d.needsRender = false;
       scene3d.renderer.render(scene3d.scene, scene3d.camera);
+      recordFraming(scene3d);
     }
   }
   if (now - lastStatsDraw > 250) {
