@@ -96,6 +96,13 @@ DisturbanceSum TwinSession::DisturbanceAt(std::int64_t step) const {
   return SumDisturbances(undisturbed_ ? kNone : in_id_order_, step, config().control_period, episode_);
 }
 
+std::vector<TwinSession::HeldDisturbance> TwinSession::HeldNow() const {
+  std::vector<HeldDisturbance> list;
+  list.reserve(held_.size());
+  for (const auto& [id, held] : held_) list.push_back({id, held.profile, held.this_episode_only});
+  return list;
+}
+
 void TwinSession::HeldChanged() {
   in_id_order_.clear();
   for (const auto& [id, held] : held_) in_id_order_.push_back(held.profile);

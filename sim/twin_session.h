@@ -131,6 +131,15 @@ class TwinSession {
   bool CancelledBefore(std::int64_t source_time_ns) const;
   /// How many disturbances are held.
   std::size_t held_disturbances() const { return held_.size(); }
+  /// One held disturbance, as a status lists it.
+  struct HeldDisturbance {
+    std::string id;
+    DisturbanceProfile profile;
+    /// Dropped at the next reset (a "now" window).
+    bool this_episode_only = false;
+  };
+  /// The disturbances held, in id order.
+  std::vector<HeldDisturbance> HeldNow() const;
 
   /// The held disturbances' sum at `step` of the current episode (zero in an
   /// undisturbed episode).

@@ -139,6 +139,7 @@ EnvelopeReport RunEnvelopeSuite(const EnvelopeSpec& spec, const std::vector<Envi
       run.command_delay = spec.command_delay;
       run.out = (fs::path(spec.out) / "cases" / Index(s.index) / controller).string();
       run.label = "envelope " + Index(s.index);
+      run.require_calm = true;  // judged only under its own loads
       jobs.push_back(run);
       EnvelopeRow row;
       row.scenario = s.index;

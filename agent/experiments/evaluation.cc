@@ -60,6 +60,47 @@ struct DeployedRows {
   }
 };
 
+// What the twin reported holding, as summary.json records it: brought
+// when `own` (the evaluation's scenario) has its id.
+std::vector<DisturbanceRecord> Records(const std::vector<HeldLoad>& held,
+                                       const std::vector<sim::NamedDisturbance>& own) {
+  std::vector<DisturbanceRecord> records;
+  for (const HeldLoad& h : held) {
+    DisturbanceRecord r;
+    r.id = h.id;
+    r.kind = util::NameOf(h.profile.target);
+    r.shape = util::NameOf(h.profile.shape);
+    r.start_step = h.profile.start_step;
+    r.end_step = h.profile.end_step;
+    r.values = std::vector<double>(h.profile.values.data(), h.profile.values.data() + h.profile.values.size());
+    r.publisher = h.publisher;
+    r.brought = std::any_of(own.begin(), own.end(), [&](const sim::NamedDisturbance& d) { return d.id == h.id; });
+    records.push_back(r);
+  }
+  return records;
+}
+
+}  // namespace
+
+std::vector<DisturbanceRecord> Foreign(const std::vector<DisturbanceRecord>& records) {
+  std::vector<DisturbanceRecord> foreign;
+  std::copy_if(records.begin(), records.end(), std::back_inserter(foreign),
+               [](const DisturbanceRecord& r) { return !r.brought; });
+  return foreign;
+}
+
+std::string Listed(const std::vector<DisturbanceRecord>& records) {
+  std::string text;
+  for (const DisturbanceRecord& r : records) {
+    text += (text.empty() ? "'" : ", '") + r.id + "' " + r.kind + " " + r.shape + " steps [" +
+            std::to_string(r.start_step) + ", " + (r.end_step == sim::kOpenEnded ? std::string("end") : std::to_string(r.end_step)) +
+            ")" + (r.publisher.empty() ? "" : " from " + r.publisher);
+  }
+  return text;
+}
+
+namespace {
+
 void WriteTraceRow(std::ostream& t, const TraceRow& row, bool deployed) {
   t << row.step;
   for (const sim::Vector3* v : {&row.p_desired, &row.p_actual}) {
@@ -138,6 +179,18 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   const std::unique_ptr<sim::Controller> controller =
       learned ? nullptr : sim::MakeController(spec.controller, sim::ArmModel{}, gains, env.control_period());
   env.HoldDisturbances(disturbances);
+  // Loads another client left on the twin act on this episode too: a
+  // calm evaluation refuses them, every other one records them.
+  if (spec.require_calm) {
+    const std::vector<DisturbanceRecord> foreign = Foreign(Records(env.LoadsHeld(), disturbances));
+    if (!foreign.empty()) {
+      env.ReleaseDisturbances(disturbances);
+      throw std::invalid_argument(env.Describe() + " holds " + std::to_string(foreign.size()) +
+                                  " disturbance(s) this evaluation did not bring (" + Listed(foreign) +
+                                  "), and it was asked to run calm: cancel them (twinctl cancel --all) and run it "
+                                  "again");
+    }
+  }
   sim::TrajectoryOptions options;
   options.control_period = env.control_period();
   const sim::Trajectory trajectory = spec.trajectory_file.empty()
@@ -163,6 +216,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
     result.report = EvaluateController(env, model, trajectory, *controller, start, write_row);
   }
   trace.Commit();
+  result.disturbances = Records(env.LoadsHeld(), disturbances);
   // The next evaluation must start on a twin without them.
   env.ReleaseDisturbances(disturbances);
   result.trajectory = trajectory.name();
@@ -177,6 +231,8 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   summary.policy = spec.policy;
   summary.mass_scale = model.mass_scale;
   summary.wall_seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+  summary.disturbances = result.disturbances;
+  summary.foreign_disturbances = static_cast<int>(Foreign(result.disturbances).size());
   if (spec.deployed) {
     result.commands = deployed.Figures();
     summary.deployment = DeploymentSummary{true, env.control_period(), spec.agent_delay, *result.commands};

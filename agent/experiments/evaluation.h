@@ -68,6 +68,9 @@ struct EvaluationSpec {
   std::optional<double> command_delay;
   /// Output directory.
   std::string out;
+  /// Refuse to run when the twin holds a disturbance this evaluation did
+  /// not bring (one left by another client): a suite's cases always do.
+  bool require_calm = false;
   /// What progress lines call this evaluation: a suite's case ("impulse",
   /// "envelope 0007"); empty: the trajectory names it.
   std::string label;
@@ -98,6 +101,37 @@ struct CommandFigures {
   std::int64_t states_missed = 0;
 };
 
+/// A disturbance that acted in an evaluation's episode, as the twin
+/// reported holding it (summary.json's "disturbances").
+struct DisturbanceRecord {
+  std::string id;
+  /// sim::DisturbanceTarget's and sim::DisturbanceShape's words.
+  std::string kind;
+  std::string shape;
+  /// The window, [start_step, end_step); -1: to the episode's end.
+  std::int64_t start_step = 0;
+  std::int64_t end_step = 0;
+  std::vector<double> values;
+  /// Who published it (its DDS participant's name; "" in-process or when
+  /// the twin did not know).
+  std::string publisher;
+  /// Whether this evaluation brought it (its scenario's); false: a load
+  /// another client left on the twin.
+  bool brought = false;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("id", &id);
+    a->Visit("kind", &kind);
+    a->Visit("shape", &shape);
+    a->Visit("start_step", &start_step);
+    a->Visit("end_step", &end_step);
+    a->Visit("values", &values);
+    a->Visit("publisher", &publisher);
+    a->Visit("brought", &brought);
+  }
+};
+
 /// What an evaluation did.
 struct EvaluationResult {
   EpisodeReport report;
@@ -107,7 +141,15 @@ struct EvaluationResult {
   /// A deployment's command timing, as its summary.json has it.
   using CommandFigures = agent::CommandFigures;
   std::optional<CommandFigures> commands;
+  /// summary.json's disturbances: every one the twin held in the episode.
+  std::vector<DisturbanceRecord> disturbances;
 };
+
+/// The records of loads the evaluation did not bring.
+std::vector<DisturbanceRecord> Foreign(const std::vector<DisturbanceRecord>& records);
+/// Records in words, for a message: "'fig7' ee_wrench impulse steps [500,
+/// 550) from disturbance_service, ...".
+std::string Listed(const std::vector<DisturbanceRecord>& records);
 
 /// A deployment's part of summary.json.
 struct DeploymentSummary {
@@ -143,6 +185,10 @@ struct EvaluationSummary {
   sim::Vector3 mass_scale = sim::Vector3::Ones();
   double wall_seconds = 0.0;
   std::optional<DeploymentSummary> deployment;
+  /// Every disturbance the twin held in the episode, whoever brought it,
+  /// and how many of them this evaluation did not bring.
+  std::vector<DisturbanceRecord> disturbances;
+  int foreign_disturbances = 0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -154,6 +200,8 @@ struct EvaluationSummary {
     a->Visit("policy", &policy);
     a->Visit("mass_scale", &mass_scale);
     a->Visit("wall_seconds", &wall_seconds);
+    a->Visit("disturbances", &disturbances);
+    a->Visit("foreign_disturbances", &foreign_disturbances);
     a->Inline("deployed", &deployment);
   }
 };

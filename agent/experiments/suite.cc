@@ -176,6 +176,8 @@ SuitePlan PlanSuite(const SuiteSpec& spec) {
     run.mass_scale = c.mass_scale;
     run.command_delay = spec.command_delay;
     run.label = c.name;
+    // A case is judged only under the loads it asks for.
+    run.require_calm = true;
     std::pair<std::int64_t, std::int64_t> window{-1, -1};
     if (!c.scenario_file.empty()) {
       // The file as it ran, beside the results.

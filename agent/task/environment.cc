@@ -14,6 +14,12 @@ void InProcessEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDistu
   for (const sim::NamedDisturbance& d : scenario) session_.Cancel(d.id);
 }
 
+std::vector<HeldLoad> InProcessEnvironment::LoadsHeld() {
+  std::vector<HeldLoad> loads;
+  for (const sim::TwinSession::HeldDisturbance& h : session_.HeldNow()) loads.push_back({h.id, h.profile, ""});
+  return loads;
+}
+
 void InProcessEnvironment::AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) {
   const std::size_t held = session_.held_disturbances();
   if (at_least ? held >= count : held == count) return;

@@ -27,6 +27,15 @@ namespace armtwin::agent {
 /// state, the undisturbed flag, and the model options of a drifted twin.
 using EpisodeStart = sim::EpisodeStart;
 
+/// A disturbance a twin reported holding.
+struct HeldLoad {
+  std::string id;
+  sim::DisturbanceProfile profile;
+  /// Who published it, by its participant's name; "" in-process, or when
+  /// the twin did not know.
+  std::string publisher;
+};
+
 /// The environment's twin stopped answering (over DDS: no state within the
 /// timeout). Whatever the learner was doing with it is unfinished; the
 /// twin may come back (Environment::Reconnect).
@@ -77,6 +86,10 @@ class Environment {
   virtual void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) = 0;
   /// How many disturbances the twin holds now.
   virtual std::size_t held_disturbances() = 0;
+  /// The disturbances the twin held in the current episode (since the last
+  /// Reset; before one, those it holds now), whoever brought them: an
+  /// evaluation records them, and tells its own from others'.
+  virtual std::vector<HeldLoad> LoadsHeld() = 0;
 
   /// Tells whoever listens (a viewer, a logger) the path episode `episode`
   /// will track, before its Reset. The twin does not need it, and nothing
@@ -121,6 +134,7 @@ class InProcessEnvironment final : public Environment {
   void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
   void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
   std::size_t held_disturbances() override { return session_.held_disturbances(); }
+  std::vector<HeldLoad> LoadsHeld() override;
 
   /// The session, for programs that hold or cancel disturbances mid-episode.
   sim::TwinSession& session() { return session_; }

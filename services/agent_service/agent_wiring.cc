@@ -122,6 +122,9 @@ CLI::Option* AddEvaluationOptions(CLI::App* command, agent::EvaluationSpec* spec
                       "twin's twin.command_delay; default: the twin's own)")
       ->check(CLI::NonNegativeNumber);
   command->add_option("--out", spec->out, "output directory")->required();
+  command->add_flag("--require-calm", spec->require_calm,
+                    "refuse to run when the twin holds a disturbance this run did not bring (left by another "
+                    "client); without it such loads are recorded in summary.json and named on the last line");
   return trajectory;
 }
 
@@ -191,9 +194,14 @@ void PrintEvaluation(const agent::EvaluationSpec& spec, const agent::EvaluationR
   const std::string what = spec.label.empty() || spec.label == result.trajectory
                                ? result.trajectory
                                : spec.label + ": " + result.trajectory;
-  std::printf("evaluate %s (%s) on the %s: RMSE %.4f mm, max %.4f mm over %lld steps -> %s\n",
+  // Loads the evaluation did not bring acted on it: said on its line.
+  const std::vector<agent::DisturbanceRecord> foreign = agent::Foreign(result.disturbances);
+  const std::string under = foreign.empty() ? std::string()
+                                            : ", under " + std::to_string(foreign.size()) +
+                                                  " disturbance(s) it did not bring (" + agent::Listed(foreign) + ")";
+  std::printf("evaluate %s (%s) on the %s: RMSE %.4f mm, max %.4f mm over %lld steps%s -> %s\n",
               what.c_str(), spec.controller.c_str(), result.environment.c_str(), r.position_rmse * 1e3,
-              r.max_position_error * 1e3, static_cast<long long>(r.steps), spec.out.c_str());
+              r.max_position_error * 1e3, static_cast<long long>(r.steps), under.c_str(), spec.out.c_str());
   std::fflush(stdout);
 }
 

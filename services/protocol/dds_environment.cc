@@ -1,6 +1,7 @@
 #include "services/protocol/dds_environment.h"
 
 #include <algorithm>
+#include <limits>
 #include <thread>
 
 #include <spdlog/fmt/fmt.h>
@@ -8,6 +9,7 @@
 
 #include "services/protocol/convert.h"
 #include "services/protocol/disturbance_publisher.h"
+#include "util/text.h"
 
 namespace armtwin::services {
 
@@ -150,6 +152,24 @@ std::size_t DdsEnvironment::held_disturbances() {
   // an old one.
   statuses_.Drain();
   return statuses_.last()->active_disturbances();
+}
+
+std::vector<agent::HeldLoad> DdsEnvironment::LoadsHeld() {
+  std::vector<agent::HeldLoad> loads;
+  for (const msg::HeldDisturbance& h : client_.HeldThisEpisode()) {
+    agent::HeldLoad load;
+    load.id = h.profile().disturbance_id().to_string();
+    try {
+      // A held profile has its window placed (never `now`), and its values
+      // were checked when the twin took it: no bound to check again.
+      load.profile = ToProfile(h.profile(), 0, control_period(), std::numeric_limits<double>::infinity());
+    } catch (const std::invalid_argument&) {
+      continue;  // a listing this client cannot read (another twin's build)
+    }
+    load.publisher = util::Printable(h.publisher().to_string(), 64);
+    loads.push_back(load);
+  }
+  return loads;
 }
 
 void DdsEnvironment::Reconnect(std::chrono::steady_clock::time_point deadline) {

@@ -62,6 +62,11 @@ bool TwinClient::DrainStatus(std::uint64_t* rejections_seen, bool* other_twin) {
       *rejections_seen = status.rejections();
       rejected = true;
     }
+    if (reset_sent_ && status.episode() == episode_) {
+      for (const msg::HeldDisturbance& h : status.held_disturbances()) {
+        held_this_episode_[h.profile().disturbance_id().to_string()] = h;
+      }
+    }
     last_status_ = status;
   }
   return rejected;
@@ -206,9 +211,19 @@ const msg::JointState& TwinClient::Reset(msg::EpisodeReset reset) {
   reset_ = reset;
   resets_.Write(reset_);
   episode_ = reset.episode();
+  reset_sent_ = true;
+  held_this_episode_.clear();
   awaiting_ = false;
   return AwaitState(episode_, 0, "reset", {"reset for episode " + std::to_string(episode_) + ":"},
                     [this] { resets_.Write(reset_); });
+}
+
+std::vector<msg::HeldDisturbance> TwinClient::HeldThisEpisode() {
+  DrainStatus(nullptr);
+  if (!reset_sent_) return last_status_.held_disturbances();
+  std::vector<msg::HeldDisturbance> held;
+  for (const auto& [id, h] : held_this_episode_) held.push_back(h);
+  return held;
 }
 
 const msg::JointState& TwinClient::Step(const sim::Vector3& torque) {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -154,6 +155,11 @@ class TwinClient {
 
   /// The latest status seen from the twin (after WaitForTwin).
   const msg::ServiceStatus& last_status() const { return last_status_; }
+  /// Every disturbance the twin's statuses of the current episode listed
+  /// as held (since Reset: whoever brought them, one per id, the latest
+  /// listing of each), or before any Reset those of its latest status.
+  /// Takes the statuses that have come first.
+  std::vector<msg::HeldDisturbance> HeldThisEpisode();
   /// The latest state of this client's episode.
   const msg::JointState& last_state() const { return last_state_; }
   const std::string& twin_id() const { return twin_id_; }
@@ -181,6 +187,9 @@ class TwinClient {
   StatusReader statuses_;
   eprosima::fastdds::dds::WaitSet waitset_;
   msg::ServiceStatus last_status_;
+  // HeldThisEpisode's: by id, from the statuses of episode_ since Reset.
+  std::map<std::string, msg::HeldDisturbance> held_this_episode_;
+  bool reset_sent_ = false;
   msg::JointState last_state_;
   std::uint32_t episode_ = 0;
   std::optional<eprosima::fastdds::dds::InstanceHandle_t> twin_;

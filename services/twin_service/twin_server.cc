@@ -11,6 +11,7 @@
 
 #include "services/protocol/convert.h"
 #include "sim/id.h"
+#include "util/text.h"
 
 namespace armtwin::services {
 namespace {
@@ -20,6 +21,8 @@ using Clock = std::chrono::steady_clock;
 
 // How long a rejection or a missed deadline keeps the health "degraded".
 constexpr auto kDegradedFor = std::chrono::seconds(5);
+// The held disturbances a status lists (the IDL's bound).
+constexpr std::size_t kListedDisturbances = 16;
 
 // Rejections publish the status at most this often; the latest one is
 // published when the interval is over.
@@ -236,6 +239,7 @@ void TwinServer::DrainDisturbances() {
       const sim::DisturbanceProfile profile =
           ToProfile(d, session_.state().step, session_.config().control_period, session_.model().max_disturbance);
       session_.Hold(id, profile, d.now(), stamp);
+      publishers_[id] = participant_.PeerName(info.publication_handle);
       ++status_.disturbances_accepted();
       spdlog::info("disturbance '{}': {} {} steps [{}, {})", id, util::NameOf(profile.target),
                    util::NameOf(profile.shape), profile.start_step,
@@ -445,6 +449,19 @@ void TwinServer::PublishStatus() {
   status_.episode(session_.episode());
   status_.step(session_.state().step);
   status_.active_disturbances(static_cast<std::uint32_t>(session_.held_disturbances()));
+  // What it holds, and from whom: a client can tell loads it brought from
+  // loads left by others (an evaluation records both).
+  std::vector<msg::HeldDisturbance> held;
+  for (const sim::TwinSession::HeldDisturbance& h : session_.HeldNow()) {
+    if (held.size() == kListedDisturbances) break;
+    msg::HeldDisturbance entry;
+    entry.profile(ToDisturbanceMessage(options_.twin_id, h.id, h.profile));
+    entry.this_episode_only(h.this_episode_only);
+    const auto from = publishers_.find(h.id);
+    entry.publisher(from == publishers_.end() ? std::string() : util::Printable(from->second, 60));
+    held.push_back(entry);
+  }
+  status_.held_disturbances(held);
   statuses_.Write(status_);
   last_status_time_ = now;
   status_pending_ = false;

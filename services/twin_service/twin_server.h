@@ -7,6 +7,7 @@
 /// samples and status out.
 
 #include <array>
+#include <map>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -106,6 +107,8 @@ class TwinServer {
   eprosima::fastdds::dds::WaitSet waitset_;
 
   sim::TwinSession session_;
+  // Who published each disturbance held, by id: its participant's name.
+  std::map<std::string, std::string> publishers_;
   msg::TwinMode mode_;
   // Realtime: the torque held until the next command (zero-order hold).
   sim::Vector3 held_torque_ = sim::Vector3::Zero();

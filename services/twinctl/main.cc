@@ -10,8 +10,9 @@
 // (docs/tools.md). What each does is services/twinctl/twinctl.h's; this file
 // declares one struct per subcommand, its options and its Run.
 // Exit codes: 0 done; 1 bad input, or the twin rejected it; 2 no twin
-// answered (or it did not acknowledge); 3 (wait) the twin answered but did
-// not reach what was awaited within the timeout; 4 DDS Security refused it.
+// answered (or it did not acknowledge); 3 the twin answered but did
+// not reach what was awaited within the timeout (wait), or holds no such
+// disturbance (cancel); 4 DDS Security refused it.
 
 #include <unistd.h>
 

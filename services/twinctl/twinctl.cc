@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -124,6 +125,26 @@ int SendDisturbance(const Common& c, const msg::Disturbance& d) {
     std::cerr << "twinctl: twin '" << c.twin_id << "' on DDS domain " << c.domain
               << " answered, but its disturbance reader did not match within " << c.timeout << " s\n";
     return 2;
+  }
+  if (d.cancel() && id != "*") {
+    // Its status lists what it holds (all of it up to 16): a cancel of
+    // an id it does not hold would change nothing, and is not sent.
+    const msg::ServiceStatus& status = *publisher.statuses().last();
+    const auto& held = status.held_disturbances();
+    const bool listed_all = status.active_disturbances() <= held.size();
+    const bool holds = std::any_of(held.begin(), held.end(), [&](const msg::HeldDisturbance& h) {
+      return h.profile().disturbance_id().to_string() == id;
+    });
+    if (listed_all && !holds) {
+      std::string ids;
+      for (const msg::HeldDisturbance& h : held) {
+        ids += (ids.empty() ? ": '" : "', '") + util::Printable(h.profile().disturbance_id().to_string(), 64);
+      }
+      std::cerr << "twinctl: twin '" << c.twin_id << "' holds no disturbance '" << util::Printable(id, 64)
+                << "'; nothing was cancelled (it holds " << status.active_disturbances()
+                << (ids.empty() ? "" : ids + "'") << ")\n";
+      return 3;
+    }
   }
   const DisturbanceVerdict verdict = publisher.Publish({d}, deadline + c.Timeout());
   switch (verdict.outcome) {

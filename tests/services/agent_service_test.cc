@@ -236,6 +236,17 @@ TEST(AgentServiceTest, EvaluateWritesSummaryAndTraceWithTheScenario) {
     EXPECT_LE(steps, 1999);
     EXPECT_GT(summary["position_rmse_m"].get<double>(), 0.0);
     EXPECT_GE(summary["max_position_error_m"].get<double>(), summary["position_rmse_m"].get<double>());
+    // What acted, as the twin held it: the scenario's one load, brought.
+    ASSERT_EQ(summary["disturbances"].size(), 1u) << summary.dump();
+    const nlohmann::json& kick = summary["disturbances"][0];
+    EXPECT_EQ(kick["id"], "kick");
+    EXPECT_EQ(kick["kind"], "joint_torque");
+    EXPECT_EQ(kick["start_step"], 10);
+    EXPECT_EQ(kick["end_step"], 20);
+    EXPECT_EQ(kick["values"][1], 0.05);
+    EXPECT_TRUE(kick["brought"].get<bool>());
+    EXPECT_EQ(kick["publisher"], dds ? "agent_service:arm0" : "") << kick.dump();
+    EXPECT_EQ(summary["foreign_disturbances"], 0);
     const Eigen::MatrixXd trace = sim::ReadCsvColumns(eval + "/trace.csv", {"step", "position_error_m", "dist2"});
     ASSERT_EQ(trace.rows(), steps);
     for (Eigen::Index k = 0; k < trace.rows(); ++k) {
@@ -245,6 +256,58 @@ TEST(AgentServiceTest, EvaluateWritesSummaryAndTraceWithTheScenario) {
     }
   }
   EXPECT_EQ(ReadText(dir + "/eval_local/trace.csv"), ReadText(dir + "/eval_dds/trace.csv"));
+}
+
+// Loads another client left on the twin (a disturbance_service since
+// stopped: they outlive it by design) act on an evaluation: it names them
+// on its line and in summary.json, with who published them; --require-calm
+// refuses to run under them; twinctl cancel of an id the twin does not
+// hold says so (exit 3) and sends nothing. Domain 152.
+TEST(AgentServiceTest, LoadsLeftOnTheTwinAreRecordedAndACalmEvaluationRefusesThem) {
+  const std::string dir = TestDir();
+  const std::string domain = "152";
+  Process twin("twin_service", {"--domain", domain}, dir + "/twin.log");
+  {
+    Process loads("disturbance_service", {"--scenario", std::string(ARMTWIN_SOURCE_DIR) + "/scenarios/fig7_impulse.yaml", "--domain", domain},
+                  dir + "/loads.log");
+    ASSERT_EQ(WaitForTwin(dir, 152, "arm0", 1), 0) << twin.log() << loads.log();
+    EXPECT_EQ(loads.Stop(SIGTERM), 0);
+  }
+  std::string out;
+  EXPECT_EQ(RunTool("twinctl", {"cancel", "--domain", domain, "--id", "nosuch"}, dir + "/nosuch.log", &out), 3) << out;
+  EXPECT_NE(out.find("holds no disturbance 'nosuch'"), std::string::npos) << out;
+  const auto evaluate = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"evaluate", "--controller", "pd", "--trajectory", "helix3d", "--domain", domain,
+                                     "--out", dir + "/" + name};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return RunTool("agent_service", args, dir + "/" + name + ".log", &out);
+  };
+  ASSERT_EQ(evaluate("loaded", {}), 0) << out;
+  EXPECT_NE(out.find("under 1 disturbance(s) it did not bring ('fig7_impulse'"), std::string::npos) << out;
+  const nlohmann::json loaded = nlohmann::json::parse(ReadText(dir + "/loaded/summary.json"));
+  EXPECT_EQ(loaded["scenario"], "");
+  EXPECT_EQ(loaded["foreign_disturbances"], 1);
+  ASSERT_EQ(loaded["disturbances"].size(), 1u) << loaded.dump();
+  const nlohmann::json& left = loaded["disturbances"][0];
+  EXPECT_EQ(left["id"], "fig7_impulse");
+  EXPECT_EQ(left["shape"], "impulse");
+  EXPECT_EQ(left["start_step"], 500);
+  EXPECT_EQ(left["end_step"], 550);
+  EXPECT_FALSE(left["brought"].get<bool>());
+  EXPECT_EQ(left["publisher"].get<std::string>().rfind("disturbance_service", 0), 0u) << left.dump();
+
+  EXPECT_EQ(evaluate("calm", {"--require-calm"}), 1) << out;
+  EXPECT_NE(out.find("holds 1 disturbance(s) this evaluation did not bring"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir + "/calm/summary.json"));
+
+  ASSERT_EQ(RunTool("twinctl", {"cancel", "--domain", domain, "--id", "fig7_impulse"}, dir + "/cancel.log", &out), 0)
+      << out;
+  ASSERT_EQ(evaluate("calm_again", {"--require-calm"}), 0) << out;
+  const nlohmann::json calm = nlohmann::json::parse(ReadText(dir + "/calm_again/summary.json"));
+  EXPECT_EQ(calm["foreign_disturbances"], 0);
+  EXPECT_TRUE(calm["disturbances"].empty());
+  // The same with less error than under the impulse.
+  EXPECT_LT(calm["position_rmse_m"].get<double>(), loaded["position_rmse_m"].get<double>());
 }
 
 TEST(AgentServiceTest, ResumeAfterAnInterruptionEndsWhereAnUninterruptedRunEnds) {
