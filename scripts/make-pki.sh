@@ -203,7 +203,7 @@ EOF
 }
 
 # The roles: what each publishes, then what it subscribes to.
-role twin "state status" "command reset disturbance"
+role twin "state status" "command reset disturbance status"
 # The agent holds its scenario's disturbances on the twin itself.
 role agent "command reset metrics disturbance reference" "state status"
 role injector "disturbance" "state status"

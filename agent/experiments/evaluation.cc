@@ -182,7 +182,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
   // Loads another client left on the twin act on this episode too: a
   // calm evaluation refuses them, every other one records them.
   if (spec.require_calm) {
-    const std::vector<DisturbanceRecord> foreign = Foreign(Records(env.LoadsHeld(), disturbances));
+    const std::vector<DisturbanceRecord> foreign = Foreign(Records(env.LoadsHeld(false), disturbances));
     if (!foreign.empty()) {
       env.ReleaseDisturbances(disturbances);
       throw std::invalid_argument(env.Describe() + " holds " + std::to_string(foreign.size()) +
@@ -216,7 +216,7 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
     result.report = EvaluateController(env, model, trajectory, *controller, start, write_row);
   }
   trace.Commit();
-  result.disturbances = Records(env.LoadsHeld(), disturbances);
+  result.disturbances = Records(env.LoadsHeld(true), disturbances);
   // The next evaluation must start on a twin without them.
   env.ReleaseDisturbances(disturbances);
   result.trajectory = trajectory.name();

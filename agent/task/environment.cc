@@ -14,7 +14,7 @@ void InProcessEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDistu
   for (const sim::NamedDisturbance& d : scenario) session_.Cancel(d.id);
 }
 
-std::vector<HeldLoad> InProcessEnvironment::LoadsHeld() {
+std::vector<HeldLoad> InProcessEnvironment::LoadsHeld(bool) {
   std::vector<HeldLoad> loads;
   for (const sim::TwinSession::HeldDisturbance& h : session_.HeldNow()) loads.push_back({h.id, h.profile, ""});
   return loads;

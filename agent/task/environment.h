@@ -86,10 +86,11 @@ class Environment {
   virtual void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) = 0;
   /// How many disturbances the twin holds now.
   virtual std::size_t held_disturbances() = 0;
-  /// The disturbances the twin held in the current episode (since the last
-  /// Reset; before one, those it holds now), whoever brought them: an
-  /// evaluation records them, and tells its own from others'.
-  virtual std::vector<HeldLoad> LoadsHeld() = 0;
+  /// The disturbances the twin holds, whoever brought them: an evaluation
+  /// records them, and tells its own from others'. `this_episode`: every
+  /// one it held since the last Reset; otherwise those it holds now (after
+  /// the last HoldDisturbances or ReleaseDisturbances took effect).
+  virtual std::vector<HeldLoad> LoadsHeld(bool this_episode) = 0;
 
   /// Tells whoever listens (a viewer, a logger) the path episode `episode`
   /// will track, before its Reset. The twin does not need it, and nothing
@@ -134,7 +135,7 @@ class InProcessEnvironment final : public Environment {
   void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& scenario) override;
   void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
   std::size_t held_disturbances() override { return session_.held_disturbances(); }
-  std::vector<HeldLoad> LoadsHeld() override;
+  std::vector<HeldLoad> LoadsHeld(bool this_episode) override;
 
   /// The session, for programs that hold or cancel disturbances mid-episode.
   sim::TwinSession& session() { return session_; }

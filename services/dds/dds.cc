@@ -20,6 +20,7 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <spdlog/spdlog.h>
@@ -113,7 +114,15 @@ class PeerListener : public dds::DomainParticipantListener {
       names_[prefix] = info.info.m_participantName.to_string();
     } else {
       names_.erase(prefix);
+      talking_.erase(prefix);
     }
+  }
+  // A participant whose writers discovery shows talks to this one: one
+  // seen without (open against secured, say) does not.
+  void on_publisher_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    talking_.insert(info.info.guid().guidPrefix);
   }
 #if HAVE_SECURITY
   void onParticipantAuthentication(dds::DomainParticipant*,
@@ -127,7 +136,13 @@ class PeerListener : public dds::DomainParticipantListener {
 
   Peers Count() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return {static_cast<int>(names_.size()), static_cast<int>(unauthenticated_.size())};
+    int silent = 0;
+    for (const auto& [prefix, name] : names_) silent += talking_.count(prefix) == 0 ? 1 : 0;
+    return {static_cast<int>(names_.size()), silent, static_cast<int>(unauthenticated_.size())};
+  }
+  int Named(const std::string& name) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return static_cast<int>(std::count_if(names_.begin(), names_.end(), [&](const auto& n) { return n.second == name; }));
   }
   std::string Name(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -139,6 +154,7 @@ class PeerListener : public dds::DomainParticipantListener {
   mutable std::mutex mutex_;
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
   std::set<eprosima::fastrtps::rtps::GuidPrefix_t> unauthenticated_;
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> talking_;
 };
 
 DdsParticipant::DdsParticipant(int domain, const std::string& name, ParticipantOptions options)
@@ -209,6 +225,12 @@ std::string DdsParticipant::PeerName(const dds::InstanceHandle_t& handle) const 
   eprosima::fastrtps::rtps::GuidPrefix_t prefix;
   std::memcpy(prefix.value, handle.value, eprosima::fastrtps::rtps::GuidPrefix_t::size);
   return peer_listener_->Name(prefix);
+}
+
+int DdsParticipant::PeersNamed(const std::string& name) const { return peer_listener_->Named(name); }
+
+bool DdsParticipant::IsOwn(const dds::InstanceHandle_t& handle) const {
+  return SameParticipant(handle, participant_->get_instance_handle());
 }
 
 DdsParticipant::~DdsParticipant() {

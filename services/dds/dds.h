@@ -123,6 +123,9 @@ class AccessDenied : public std::runtime_error {
 struct Peers {
   /// Discovered and not since removed or dropped.
   int seen = 0;
+  /// Of those, how many showed no writer to this one: they and it do not
+  /// talk (one secured, the other not, or secured by another CA).
+  int silent = 0;
   /// Secured: participants whose authentication failed (an open one, or
   /// one of another CA), as Fast DDS reported them.
   int unauthenticated = 0;
@@ -173,6 +176,10 @@ class DdsParticipant {
   /// sample's publication_handle) gave itself, as discovery announced
   /// it; "" when not heard of.
   std::string PeerName(const eprosima::fastdds::dds::InstanceHandle_t& handle) const;
+  /// How many of the participants heard of announced `name`.
+  int PeersNamed(const std::string& name) const;
+  /// Whether an entity (its instance handle) is one of this participant's.
+  bool IsOwn(const eprosima::fastdds::dds::InstanceHandle_t& handle) const;
 
   /// A Matches for one writer or reader, owned by the participant so that
   /// it outlives the entity it listens to.

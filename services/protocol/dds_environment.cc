@@ -154,9 +154,19 @@ std::size_t DdsEnvironment::held_disturbances() {
   return statuses_.last()->active_disturbances();
 }
 
-std::vector<agent::HeldLoad> DdsEnvironment::LoadsHeld() {
+std::vector<agent::HeldLoad> DdsEnvironment::LoadsHeld(bool this_episode) {
   std::vector<agent::HeldLoad> loads;
-  for (const msg::HeldDisturbance& h : client_.HeldThisEpisode()) {
+  // Now: the status reader that saw the last hold or release take effect
+  // (the client's own may lag it by a sample). The episode's: the client's,
+  // which takes every status as the episode runs.
+  std::vector<msg::HeldDisturbance> held;
+  if (this_episode) {
+    held = client_.HeldThisEpisode();
+  } else {
+    statuses_.Drain();
+    if (statuses_.last()) held = statuses_.last()->held_disturbances();
+  }
+  for (const msg::HeldDisturbance& h : held) {
     agent::HeldLoad load;
     load.id = h.profile().disturbance_id().to_string();
     try {

@@ -44,7 +44,7 @@ class DdsEnvironment final : public agent::Environment {
   /// Waits on the twin's status (TwinUnavailable at the timeout).
   void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override;
   std::size_t held_disturbances() override;
-  std::vector<agent::HeldLoad> LoadsHeld() override;
+  std::vector<agent::HeldLoad> LoadsHeld(bool this_episode) override;
   /// Waits for the twin's status, its endpoints matched (a restarted
   /// twin_service is a new participant), and for it to hold as many
   /// disturbances as the lost one did: the durable ones reach it as it

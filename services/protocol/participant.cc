@@ -45,9 +45,11 @@ std::string Participant::Silence() const {
     return "; " + count(p.unauthenticated) + " of domain " + domain +
            " failed DDS Security's authentication with this one: open, or secured by another CA (docs/security.md)";
   }
-  if (p.seen == 0) return "";
-  const std::string head = "; " + count(p.seen) + " of domain " + domain + (p.seen == 1 ? " was" : " were") +
-                           " seen, but no twin answered";
+  // Participants that talk to this one are another matter: the twin asked
+  // for is simply not among them.
+  if (p.silent == 0) return "";
+  const std::string head = "; " + count(p.silent) + " of domain " + domain + (p.silent == 1 ? " was" : " were") +
+                           " seen that showed this one no endpoint";
   return secured_ ? head + ": a twin that is open, or secured by another CA, looks like this to a secured "
                            "participant (docs/security.md)"
                   : head + ": a twin secured with DDS Security looks like this to an open participant (give "

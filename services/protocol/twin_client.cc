@@ -62,7 +62,7 @@ bool TwinClient::DrainStatus(std::uint64_t* rejections_seen, bool* other_twin) {
       *rejections_seen = status.rejections();
       rejected = true;
     }
-    if (reset_sent_ && status.episode() == episode_) {
+    if (reset_sent_ && status.episode() == episode_ && status.resets_accepted() > resets_before_) {
       for (const msg::HeldDisturbance& h : status.held_disturbances()) {
         held_this_episode_[h.profile().disturbance_id().to_string()] = h;
       }
@@ -133,7 +133,10 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
   // twin was restarted, and with it went the episode in progress (a new
   // twin may even accept a repeated reset before it holds the
   // disturbances the old one held).
+  // Unless the one found is still there: then two twins answer under one
+  // id, and no client can tell which it drives.
   const auto restarted = [&] {
+    if (twin_ && statuses_.MatchedWithParticipantOf(*twin_)) return Conflict(what, episode, step);
     return TwinUnavailable("twin '" + twin_id_ + "' was restarted: a new twin_service answers under its id, so the " +
                            what + " (episode " + std::to_string(episode) + ", step " + std::to_string(step) +
                            ") and the episode it belongs to are lost");
@@ -171,6 +174,11 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
       rejected_at = Clock::now();
     }
     if (other_twin) throw restarted();
+    // The twin itself heard another under its id (twin_server.cc).
+    if (last_status_.health() == msg::HEALTH_ERROR &&
+        last_status_.last_rejection().to_string().find("publishes as twin") != std::string::npos) {
+      throw Conflict(what, episode, step);
+    }
     const auto now = Clock::now();
     if (rejected_at && now - *rejected_at > kRejectionGrace) {
       throw InputRejected(std::string(what) + " rejected by twin '" + twin_id_ +
@@ -208,14 +216,26 @@ bool TwinClient::StateWaiting() const { return states_.get()->get_unread_count()
 const msg::JointState& TwinClient::Reset(msg::EpisodeReset reset) {
   reset.twin_id(twin_id_);
   if (realtime_) reset.mode(msg::TWIN_MODE_REALTIME);
+  // What the twin holds in this episode is what its statuses list once it
+  // has accepted this reset: a later count of resets (an older status of
+  // an episode with the same id, say the last evaluation's, lists its loads).
+  DrainStatus(nullptr);
+  resets_before_ = last_status_.resets_accepted();
+  reset_sent_ = true;
+  held_this_episode_.clear();
   reset_ = reset;
   resets_.Write(reset_);
   episode_ = reset.episode();
-  reset_sent_ = true;
-  held_this_episode_.clear();
   awaiting_ = false;
   return AwaitState(episode_, 0, "reset", {"reset for episode " + std::to_string(episode_) + ":"},
                     [this] { resets_.Write(reset_); });
+}
+
+TwinUnavailable TwinClient::Conflict(const char* what, std::uint32_t episode, std::int64_t step) const {
+  return TwinUnavailable("two twin_services answer as twin '" + twin_id_ + "' on DDS domain " +
+                         std::to_string(participant_.domain()) + ": no client can tell which one it drives, so the " +
+                         what + " (episode " + std::to_string(episode) + ", step " + std::to_string(step) +
+                         ") and its episode are lost; stop one of them, or give it another --twin");
 }
 
 std::vector<msg::HeldDisturbance> TwinClient::HeldThisEpisode() {

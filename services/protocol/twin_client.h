@@ -177,6 +177,8 @@ class TwinClient {
   // showed a new rejection. A status of another participant under the twin's
   // id (a restarted twin) is skipped, and sets *other_twin.
   bool DrainStatus(std::uint64_t* rejections_seen, bool* other_twin = nullptr);
+  // The error for two twin_services under this client's twin id.
+  TwinUnavailable Conflict(const char* what, std::uint32_t episode, std::int64_t step) const;
 
   Participant& participant_;
   std::string twin_id_;
@@ -190,6 +192,7 @@ class TwinClient {
   // HeldThisEpisode's: by id, from the statuses of episode_ since Reset.
   std::map<std::string, msg::HeldDisturbance> held_this_episode_;
   bool reset_sent_ = false;
+  std::uint64_t resets_before_ = 0;
   msg::JointState last_state_;
   std::uint32_t episode_ = 0;
   std::optional<eprosima::fastdds::dds::InstanceHandle_t> twin_;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 
 
 #include <spdlog/spdlog.h>
@@ -23,6 +24,10 @@ using Clock = std::chrono::steady_clock;
 constexpr auto kDegradedFor = std::chrono::seconds(5);
 // The held disturbances a status lists (the IDL's bound).
 constexpr std::size_t kListedDisturbances = 16;
+// At start: how long discovery is given to show another twin_service of
+// this id, and how long one announced is given to publish its status.
+constexpr auto kDiscoveryWait = std::chrono::milliseconds(300);
+constexpr auto kAnnouncedTwinWait = std::chrono::seconds(2);
 
 // Rejections publish the status at most this often; the latest one is
 // published when the interval is over.
@@ -86,10 +91,81 @@ TwinServer::TwinServer(const TwinServerOptions& options)
   status_.twin_id(options_.twin_id);
   status_.service(kTwinServiceName);
   sim::Validate(options_.config);
+  try {
+    own_statuses_.emplace(participant_, OnlyThisTwin(options));
+  } catch (const AccessDenied& e) {
+    // Files made before the twin read the status topic: it runs, blind to
+    // a second twin under its id.
+    spdlog::warn("{}: another twin_service under this id cannot be detected (scripts/make-pki.sh --renew makes "
+                 "files whose twin role reads armtwin/status)",
+                 e.what());
+  }
+  RefuseASecondTwin();
   // Realtime starts running at once, from the hanging pose (episode 0).
   if (mode_ == msg::TWIN_MODE_REALTIME) session_.Reset(sim::EpisodeStart{});
   last_rejection_time_ = Clock::now() - kDegradedFor;
   PublishStatus();
+}
+
+std::optional<std::string> TwinServer::OtherTwin(const msg::ServiceStatus& status, const dds::SampleInfo& info) const {
+  if (status.twin_id().to_string() != options_.twin_id || status.service().to_string() != kTwinServiceName ||
+      participant_.IsOwn(info.publication_handle)) {
+    return std::nullopt;
+  }
+  const std::string name = participant_.PeerName(info.publication_handle);
+  return name.empty() ? std::string("of unknown name") : "'" + util::Printable(name, 64) + "'";
+}
+
+void TwinServer::RefuseASecondTwin() {
+  if (!own_statuses_) return;
+  const std::string name = std::string(kTwinServiceName) + ":" + options_.twin_id;
+  const auto start = Clock::now();
+  auto deadline = start + kDiscoveryWait;
+  bool announced = false;
+  msg::ServiceStatus status;
+  dds::SampleInfo info;
+  while (true) {
+    while (own_statuses_->Take(&status, &info)) {
+      if (const auto other = OtherTwin(status, info)) {
+        throw std::runtime_error("another twin_service already serves twin '" + options_.twin_id +
+                                 "' on DDS domain " + std::to_string(options_.domain) + " (participant " + *other +
+                                 "): two twins under one id cannot be told apart by any client; stop that one, "
+                                 "or give this one another --twin");
+      }
+    }
+    const auto now = Clock::now();
+    if (!announced && participant_.PeersNamed(name) > 0) {
+      // Its status comes within a few hundred ms if it is alive.
+      announced = true;
+      deadline = std::max(deadline, now + kAnnouncedTwinWait);
+    }
+    if (now >= deadline) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+void TwinServer::WatchForAnotherTwin() {
+  if (!own_statuses_) return;
+  if (conflict_ && !own_statuses_->MatchedWithParticipantOf(conflict_writer_)) {
+    spdlog::info("the other twin_service (participant {}) that published as twin '{}' is gone", *conflict_,
+                 options_.twin_id);
+    conflict_.reset();
+    PublishStatus();
+  }
+  msg::ServiceStatus status;
+  dds::SampleInfo info;
+  while (own_statuses_->Take(&status, &info)) {
+    const auto other = OtherTwin(status, info);
+    if (!other || conflict_) continue;
+    conflict_ = *other;
+    conflict_writer_ = info.publication_handle;
+    const std::string text = "another twin_service (participant " + *other + ") publishes as twin '" +
+                             options_.twin_id + "' on this domain: no client can tell the two apart";
+    spdlog::error("{}", text);
+    status_.last_rejection(text);
+    ++status_.rejections();
+    PublishStatus();
+  }
 }
 
 void TwinServer::Run(const std::atomic<bool>& stop) {
@@ -444,7 +520,9 @@ void TwinServer::LogRejection(const std::string& text) {
 
 void TwinServer::PublishStatus() {
   const auto now = Clock::now();
-  status_.health(now - last_rejection_time_ < kDegradedFor ? msg::HEALTH_DEGRADED : msg::HEALTH_OK);
+  status_.health(conflict_ ? msg::HEALTH_ERROR
+                 : now - last_rejection_time_ < kDegradedFor ? msg::HEALTH_DEGRADED
+                                                            : msg::HEALTH_OK);
   status_.mode(mode_);
   status_.episode(session_.episode());
   status_.step(session_.state().step);
@@ -468,6 +546,7 @@ void TwinServer::PublishStatus() {
 }
 
 void TwinServer::MaybePublishStatus() {
+  WatchForAnotherTwin();
   const auto since = Clock::now() - last_status_time_;
   if (since >= options_.status_period || (status_pending_ && since >= kRejectionStatusInterval)) PublishStatus();
 }

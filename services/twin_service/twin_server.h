@@ -77,6 +77,18 @@ class TwinServer {
   bool Step(const sim::Vector3& torque);
   // Realtime: takes the latest command and integrates the next period.
   bool AdvanceRealtime();
+  // At start, before anything is published: throws std::runtime_error when
+  // another twin_service already serves this id (its status heard); waits
+  // for discovery a moment, and longer for a participant announced as
+  // this twin's name, which a SIGKILLed twin leaves until its lease ends.
+  void RefuseASecondTwin();
+  // Takes the statuses of this id; another twin_service's sets conflict_,
+  // which clears once that one's status writer is gone.
+  void WatchForAnotherTwin();
+  // The other twin_service in a status of this id, by its participant's
+  // name, when `info` says a sample came from one.
+  std::optional<std::string> OtherTwin(const msg::ServiceStatus& status,
+                                       const eprosima::fastdds::dds::SampleInfo& info) const;
   // Realtime: whether a client drives the episode: a command of it arrived
   // for a state at most a second of periods old. Only a driven period can
   // be stale or degrade the health by missing its deadline; an idle twin
@@ -104,6 +116,13 @@ class TwinServer {
   DisturbanceReader disturbances_;
   StateWriter states_;
   StatusWriter statuses_;
+  // Its own id's statuses: another twin_service's under it is a conflict.
+  // (None when its DDS Security permissions predate it: see the constructor.)
+  std::optional<StatusReader> own_statuses_;
+  // The other twin_service that publishes under this id (its
+  // participant's name), once heard: the health is an error from then on.
+  std::optional<std::string> conflict_;
+  eprosima::fastdds::dds::InstanceHandle_t conflict_writer_;
   eprosima::fastdds::dds::WaitSet waitset_;
 
   sim::TwinSession session_;

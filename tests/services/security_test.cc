@@ -233,8 +233,8 @@ TEST(SecurityTest, ParticipantsWithoutTheDomainsIdentityAreRefused) {
         << who << ": " << out;
     EXPECT_TRUE(Contains(out, "no twins found")) << who << ": " << out;
     // Not "an empty domain": what was seen, and why it did not answer.
-    EXPECT_TRUE(Contains(out, security.empty() ? "was seen, but no twin answered: a twin secured with DDS Security"
-                                               : "domain 104 was seen, but no twin answered"))
+    EXPECT_TRUE(Contains(out, security.empty() ? "showed this one no endpoint: a twin secured with DDS Security"
+                                               : "domain 104 was seen that showed this one no endpoint"))
         << who << ": " << out;
     std::vector<std::string> disturb = {"disturb",  "--domain", "104", "--joint-torque", "0,2,0", "--now",
                                         "--duration", "5",      "--id", "intruder",       "--timeout", "2"};

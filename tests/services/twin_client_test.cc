@@ -106,7 +106,7 @@ TEST(TwinClientTest, SaysWhenNoStatusOfTheTwinWasHeard) {
   Participant client_participant(kDomain, "client");
   TwinClient client(client_participant, "armZ", 1000ms);
   const std::string what = Unavailable(client);
-  EXPECT_NE(what.find("no twin 'armZ' answered on DDS domain 78 within 1000 ms: no status of it was heard"),
+  EXPECT_NE(what.find("no twin 'armZ' answered on DDS domain 78 within 1 s: no status of it was heard"),
             std::string::npos)
       << what;
 }

@@ -773,6 +773,56 @@ TEST(TwinServiceTest, OnlyADrivenRealtimeEpisodeCountsStalePeriods) {
   EXPECT_EQ(twin.Stop(SIGTERM), 0);
 }
 
+// Two twin_services under one id cannot be told apart by any client. A
+// second one refuses to start, and the first serves on; a twin that hears
+// another's status under its id (one that slipped through: started at the
+// same moment, or across a healed partition) says so in its health, and a
+// client names the conflict, not a restart. Domain 153.
+TEST(TwinServiceTest, TwoTwinsUnderOneIdAreRefusedAndNamed) {
+  const std::string dir = TestDir();
+  Process first = StartTwin(dir, 153);
+  ASSERT_EQ(testing::WaitForTwin(dir, 153), 0) << first.log();
+  Process second("twin_service", {"--twin", "arm0", "--domain", "153"}, dir + "/second.log");
+  ASSERT_TRUE(second.WaitExit(30000ms)) << second.log();
+  EXPECT_EQ(second.exit_code(), 1) << second.log();
+  EXPECT_NE(second.log().find("another twin_service already serves twin 'arm0' on DDS domain 153 (participant "
+                              "'twin_service:arm0')"),
+            std::string::npos)
+      << second.log();
+  // The first serves on, healthy.
+  Participant participant(153, "test");
+  TwinClient client(participant, "arm0", 30s);
+  EXPECT_EQ(client.WaitForTwin().health(), msg::HEALTH_OK);
+  client.Reset(MakeReset(1));
+  client.Step(sim::Vector3::Zero());
+
+  // Another participant's status as twin_service for arm0: the twin's
+  // health turns to an error naming it, and the client names the conflict.
+  StatusWriter impostor(participant);
+  msg::ServiceStatus fake;
+  fake.twin_id("arm0");
+  fake.service(kTwinServiceName);
+  impostor.Write(fake);
+  std::optional<testing::TwinStatus> status;
+  std::string out;
+  for (const auto deadline = std::chrono::steady_clock::now() + 30s; std::chrono::steady_clock::now() < deadline;) {
+    ASSERT_EQ(testing::WaitForTwin(dir, 153, "arm0", 0, 30.0, &status, &out), 0) << out;
+    if (out.find("publishes as twin 'arm0'") != std::string::npos) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_NE(out.find("error"), std::string::npos) << out;
+  EXPECT_NE(out.find("another twin_service (participant 'test') publishes as twin 'arm0'"), std::string::npos) << out;
+  try {
+    client.Step(sim::Vector3::Zero());
+    ADD_FAILURE() << "a step went on beside another twin under its id";
+  } catch (const TwinUnavailable& e) {
+    EXPECT_NE(std::string(e.what()).find("two twin_services answer as twin 'arm0' on DDS domain 153"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(first.Stop(SIGTERM), 0) << first.log();
+}
+
 // SIGINT and SIGTERM end it by itself with exit 0 (not killed: Stop sends
 // SIGKILL only after its grace, and reports 137 then).
 TEST(TwinServiceTest, SignalsEndItCleanly) {

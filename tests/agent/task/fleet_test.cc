@@ -74,7 +74,7 @@ class RecordingEnvironment final : public Environment {
     inner_.AwaitHeldDisturbances(count, at_least, why);
   }
   std::size_t held_disturbances() override { return inner_.held_disturbances(); }
-  std::vector<HeldLoad> LoadsHeld() override { return inner_.LoadsHeld(); }
+  std::vector<HeldLoad> LoadsHeld(bool this_episode) override { return inner_.LoadsHeld(this_episode); }
 
   std::vector<EpisodeStart> starts;
 
