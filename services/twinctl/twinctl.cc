@@ -253,11 +253,21 @@ int List(const Common& c) {
   Participant participant(c.domain, "twinctl");
   StatusReader statuses(participant);
   std::map<std::string, msg::ServiceStatus> twins;
+  // The participants answering as each twin: more than one is a conflict.
+  std::map<std::string, std::vector<dds::InstanceHandle_t>> writers;
   const auto deadline = Clock::now() + c.Timeout();
   msg::ServiceStatus s;
+  dds::SampleInfo info;
   while (Clock::now() < deadline) {
-    while (statuses.Take(&s)) {
-      if (s.service().to_string() == kTwinServiceName) twins[s.twin_id().to_string()] = s;
+    while (statuses.Take(&s, &info)) {
+      if (s.service().to_string() != kTwinServiceName) continue;
+      const std::string id = s.twin_id().to_string();
+      twins[id] = s;
+      auto& seen = writers[id];
+      if (std::none_of(seen.begin(), seen.end(),
+                       [&](const dds::InstanceHandle_t& h) { return SameParticipant(h, info.publication_handle); })) {
+        seen.push_back(info.publication_handle);
+      }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -271,6 +281,12 @@ int List(const Common& c) {
     std::printf("%-20s %-9s %-9s %10u %10lld %8u\n", id.c_str(), ToString(st.mode()).c_str(),
                 ToString(st.health()).c_str(), st.episode(), static_cast<long long>(st.step()),
                 st.active_disturbances());
+  }
+  for (const auto& [id, seen] : writers) {
+    if (seen.size() > 1) {
+      std::cerr << "twinctl: " << seen.size() << " twin_services answer as twin '" << util::Printable(id, 64)
+                << "' on DDS domain " << c.domain << ": no client can tell them apart; stop all but one\n";
+    }
   }
   return 0;
 }

@@ -812,6 +812,8 @@ TEST(TwinServiceTest, TwoTwinsUnderOneIdAreRefusedAndNamed) {
   }
   EXPECT_NE(out.find("error"), std::string::npos) << out;
   EXPECT_NE(out.find("another twin_service (participant 'test') publishes as twin 'arm0'"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunTool("twinctl", {"list", "--domain", "153"}, dir + "/list.log", &out), 0) << out;
+  EXPECT_NE(out.find("2 twin_services answer as twin 'arm0' on DDS domain 153"), std::string::npos) << out;
   try {
     client.Step(sim::Vector3::Zero());
     ADD_FAILURE() << "a step went on beside another twin under its id";
