@@ -516,6 +516,11 @@ TEST(AgentServiceTest, PaperSuiteRunsEveryCaseWithTheDisturbancesInPlace) {
       << out;
   const nlohmann::json suite = nlohmann::json::parse(ReadText(dir + "/suite/suite.json"));
   ASSERT_EQ(suite["cases"].size(), 8u + 20u);
+  // Each line names its case, not only the trajectory it runs on.
+  for (const char* line : {"evaluate impulse: helix3d (pd)", "evaluate constant: helix3d (pd)",
+                           "evaluate mismatch: helix3d (pd)"}) {
+    EXPECT_NE(out.find(line), std::string::npos) << line << "\n" << out;
+  }
   for (const auto& c : suite["cases"]) {
     for (const char* controller : {"pd", "ctc"}) {
       ASSERT_TRUE(c["results"].contains(controller)) << c["name"];

@@ -194,7 +194,9 @@ TEST(DeployTest, RefusesBadOptionsAndAMissingTwinNamingThem) {
                                       "--domain", "109", "--timeout", "1", "--out", dir + "/none"},
                     dir + "/absent.log", &out),
             2);
-  EXPECT_NE(out.find("no twin 'nobody' answered on DDS domain 109"), std::string::npos) << out;
+  EXPECT_NE(out.find("no twin 'nobody' answered on DDS domain 109 within 1 s"), std::string::npos) << out;
+  // Not a training's words: nothing is trained here.
+  EXPECT_EQ(out.find("trained"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir + "/none/summary.json"));
 }
 
