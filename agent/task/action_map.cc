@@ -39,6 +39,14 @@ sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor
   return torque;
 }
 
+sim::Vector3 ActionTorque(const ActionConfig& config, const sim::Vector3& actor_output, const sim::Vector3& applied,
+                          const sim::Vector3& commanded, const sim::Vector3& commanded_feedback,
+                          const sim::Vector3& feedback) {
+  if (!config.has_feedback()) return CommandTorque(config, actor_output, IncrementBase(config, applied, commanded));
+  const sim::Vector3 actor = CommandTorque(config, actor_output, commanded - commanded_feedback);
+  return (actor + feedback).cwiseMax(-config.scale).cwiseMin(config.scale);
+}
+
 std::optional<sim::LimitViolation> TrackingFailure(const ActionConfig& config, const sim::Vector3& joint_error) {
   for (int i = 0; i < 3; ++i) {
     const double bound = config.termination_error(i);

@@ -53,6 +53,18 @@ struct ActionConfig {
   /// applied + b · (command − applied). The two are one without a delay;
   /// a period late the torque that acted is the command before the last.
   double increment_base = 0.0;
+  /// A fixed feedback on the tracking errors the actors see, added to
+  /// their torque: kp∘(θd − θ) + kd∘(θ̇d − θ̇), N·m per rad and per rad/s;
+  /// the sum is held within ±scale. 0 (the default): none. A PD without
+  /// gravity and without a model: the actor learns what holds the arm and
+  /// its loads, the feedback keeps the fast part of the loop at a gain a
+  /// delay of a period tolerates. With it, an increment adds to the actor's
+  /// own last part (the last command less its feedback), whatever
+  /// increment_base says. (dim 3 each)
+  sim::Vector3 feedback_kp = sim::Vector3::Zero();
+  sim::Vector3 feedback_kd = sim::Vector3::Zero();
+
+  bool has_feedback() const { return !feedback_kp.isZero() || !feedback_kd.isZero(); }
 
   /// Its keys in `task:` (util/schema.h).
   template <typename Archive>
@@ -63,6 +75,8 @@ struct ActionConfig {
     a->Visit("action_increment", &increment, Range::AtLeast(0.0, "N*m"));
     a->Visit("termination_error", &termination_error, Range::AtLeast(0.0, "rad"));
     a->Visit("action_increment_base", &increment_base, Range::Closed(0.0, 1.0));
+    a->Visit("feedback_kp", &feedback_kp, Range::AtLeast(0.0, "N*m/rad"));
+    a->Visit("feedback_kd", &feedback_kd, Range::AtLeast(0.0, "N*m*s/rad"));
   }
 };
 
@@ -89,6 +103,20 @@ inline sim::Vector3 IncrementBase(const ActionConfig& config, const sim::Vector3
   if (config.increment_base == 0.0) return applied;  // bit for bit the default
   return applied + config.increment_base * (commanded - applied);
 }
+
+/// ActionConfig's fixed feedback for the errors `e` (rad) and `ed` (rad/s).
+inline sim::Vector3 Feedback(const ActionConfig& config, const sim::Vector3& e, const sim::Vector3& ed) {
+  return config.feedback_kp.cwiseProduct(e) + config.feedback_kd.cwiseProduct(ed);
+}
+
+/// The torque to command for the actors' outputs: CommandTorque on
+/// IncrementBase (`applied`, `commanded`), bit for bit, without a feedback;
+/// with one, CommandTorque on the actor's last part (`commanded` less
+/// `commanded_feedback`, the feedback it carried) plus `feedback`, held
+/// within ±scale.
+sim::Vector3 ActionTorque(const ActionConfig& config, const sim::Vector3& actor_output, const sim::Vector3& applied,
+                          const sim::Vector3& commanded, const sim::Vector3& commanded_feedback,
+                          const sim::Vector3& feedback);
 
 /// The first joint whose tracking error (rad, dim 3) is beyond
 /// config.termination_error, as a training episode's terminal state.

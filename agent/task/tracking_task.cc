@@ -100,6 +100,8 @@ void TrackingTask::Measure(const sim::TwinState& state) {
 void TrackingTask::Begin(const sim::TwinState& state) {
   integral_.setZero();
   command_.setZero();
+  commanded_e_.setZero();
+  commanded_ed_.setZero();
   sum_sq_ = max_error_ = 0.0;
   counted_ = 0;
   return1_ = return2_ = 0.0;
@@ -109,6 +111,8 @@ void TrackingTask::Begin(const sim::TwinState& state) {
 
 Rewards TrackingTask::Advance(const sim::TwinState& state) {
   const sim::Vector3 torque_before = torque_;
+  commanded_e_ = e_;
+  commanded_ed_ = ed_;
   Measure(state);
   integral_ += e_ * trajectory_.control_period();
   const double limit = config_.observation.integral_limit;

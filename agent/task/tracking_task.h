@@ -282,8 +282,14 @@ class TrackingTask {
   /// True once the last point of the trajectory has been reached.
   bool done() const { return step_ + 1 >= static_cast<std::int64_t>(trajectory_.size()); }
 
-  /// Joint errors at the current point, rad (dim 3).
+  /// Joint errors at the current point, rad, and their rates, rad/s (dim 3).
   const sim::Vector3& joint_error() const { return e_; }
+  const sim::Vector3& rate_error() const { return ed_; }
+  /// The errors of the state the last command answered (zero before the
+  /// first): what a fixed feedback in that command was computed from
+  /// (ActionConfig::feedback_kp).
+  const sim::Vector3& commanded_joint_error() const { return commanded_e_; }
+  const sim::Vector3& commanded_rate_error() const { return commanded_ed_; }
   /// The torque applied during the last period (zero before the first),
   /// N·m: what an incremental action adds to (TrainingConfig::
   /// action_increment). With a command late by a period (a delay, a
@@ -321,6 +327,7 @@ class TrackingTask {
   bool symlog_;  // transform, decided once
   std::int64_t step_ = 0;
   sim::Vector3 e_ = sim::Vector3::Zero(), ed_ = sim::Vector3::Zero(), edd_ = sim::Vector3::Zero();
+  sim::Vector3 commanded_e_ = sim::Vector3::Zero(), commanded_ed_ = sim::Vector3::Zero();
   sim::Vector3 integral_ = sim::Vector3::Zero();
   sim::Vector3 qdd_ = sim::Vector3::Zero(), torque_ = sim::Vector3::Zero();  // the last period's
   sim::Vector3 command_ = sim::Vector3::Zero();  // the last commanded torque

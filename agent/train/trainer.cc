@@ -63,6 +63,17 @@ void Validate(const TrainingConfig& c) {
 
 namespace {
 
+// The torque `task` commands for the actors' outputs (joint order): the
+// increments, bases and fixed feedback of the config (ActionTorque).
+sim::Vector3 TaskTorque(const ActionConfig& config, const sim::Vector3& output, const TrackingTask& task) {
+  if (!config.has_feedback()) {
+    return CommandTorque(config, output, IncrementBase(config, task.last_torque(), task.last_command()));
+  }
+  return ActionTorque(config, output, task.last_torque(), task.last_command(),
+                      Feedback(config, task.commanded_joint_error(), task.commanded_rate_error()),
+                      Feedback(config, task.joint_error(), task.rate_error()));
+}
+
 std::vector<FleetTwin> CheckedTwins(std::vector<FleetTwin> twins) {
   if (twins.empty()) throw std::invalid_argument("a training needs at least one twin");
   for (std::size_t k = 0; k < twins.size(); ++k) {
@@ -264,8 +275,7 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
   return [this, pair2_acts](const TrackingTask& task, const sim::TwinState&) {
     const Vector a1 = pair1_->Act(task.state1(), false, rng_);
     const Vector a2 = pair2_acts ? pair2_->Act(task.state2(), false, rng_) : Vector(Vector::Zero(kPair2.size()));
-    return CommandTorque(config_.action, JointTorque(a1, a2),
-                         IncrementBase(config_.action, task.last_torque(), task.last_command()));
+    return TaskTorque(config_.action, JointTorque(a1, a2), task);
   };
 }
 
@@ -315,8 +325,7 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
       a1[k] = pair1_->Act(s1[k], true, rng_, stream);
       if (pair2_acts) a2[k] = pair2_->Act(s2[k], true, rng_, stream);
       const sim::Vector3 torque =
-          CommandTorque(config_.action, JointTorque(a1[k], a2[k]),
-                        IncrementBase(config_.action, tasks[k]->last_torque(), tasks[k]->last_command()));
+          TaskTorque(config_.action, JointTorque(a1[k], a2[k]), *tasks[k]);
       charge(&times_.act);
       // Each twin starts on its period as soon as it has its command.
       twins_[k].env->Send(torque);

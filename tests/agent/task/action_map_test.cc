@@ -91,5 +91,34 @@ TEST(ActionMapTest, IncrementsAddToTheBaseAsked) {
   EXPECT_NEAR(CommandTorque(c, sim::Vector3(0.0, 0.1, 0.0), IncrementBase(c, applied, commanded))(1), 0.5, 1e-12);
 }
 
+// A fixed feedback (task.feedback_kp, feedback_kd): none is the increment
+// form bit for bit; with one, the increment adds to the actor's own last
+// part (the last command less the feedback it carried), the new feedback
+// is added, and the sum stays within the bound.
+TEST(ActionMapTest, AFixedFeedbackAddsToTheActorsOwnPart) {
+  ActionConfig c;
+  c.scale = sim::Vector3(1.0, 1.5, 1.2);
+  c.increment = sim::Vector3(0.5, 1.2, 1.2);
+  const sim::Vector3 out(0.1, -0.2, 0.3), applied(0.1, 0.2, -0.1), commanded(0.3, 0.6, 0.1);
+  const sim::Vector3 old_feedback(0.05, 0.1, -0.2), feedback(0.02, -0.3, 0.4);
+  EXPECT_FALSE(c.has_feedback());
+  EXPECT_EQ(ActionTorque(c, out, applied, commanded, old_feedback, feedback),
+            CommandTorque(c, out, IncrementBase(c, applied, commanded)));
+  c.feedback_kp = sim::Vector3(2.0, 3.0, 4.0);
+  c.feedback_kd = sim::Vector3(0.1, 0.2, 0.3);
+  ASSERT_TRUE(c.has_feedback());
+  EXPECT_TRUE(testing::CompareMatrices(Feedback(c, sim::Vector3(0.01, -0.02, 0.03), sim::Vector3(1.0, 2.0, -1.0)),
+                                       sim::Vector3(0.02 + 0.1, -0.06 + 0.4, 0.12 - 0.3), 1e-15));
+  const sim::Vector3 actor_last = commanded - old_feedback;
+  const sim::Vector3 expected = CommandTorque(c, out, actor_last) + feedback;
+  EXPECT_TRUE(testing::CompareMatrices(ActionTorque(c, out, applied, commanded, old_feedback, feedback), expected,
+                                       1e-15));
+  // Held within ±scale.
+  const sim::Vector3 big(0.0, 5.0, -5.0);
+  const sim::Vector3 held = ActionTorque(c, out, applied, commanded, old_feedback, big);
+  EXPECT_EQ(held(1), 1.5);
+  EXPECT_EQ(held(2), -1.2);
+}
+
 }  // namespace
 }  // namespace armtwin::agent
