@@ -88,13 +88,16 @@ struct StateLayout {
   /// The commanded torque that has not acted yet (size joints); −1 when the
   /// state has none.
   int pending = -1;
+  /// How late the last command acted, in periods (size 1); −1 when the
+  /// state has none.
+  int lateness = -1;
   int size = 0;
 };
 
 /// The layout of a pair of `joints` joints, with or without the reference,
 /// the load and the reference-acceleration features.
 constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired_acceleration = false,
-                               bool pending = false) {
+                               bool pending = false, bool lateness = false) {
   const int blocks = 3 * joints;
   const int after_desired = blocks + (desired ? kDesiredFeatures : 0);
   const int after_load = after_desired + (load ? 2 * joints : 0);
@@ -107,7 +110,9 @@ constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired
   l.desired_acceleration = desired_acceleration ? after_load : -1;
   const int after_acceleration = after_load + (desired_acceleration ? joints : 0);
   l.pending = pending ? after_acceleration : -1;
-  l.size = after_acceleration + (pending ? joints : 0);
+  const int after_pending = after_acceleration + (pending ? joints : 0);
+  l.lateness = lateness ? after_pending : -1;
+  l.size = after_pending + (lateness ? 1 : 0);
   return l;
 }
 

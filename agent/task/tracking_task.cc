@@ -71,13 +71,16 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
       // with load_pair2.
       layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load,
                         config.observation.desired_acceleration,
-                        config.observation.load && config.observation.pending_command)),
+                        config.observation.load && config.observation.pending_command,
+                        config.observation.load && config.observation.command_lateness)),
       layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2,
                         config.observation.load && config.observation.load_pair2,
                         config.observation.load && config.observation.load_pair2 &&
                             config.observation.desired_acceleration,
                         config.observation.load && config.observation.load_pair2 &&
-                            config.observation.pending_command)),
+                            config.observation.pending_command,
+                        config.observation.load && config.observation.load_pair2 &&
+                            config.observation.command_lateness)),
       symlog_(config.observation.transform == ObservationTransform::kSymlog) {
   Validate(config_);
   s1_.resize(state1_size());
@@ -100,6 +103,8 @@ void TrackingTask::Measure(const sim::TwinState& state) {
 void TrackingTask::Begin(const sim::TwinState& state) {
   integral_.setZero();
   command_.setZero();
+  commands_before_ = {sim::Vector3::Zero(), sim::Vector3::Zero()};
+  lateness_ = 0.0;
   commanded_e_.setZero();
   commanded_ed_.setZero();
   sum_sq_ = max_error_ = 0.0;
@@ -114,6 +119,7 @@ Rewards TrackingTask::Advance(const sim::TwinState& state) {
   commanded_e_ = e_;
   commanded_ed_ = ed_;
   Measure(state);
+  if (config_.observation.command_lateness) MeasureLateness();
   integral_ += e_ * trajectory_.control_period();
   const double limit = config_.observation.integral_limit;
   if (limit > 0.0) integral_ = integral_.cwiseMax(-limit).cwiseMin(limit);
@@ -199,6 +205,26 @@ double TrackingTask::position_rmse() const {
   return counted_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(counted_)) : 0.0;
 }
 
+void TrackingTask::MeasureLateness() {
+  // The torque that acted is a·older + (1 − a)·newer for the pair of
+  // consecutive commands that acted over the period: fit a for the last
+  // two and for the two before, keep the closer fit.
+  const auto fit = [this](const sim::Vector3& older, const sim::Vector3& newer) {
+    const sim::Vector3 span = older - newer;
+    const double norm2 = span.squaredNorm();
+    if (norm2 < 1e-10) return std::pair<double, double>{-1.0, 0.0};  // too alike to tell
+    const double a = std::clamp((torque_ - newer).dot(span) / norm2, 0.0, 1.0);
+    return std::pair<double, double>{a, (torque_ - (newer + a * span)).squaredNorm()};
+  };
+  const auto [a1, r1] = fit(commands_before_[0], command_);
+  const auto [a2, r2] = fit(commands_before_[1], commands_before_[0]);
+  if (a1 >= 0.0 && (a2 < 0.0 || r1 <= r2)) {
+    lateness_ = a1;
+  } else if (a2 >= 0.0) {
+    lateness_ = 1.0 + a2;
+  }
+}
+
 void TrackingTask::BuildStates() {
   const ObservationConfig& o = config_.observation;
   const sim::Vector3 e = Feature(e_, o.ErrorScales(), o, symlog_);
@@ -229,6 +255,8 @@ void TrackingTask::BuildStates() {
     if (layout1_.pending >= 0) Put(kPair1, pending, layout1_.pending, &s1_);
     if (layout2_.pending >= 0) Put(kPair2, pending, layout2_.pending, &s2_);
   }
+  if (layout1_.lateness >= 0) s1_(layout1_.lateness) = static_cast<float>(lateness_);
+  if (layout2_.lateness >= 0) s2_(layout2_.lateness) = static_cast<float>(lateness_);
   if (layout1_.desired < 0) return;
   // The pose of the pitch links (absolute angles of links 2 and 3): the
   // gravity torque's shape.

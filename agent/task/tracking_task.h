@@ -187,6 +187,14 @@ struct ObservationConfig {
   /// the torque and accelerations the state shows have not felt yet. Not in
   /// the paper.
   bool pending_command = false;
+  /// With `load`: append to s1 (and with load_pair2 to s2) how late the
+  /// last command acted, in periods, as the torque that acted shows it:
+  /// the period's torque is the mean of the commands over it, so its share
+  /// between the last command and the one before (or the two before that)
+  /// is the lateness, from 0 (on time) to 2. Measured, not told: the same
+  /// reading holds on a realtime twin (0 on time, 1 a period stale).
+  /// TrackingTask::lateness. Not in the paper.
+  bool command_lateness = false;
 
   /// The keys of `task.observation:` and their checks (util/schema.h).
   template <typename Archive>
@@ -210,6 +218,7 @@ struct ObservationConfig {
     a->Visit("actor_torque", &actor_torque);
     a->Visit("load_pair2", &load_pair2);
     a->Visit("pending_command", &pending_command);
+    a->Visit("command_lateness", &command_lateness);
     a->Visit("desired", &desired);
   }
 
@@ -303,7 +312,16 @@ class TrackingTask {
   /// with last_torque() the part still to act (observation.pending_command).
   const sim::Vector3& last_command() const { return command_; }
   /// The torque just sent to the twin for the period about to start.
-  void RecordCommand(const sim::Vector3& torque) { command_ = torque; }
+  void RecordCommand(const sim::Vector3& torque) {
+    commands_before_[1] = commands_before_[0];
+    commands_before_[0] = command_;
+    command_ = torque;
+  }
+  /// How late the last command acted, in periods (observation.
+  /// command_lateness): the share of the last period the command before it
+  /// acted (0 to 1), or 1 plus that of the one before the two (to 2); the
+  /// last reading when the commands were too alike to tell.
+  double lateness() const { return lateness_; }
   /// Position error vector p_d − p at the current point, m (dim 3).
   const sim::Vector3& position_error() const { return e_p_; }
 
@@ -331,6 +349,11 @@ class TrackingTask {
   sim::Vector3 integral_ = sim::Vector3::Zero();
   sim::Vector3 qdd_ = sim::Vector3::Zero(), torque_ = sim::Vector3::Zero();  // the last period's
   sim::Vector3 command_ = sim::Vector3::Zero();  // the last commanded torque
+  // The two commands before it, the latest first.
+  std::array<sim::Vector3, 2> commands_before_{sim::Vector3::Zero(), sim::Vector3::Zero()};
+  double lateness_ = 0.0;
+  // Reads lateness_ from the torque that acted (torque_) and the commands.
+  void MeasureLateness();
   sim::Vector3 e_p_ = sim::Vector3::Zero();
   double sum_sq_ = 0.0, max_error_ = 0.0;
   std::int64_t counted_ = 0;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "agent/task/environment.h"
 #include "sim/arm_kinematics.h"
 #include "sim/trajectory.h"
 #include "test_util.h"
@@ -422,6 +423,42 @@ TEST(TrackingTaskTest, ThePendingCommandIsWhatWasCommandedLessWhatActed) {
   // The actor sees it even when the torques are hidden from it.
   config.observation.actor_torque = false;
   EXPECT_EQ(TrackingTask(config, traj).actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11}));
+}
+
+// command_lateness: how late the last command acted, read from the torque
+// that acted on the in-process twin, for a twin on time, half a period,
+// one and one and a half periods late; the last input of each state.
+TEST(TrackingTaskTest, TheLatenessIsReadFromTheTorqueThatActed) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.load_pair2 = true;
+  config.observation.pending_command = true;
+  config.observation.command_lateness = true;
+  sim::TwinConfig twin_config;
+  for (const double delay : {0.0, 0.005, 0.01, 0.015}) {
+    TrackingTask task(config, traj);
+    ASSERT_EQ(task.state1_size(), 13);  // 12 as above, and the lateness
+    ASSERT_EQ(task.state2_size(), 7);
+    InProcessEnvironment env(model, twin_config);
+    EpisodeStart start;
+    start.command_delay = delay;
+    task.Begin(env.Reset(start));
+    for (int k = 0; k < 20; ++k) {
+      const Vector3 torque(0.02 * std::sin(0.7 * k), 0.3 + 0.1 * std::cos(1.3 * k), 0.05 * std::sin(2.1 * k));
+      env.Send(torque);
+      task.RecordCommand(torque);
+      task.Advance(env.Receive());
+      if (k < 3) continue;  // the commands before the first are none
+      EXPECT_NEAR(task.lateness(), delay / twin_config.control_period, 1e-9) << delay << " step " << k;
+      EXPECT_NEAR(task.state1()(12), delay / twin_config.control_period, 1e-6);
+      EXPECT_NEAR(task.state2()(6), delay / twin_config.control_period, 1e-6);
+    }
+  }
+  // Without the key the states are as before.
+  config.observation.command_lateness = false;
+  EXPECT_EQ(TrackingTask(config, traj).state1_size(), 12);
 }
 
 }  // namespace
