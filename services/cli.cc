@@ -28,11 +28,7 @@ std::size_t Distance(const std::string& a, const std::string& b) {
 }
 
 std::vector<const CLI::App*> AllSubcommands(const CLI::App& app) {
-  std::vector<const CLI::App*> subs;
-  for (const CLI::App* sub : const_cast<CLI::App&>(app).get_subcommands([](const CLI::App*) { return true; })) {
-    subs.push_back(sub);
-  }
-  return subs;
+  return app.get_subcommands([](const CLI::App*) { return true; });
 }
 
 bool IsPositional(const CLI::Option& option) { return option.get_lnames().empty() && option.get_snames().empty(); }
@@ -131,7 +127,7 @@ std::optional<Mistake> FindMistake(const CLI::App& app, const std::string& tool,
 const CLI::App& Selected(const CLI::App& app) {
   const CLI::App* current = &app;
   for (;;) {
-    const auto chosen = const_cast<CLI::App*>(current)->get_subcommands();
+    const auto chosen = current->get_subcommands();
     if (chosen.empty()) return *current;
     current = chosen.front();
   }

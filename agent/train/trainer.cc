@@ -66,9 +66,6 @@ namespace {
 // The torque `task` commands for the actors' outputs (joint order): the
 // increments, bases and fixed feedback of the config (ActionTorque).
 sim::Vector3 TaskTorque(const ActionConfig& config, const sim::Vector3& output, const TrackingTask& task) {
-  if (!config.has_feedback()) {
-    return CommandTorque(config, output, IncrementBase(config, task.last_torque(), task.last_command()));
-  }
   return ActionTorque(config, output, task.last_torque(), task.last_command(),
                       Feedback(config, task.commanded_joint_error(), task.commanded_rate_error()),
                       Feedback(config, task.joint_error(), task.rate_error()));

@@ -28,6 +28,8 @@ constexpr std::size_t kListedDisturbances = 16;
 // this id, and how long one announced is given to publish its status.
 constexpr auto kDiscoveryWait = std::chrono::milliseconds(300);
 constexpr auto kAnnouncedTwinWait = std::chrono::seconds(2);
+// Once running: how often it looks for another twin's status.
+constexpr auto kConflictCheckEvery = std::chrono::milliseconds(100);
 
 // Rejections publish the status at most this often; the latest one is
 // published when the interval is over.
@@ -145,7 +147,11 @@ void TwinServer::RefuseASecondTwin() {
 }
 
 void TwinServer::WatchForAnotherTwin() {
-  if (!own_statuses_) return;
+  // Another twin's status comes at most once a second: a look every
+  // kConflictCheckEvery keeps the DDS take out of most realtime periods.
+  const auto now = Clock::now();
+  if (!own_statuses_ || now - last_conflict_check_ < kConflictCheckEvery) return;
+  last_conflict_check_ = now;
   if (conflict_ && !own_statuses_->MatchedWithParticipantOf(conflict_writer_)) {
     spdlog::info("the other twin_service (participant {}) that published as twin '{}' is gone", *conflict_,
                  options_.twin_id);

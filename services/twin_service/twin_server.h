@@ -123,6 +123,7 @@ class TwinServer {
   // participant's name), once heard: the health is an error from then on.
   std::optional<std::string> conflict_;
   eprosima::fastdds::dds::InstanceHandle_t conflict_writer_;
+  std::chrono::steady_clock::time_point last_conflict_check_;
   eprosima::fastdds::dds::WaitSet waitset_;
 
   sim::TwinSession session_;
