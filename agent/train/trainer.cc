@@ -205,8 +205,14 @@ std::vector<EpisodeReport> Trainer::TrainRound() {
   for (int k = 0; k < count; ++k) paths.push_back(&TrainingTrajectory(stage));
   std::vector<std::optional<double>> delays;
   for (int k = 0; k < count; ++k) delays.push_back(TrainingDelay(sc));
+  std::vector<bool> calm(delays.size(), false);
+  if (sc.late_calm_fraction > 0.0) {
+    for (std::size_t k = 0; k < delays.size(); ++k) {
+      if (delays[k].value_or(0.0) > 0.0) calm[k] = sc.late_calm_fraction >= 1.0 || rng_.Uniform() < sc.late_calm_fraction;
+    }
+  }
   std::vector<EpisodeReport> reports =
-      RunEpisodes(paths, stage == 2 || sc.both_pairs, static_cast<std::uint32_t>(episodes_ + 1), delays);
+      RunEpisodes(paths, stage == 2 || sc.both_pairs, static_cast<std::uint32_t>(episodes_ + 1), delays, calm);
   bool reached = false;
   int check_at = -1;
   for (std::size_t k = 0; k < reports.size(); ++k) {
@@ -278,7 +284,8 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
 
 std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
                                                 std::uint32_t first_id,
-                                                const std::vector<std::optional<double>>& delays) {
+                                                const std::vector<std::optional<double>>& delays,
+                                                const std::vector<bool>& calm) {
   const auto start_time = Clock::now();
   const std::size_t n = paths.size();
   std::vector<std::unique_ptr<TrackingTask>> tasks;
@@ -289,6 +296,7 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
     start.episode = first_id + static_cast<std::uint32_t>(k);
     start.model_options = twins_[k].model_options;
     if (k < delays.size()) start.command_delay = delays[k];
+    start.undisturbed = k < calm.size() && calm[k];
     twins_[k].env->AnnouncePath(start.episode, *paths[k]);
     tasks[k]->Begin(twins_[k].env->Reset(StartOf(*paths[k], start)));
     pair1_->BeginEpisode(static_cast<int>(k));

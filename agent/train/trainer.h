@@ -86,6 +86,14 @@ struct StageConfig {
   /// that tracks on time meets a period of delay a little at a time. 0: the
   /// whole list from the first episode.
   int command_delay_ramp = 0;
+  /// The share of the training episodes that draw a delay > 0 which run
+  /// without the scenario's loads (a draw from the run's generator per such
+  /// episode; 1: all of them). A period late, an arm under the load
+  /// envelope's loads ends its episodes within a few hundred steps, and
+  /// those few steps are all a learner sees of being late; calm, it tracks
+  /// them whole. 0 (the default): every episode under the loads, and no
+  /// draw.
+  double late_calm_fraction = 0.0;
   /// Stage 1 only: pair 2 (the yaw) acts and learns in it too, as in stage
   /// 2 (sequential training's stage 1 has it idle). A load about the base
   /// axis spins an idle yaw: with loads on every channel both pairs must
@@ -122,6 +130,7 @@ struct StageConfig {
     a->Visit("evaluate_undisturbed", &evaluate_undisturbed);
     a->Visit("command_delays", &command_delays);
     a->Visit("command_delay_ramp", &command_delay_ramp, Range::AtLeast(0.0).Says(">= 0 episodes (0: none)"));
+    a->Visit("late_calm_fraction", &late_calm_fraction, Range::Closed(0.0, 1.0));
     a->Visit("both_pairs", &both_pairs);
   }
 };
@@ -292,9 +301,11 @@ class Trainer {
  private:
   // One training episode on each of the first paths.size() twins, in
   // lockstep (exploring, learning); pair 2 acts in stage 2. Ids from
-  // first_id on, each with its command delay (nothing: the twin's).
+  // first_id on, each with its command delay (nothing: the twin's) and
+  // whether it runs without the scenario's loads (`calm`; empty: none does).
   std::vector<EpisodeReport> RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
-                                         std::uint32_t first_id, const std::vector<std::optional<double>>& delays);
+                                         std::uint32_t first_id, const std::vector<std::optional<double>>& delays,
+                                         const std::vector<bool>& calm = {});
   // The stage's check of the policy alone, into `report`.
   void RunCheck(int stage, EpisodeReport* report);
   // Records why the current stage ended.

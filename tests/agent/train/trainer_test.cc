@@ -487,5 +487,76 @@ TEST(TrainerTest, BothPairsLearnInStageOneWhenAskedAndDelaysReachTheResets) {
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(c); }), "stage2.command_delays"));
 }
 
+// An environment that records every reset it forwards.
+class RecordingEnvironment final : public Environment {
+ public:
+  explicit RecordingEnvironment(Environment& inner) : inner_(inner) {}
+  std::vector<EpisodeStart> resets;
+
+  sim::TwinState Reset(const EpisodeStart& start) override {
+    resets.push_back(start);
+    return inner_.Reset(start);
+  }
+  void Send(const sim::Vector3& torque) override { inner_.Send(torque); }
+  sim::TwinState Receive() override { return inner_.Receive(); }
+  double control_period() const override { return inner_.control_period(); }
+  std::string Describe() const override { return inner_.Describe(); }
+  void HoldDisturbances(const std::vector<sim::NamedDisturbance>& s) override { inner_.HoldDisturbances(s); }
+  void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& s) override { inner_.ReleaseDisturbances(s); }
+  void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override {
+    inner_.AwaitHeldDisturbances(count, at_least, why);
+  }
+  std::size_t held_disturbances() override { return inner_.held_disturbances(); }
+  std::vector<HeldLoad> LoadsHeld(bool this_episode) override { return inner_.LoadsHeld(this_episode); }
+
+ private:
+  Environment& inner_;
+};
+
+// stageN.late_calm_fraction: a training episode that draws a delay runs
+// without the scenario's loads (1: every such episode; a share of them
+// below 1); an episode on time keeps them, and so do the checks, which
+// follow evaluate_undisturbed alone.
+TEST(TrainerTest, LateEpisodesRunCalmInTheShareAskedFor) {
+  TrainingConfig c = SmallConfig();
+  c.stage1.max_episodes = 40;
+  c.stage1.threshold = 1e-9;
+  c.stage1.points = 20;
+  c.stage1.evaluate_every = 10;
+  c.stage1.command_delays = {0.0, 0.005, 0.01};
+  const auto late_and_calm = [&](double fraction) {
+    c.stage1.late_calm_fraction = fraction;
+    InProcessEnvironment twin(LooseModel(), sim::TwinConfig{});
+    RecordingEnvironment env(twin);
+    Trainer trainer(c, LooseModel(), env);
+    for (int i = 0; i < 40; ++i) trainer.TrainEpisode();
+    int late = 0, calm = 0, calm_on_time = 0, checks_calm = 0;
+    for (const EpisodeStart& s : env.resets) {
+      const bool check = s.episode >= sim::kEvaluationEpisodeBase;
+      if (check) {
+        checks_calm += s.undisturbed;
+        continue;
+      }
+      late += s.command_delay.value_or(0.0) > 0.0;
+      calm += s.undisturbed;
+      calm_on_time += s.undisturbed && s.command_delay.value_or(0.0) == 0.0;
+    }
+    EXPECT_EQ(calm_on_time, 0);
+    EXPECT_EQ(checks_calm, 0);
+    EXPECT_GT(late, 10);
+    return std::pair<int, int>{late, calm};
+  };
+  const auto [late0, calm0] = late_and_calm(0.0);
+  EXPECT_EQ(calm0, 0);
+  const auto [late1, calm1] = late_and_calm(1.0);
+  EXPECT_EQ(calm1, late1);
+  const auto [late_half, calm_half] = late_and_calm(0.5);
+  EXPECT_GT(calm_half, 0);
+  EXPECT_LT(calm_half, late_half);
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([] { ParseTrainingConfig("stage1: {late_calm_fraction: 1.5}\n"); }),
+      "stage1.late_calm_fraction"));
+}
+
 }  // namespace
 }  // namespace armtwin::agent
