@@ -140,7 +140,11 @@ add_test(NAME result_keys COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/s
 # docs/tools.md's option tables are what the tools' --help says.
 add_test(NAME tools_doc COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/tools-doc.py --check
          --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR}/docs/tools.md)
-set_tests_properties(layers result_keys tools_doc PROPERTIES LABELS scripts)
+# Every source path the CMake files name is in the container's build
+# context (.dockerignore), where CI runs the suite.
+add_test(NAME container_context COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/context_test.py
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers result_keys tools_doc container_context PROPERTIES LABELS scripts)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)
