@@ -115,7 +115,7 @@ add_dependencies(twin_service_test twin_service)
 add_dependencies(disturbance_service_test twin_service disturbance_service twinctl)
 add_dependencies(qos_limits_test twin_service disturbance_service twinctl)
 add_dependencies(twinctl_test twin_service twinctl arm_sim)
-armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json)
+armtwin_test(services/agent_service_test nlohmann_json::nlohmann_json armtwin_agent_train)
 add_dependencies(agent_service_test twin_service agent_service twinctl disturbance_service)
 armtwin_test(services/security_test armtwin_protocol nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 # twin_view against hostile pages, networks and DDS writers: real processes.

@@ -117,6 +117,13 @@ RunDirectory::Resumed RunDirectory::Resume(Trainer& trainer, const std::string& 
   return resumed;
 }
 
+void RunDirectory::Reconfigure(Trainer& trainer, const std::string& config_text) {
+  SaveCheckpoint(checkpoint(), trainer, config_text, CheckpointKind::kFull);
+  util::AtomicFile config(File("config.yaml"));
+  config.stream() << config_text;
+  config.Commit();
+}
+
 int RunDirectory::KeepMetricsUpTo(int episodes) {
   const std::string text = fs::exists(metrics()) ? util::ReadTextFile(metrics()) : std::string();
   const std::size_t header_end = text.find('\n');

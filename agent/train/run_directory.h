@@ -100,6 +100,10 @@ class RunDirectory {
   /// process killed in the middle of it is resumed the same way.
   /// @throws std::runtime_error naming metrics.csv when it has no header.
   Resumed Resume(Trainer& trainer, const std::string& config_text, const TrainingConfig& config);
+  /// A resumed run whose config changed (`train --resume --set`), `trainer`
+  /// just restored from checkpoint.ckpt: writes the checkpoint again with
+  /// `config_text`, then config.yaml, each atomically, before Resume.
+  void Reconfigure(Trainer& trainer, const std::string& config_text);
 
   /// The scenario file the run trains under: `given`, copied into the run as
   /// scenario.yaml; else, on resume, the run's own scenario.yaml if there is

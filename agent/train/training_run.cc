@@ -126,7 +126,14 @@ TrainingPlan PlanTraining(const TrainingRunSpec& spec, RunDirectory& run, Enviro
   plan.config_text = spec.resume ? ReadCheckpointConfig(run.checkpoint()) : util::ReadTextFile(spec.config_path);
   // The run's config.yaml and checkpoints carry the seed it ran with.
   if (spec.seed) plan.config_text = WithSeed(plan.config_text, *spec.seed);
-  for (const std::string& assignment : spec.set) plan.config_text = WithValue(plan.config_text, assignment);
+  for (const std::string& assignment : spec.set) {
+    if (spec.resume && assignment.rfind("stage1.", 0) != 0 && assignment.rfind("stage2.", 0) != 0) {
+      throw std::invalid_argument("--set '" + assignment +
+                                  "' on --resume: only stage1.* and stage2.* keys can change on a resume (the "
+                                  "curriculum from the checkpoint on); the rest made the networks and the run so far");
+    }
+    plan.config_text = WithValue(plan.config_text, assignment);
+  }
   if (spec.command_delay) {
     const std::string delays = "=[" + util::FormatDouble(*spec.command_delay) + "]";
     for (const char* stage : {"stage1", "stage2"}) {
@@ -173,6 +180,9 @@ TrainingPlan PlanTraining(const TrainingRunSpec& spec, RunDirectory& run, Enviro
 // metrics rows with them.
 void Resume(RunDirectory& run, Trainer& trainer, const TrainingPlan& plan, const TrainingHooks& hooks) {
   LoadCheckpoint(run.checkpoint(), trainer);
+  // A resume with --set: the checkpoint, then config.yaml, carry the new
+  // stages before anything trains, so a later plain resume goes on with them.
+  if (plan.config_text != ReadCheckpointConfig(run.checkpoint())) run.Reconfigure(trainer, plan.config_text);
   const RunDirectory::Resumed resumed = run.Resume(trainer, plan.config_text, plan.config);
   Say(hooks.info, "resumed from " + run.checkpoint() + " at stage " + std::to_string(trainer.stage()) +
                       ", episode " + std::to_string(trainer.episodes()));

@@ -33,7 +33,10 @@ struct TrainingRunSpec {
   bool resume = false;
   /// Overrides the config's seed (recorded in the run's config.yaml).
   std::optional<std::uint64_t> seed;
-  /// KEY=VALUE changes to the config (WithValue), in order.
+  /// KEY=VALUE changes to the config (WithValue), in order. On resume only
+  /// the stages' keys (stage1.*, stage2.*: the curriculum from the
+  /// checkpoint on) may change; the rest made the networks and the run so
+  /// far. The resumed run's checkpoint and config.yaml then carry them.
   std::vector<std::string> set;
   /// Disturbance scenario to train under; empty: on resume the run's own.
   std::string scenario;

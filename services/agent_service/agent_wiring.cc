@@ -132,8 +132,8 @@ void AddTrainingOptions(CLI::App* command, agent::TrainingRunSpec* spec, CLI::Op
   command->add_option("--seed", spec->seed, "override the config's seed (the run's config.yaml records it)")
       ->excludes(resume);
   command->add_option("--set", spec->set,
-                      "KEY=VALUE: change the config (stage1.max_episodes=50; repeatable; the run's config.yaml has it)")
-      ->excludes(resume);
+                      "KEY=VALUE: change the config (stage1.max_episodes=50; repeatable; the run's config.yaml has "
+                      "it); with --resume only stage1.* and stage2.* keys, from the checkpoint on");
   command->add_option("--command-delay", spec->command_delay,
                       "seconds every episode's commands act late (stage1/stage2.command_delays: [S]; the run's "
                       "config.yaml has it)")

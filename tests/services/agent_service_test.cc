@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "agent/train/checkpoint.h"
+#include "agent/train/training_config.h"
 #include "process.h"
 #include "sim/csv.h"
 #include "sim/scenario.h"
@@ -350,6 +352,44 @@ TEST(AgentServiceTest, ResumeAfterAnInterruptionEndsWhereAnUninterruptedRunEnds)
   EXPECT_EQ(Episodes(dir + "/resumed/metrics.csv"), budget);
   EXPECT_EQ(ReadText(dir + "/straight/policy.ckpt"), ReadText(dir + "/resumed/policy.ckpt"));
   EXPECT_EQ(MetricsWithoutTimes(dir + "/straight/metrics.csv"), MetricsWithoutTimes(dir + "/resumed/metrics.csv"));
+}
+
+// train --resume --set: the stages' keys can change from the checkpoint on
+// (a curriculum carried on with new delays, episodes, loads), and the run
+// records them; a key the networks were made from cannot.
+TEST(AgentServiceTest, AResumeCanChangeTheStagesAndNothingElse) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 60, points: 400");
+  const std::string config = WriteConfig(dir, text);
+  const std::string run = dir + "/run";
+  Process interrupted("agent_service", {"train", "--config", config, "--in-process", "--domain", "154", "--out", run},
+                      dir + "/interrupted.log");
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       interrupted.running() && !fs::exists(run + "/checkpoint.ckpt") && std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(fs::exists(run + "/checkpoint.ckpt")) << interrupted.log();
+  ASSERT_EQ(interrupted.Stop(SIGINT, 60000ms), 130) << interrupted.log();
+  ASSERT_LT(Episodes(run + "/metrics.csv"), 62);
+  std::string out;
+  // A key outside the stages: refused, named, and the run left as it was.
+  const std::string before = ReadText(run + "/checkpoint.ckpt");
+  EXPECT_EQ(RunTool("agent_service", {"train", "--resume", "--in-process", "--domain", "154", "--out", run, "--set",
+                                      "pair1.gamma=0.5"},
+                    dir + "/refused.log", &out),
+            1);
+  EXPECT_NE(out.find("--set 'pair1.gamma=0.5' on --resume: only stage1.* and stage2.*"), std::string::npos) << out;
+  EXPECT_EQ(ReadText(run + "/checkpoint.ckpt"), before);
+  // Stage 2 made longer: the run trains to the new limit and says so.
+  ASSERT_EQ(RunTool("agent_service", {"train", "--resume", "--in-process", "--domain", "154", "--out", run, "--set",
+                                      "stage2.max_episodes=70"},
+                    dir + "/resume.log", &out),
+            0)
+      << out;
+  EXPECT_EQ(Episodes(run + "/metrics.csv"), 72);
+  EXPECT_EQ(agent::ParseTrainingConfig(ReadText(run + "/config.yaml")).stage2.max_episodes, 70);
+  EXPECT_EQ(agent::ParseTrainingConfig(agent::ReadCheckpointConfig(run + "/checkpoint.ckpt")).stage2.max_episodes, 70);
 }
 
 TEST(AgentServiceTest, SaysSoWhenTheTwinStopsAnswering) {
