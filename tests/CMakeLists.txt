@@ -92,6 +92,7 @@ armtwin_test(agent/experiments/goals_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/sweep_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/result_schema_test armtwin_agent_experiments)
 armtwin_test(agent/experiments/envelope_test armtwin_agent_experiments)
+armtwin_test(agent/experiments/evaluation_test armtwin_agent_experiments)
 # arm_sim as a process: no DDS.
 armtwin_test(services/arm_sim_test LABEL unit)
 # Every executable's command line (services/cli.h): parsed in-process, and

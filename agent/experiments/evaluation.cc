@@ -138,8 +138,13 @@ EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, c
                                  sim::Controller& controller, const EpisodeStart& start,
                                  const std::function<void(const TraceRow&)>& trace) {
   controller.Reset();
-  const Actor act = [&](const TrackingTask& task, const sim::TwinState& state) {
-    return controller.Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state);
+  // Held within the actuators' limits, as a real arm's drive holds it: the
+  // twin saturates there anyway, and a law that diverges (PID+g a period
+  // late) is then a result, not a command the twin refuses as absurd.
+  const sim::Vector3 limit = model.torque_limit;
+  const Actor act = [&, limit](const TrackingTask& task, const sim::TwinState& state) {
+    const sim::Vector3 torque = controller.Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state);
+    return sim::Vector3(torque.cwiseMax(-limit).cwiseMin(limit));
   };
   return RunEvaluation(env, model, TaskConfig{}, trajectory, start, act, trace);
 }

@@ -217,8 +217,9 @@ EvaluationResult Evaluate(const EvaluationSpec& spec, EnvironmentProvider& envir
                           const std::function<void(const TraceRow&)>& observe = nullptr);
 
 /// One deterministic episode of `controller` (Reset() first) on `trajectory`
-/// in `env`, through RunEvaluation: for a law of one's own. `start` gives
-/// the episode's id, flag and model options.
+/// in `env`, through RunEvaluation: for a law of one's own. Its torque is
+/// held within ±model.torque_limit, where the twin saturates it. `start`
+/// gives the episode's id, flag and model options.
 EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, const sim::Trajectory& trajectory,
                                  sim::Controller& controller, const EpisodeStart& start,
                                  const std::function<void(const TraceRow&)>& trace = nullptr);
