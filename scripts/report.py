@@ -3,12 +3,14 @@
 C++ wrote: SUITE_DIR/suite.json and the cases' trace.csv files
 (`agent_service evaluate --suite paper`), and the training runs' metrics.csv.
 
-    scripts/report.py SUITE_DIR [--training RUN_DIR] [--joint RUN_DIR] [--envelope DIR] [--note TEXT]
+    scripts/report.py SUITE_DIR [--training RUN_DIR] [--joint RUN_DIR] [--envelope DIR] [--late DIR] [--note TEXT]
 
 --training: the sequential run whose policy the suite evaluated (its
 metrics.csv and config.yaml); --joint: a non-sequential run to draw beside it
 (Fig. 5); --envelope: an envelope suite's directory (its envelope.json,
-`agent_service evaluate --suite envelope`): a section and a figure; --note: a
+`agent_service evaluate --suite envelope`): a section and a figure; --late: a
+late suite's directory (its suite.json and goals.json, `agent_service evaluate
+--suite late`): a section with its goals; --note: a
 line for the report's header (e.g. "quick run").
 Exits non-zero, naming the file, when an input is missing or malformed.
 """
@@ -283,12 +285,42 @@ def envelope_section(env_dir, figures):
     return lines + ["", "![the envelope's RMSE distribution](figures/envelope.png)"]
 
 
+def late_section(late_dir):
+    """The late suite: each case's RMSE per controller one period late, and its goals."""
+    path = Path(late_dir) / "suite.json"
+    try:
+        late = json.load(open(path))
+    except (OSError, json.JSONDecodeError) as e:
+        fail(f"{path}: {e}")
+    delay = late.get("command_delay_s")
+    lines = ["", "## One period late", "",
+             f"Every command acting {delay * 1e3:g} ms late (`{path}`): position RMSE / max error in mm." if delay
+             else f"The late suite (`{path}`): position RMSE / max error in mm.", "",
+             *header(["case"] + [label for _, label in CONTROLLERS])]
+    for c in late["cases"]:
+        cells = [cell(c["results"][k]) if k in c["results"] else "—" for k, _ in CONTROLLERS]
+        lines.append(f"| {c['name']} | " + " | ".join(cells) + " |")
+    goals_path = Path(late_dir) / "goals.json"
+    if goals_path.exists():
+        try:
+            judged = json.load(open(goals_path))
+        except (OSError, json.JSONDecodeError) as e:
+            fail(f"{goals_path}: {e}")
+        met = sum(1 for g in judged["goals"] if g["met"])
+        lines += ["", f"{met} of {len(judged['goals'])} late goals met.", "",
+                  *header(["goal", "figure", "the figure against the goal", "met"])]
+        for g in judged["goals"]:
+            lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("suite_dir")
     ap.add_argument("--training")
     ap.add_argument("--joint")
     ap.add_argument("--envelope")
+    ap.add_argument("--late")
     ap.add_argument("--note", default="")
     a = ap.parse_args()
     suite_dir = Path(a.suite_dir)
@@ -329,6 +361,8 @@ def main():
     out += ["", "## Goals (the policy)", ""] + goals(suite_dir, suite)
     if a.envelope:
         out += envelope_section(a.envelope, figures)
+    if a.late:
+        out += late_section(a.late)
     out += ["", "## Figures", ""]
     for c in cases:
         if c["group"] in ("tracking", "shapes", "mismatch"):

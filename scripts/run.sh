@@ -17,7 +17,9 @@
 #   3. agent_service runs `evaluate --suite paper` against the same twin,
 #      and `agent_service goals` judges the policy's goals (OUT/suite/goals.json);
 #      then `evaluate --suite envelope`, the held-out loads of
-#      scenarios/envelope.yaml, with the envelope's goals (OUT/envelope/envelope.json);
+#      scenarios/envelope.yaml, with the envelope's goals (OUT/envelope/envelope.json),
+#      and `evaluate --suite late`, the tracking cases and the constant load
+#      one control period late, with their goals (OUT/late/goals.json);
 #   4. scripts/report.py writes OUT/suite/report.md and its figures.
 # Its last lines: one per goal (met or MISSED, the figure against the goal),
 # the baselines that beat the policy on a disturbed or drifted case, a line
@@ -319,6 +321,10 @@ evaluated=$(date +%s)
 step envelope "$bin/agent_service" evaluate --suite envelope --count "$envelope_count" --policy "$policy" \
   --twins "$fleet_csv" --domain "$domain" --out "$out/envelope"
 enveloped=$(date +%s)
+# The tracking cases and the constant load, each command one period late.
+step late "$bin/agent_service" evaluate --suite late --policy "$policy" --twins "$fleet_csv" --domain "$domain" \
+  --out "$out/late"
+lated=$(date +%s)
 # The policy's goals, judged from suite.json (goals.json beside it), then
 # the envelope's (envelope.json): exit 4 is a goal missed, anything else
 # but 0 a failure.
@@ -333,9 +339,13 @@ envelope_rc=0
   "$out/envelope/envelope.json" 2>>"$logs/envelope_goals.log" || envelope_rc=$?
 [[ $envelope_rc -eq 0 || $envelope_rc -eq 4 ]] || die "the envelope's goals failed (exit $envelope_rc); see $logs/envelope_goals.log"
 [[ $envelope_rc -eq 0 ]] || goals_rc=4
+late_rc=0
+"$bin/agent_service" goals "$out/late" --require >"$logs/late_goals.log" 2>&1 || late_rc=$?
+[[ $late_rc -eq 0 || $late_rc -eq 4 ]] || die "the late goals failed (exit $late_rc); see $logs/late_goals.log"
+[[ $late_rc -eq 0 ]] || goals_rc=4
 
 # --- 5. the report -------------------------------------------------------
-report_args=("$out/suite" --envelope "$out/envelope")
+report_args=("$out/suite" --envelope "$out/envelope" --late "$out/late")
 where="on domain $domain"
 [[ $twins_n -eq 1 ]] || where="on domain $domain, $twins_n twins ($fleet_csv)"
 note="run.sh $where: build $((built - start)) s"
@@ -348,12 +358,14 @@ else
   note+=", no training (--policy $policy)"
 fi
 note+=", suite $((evaluated - trained)) s, envelope ($envelope_count scenarios) $((enveloped - evaluated)) s"
+note+=", late suite $((lated - enveloped)) s"
 [[ $quick -eq 0 ]] || note="QUICK RUN (--quick: training cut to 40 + 2 episodes, 2 envelope scenarios; the policy is not trained, its figures mean nothing). $note"
 step report /usr/bin/python3 scripts/report.py "${report_args[@]}" --note "$note"
 
 # --- 6. the goals, and how training ended, last ---------------------------
 sed 's/^/run.sh: /' "$logs/goals.log"
 sed 's/^/run.sh: /' "$logs/envelope_goals.log"
+grep -E '^(goal |goals: )' "$logs/late_goals.log" | sed 's/^/run.sh: /' || true
 if [[ -f "$train_dir/stages.json" ]]; then
   /usr/bin/python3 - "$train_dir/stages.json" <<'EOF'
 import json

@@ -119,9 +119,9 @@ Goal RmseGoal(const Source& s, const std::string& id, const std::string& case_na
   return g;
 }
 
-Goal ShapesGoal(const Source& s) {
-  Goal g = MakeGoal("shapes",
-                    "The tip stays within " + FormatGoalThreshold(kGoalShapeRmse * 1e3, "mm") +
+Goal ShapesGoal(const Source& s, const std::string& id = "shapes", const std::string& when = "") {
+  Goal g = MakeGoal(id,
+                    when + "The tip stays within " + FormatGoalThreshold(kGoalShapeRmse * 1e3, "mm") +
                         " RMSE on each of circle2d, circle3d, curve3d and curve2d.",
                     "circle2d, circle3d, curve3d, curve2d position_rmse_m (each; the worst)", "<=",
                     kGoalShapeRmse * 1e3, "mm");
@@ -222,11 +222,28 @@ std::vector<BetterBaseline> BetterBaselines(const Source& s) {
   return out;
 }
 
+// The late suite's goals: the tracking goals, one period late.
+GoalsReport JudgeLate(const Source& s) {
+  if (!s.suite.command_delay) s.Missing("a late suite without command_delay_s");
+  const std::string when = "With every command " + Format("%.4g", *s.suite.command_delay) + " s late, ";
+  GoalsReport r;
+  r.goals.push_back(RmseGoal(s, "late_helix3d", "helix3d", kGoalHelixRmse,
+                             when + "the tip tracks helix3d within " +
+                                 FormatGoalThreshold(kGoalHelixRmse * 1e3, "mm") + " RMSE."));
+  r.goals.push_back(ShapesGoal(s, "late_shapes", when));
+  r.goals.push_back(RmseGoal(s, "late_constant", "constant", kGoalLateConstantRmse,
+                             when + "under the Fig. 8 constant load the whole episode's RMSE is at most " +
+                                 FormatGoalThreshold(kGoalLateConstantRmse * 1e3, "mm") + "."));
+  r.all_met = std::all_of(r.goals.begin(), r.goals.end(), [](const Goal& g) { return g.met; });
+  return r;
+}
+
 GoalsReport JudgeAll(const Source& s) {
   const std::vector<std::string>& controllers = s.suite.controllers;
   if (std::find(controllers.begin(), controllers.end(), "policy") == controllers.end()) {
     s.Missing("no policy among its controllers (the goals are the policy's: evaluate --suite with --policy)");
   }
+  if (s.suite.suite == "late") return JudgeLate(s);
   GoalsReport r;
   r.goals.push_back(RmseGoal(s, "helix3d", "helix3d", kGoalHelixRmse,
                              "The tip tracks helix3d within " + FormatGoalThreshold(kGoalHelixRmse * 1e3, "mm") +

@@ -17,6 +17,13 @@
 ///   beats_pd          impulse, constant, mismatch: position_rmse_m over
 ///                     PD+g's, each (the largest ratio is reported)        < 1
 ///
+/// The late suite (suite.json's suite "late", every case command_delay_s
+/// late) has goals of its own:
+///
+///   late_helix3d      helix3d position_rmse_m                             <= 0.5 mm
+///   late_shapes       circle2d, circle3d, curve3d, curve2d, each          <= 1 mm
+///   late_constant     constant position_rmse_m (the whole episode)        <= 1 mm
+///
 /// and, for every disturbed or drifted case (groups "disturbance" and
 /// "mismatch"), each of PID+g, CTC and CTC+DOB whose RMSE is smaller than
 /// the policy's, with how much smaller.
@@ -60,6 +67,9 @@ inline constexpr std::int64_t kGoalRecoveryPoints = 100;
 inline constexpr int kGoalCycles = 16;
 /// The drifted twin (links 20 % heavier): RMSE at most this, m.
 inline constexpr double kGoalMismatchRmse = 0.8e-3;
+/// The late suite (one period late): helix3d at most kGoalHelixRmse, each
+/// shape at most kGoalShapeRmse, and the Fig. 8 constant load at most this, m.
+inline constexpr double kGoalLateConstantRmse = 1e-3;
 
 /// The baselines a disturbed or drifted case's better_baselines compares
 /// the policy with, in order.

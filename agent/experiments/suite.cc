@@ -97,9 +97,20 @@ std::vector<SuiteCase> PaperSuite() {
   return cases;
 }
 
+std::vector<SuiteCase> LateSuite() {
+  std::vector<SuiteCase> cases;
+  for (const char* name : {"helix3d", "circle2d", "circle3d", "curve3d", "curve2d", "constant"}) {
+    for (const SuiteCase& c : PaperSuite()) {
+      if (c.name == name) cases.push_back(c);
+    }
+  }
+  return cases;
+}
+
 std::vector<SuiteCase> SuiteByName(const std::string& name) {
   if (name == "paper") return PaperSuite();
-  throw std::invalid_argument("--suite: the only suite is 'paper', got '" + name + "'");
+  if (name == "late") return LateSuite();
+  throw std::invalid_argument("--suite: the suites of cases are 'paper' and 'late', got '" + name + "'");
 }
 
 std::string DefaultScenariosDir() {
@@ -257,6 +268,10 @@ void RunSuite(const SuiteSpec& spec, const std::vector<EnvironmentProvider*>& tw
   const auto start = Clock::now();
   // Every case sets its own disturbances: each twin must start without any.
   const EvaluationTwin first = TwinOf(plan.jobs.front().run);
+  // The late suite's delay: one control period of the twin, unless given.
+  plan.report.command_delay = spec.command_delay;
+  if (spec.suite == "late" && !spec.command_delay) plan.report.command_delay = first.config.control_period;
+  for (Job& job : plan.jobs) job.run.command_delay = plan.report.command_delay;
   RequireCalmTwins(twins, first.model, first.config, "the suite");
   std::vector<EvaluationResult> ended(plan.jobs.size());
   ForEachOnTwins(

@@ -66,7 +66,14 @@ WindowFigures MeasureWindow(const std::vector<std::pair<std::int64_t, double>>& 
 /// with every N' ≤ N under 1 mm).
 std::vector<SuiteCase> PaperSuite();
 
-/// The suite's names: "paper".
+/// The late suite: the paper suite's helix3d, circle2d, circle3d, curve3d,
+/// curve2d and constant cases, each one control period late unless a delay
+/// is given (SuiteSpec::command_delay): a policy that tracks on time must
+/// also hold a period of delay, as on a real arm behind a network or a slow
+/// computer. Its goals are the late_* ones (agent/experiments/goals.h).
+std::vector<SuiteCase> LateSuite();
+
+/// The suites by name: "paper", "late".
 std::vector<SuiteCase> SuiteByName(const std::string& name);
 
 /// The scenarios directory next to the executables when installed
@@ -90,7 +97,8 @@ struct SuiteSpec {
   /// Output directory.
   std::string out;
   /// Every evaluation's command delay, s (EvaluationSpec::command_delay);
-  /// nothing: the twins' own.
+  /// nothing: the twins' own, and for the late suite one control period of
+  /// the twin's config. suite.json records it (command_delay_s).
   std::optional<double> command_delay;
 };
 

@@ -126,6 +126,9 @@ struct SuiteReport {
   /// controller.
   std::map<std::string, int> largest_cycles_under_1mm;
   double wall_seconds = 0.0;
+  /// Every evaluation's command delay, s, when the suite set one (the late
+  /// suite, --command-delay); absent: the twins' own.
+  std::optional<double> command_delay;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -136,6 +139,7 @@ struct SuiteReport {
     a->Visit("cases", &cases);
     a->Visit("largest_cycles_under_1mm", &largest_cycles_under_1mm);
     a->Visit("wall_seconds", &wall_seconds);
+    a->Present("command_delay_s", &command_delay);
   }
 };
 

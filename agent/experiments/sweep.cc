@@ -205,6 +205,13 @@ SweepSeed ReadSweepSeed(const std::string& suite_dir) {
     s.goals.goals.insert(s.goals.goals.end(), report.goals.begin(), report.goals.end());
     s.goals.all_met = s.goals.all_met && report.all_met;
   }
+  // The late suite beside it (OUT/late): its goals, judged from its suite.json.
+  const fs::path late = parent / "late";
+  if (fs::exists(late / "suite.json")) {
+    const GoalsReport report = UpdateGoals(late.string());
+    s.goals.goals.insert(s.goals.goals.end(), report.goals.begin(), report.goals.end());
+    s.goals.all_met = s.goals.all_met && report.all_met;
+  }
   const fs::path train = parent / "train";
   if (fs::exists(train / "metrics.csv")) {
     const RunDirectory run(train.string());

@@ -93,9 +93,11 @@ struct EvaluateCommand {
         "ctc-dob (computed torque with a disturbance observer)",
         "YAML with arm: and twin: sections for the in-process twin and the trajectory (e.g. mass_scale)");
     auto* named = app->add_option("--suite", suite,
-                                  "run the named suite: paper (every case) or envelope (loads drawn from "
-                                  "scenarios/envelope.yaml), for the policy (if given) and the four baselines")
-                      ->check(CLI::IsMember({"paper", "envelope"}));
+                                  "run the named suite: paper (every case), envelope (loads drawn from "
+                                  "scenarios/envelope.yaml) or late (helix3d, the shapes and the constant load, "
+                                  "one control period late unless --command-delay), for the policy (if given) "
+                                  "and the four baselines")
+                      ->check(CLI::IsMember({"paper", "envelope", "late"}));
     app->add_option("--count", envelope.count, "--suite envelope: scenarios to draw")->capture_default_str();
     app->add_option("--seed", envelope.seed, "--suite envelope: the draw's seed (held out: no training uses it)")
         ->capture_default_str();
@@ -120,7 +122,7 @@ struct EvaluateCommand {
       PrintEvaluation(spec, agent::Evaluate(spec, *wiring.provider));
       return 0;
     }
-    if (!spec.trajectory_file.empty() || !spec.scenario.empty() || (suite == "paper" && !spec.trajectory.empty())) {
+    if (!spec.trajectory_file.empty() || !spec.scenario.empty() || (suite != "envelope" && !spec.trajectory.empty())) {
       throw std::invalid_argument("evaluate --suite: the suite sets the trajectories and scenarios itself");
     }
     if (suite == "envelope") return RunEnvelope(spec, envelope, wiring.PerTwin(target));

@@ -80,6 +80,38 @@ TEST(GoalsTest, EveryGoalMetWhenEveryFigureIsInsideIt) {
   EXPECT_EQ(lines.back(), "goals: 8 of 8 met");
 }
 
+// The late suite's goals: its own three, judged on its cases one period
+// late; the delay is in every description. The paper's goals need cases it
+// does not have, and a late suite without its delay is no late suite.
+TEST(GoalsTest, TheLateSuiteHasItsOwnGoals) {
+  nlohmann::json late = GoodSuite();
+  late["suite"] = "late";
+  late["command_delay_s"] = 0.01;
+  nlohmann::json kept = nlohmann::json::array();
+  for (const nlohmann::json& c : late["cases"]) {
+    const std::string name = c["name"];
+    if (name != "impulse" && name != "mismatch") kept.push_back(c);
+  }
+  late["cases"] = kept;
+  Results(late, "constant", "policy")["position_rmse_m"] = 0.95e-3;  // over the paper's 0.8 mm, inside 1 mm
+  GoalsReport r = JudgeGoals(late);
+  ASSERT_EQ(r.goals.size(), 3u);
+  EXPECT_EQ(r.goals[0].id, "late_helix3d");
+  EXPECT_EQ(r.goals[1].id, "late_shapes");
+  EXPECT_EQ(r.goals[2].id, "late_constant");
+  for (const Goal& g : r.goals) {
+    EXPECT_TRUE(g.met) << g.id << ": " << g.detail;
+    EXPECT_NE(g.description.find("0.01 s late"), std::string::npos) << g.description;
+  }
+  EXPECT_TRUE(r.all_met);
+  Results(late, "helix3d", "policy")["position_rmse_m"] = 0.6e-3;
+  r = JudgeGoals(late);
+  EXPECT_FALSE(GoalById(r, "late_helix3d").met);
+  EXPECT_FALSE(r.all_met);
+  late.erase("command_delay_s");
+  EXPECT_THROW(JudgeGoals(late), std::runtime_error);
+}
+
 TEST(GoalsTest, AMissedGoalSaysByHowMuch) {
   json suite = GoodSuite();
   Results(suite, "constant", "policy")["position_rmse_m"] = 37.6e-3;

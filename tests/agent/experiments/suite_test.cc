@@ -59,5 +59,43 @@ TEST(SuiteTest, ThePaperSuiteReadsItsScenariosFromTheScenarioFiles) {
   EXPECT_THROW(SuiteByName("nope"), std::invalid_argument);
 }
 
+// The late suite: the tracking cases and the constant load of the paper
+// suite, as they are there, each one control period late unless a delay is
+// given; suite.json records the delay.
+TEST(SuiteTest, TheLateSuiteRunsThePaperCasesOnePeriodLate) {
+  const std::vector<SuiteCase> late = LateSuite();
+  std::vector<std::string> names;
+  for (const SuiteCase& c : late) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"helix3d", "circle2d", "circle3d", "curve3d", "curve2d", "constant"}));
+  EXPECT_EQ(late.back().scenario_file, "fig8_constant.yaml");
+  EXPECT_EQ(SuiteByName("late").size(), late.size());
+
+  const std::string out = ::testing::TempDir() + "/late_suite";
+  std::filesystem::remove_all(out);
+  SuiteSpec spec;
+  spec.suite = "late";
+  spec.cases = {"circle2d"};
+  spec.out = out + "/default";
+  InProcessProvider twins;
+  RunSuite(spec, twins);
+  const SuiteReport one_period = ReadSuiteReportFile(spec.out + "/suite.json");
+  ASSERT_TRUE(one_period.command_delay.has_value());
+  EXPECT_DOUBLE_EQ(*one_period.command_delay, sim::TwinConfig{}.control_period);
+  // PD+g one period late is worse than on time, and matches an evaluation
+  // of its own at that delay.
+  spec.suite = "paper";
+  spec.out = out + "/on_time";
+  RunSuite(spec, twins);
+  const SuiteReport on_time = ReadSuiteReportFile(spec.out + "/suite.json");
+  EXPECT_FALSE(on_time.command_delay.has_value());
+  const double late_pd = one_period.cases[0].results.at("pd").episode.position_rmse;
+  EXPECT_GT(late_pd, 1.5 * on_time.cases[0].results.at("pd").episode.position_rmse);
+  spec.suite = "late";
+  spec.command_delay = 0.01;
+  spec.out = out + "/given";
+  RunSuite(spec, twins);
+  EXPECT_EQ(ReadSuiteReportFile(spec.out + "/suite.json").cases[0].results.at("pd").episode.position_rmse, late_pd);
+}
+
 }  // namespace
 }  // namespace armtwin::agent

@@ -168,5 +168,30 @@ TEST(SweepTest, ASeedIsItsSuiteAndTheTrainingBesideIt) {
   EXPECT_FALSE(other.seed.has_value());
 }
 
+// A run's late suite (OUT/late, beside OUT/suite) adds its goals to the
+// seed's, judged from its suite.json.
+TEST(SweepTest, ARunsLateSuiteAddsItsGoals) {
+  const std::string dir = Dir();
+  fs::create_directories(dir + "/suite");
+  fs::create_directories(dir + "/late");
+  const auto write = [](const std::string& path, const json& doc) {
+    util::AtomicFile f(path);
+    f.stream() << doc.dump(2);
+    f.Commit();
+  };
+  write(dir + "/suite/suite.json", testing::GoodSuite());
+  json late = testing::GoodSuite();
+  late["suite"] = "late";
+  late["command_delay_s"] = 0.01;
+  testing::Results(late, "helix3d", "policy")["position_rmse_m"] = 0.7e-3;
+  write(dir + "/late/suite.json", late);
+  const SweepSeed s = ReadSweepSeed(dir + "/suite");
+  ASSERT_EQ(s.goals.goals.size(), 8u + 3u);
+  EXPECT_EQ(s.goals.goals[8].id, "late_helix3d");
+  EXPECT_FALSE(s.goals.goals[8].met);
+  EXPECT_FALSE(s.goals.all_met);
+  EXPECT_TRUE(fs::exists(dir + "/late/goals.json"));
+}
+
 }  // namespace
 }  // namespace armtwin::agent
