@@ -14,8 +14,10 @@ using Clock = std::chrono::steady_clock;
 
 // Episode ids of a check's further paths: the check's id plus i times this.
 constexpr std::uint32_t kCheckPathIdStride = 10000000;
-// At most this many check_trajectories (their ids stay within uint32).
+// At most this many check_trajectories, and check_command_delays (their ids
+// stay within uint32).
 constexpr std::size_t kMaxCheckPaths = 100;
+constexpr std::size_t kMaxCheckDelays = 4;
 
 }  // namespace
 
@@ -47,9 +49,16 @@ void Validate(const TrainingConfig& c) {
     }
   }
   for (const StageConfig* stage : {&c.stage1, &c.stage2}) {
+    const std::string name = "stage" + std::string(stage == &c.stage1 ? "1" : "2");
     for (double delay : stage->command_delays) {
-      util::Require(std::isfinite(delay) && delay >= 0.0,
-                    "stage" + std::string(stage == &c.stage1 ? "1" : "2") + ".command_delays", ">= 0 s each", delay);
+      util::Require(std::isfinite(delay) && delay >= 0.0, name + ".command_delays", ">= 0 s each", delay);
+    }
+    for (double delay : stage->check_command_delays) {
+      util::Require(std::isfinite(delay) && delay >= 0.0, name + ".check_command_delays", ">= 0 s each", delay);
+    }
+    if (stage->check_command_delays.size() > kMaxCheckDelays) {
+      throw std::invalid_argument(name + ".check_command_delays: at most " + std::to_string(kMaxCheckDelays) +
+                                  " delays, got " + std::to_string(stage->check_command_delays.size()));
     }
   }
   for (int i = 1; i < 3; ++i) {
@@ -244,20 +253,24 @@ void Trainer::RunCheck(int stage, EpisodeReport* report) {
   EpisodeStart start;
   start.undisturbed = sc.evaluate_undisturbed;
   start.model_options = twins_.front().model_options;
-  if (!sc.command_delays.empty()) {
-    start.command_delay = *std::max_element(sc.command_delays.begin(), sc.command_delays.end());
+  std::vector<std::optional<double>> delays(sc.check_command_delays.begin(), sc.check_command_delays.end());
+  if (delays.empty()) {
+    delays.push_back(sc.command_delays.empty() ? std::nullopt
+                                               : std::optional<double>(*std::max_element(
+                                                     sc.command_delays.begin(), sc.command_delays.end())));
   }
   std::vector<const sim::Trajectory*> paths{&StageTrajectory(stage)};
   for (const sim::Trajectory& t : stage == 1 ? checks1_ : checks2_) paths.push_back(&t);
   report->evaluation_rmse = 0.0;
   report->evaluation_steps = 0;
   report->evaluation_terminated = false;
-  for (std::size_t i = 0; i < paths.size(); ++i) {
-    // The stage's path keeps the check's id; each further path its own.
+  for (std::size_t i = 0; i < paths.size() * delays.size(); ++i) {
+    start.command_delay = delays[i / paths.size()];
+    // The stage's path at the first delay keeps the check's id; each further
+    // run its own.
     start.episode = EvaluationEpisodeId() + static_cast<std::uint32_t>(i) * kCheckPathIdStride;
-    const EpisodeReport check =
-        RunEvaluation(env_, model_, config_.task, *paths[i], start, PolicyActor(stage == 2 || sc.both_pairs), nullptr,
-                      AtLimits::kEnd);
+    const EpisodeReport check = RunEvaluation(env_, model_, config_.task, *paths[i % paths.size()], start,
+                                              PolicyActor(stage == 2 || sc.both_pairs), nullptr, AtLimits::kEnd);
     report->evaluation_rmse = std::max(report->evaluation_rmse, check.position_rmse);
     report->evaluation_steps += check.steps;
     report->evaluation_terminated = report->evaluation_terminated || check.terminated;

@@ -94,6 +94,12 @@ struct StageConfig {
   /// them whole. 0 (the default): every episode under the loads, and no
   /// draw.
   double late_calm_fraction = 0.0;
+  /// The command delays (s) every check runs its paths at, its figure the
+  /// worst of them all (at most 4). A stage that trains on time and late
+  /// judges both, e.g. [0, 0.01]: a check one period late alone passes
+  /// policies that have drifted on time. Empty: the largest of
+  /// command_delays (the twin's own when that is empty too).
+  std::vector<double> check_command_delays;
   /// Stage 1 only: pair 2 (the yaw) acts and learns in it too, as in stage
   /// 2 (sequential training's stage 1 has it idle). A load about the base
   /// axis spins an idle yaw: with loads on every channel both pairs must
@@ -131,6 +137,7 @@ struct StageConfig {
     a->Visit("command_delays", &command_delays);
     a->Visit("command_delay_ramp", &command_delay_ramp, Range::AtLeast(0.0).Says(">= 0 episodes (0: none)"));
     a->Visit("late_calm_fraction", &late_calm_fraction, Range::Closed(0.0, 1.0));
+    a->Visit("check_command_delays", &check_command_delays);
     a->Visit("both_pairs", &both_pairs);
   }
 };

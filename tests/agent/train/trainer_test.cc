@@ -558,5 +558,37 @@ TEST(TrainerTest, LateEpisodesRunCalmInTheShareAskedFor) {
       "stage1.late_calm_fraction"));
 }
 
+// stageN.check_command_delays: every check runs its paths at each delay,
+// each run its own episode id; without it, at the largest training delay.
+TEST(TrainerTest, ChecksRunAtEveryCheckDelay) {
+  TrainingConfig c = SmallConfig();
+  c.stage1.max_episodes = 10;
+  c.stage1.threshold = 1e-9;
+  c.stage1.points = 20;
+  c.stage1.evaluate_every = 5;
+  c.stage1.command_delays = {0.0, 0.005};
+  const auto check_delays = [&](std::vector<double> delays) {
+    c.stage1.check_command_delays = std::move(delays);
+    InProcessEnvironment twin(LooseModel(), sim::TwinConfig{});
+    RecordingEnvironment env(twin);
+    Trainer trainer(c, LooseModel(), env);
+    for (int i = 0; i < 10; ++i) trainer.TrainEpisode();
+    std::vector<double> seen;
+    std::set<std::uint32_t> ids;
+    for (const EpisodeStart& s : env.resets) {
+      if (s.episode < sim::kEvaluationEpisodeBase) continue;
+      seen.push_back(s.command_delay.value_or(-1.0));
+      EXPECT_TRUE(ids.insert(s.episode).second) << s.episode;
+    }
+    return seen;
+  };
+  EXPECT_EQ(check_delays({}), (std::vector<double>{0.005, 0.005}));
+  EXPECT_EQ(check_delays({0.0, 0.01}), (std::vector<double>{0.0, 0.01, 0.0, 0.01}));
+  c.stage1.check_command_delays = {0, 0.01, 0.02, 0.01, 0};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(c); }), "stage1.check_command_delays"));
+  c.stage1.check_command_delays = {-0.01};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(c); }), "stage1.check_command_delays"));
+}
+
 }  // namespace
 }  // namespace armtwin::agent
