@@ -75,16 +75,17 @@ pair2: {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size:
         warmup_steps: 500, noise: gaussian, noise_sigma: 0.1, td3: true, policy_delay: 2, n_step: 3,
         random_steps: 2000, reward_scale: 0.1, smoothness: 1.0, anchor: true}
 # Both stages: half the episodes on time, half one period late (a draw per
-# episode), the late ones without the scenario's loads; the checks run one
-# period late and calm (the late goals' condition). Stage 2 goes on with the
-# same learners after stage 1's threshold.
+# episode), the late ones without the scenario's loads. The checks run calm,
+# on time and one period late, and judge the worse: one period late alone
+# passed policies that had drifted on time. Stage 2 goes on with the same
+# learners after stage 1's threshold, until both are within 0.5 mm.
 stage1: {both_pairs: true, trajectory: helix3d, threshold: 0.0013, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
-         command_delays: [0, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true,
+         command_delays: [0, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true, check_command_delays: [0, 0.01],
          trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
                           'cycles:8', 'cycles:9', 'cycles:10', 'cycles:11', 'cycles:12', 'cycles:13', 'cycles:14',
                           'cycles:15', 'cycles:16', 'cycles:17', 'cycles:18', 'cycles:19', 'cycles:20']}
-stage2: {trajectory: helix3d, threshold: 0.0013, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
-         command_delays: [0, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true,
+stage2: {trajectory: helix3d, threshold: 0.0005, min_episodes: 400, max_episodes: 1500, evaluate_every: 10,
+         command_delays: [0, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true, check_command_delays: [0, 0.01],
          trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
                           'cycles:8', 'cycles:9', 'cycles:10', 'cycles:11', 'cycles:12', 'cycles:13', 'cycles:14',
                           'cycles:15', 'cycles:16', 'cycles:17', 'cycles:18', 'cycles:19', 'cycles:20']}
