@@ -146,6 +146,7 @@ add_test(NAME tools_doc COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/t
 add_test(NAME container_context COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/context_test.py
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(layers result_keys tools_doc container_context PROPERTIES LABELS scripts)
+set_tests_properties(container_context PROPERTIES SKIP_RETURN_CODE 77)
 
 # Benchmarks: programs that print figures, never run as tests.
 add_executable(sim_bench bench/sim_bench.cc)

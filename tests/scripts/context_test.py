@@ -6,7 +6,8 @@ a file it excludes passes here and fails in the container. Each
 `${PROJECT_SOURCE_DIR}/PATH` of the project's CMakeLists.txt files is
 checked against .dockerignore's rules (the last pattern that matches the
 path or one of its folders decides; `!` keeps it); one that is left out
-fails, naming the file, the line and the rule.
+fails, naming the file, the line and the rule. Without a .dockerignore
+(inside the container, whose context leaves it out) it is skipped (77).
 
     context_test.py SOURCE_DIR
 """
@@ -51,6 +52,11 @@ def excluded_by(path, rule_list):
 
 def main():
     root = Path(sys.argv[1])
+    if not (root / ".dockerignore").exists():
+        # Inside the container the tree is the build context itself, and
+        # .dockerignore is one of the files it leaves out: nothing to check.
+        print(f"no {root / '.dockerignore'}: this tree is a build context already; skipped")
+        return 77
     rule_list = rules(root)
     failures = []
     named = 0
