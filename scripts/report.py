@@ -219,8 +219,15 @@ def commit():
         return "unknown (not a git checkout)"
 
 
-def goals(suite_dir, suite):
-    """The goals table and the better-baselines sentences from goals.json (agent/experiments/goals.h)."""
+def goal_table(rows):
+    """A table of judged goals (goals.json's or envelope.json's `goals`)."""
+    return [*header(["goal", "figure", "the figure against the goal", "met"])] + [
+        f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |" for g in rows]
+
+
+def goals(suite_dir, suite, baselines=True):
+    """The goals table and (with `baselines`) the better-baselines sentences from goals.json
+    (agent/experiments/goals.h)."""
     if not suite["policy"]:
         return ["- no policy was evaluated: the goals are the policy's"]
     path = suite_dir / "goals.json"
@@ -233,10 +240,10 @@ def goals(suite_dir, suite):
         fail(f"{path}: {e}")
     met = sum(1 for g in rows if g["met"])
     lines = [f"{met} of {len(rows)} goals met (`goals.json`; judged by `agent_service goals`).", "",
-             *header(["goal", "figure", "the figure against the goal", "met"])]
-    for g in rows:
-        lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
+             *goal_table(rows)]
     lines += [""] + [f"- {g['id']}: {g['description']}" for g in rows]
+    if not baselines:
+        return lines
     better = doc.get("better_baselines", [])
     lines += ["", "Where a baseline does better than the policy on a disturbed or drifted case:", ""]
     lines += [f"- {b['sentence']}." for b in better] if better else ["- none: the policy is best on every one."]
@@ -266,10 +273,7 @@ def envelope_section(env_dir, figures):
         lines += ["", f"The policy's RMSE is below PID+g's on {share * 100:.1f} % of the scenarios."]
     if env.get("goals"):
         met = sum(1 for g in env["goals"] if g["met"])
-        lines += ["", f"{met} of {len(env['goals'])} envelope goals met.", "",
-                  *header(["goal", "figure", "the figure against the goal", "met"])]
-        for g in env["goals"]:
-            lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
+        lines += ["", f"{met} of {len(env['goals'])} envelope goals met.", "", *goal_table(env["goals"])]
     fig, ax = plt.subplots(figsize=(7, 4))
     for key, label in CONTROLLERS:
         values = sorted(r["position_rmse_m"] * 1e3 for r in env["rows"] if r["controller"] == key)
@@ -300,18 +304,7 @@ def late_section(late_dir):
     for c in late["cases"]:
         cells = [cell(c["results"][k]) if k in c["results"] else "—" for k, _ in CONTROLLERS]
         lines.append(f"| {c['name']} | " + " | ".join(cells) + " |")
-    goals_path = Path(late_dir) / "goals.json"
-    if goals_path.exists():
-        try:
-            judged = json.load(open(goals_path))
-        except (OSError, json.JSONDecodeError) as e:
-            fail(f"{goals_path}: {e}")
-        met = sum(1 for g in judged["goals"] if g["met"])
-        lines += ["", f"{met} of {len(judged['goals'])} late goals met.", "",
-                  *header(["goal", "figure", "the figure against the goal", "met"])]
-        for g in judged["goals"]:
-            lines.append(f"| {g['id']} | {g['figure']} | {g['detail']} | {'met' if g['met'] else '**MISSED**'} |")
-    return lines
+    return lines + [""] + goals(Path(late_dir), late, baselines=False)
 
 
 def main():

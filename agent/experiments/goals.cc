@@ -121,7 +121,8 @@ Goal RmseGoal(const Source& s, const std::string& id, const std::string& case_na
 
 Goal ShapesGoal(const Source& s, const std::string& id = "shapes", const std::string& when = "") {
   Goal g = MakeGoal(id,
-                    when + "The tip stays within " + FormatGoalThreshold(kGoalShapeRmse * 1e3, "mm") +
+                    (when.empty() ? "The tip" : when + "the tip") + " stays within " +
+                        FormatGoalThreshold(kGoalShapeRmse * 1e3, "mm") +
                         " RMSE on each of circle2d, circle3d, curve3d and curve2d.",
                     "circle2d, circle3d, curve3d, curve2d position_rmse_m (each; the worst)", "<=",
                     kGoalShapeRmse * 1e3, "mm");

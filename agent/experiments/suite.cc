@@ -98,11 +98,10 @@ std::vector<SuiteCase> PaperSuite() {
 }
 
 std::vector<SuiteCase> LateSuite() {
+  const std::vector<SuiteCase> paper = PaperSuite();
   std::vector<SuiteCase> cases;
   for (const char* name : {"helix3d", "circle2d", "circle3d", "curve3d", "curve2d", "constant"}) {
-    for (const SuiteCase& c : PaperSuite()) {
-      if (c.name == name) cases.push_back(c);
-    }
+    cases.push_back(*std::find_if(paper.begin(), paper.end(), [&](const SuiteCase& c) { return c.name == name; }));
   }
   return cases;
 }

@@ -108,6 +108,8 @@ namespace {
 // the disturbances each holds.
 struct TrainingPlan {
   std::string config_text;
+  // On resume: --set changed the checkpoint's config.
+  bool reconfigured = false;
   TrainingConfig config;
   sim::ArmModel model;
   std::vector<Environment*> envs;
@@ -126,6 +128,7 @@ TrainingPlan PlanTraining(const TrainingRunSpec& spec, RunDirectory& run, Enviro
   plan.config_text = spec.resume ? ReadCheckpointConfig(run.checkpoint()) : util::ReadTextFile(spec.config_path);
   // The run's config.yaml and checkpoints carry the seed it ran with.
   if (spec.seed) plan.config_text = WithSeed(plan.config_text, *spec.seed);
+  const std::string given = plan.config_text;
   for (const std::string& assignment : spec.set) {
     if (spec.resume && assignment.rfind("stage1.", 0) != 0 && assignment.rfind("stage2.", 0) != 0) {
       throw std::invalid_argument("--set '" + assignment +
@@ -134,6 +137,7 @@ TrainingPlan PlanTraining(const TrainingRunSpec& spec, RunDirectory& run, Enviro
     }
     plan.config_text = WithValue(plan.config_text, assignment);
   }
+  plan.reconfigured = spec.resume && plan.config_text != given;
   if (spec.command_delay) {
     const std::string delays = "=[" + util::FormatDouble(*spec.command_delay) + "]";
     for (const char* stage : {"stage1", "stage2"}) {
@@ -182,7 +186,7 @@ void Resume(RunDirectory& run, Trainer& trainer, const TrainingPlan& plan, const
   LoadCheckpoint(run.checkpoint(), trainer);
   // A resume with --set: the checkpoint, then config.yaml, carry the new
   // stages before anything trains, so a later plain resume goes on with them.
-  if (plan.config_text != ReadCheckpointConfig(run.checkpoint())) run.Reconfigure(trainer, plan.config_text);
+  if (plan.reconfigured) run.Reconfigure(trainer, plan.config_text);
   const RunDirectory::Resumed resumed = run.Resume(trainer, plan.config_text, plan.config);
   Say(hooks.info, "resumed from " + run.checkpoint() + " at stage " + std::to_string(trainer.stage()) +
                       ", episode " + std::to_string(trainer.episodes()));

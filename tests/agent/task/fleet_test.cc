@@ -16,6 +16,7 @@
 #include "agent/train/trainer.h"
 #include "agent/train/training_config.h"
 #include "agent/train/training_run.h"
+#include "agent/task/recording_environment.h"
 #include "test_util.h"
 #include "util/file.h"
 
@@ -55,32 +56,6 @@ sim::ArmModel LooseModel() {
   loose.position_max = sim::Vector3::Constant(1e4);
   return loose;
 }
-
-// An in-process twin that records the starts it was reset with.
-class RecordingEnvironment final : public Environment {
- public:
-  explicit RecordingEnvironment(const sim::ArmModel& model) : inner_(model, sim::TwinConfig{}) {}
-  sim::TwinState Reset(const EpisodeStart& start) override {
-    starts.push_back(start);
-    return inner_.Reset(start);
-  }
-  void Send(const sim::Vector3& torque) override { inner_.Send(torque); }
-  sim::TwinState Receive() override { return inner_.Receive(); }
-  double control_period() const override { return inner_.control_period(); }
-  std::string Describe() const override { return "recording twin"; }
-  void HoldDisturbances(const std::vector<sim::NamedDisturbance>& s) override { inner_.HoldDisturbances(s); }
-  void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& s) override { inner_.ReleaseDisturbances(s); }
-  void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override {
-    inner_.AwaitHeldDisturbances(count, at_least, why);
-  }
-  std::size_t held_disturbances() override { return inner_.held_disturbances(); }
-  std::vector<HeldLoad> LoadsHeld(bool this_episode) override { return inner_.LoadsHeld(this_episode); }
-
-  std::vector<EpisodeStart> starts;
-
- private:
-  InProcessEnvironment inner_;
-};
 
 std::vector<FleetTwin> Fleet(std::vector<std::unique_ptr<InProcessEnvironment>>* envs, int n,
                              const sim::ArmModel& model) {
@@ -195,7 +170,7 @@ TEST(VectorisedTrainerTest, AChecksFiguresGoToTheLastEpisodeItFellDueAt) {
 
 TEST(VectorisedTrainerTest, EachTwinAsksForItsOwnModelOptions) {
   const sim::ArmModel model;
-  RecordingEnvironment plain(model), heavy(model);
+  testing::RecordingEnvironment plain(model), heavy(model);
   sim::ModelOptions options;
   options.mass_scale = sim::Vector3(1.5, 1.5, 1.5);
   TrainingConfig config = SmallConfig();

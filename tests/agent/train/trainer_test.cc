@@ -7,6 +7,7 @@
 
 #include "agent/task/environment.h"
 #include "agent/train/training_config.h"
+#include "agent/task/recording_environment.h"
 #include "test_util.h"
 
 namespace armtwin::agent {
@@ -487,51 +488,31 @@ TEST(TrainerTest, BothPairsLearnInStageOneWhenAskedAndDelaysReachTheResets) {
   EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(c); }), "stage2.command_delays"));
 }
 
-// An environment that records every reset it forwards.
-class RecordingEnvironment final : public Environment {
- public:
-  explicit RecordingEnvironment(Environment& inner) : inner_(inner) {}
-  std::vector<EpisodeStart> resets;
-
-  sim::TwinState Reset(const EpisodeStart& start) override {
-    resets.push_back(start);
-    return inner_.Reset(start);
-  }
-  void Send(const sim::Vector3& torque) override { inner_.Send(torque); }
-  sim::TwinState Receive() override { return inner_.Receive(); }
-  double control_period() const override { return inner_.control_period(); }
-  std::string Describe() const override { return inner_.Describe(); }
-  void HoldDisturbances(const std::vector<sim::NamedDisturbance>& s) override { inner_.HoldDisturbances(s); }
-  void ReleaseDisturbances(const std::vector<sim::NamedDisturbance>& s) override { inner_.ReleaseDisturbances(s); }
-  void AwaitHeldDisturbances(std::size_t count, bool at_least, const std::string& why) override {
-    inner_.AwaitHeldDisturbances(count, at_least, why);
-  }
-  std::size_t held_disturbances() override { return inner_.held_disturbances(); }
-  std::vector<HeldLoad> LoadsHeld(bool this_episode) override { return inner_.LoadsHeld(this_episode); }
-
- private:
-  Environment& inner_;
-};
+// SmallConfig with a stage 1 of `episodes` short episodes that draw their
+// delays from `delays`, checked every `check_every`, never at its threshold.
+TrainingConfig DelayedStageOne(int episodes, int check_every, std::vector<double> delays) {
+  TrainingConfig c = SmallConfig();
+  c.stage1.max_episodes = episodes;
+  c.stage1.threshold = 1e-9;
+  c.stage1.points = 20;
+  c.stage1.evaluate_every = check_every;
+  c.stage1.command_delays = std::move(delays);
+  return c;
+}
 
 // stageN.late_calm_fraction: a training episode that draws a delay runs
 // without the scenario's loads (1: every such episode; a share of them
 // below 1); an episode on time keeps them, and so do the checks, which
 // follow evaluate_undisturbed alone.
 TEST(TrainerTest, LateEpisodesRunCalmInTheShareAskedFor) {
-  TrainingConfig c = SmallConfig();
-  c.stage1.max_episodes = 40;
-  c.stage1.threshold = 1e-9;
-  c.stage1.points = 20;
-  c.stage1.evaluate_every = 10;
-  c.stage1.command_delays = {0.0, 0.005, 0.01};
+  TrainingConfig c = DelayedStageOne(40, 10, {0.0, 0.005, 0.01});
   const auto late_and_calm = [&](double fraction) {
     c.stage1.late_calm_fraction = fraction;
-    InProcessEnvironment twin(LooseModel(), sim::TwinConfig{});
-    RecordingEnvironment env(twin);
+    testing::RecordingEnvironment env(LooseModel());
     Trainer trainer(c, LooseModel(), env);
     for (int i = 0; i < 40; ++i) trainer.TrainEpisode();
     int late = 0, calm = 0, calm_on_time = 0, checks_calm = 0;
-    for (const EpisodeStart& s : env.resets) {
+    for (const EpisodeStart& s : env.starts) {
       const bool check = s.episode >= sim::kEvaluationEpisodeBase;
       if (check) {
         checks_calm += s.undisturbed;
@@ -561,21 +542,15 @@ TEST(TrainerTest, LateEpisodesRunCalmInTheShareAskedFor) {
 // stageN.check_command_delays: every check runs its paths at each delay,
 // each run its own episode id; without it, at the largest training delay.
 TEST(TrainerTest, ChecksRunAtEveryCheckDelay) {
-  TrainingConfig c = SmallConfig();
-  c.stage1.max_episodes = 10;
-  c.stage1.threshold = 1e-9;
-  c.stage1.points = 20;
-  c.stage1.evaluate_every = 5;
-  c.stage1.command_delays = {0.0, 0.005};
+  TrainingConfig c = DelayedStageOne(10, 5, {0.0, 0.005});
   const auto check_delays = [&](std::vector<double> delays) {
     c.stage1.check_command_delays = std::move(delays);
-    InProcessEnvironment twin(LooseModel(), sim::TwinConfig{});
-    RecordingEnvironment env(twin);
+    testing::RecordingEnvironment env(LooseModel());
     Trainer trainer(c, LooseModel(), env);
     for (int i = 0; i < 10; ++i) trainer.TrainEpisode();
     std::vector<double> seen;
     std::set<std::uint32_t> ids;
-    for (const EpisodeStart& s : env.resets) {
+    for (const EpisodeStart& s : env.starts) {
       if (s.episode < sim::kEvaluationEpisodeBase) continue;
       seen.push_back(s.command_delay.value_or(-1.0));
       EXPECT_TRUE(ids.insert(s.episode).second) << s.episode;
