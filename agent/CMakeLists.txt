@@ -1,6 +1,7 @@
 # The learner, as four libraries whose includes run one way:
 #   rl          -> Eigen, util        networks, Adam, noise, replay, DDPG/TD3
-#   task        -> rl, sim            the tracking task, environments, episodes, fleets
+#   task        -> rl, sim            the tracking task, environments, episodes, fleets,
+#                                     the load envelope and its draws
 #   train       -> task               the sequential trainer, checkpoints, run directories
 #   experiments -> train              evaluation, the paper suite, goals, sweeps
 # and armtwin_agent, the umbrella the installed package offers as
@@ -17,6 +18,7 @@ target_link_libraries(armtwin_agent_rl PUBLIC Eigen3::Eigen armtwin_util armtwin
 
 armtwin_library(agent_task
   task/action_map.cc
+  task/envelope.cc
   task/environment.cc
   task/episode.cc
   task/fleet.cc
@@ -36,7 +38,6 @@ target_link_libraries(armtwin_agent_train
   PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 
 armtwin_library(agent_experiments
-  experiments/envelope.cc
   experiments/envelope_suite.cc
   experiments/evaluation.cc
   experiments/goals.cc

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "agent/experiments/envelope.h"
+#include "agent/task/envelope.h"
 #include "agent/task/fleet.h"
 #include "agent/train/training_config.h"
 #include "fuzz/fuzz_util.h"

@@ -196,6 +196,10 @@ class YamlWriter {
     return found != defaults_.end() && *static_cast<const T*>(found->second) == value;
   }
   template <typename T>
+  struct IsEnumVector : std::false_type {};
+  template <typename E>
+  struct IsEnumVector<std::vector<E>> : std::is_enum<E> {};
+  template <typename T>
   void Emit(const T& value) {
     if constexpr (std::is_enum_v<T>) {
       *out_ << NameOf(value);
@@ -205,6 +209,10 @@ class YamlWriter {
                          std::is_same_v<T, std::vector<double>>) {
       *out_ << YAML::Flow << YAML::BeginSeq;
       for (const auto& item : value) *out_ << item;
+      *out_ << YAML::EndSeq;
+    } else if constexpr (IsEnumVector<T>::value) {
+      *out_ << YAML::Flow << YAML::BeginSeq;
+      for (const auto& item : value) *out_ << NameOf(item);
       *out_ << YAML::EndSeq;
     } else {
       *out_ << value;

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "agent/experiments/envelope.h"
+#include "agent/task/envelope.h"
 #include "agent/experiments/suite.h"
 #include "agent/experiments/sweep.h"
 #include "agent/experiments/twin_pool.h"

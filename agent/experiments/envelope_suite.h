@@ -2,7 +2,7 @@
 
 /// @file
 /// The envelope suite (agent_service evaluate --suite envelope): COUNT
-/// scenarios drawn from the load envelope (agent/experiments/envelope.h)
+/// scenarios drawn from the load envelope (agent/task/envelope.h)
 /// with a seed no training uses, each evaluated for the policy (when given)
 /// and the four baselines on one trajectory, spread over the twins like the
 /// paper suite. It writes:

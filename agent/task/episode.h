@@ -48,6 +48,9 @@ struct EpisodeReport {
   bool terminated = false;
   /// Which limit, when terminated ("joint 3 rate 21.2 rad/s beyond ...").
   std::string termination;
+  /// A training episode's loads drawn from the envelope, in words
+  /// (EnvelopeScenario::Describe); "" when it drew none.
+  std::string loads;
   /// Deterministic episodes: the steps whose state was outside the twin's
   /// position or rate limits, the first of them (−1: none), what it broke,
   /// and the largest |q̇| of each joint over the episode, rad/s. (dim 3)

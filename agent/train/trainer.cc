@@ -187,6 +187,17 @@ std::optional<double> Trainer::TrainingDelay(const StageConfig& sc) {
   return delays[static_cast<std::size_t>(pick)];
 }
 
+std::optional<EnvelopeScenario> Trainer::TrainingLoads(const StageConfig& sc, std::size_t points) {
+  if (sc.envelope_fraction <= 0.0 || rng_.Uniform() >= sc.envelope_fraction) return std::nullopt;
+  // Its own seed from the run's generator: a draw is a function of (seed,
+  // index) alone, and the suite's seeds are a handful of small numbers.
+  const std::uint64_t seed = rng_.Next();
+  std::vector<EnvelopeScenario> draw = DrawEnvelope(config_.envelope, seed, 1, static_cast<std::int64_t>(points) - 1,
+                                                    env_.control_period());
+  for (EnvelopeLoad& load : draw.front().loads) load.request.id = "training_" + load.request.id;
+  return std::move(draw.front());
+}
+
 void Trainer::RestoreProgress(int stage, int episodes, int stage_episodes, std::int64_t total_steps,
                               const std::vector<StageEnding>& stage_endings) {
   stage_ = stage;
@@ -220,8 +231,15 @@ std::vector<EpisodeReport> Trainer::TrainRound() {
       if (delays[k].value_or(0.0) > 0.0) calm[k] = sc.late_calm_fraction >= 1.0 || rng_.Uniform() < sc.late_calm_fraction;
     }
   }
+  std::vector<EnvelopeScenario> loads(paths.size());
+  if (sc.envelope_fraction > 0.0) {
+    for (std::size_t k = 0; k < paths.size(); ++k) {
+      if (k < calm.size() && calm[k]) continue;
+      if (std::optional<EnvelopeScenario> draw = TrainingLoads(sc, paths[k]->size())) loads[k] = std::move(*draw);
+    }
+  }
   std::vector<EpisodeReport> reports =
-      RunEpisodes(paths, stage == 2 || sc.both_pairs, static_cast<std::uint32_t>(episodes_ + 1), delays, calm);
+      RunEpisodes(paths, stage == 2 || sc.both_pairs, static_cast<std::uint32_t>(episodes_ + 1), delays, calm, loads);
   bool reached = false;
   int check_at = -1;
   for (std::size_t k = 0; k < reports.size(); ++k) {
@@ -298,9 +316,16 @@ Actor Trainer::PolicyActor(bool pair2_acts) {
 std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
                                                 std::uint32_t first_id,
                                                 const std::vector<std::optional<double>>& delays,
-                                                const std::vector<bool>& calm) {
+                                                const std::vector<bool>& calm,
+                                                const std::vector<EnvelopeScenario>& loads) {
   const auto start_time = Clock::now();
   const std::size_t n = paths.size();
+  std::vector<std::vector<sim::NamedDisturbance>> held(n);
+  for (std::size_t k = 0; k < n && k < loads.size(); ++k) {
+    for (const EnvelopeLoad& load : loads[k].loads) held[k].push_back(sim::NamedDisturbance{
+        load.request.id, sim::ToProfile(load.request, 0, twins_[k].env->control_period(), model_.max_disturbance)});
+    if (!held[k].empty()) twins_[k].env->HoldDisturbances(held[k]);
+  }
   std::vector<std::unique_ptr<TrackingTask>> tasks;
   std::vector<EpisodeReport> reports(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -310,6 +335,7 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
     start.model_options = twins_[k].model_options;
     if (k < delays.size()) start.command_delay = delays[k];
     start.undisturbed = k < calm.size() && calm[k];
+    if (k < loads.size()) reports[k].loads = loads[k].Describe();
     twins_[k].env->AnnouncePath(start.episode, *paths[k]);
     tasks[k]->Begin(twins_[k].env->Reset(StartOf(*paths[k], start)));
     pair1_->BeginEpisode(static_cast<int>(k));
@@ -405,6 +431,9 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
       }
       charge(&times_.observe);
     }
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!held[k].empty()) twins_[k].env->ReleaseDisturbances(held[k]);
   }
   for (EpisodeReport& report : reports) {
     total_steps_ += report.steps;

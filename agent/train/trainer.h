@@ -22,6 +22,7 @@
 #include "agent/rl/ddpg.h"
 #include "agent/rl/rng.h"
 #include "agent/task/action_map.h"
+#include "agent/task/envelope.h"
 #include "agent/task/environment.h"
 #include "agent/task/episode.h"
 #include "agent/task/pair_layout.h"
@@ -106,6 +107,14 @@ struct StageConfig {
   /// act from the start, and stage 2 is then a second stage of the same
   /// learners (a curriculum: e.g. its command_delays).
   bool both_pairs = false;
+  /// The share of the training episodes that hold a scenario drawn from the
+  /// run's load envelope (TrainingConfig::envelope), fresh each episode and
+  /// from the run's generator, besides the scenario's loads: one or two
+  /// loads of any channel and shape, a constant from any step, a knock, a
+  /// sine. A calm episode (late_calm_fraction) holds none. The draws are
+  /// training's own: the envelope suite's seeds are never drawn. 0 (the
+  /// default): none, and no draw.
+  double envelope_fraction = 0.0;
 
   /// A stage on `trajectory` with its threshold (m), episode limit and
   /// points (0: the trajectory's default); the other fields at their defaults.
@@ -139,6 +148,7 @@ struct StageConfig {
     a->Visit("late_calm_fraction", &late_calm_fraction, Range::Closed(0.0, 1.0));
     a->Visit("check_command_delays", &check_command_delays);
     a->Visit("both_pairs", &both_pairs);
+    a->Visit("envelope_fraction", &envelope_fraction, Range::Closed(0.0, 1.0));
   }
 };
 
@@ -179,6 +189,9 @@ struct TrainingConfig {
   StageConfig stage2 = StageConfig::Of("helix3d", 0.001, 600);
   /// Checkpoint every this many episodes (and at the end).
   int checkpoint_every = 5;
+  /// The load envelope the stages' envelope_fraction draws from
+  /// (agent/task/envelope.h; the defaults are scenarios/envelope.yaml's).
+  EnvelopeConfig envelope;
 
   /// The keys of a training config and their checks (util/schema.h;
   /// the layout is agent/train/training_config.h's). The `task:` section holds
@@ -197,6 +210,7 @@ struct TrainingConfig {
     a->Section("pair2", &pair2);
     a->Section("stage1", &stage1);
     a->Section("stage2", &stage2);
+    a->Section("envelope", &envelope);
     // The twin's sections, read by sim/.
     a->Allow("arm");
     a->Allow("twin");
@@ -309,10 +323,16 @@ class Trainer {
   // One training episode on each of the first paths.size() twins, in
   // lockstep (exploring, learning); pair 2 acts in stage 2. Ids from
   // first_id on, each with its command delay (nothing: the twin's) and
-  // whether it runs without the scenario's loads (`calm`; empty: none does).
+  // whether it runs without the scenario's loads (`calm`; empty: none does),
+  // and the loads it holds besides them (`loads`: held before its reset,
+  // released at its end; empty: none).
   std::vector<EpisodeReport> RunEpisodes(const std::vector<const sim::Trajectory*>& paths, bool pair2_acts,
                                          std::uint32_t first_id, const std::vector<std::optional<double>>& delays,
-                                         const std::vector<bool>& calm = {});
+                                         const std::vector<bool>& calm = {},
+                                         const std::vector<EnvelopeScenario>& loads = {});
+  // A training episode's draw from the envelope for a path of `points`
+  // points, or none (envelope_fraction).
+  std::optional<EnvelopeScenario> TrainingLoads(const StageConfig& sc, std::size_t points);
   // The stage's check of the policy alone, into `report`.
   void RunCheck(int stage, EpisodeReport* report);
   // Records why the current stage ended.

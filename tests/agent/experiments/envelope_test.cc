@@ -1,6 +1,6 @@
 // The load envelope: its file, its draws, the figures over them.
 
-#include "agent/experiments/envelope.h"
+#include "agent/task/envelope.h"
 
 #include <cmath>
 #include <filesystem>

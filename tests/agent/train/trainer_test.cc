@@ -539,6 +539,63 @@ TEST(TrainerTest, LateEpisodesRunCalmInTheShareAskedFor) {
       "stage1.late_calm_fraction"));
 }
 
+// stageN.envelope_fraction: that share of the training episodes holds a
+// fresh draw from the run's envelope for its own episode only (released
+// before the next reset), and feels it; calm episodes and checks hold none.
+TEST(TrainerTest, EnvelopeEpisodesHoldAFreshDrawOfTheirOwn) {
+  TrainingConfig c = DelayedStageOne(40, 10, {0.0, 0.01});
+  c.stage1.late_calm_fraction = 1.0;
+  // Sines only (from step 0), so that every draw acts from the first step.
+  c.envelope.shapes = {LoadShape::kSine};
+  c.envelope.min_fraction = 0.5;
+  const auto run = [&](double fraction) {
+    c.stage1.envelope_fraction = fraction;
+    auto env = std::make_unique<testing::RecordingEnvironment>(LooseModel());
+    Trainer trainer(c, LooseModel(), *env);
+    std::vector<EpisodeReport> reports;
+    for (int i = 0; i < 40; ++i) reports.push_back(trainer.TrainEpisode());
+    EXPECT_EQ(env->held_disturbances(), 0u);  // the last draw released too
+    return std::pair{std::move(env), std::move(reports)};
+  };
+  {
+    const auto [env, reports] = run(0.0);
+    for (const auto& held : env->held_at_reset) EXPECT_TRUE(held.empty());
+    for (const EpisodeReport& r : reports) EXPECT_EQ(r.loads, "");
+  }
+  const auto [env, reports] = run(0.5);
+  int drawn = 0, training = 0;
+  std::set<std::string> described;
+  for (std::size_t i = 0, t = 0; i < env->starts.size(); ++i) {
+    const EpisodeStart& s = env->starts[i];
+    const std::vector<std::string>& held = env->held_at_reset[i];
+    if (s.episode >= sim::kEvaluationEpisodeBase || s.undisturbed) {
+      EXPECT_TRUE(held.empty()) << "episode " << s.episode;
+      if (s.episode < sim::kEvaluationEpisodeBase) ++t;
+      continue;
+    }
+    ++training;
+    const EpisodeReport& r = reports[t++];
+    EXPECT_EQ(r.loads.empty(), held.empty()) << "episode " << s.episode;
+    if (held.empty()) {
+      EXPECT_EQ(env->largest_disturbance[i], 0.0);
+      continue;
+    }
+    ++drawn;
+    described.insert(r.loads);
+    EXPECT_EQ(held.front(), "training_load1");
+    EXPECT_GT(env->largest_disturbance[i], 0.0) << r.loads;
+  }
+  EXPECT_GT(drawn, 3);
+  EXPECT_LT(drawn, training);
+  EXPECT_EQ(described.size(), static_cast<std::size_t>(drawn));  // a fresh draw each
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([] { ParseTrainingConfig("stage1: {envelope_fraction: -0.1}\n"); }),
+      "stage1.envelope_fraction"));
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([] { ParseTrainingConfig("envelope: {tip_force: -1}\n"); }),
+      "envelope.tip_force"));
+}
+
 // stageN.check_command_delays: every check runs its paths at each delay,
 // each run its own episode id; without it, at the largest training delay.
 TEST(TrainerTest, ChecksRunAtEveryCheckDelay) {

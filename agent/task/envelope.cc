@@ -1,4 +1,4 @@
-#include "agent/experiments/envelope.h"
+#include "agent/task/envelope.h"
 
 #include <algorithm>
 #include <cmath>
