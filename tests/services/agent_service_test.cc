@@ -96,6 +96,43 @@ TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
       << "the policies trained in-process and over DDS differ";
 }
 
+// Training under draws from the load envelope (stageN.envelope_fraction):
+// over DDS the trainer publishes each episode's draw to the twin and
+// withdraws it at the episode's end, and the training is the in-process one
+// bit for bit; the draws act (the calm run differs) and none is left held.
+TEST(AgentServiceTest, TrainingUnderEnvelopeDrawsIsTheSameOverDds) {
+  const std::string dir = TestDir();
+  std::string text = kConfig;
+  text.replace(text.find("max_episodes: 2, points: 100"), 28, "max_episodes: 2, points: 100, envelope_fraction: 1");
+  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 2, points: 400, envelope_fraction: 1");
+  const std::string config = WriteConfig(dir, text);
+  std::string out;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--out", dir + "/local"},
+                    dir + "/local.log", &out),
+            0)
+      << out;
+  std::ofstream(dir + "/calm.yaml") << kConfig;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", dir + "/calm.yaml", "--in-process", "--out", dir + "/calm"},
+                    dir + "/calm.log", &out),
+            0)
+      << out;
+  EXPECT_NE(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/calm/metrics.csv"));
+  Process twin("twin_service", {"--domain", "155", "--config", config}, dir + "/twin.log");
+  ASSERT_EQ(WaitForTwin(dir, 155), 0) << twin.log();
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "155", "--out", dir + "/dds"},
+                    dir + "/dds.log", &out),
+            0)
+      << out << twin.log();
+  EXPECT_EQ(Episodes(dir + "/dds/metrics.csv"), 4);
+  EXPECT_EQ(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/dds/metrics.csv"));
+  EXPECT_EQ(ReadText(dir + "/local/policy.ckpt"), ReadText(dir + "/dds/policy.ckpt"));
+  std::optional<TwinStatus> status;
+  ASSERT_EQ(WaitForTwin(dir, 155, "arm0", 0, 60.0, &status, &out), 0) << out;
+  ASSERT_TRUE(status.has_value()) << out;
+  EXPECT_EQ(status->active_disturbances, 0) << out;
+  EXPECT_GT(status->disturbances_accepted, 0) << out;
+}
+
 // Training under random_hold loads: in-process with --scenario, and over DDS
 // with the loads published by a separate disturbance_service and training
 // held back until the twin has them. The same loads every episode in both
