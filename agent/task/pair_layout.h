@@ -91,13 +91,16 @@ struct StateLayout {
   /// How late the last command acted, in periods (size 1); −1 when the
   /// state has none.
   int lateness = -1;
+  /// The last change of the torque that acted and the acceleration of the
+  /// period before the last (size 2 × joints); −1 when the state has none.
+  int trend = -1;
   int size = 0;
 };
 
 /// The layout of a pair of `joints` joints, with or without the reference,
-/// the load and the reference-acceleration features.
+/// the load and the reference-acceleration features, and the rest in order.
 constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired_acceleration = false,
-                               bool pending = false, bool lateness = false) {
+                               bool pending = false, bool lateness = false, bool trend = false) {
   const int blocks = 3 * joints;
   const int after_desired = blocks + (desired ? kDesiredFeatures : 0);
   const int after_load = after_desired + (load ? 2 * joints : 0);
@@ -112,7 +115,9 @@ constexpr StateLayout LayoutOf(int joints, bool desired, bool load, bool desired
   l.pending = pending ? after_acceleration : -1;
   const int after_pending = after_acceleration + (pending ? joints : 0);
   l.lateness = lateness ? after_pending : -1;
-  l.size = after_pending + (lateness ? 1 : 0);
+  const int after_lateness = after_pending + (lateness ? 1 : 0);
+  l.trend = trend ? after_lateness : -1;
+  l.size = after_lateness + (trend ? 2 * joints : 0);
   return l;
 }
 

@@ -72,7 +72,8 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
       layout1_(LayoutOf(kPair1.size(), config.observation.desired, config.observation.load,
                         config.observation.desired_acceleration,
                         config.observation.load && config.observation.pending_command,
-                        config.observation.load && config.observation.command_lateness)),
+                        config.observation.load && config.observation.command_lateness,
+                        config.observation.load && config.observation.load_trend)),
       layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2,
                         config.observation.load && config.observation.load_pair2,
                         config.observation.load && config.observation.load_pair2 &&
@@ -80,7 +81,9 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
                         config.observation.load && config.observation.load_pair2 &&
                             config.observation.pending_command,
                         config.observation.load && config.observation.load_pair2 &&
-                            config.observation.command_lateness)),
+                            config.observation.command_lateness,
+                        config.observation.load && config.observation.load_pair2 &&
+                            config.observation.load_trend)),
       symlog_(config.observation.transform == ObservationTransform::kSymlog) {
   Validate(config_);
   s1_.resize(state1_size());
@@ -95,6 +98,8 @@ void TrackingTask::Measure(const sim::TwinState& state) {
   ed_ = ref.qd - state.qd;
   edd_ = ref.qdd - state.qdd;
   e_p_ = ref.p_WE - state.p_WE;
+  qdd_before_ = qdd_;
+  torque_before_ = torque_;
   qdd_ = state.qdd;
   torque_ = state.applied_torque;
   step_ = state.step;
@@ -107,6 +112,8 @@ void TrackingTask::Begin(const sim::TwinState& state) {
   lateness_ = 0.0;
   commanded_e_.setZero();
   commanded_ed_.setZero();
+  qdd_.setZero();
+  torque_.setZero();
   sum_sq_ = max_error_ = 0.0;
   counted_ = 0;
   return1_ = return2_ = 0.0;
@@ -176,6 +183,10 @@ std::vector<int> AnchorOf(const StateLayout& l, int joints, const std::vector<in
       map.push_back(-1);  // e, ė, ∫e
     } else if (l.load >= 0 && row >= l.load + joints && row < l.load + 2 * joints) {
       const int joint = row - (l.load + joints);
+      map.push_back(l.desired_acceleration >= 0 ? position(l.desired_acceleration + joint) : -1);
+    } else if (l.trend >= 0 && row >= l.trend + joints && row < l.trend + 2 * joints) {
+      // The acceleration before the last, like the last one.
+      const int joint = row - (l.trend + joints);
       map.push_back(l.desired_acceleration >= 0 ? position(l.desired_acceleration + joint) : -1);
     } else {
       map.push_back(static_cast<int>(p));
@@ -257,6 +268,19 @@ void TrackingTask::BuildStates() {
   }
   if (layout1_.lateness >= 0) s1_(layout1_.lateness) = static_cast<float>(lateness_);
   if (layout2_.lateness >= 0) s2_(layout2_.lateness) = static_cast<float>(lateness_);
+  if (layout1_.trend >= 0 || layout2_.trend >= 0) {
+    const sim::Vector3 change =
+        Feature(torque_ - torque_before_, sim::Vector3::Constant(o.torque_scale), o, symlog_);
+    const sim::Vector3 before = Feature(qdd_before_, sim::Vector3::Constant(o.acceleration_scale), o, symlog_);
+    if (layout1_.trend >= 0) {
+      Put(kPair1, change, layout1_.trend, &s1_);
+      Put(kPair1, before, layout1_.trend + kPair1.size(), &s1_);
+    }
+    if (layout2_.trend >= 0) {
+      Put(kPair2, change, layout2_.trend, &s2_);
+      Put(kPair2, before, layout2_.trend + kPair2.size(), &s2_);
+    }
+  }
   if (layout1_.desired < 0) return;
   // The pose of the pitch links (absolute angles of links 2 and 3): the
   // gravity torque's shape.

@@ -195,6 +195,16 @@ struct ObservationConfig {
   /// reading holds on a realtime twin (0 on time, 1 a period stale).
   /// TrackingTask::lateness. Not in the paper.
   bool command_lateness = false;
+  /// With `load`: append to s1 (and with load_pair2 to s2) the load block
+  /// one period further back: the last change of the torque that acted
+  /// (τ(k−1) − τ(k−2), scaled by torque_scale) and the acceleration of the
+  /// period before the last (scaled by acceleration_scale). Two periods of
+  /// what acted and what moved show a load's trend: an increment that
+  /// answers only the last period's load follows a moving one (a sine) a
+  /// period behind. The change of a torque is not the torque, so a steady
+  /// load still cannot shift where the actor's output crosses zero (its
+  /// actor sees it whatever actor_torque says). Not in the paper.
+  bool load_trend = false;
 
   /// The keys of `task.observation:` and their checks (util/schema.h).
   template <typename Archive>
@@ -219,6 +229,7 @@ struct ObservationConfig {
     a->Visit("load_pair2", &load_pair2);
     a->Visit("pending_command", &pending_command);
     a->Visit("command_lateness", &command_lateness);
+    a->Visit("load_trend", &load_trend);
     a->Visit("desired", &desired);
   }
 
@@ -348,6 +359,7 @@ class TrackingTask {
   sim::Vector3 commanded_e_ = sim::Vector3::Zero(), commanded_ed_ = sim::Vector3::Zero();
   sim::Vector3 integral_ = sim::Vector3::Zero();
   sim::Vector3 qdd_ = sim::Vector3::Zero(), torque_ = sim::Vector3::Zero();  // the last period's
+  sim::Vector3 qdd_before_ = sim::Vector3::Zero(), torque_before_ = sim::Vector3::Zero();  // the one before
   sim::Vector3 command_ = sim::Vector3::Zero();  // the last commanded torque
   // The two commands before it, the latest first.
   std::array<sim::Vector3, 2> commands_before_{sim::Vector3::Zero(), sim::Vector3::Zero()};

@@ -425,6 +425,62 @@ TEST(TrackingTaskTest, ThePendingCommandIsWhatWasCommandedLessWhatActed) {
   EXPECT_EQ(TrackingTask(config, traj).actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11}));
 }
 
+// load_trend: the load block one period further back, the last change of
+// the torque that acted and the acceleration before the last; the actor
+// sees both (a change is not a torque), and its anchor puts the earlier
+// acceleration at the reference's, like the last one.
+TEST(TrackingTaskTest, TheLoadTrendIsTheLastTorqueChangeAndTheAccelerationBefore) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.load_pair2 = true;
+  config.observation.torque_scale = 0.1;
+  config.observation.acceleration_scale = 10.0;
+  config.observation.desired_acceleration = true;
+  config.observation.load_trend = true;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 16);  // 6 of the paper, 4 load, 2 reference accelerations, 4 trend
+  EXPECT_EQ(task.state2_size(), 8);   // 3, 2, 1, 2
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  task.Begin(s);
+  for (int i = 12; i < 16; ++i) EXPECT_EQ(task.state1()(i), 0.0f) << i;
+  s.step = 1;
+  s.q = traj.points()[1].q;
+  s.applied_torque = Vector3(0.01, 0.3, -0.1);
+  s.qdd = Vector3(5.0, -2.0, 8.0);
+  task.Advance(s);
+  // The first period's torque is a change from none; nothing moved before it.
+  EXPECT_NEAR(task.state1()(12), 3.0, 1e-6);
+  EXPECT_NEAR(task.state1()(13), -1.0, 1e-6);
+  EXPECT_EQ(task.state1()(14), 0.0f);
+  EXPECT_NEAR(task.state2()(6), 0.1, 1e-6);
+  s.step = 2;
+  s.q = traj.points()[2].q;
+  s.applied_torque = Vector3(0.04, 0.25, -0.1);
+  s.qdd = Vector3(1.0, 1.0, 1.0);
+  task.Advance(s);
+  EXPECT_NEAR(task.state1()(12), -0.5, 1e-6);  // (0.25 - 0.3) / 0.1
+  EXPECT_NEAR(task.state1()(13), 0.0, 1e-6);
+  EXPECT_NEAR(task.state1()(14), -0.2, 1e-6);  // the acceleration before: -2 / 10
+  EXPECT_NEAR(task.state1()(15), 0.8, 1e-6);
+  EXPECT_NEAR(task.state2()(6), 0.3, 1e-6);
+  EXPECT_NEAR(task.state2()(7), 0.5, 1e-6);
+  // The actor sees the trend though not the torques; its anchor maps the
+  // earlier acceleration to the reference's, and keeps the change.
+  config.observation.actor_torque = false;
+  const TrackingTask hidden(config, traj);
+  const std::vector<int> inputs = hidden.actor1_inputs();
+  EXPECT_EQ(inputs, (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11, 12, 13, 14, 15}));
+  const std::vector<int> anchor = hidden.actor1_anchor();
+  ASSERT_EQ(anchor.size(), inputs.size());
+  EXPECT_EQ(anchor[10], 10);  // the torque change: itself
+  EXPECT_EQ(anchor[12], 8);   // joint 2's acceleration before: the reference's (row 10, input 8)
+  EXPECT_EQ(anchor[13], 9);
+  EXPECT_EQ(anchor[6], 8);    // as the last acceleration
+}
+
 // command_lateness: how late the last command acted, read from the torque
 // that acted on the in-process twin, for a twin on time, half a period,
 // one and one and a half periods late; the last input of each state.
