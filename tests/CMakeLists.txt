@@ -166,6 +166,11 @@ add_executable(foreign_sample_bench bench/foreign_sample_bench.cc)
 target_link_libraries(foreign_sample_bench PRIVATE armtwin_protocol CLI11::CLI11 armtwin_warnings)
 add_dependencies(foreign_sample_bench twin_service)
 
+# The best any controller can do on the late suite's constant case from the
+# episode's start (an omniscient computed torque on the analytic twin).
+add_executable(late_start_bound bench/late_start_bound.cc)
+target_link_libraries(late_start_bound PRIVATE armtwin_sim armtwin_warnings)
+
 add_executable(agent_bench bench/agent_bench.cc)
 target_link_libraries(agent_bench PRIVATE armtwin_agent benchmark::benchmark armtwin_warnings)
 target_compile_definitions(agent_bench PRIVATE ARMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
