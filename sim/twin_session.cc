@@ -44,6 +44,16 @@ TwinState TwinSession::Reset(const EpisodeStart& start) {
   }
   Validate(config);
   Validate(model);
+  if (!start.undisturbed && !start.undisturbed_except.empty()) {
+    throw std::invalid_argument("undisturbed_except: must be empty unless undisturbed (it would not apply)");
+  }
+  if (start.undisturbed_except.size() > kMaxUndisturbedExcept) {
+    throw std::invalid_argument("undisturbed_except: at most " + std::to_string(kMaxUndisturbedExcept) +
+                                " ids, got " + std::to_string(start.undisturbed_except.size()));
+  }
+  for (const std::string& id : start.undisturbed_except) {
+    CheckId(id, "undisturbed_except id");
+  }
   TwinState initial;
   initial.q = start.q0;
   initial.qd = start.qd0;
@@ -56,6 +66,7 @@ TwinState TwinSession::Reset(const EpisodeStart& start) {
   twin_->Reset(start.q0, start.qd0);
   episode_ = start.episode;
   undisturbed_ = start.undisturbed;
+  undisturbed_except_ = start.undisturbed_except;
   has_episode_ = true;
   for (auto it = held_.begin(); it != held_.end();) {
     it = it->second.this_episode_only ? held_.erase(it) : std::next(it);
@@ -93,7 +104,9 @@ void TwinSession::CheckLockstepOrder(std::uint32_t episode, std::int64_t step) c
 
 DisturbanceSum TwinSession::DisturbanceAt(std::int64_t step) const {
   static const std::vector<DisturbanceProfile> kNone;
-  return SumDisturbances(undisturbed_ ? kNone : in_id_order_, step, config().control_period, episode_);
+  if (!undisturbed_) return SumDisturbances(in_id_order_, step, config().control_period, episode_);
+  return SumDisturbances(undisturbed_except_.empty() ? kNone : acting_when_undisturbed_, step,
+                         config().control_period, episode_);
 }
 
 std::vector<TwinSession::HeldDisturbance> TwinSession::HeldNow() const {
@@ -105,7 +118,13 @@ std::vector<TwinSession::HeldDisturbance> TwinSession::HeldNow() const {
 
 void TwinSession::HeldChanged() {
   in_id_order_.clear();
-  for (const auto& [id, held] : held_) in_id_order_.push_back(held.profile);
+  acting_when_undisturbed_.clear();
+  for (const auto& [id, held] : held_) {
+    in_id_order_.push_back(held.profile);
+    if (std::find(undisturbed_except_.begin(), undisturbed_except_.end(), id) != undisturbed_except_.end()) {
+      acting_when_undisturbed_.push_back(held.profile);
+    }
+  }
 }
 
 TwinState TwinSession::Step(const Vector3& torque) {

@@ -45,6 +45,9 @@ inline constexpr std::uint32_t kEvaluationEpisodeBase = 1000000;
 /// saturated: it is rejected rather than applied.
 inline constexpr double kAbsurdTorqueFactor = 10.0;
 
+/// The most ids EpisodeStart::undisturbed_except holds (the IDL's bound).
+inline constexpr std::size_t kMaxUndisturbedExcept = 8;
+
 /// How a drifted twin differs from the configured arm for one episode.
 struct ModelOptions {
   /// Per-link mass scale (ArmModel::mass_scale). (dim 3)
@@ -62,8 +65,11 @@ struct EpisodeStart {
   Vector3 q0 = HangingPose();
   /// Initial joint rates in rad/s. (dim 3)
   Vector3 qd0 = Vector3::Zero();
-  /// No held disturbance acts in this episode (they stay held for the next).
+  /// No held disturbance acts in this episode (they stay held for the next)...
   bool undisturbed = false;
+  /// ...but those with these ids (held now or later in the episode), when
+  /// undisturbed; at most kMaxUndisturbedExcept, and none without it.
+  std::vector<std::string> undisturbed_except;
   /// Control period in s for this episode; 0 keeps the configured one (the
   /// ODE step is then at most the period).
   double control_period = 0.0;
@@ -175,6 +181,10 @@ class TwinSession {
   bool has_episode_ = false;
   std::uint32_t episode_ = 0;
   bool undisturbed_ = false;
+  // The profiles that act in an undisturbed episode (undisturbed_except's
+  // held ones, in id order).
+  std::vector<DisturbanceProfile> acting_when_undisturbed_;
+  std::vector<std::string> undisturbed_except_;
   // Ordered by id: the order the sum is taken in, the same everywhere.
   std::map<std::string, Held> held_;
   // held_'s profiles in its order, for the sum at each step.

@@ -187,12 +187,13 @@ std::optional<double> Trainer::TrainingDelay(const StageConfig& sc) {
   return delays[static_cast<std::size_t>(pick)];
 }
 
-std::optional<EnvelopeScenario> Trainer::TrainingLoads(const StageConfig& sc, std::size_t points) {
-  if (sc.envelope_fraction <= 0.0 || rng_.Uniform() >= sc.envelope_fraction) return std::nullopt;
+std::optional<EnvelopeScenario> Trainer::TrainingLoads(const EnvelopeConfig& envelope, double fraction,
+                                                      std::size_t points) {
+  if (fraction <= 0.0 || rng_.Uniform() >= fraction) return std::nullopt;
   // Its own seed from the run's generator: a draw is a function of (seed,
   // index) alone, and the suite's seeds are a handful of small numbers.
   const std::uint64_t seed = rng_.Next();
-  std::vector<EnvelopeScenario> draw = DrawEnvelope(config_.envelope, seed, 1, static_cast<std::int64_t>(points) - 1,
+  std::vector<EnvelopeScenario> draw = DrawEnvelope(envelope, seed, 1, static_cast<std::int64_t>(points) - 1,
                                                     env_.control_period());
   for (EnvelopeLoad& load : draw.front().loads) load.request.id = "training_" + load.request.id;
   return std::move(draw.front());
@@ -232,10 +233,13 @@ std::vector<EpisodeReport> Trainer::TrainRound() {
     }
   }
   std::vector<EnvelopeScenario> loads(paths.size());
-  if (sc.envelope_fraction > 0.0) {
+  if (sc.envelope_fraction > 0.0 || sc.late_envelope_fraction > 0.0) {
     for (std::size_t k = 0; k < paths.size(); ++k) {
-      if (k < calm.size() && calm[k]) continue;
-      if (std::optional<EnvelopeScenario> draw = TrainingLoads(sc, paths[k]->size())) loads[k] = std::move(*draw);
+      const bool quiet = k < calm.size() && calm[k];
+      std::optional<EnvelopeScenario> draw =
+          quiet ? TrainingLoads(config_.late_envelope, sc.late_envelope_fraction, paths[k]->size())
+                : TrainingLoads(config_.envelope, sc.envelope_fraction, paths[k]->size());
+      if (draw) loads[k] = std::move(*draw);
     }
   }
   std::vector<EpisodeReport> reports =
@@ -335,6 +339,10 @@ std::vector<EpisodeReport> Trainer::RunEpisodes(const std::vector<const sim::Tra
     start.model_options = twins_[k].model_options;
     if (k < delays.size()) start.command_delay = delays[k];
     start.undisturbed = k < calm.size() && calm[k];
+    // A calm episode with loads of its own is calm but for them.
+    if (start.undisturbed) {
+      for (const sim::NamedDisturbance& d : held[k]) start.undisturbed_except.push_back(d.id);
+    }
     if (k < loads.size()) reports[k].loads = loads[k].Describe();
     twins_[k].env->AnnouncePath(start.episode, *paths[k]);
     tasks[k]->Begin(twins_[k].env->Reset(StartOf(*paths[k], start)));

@@ -115,6 +115,14 @@ struct StageConfig {
   /// training's own: the envelope suite's seeds are never drawn. 0 (the
   /// default): none, and no draw.
   double envelope_fraction = 0.0;
+  /// The share of the calm episodes (late_calm_fraction) that hold a draw
+  /// from the run's late envelope (TrainingConfig::late_envelope) all the
+  /// same: calm but for it (EpisodeStart::undisturbed_except), the
+  /// scenario's loads still withheld. A period late under the scenario's
+  /// loads on every channel an episode ends within a few hundred steps;
+  /// under one load it can last, and a late start under a load is met in
+  /// training. 0 (the default): none, and no draw.
+  double late_envelope_fraction = 0.0;
 
   /// A stage on `trajectory` with its threshold (m), episode limit and
   /// points (0: the trajectory's default); the other fields at their defaults.
@@ -149,6 +157,7 @@ struct StageConfig {
     a->Visit("check_command_delays", &check_command_delays);
     a->Visit("both_pairs", &both_pairs);
     a->Visit("envelope_fraction", &envelope_fraction, Range::Closed(0.0, 1.0));
+    a->Visit("late_envelope_fraction", &late_envelope_fraction, Range::Closed(0.0, 1.0));
   }
 };
 
@@ -192,6 +201,8 @@ struct TrainingConfig {
   /// The load envelope the stages' envelope_fraction draws from
   /// (agent/task/envelope.h; the defaults are scenarios/envelope.yaml's).
   EnvelopeConfig envelope;
+  /// The one late_envelope_fraction draws from (the same defaults).
+  EnvelopeConfig late_envelope;
 
   /// The keys of a training config and their checks (util/schema.h;
   /// the layout is agent/train/training_config.h's). The `task:` section holds
@@ -211,6 +222,7 @@ struct TrainingConfig {
     a->Section("stage1", &stage1);
     a->Section("stage2", &stage2);
     a->Section("envelope", &envelope);
+    a->Section("late_envelope", &late_envelope);
     // The twin's sections, read by sim/.
     a->Allow("arm");
     a->Allow("twin");
@@ -330,9 +342,9 @@ class Trainer {
                                          std::uint32_t first_id, const std::vector<std::optional<double>>& delays,
                                          const std::vector<bool>& calm = {},
                                          const std::vector<EnvelopeScenario>& loads = {});
-  // A training episode's draw from the envelope for a path of `points`
-  // points, or none (envelope_fraction).
-  std::optional<EnvelopeScenario> TrainingLoads(const StageConfig& sc, std::size_t points);
+  // A training episode's draw from `envelope` for a path of `points`
+  // points with probability `fraction`, or none.
+  std::optional<EnvelopeScenario> TrainingLoads(const EnvelopeConfig& envelope, double fraction, std::size_t points);
   // The stage's check of the policy alone, into `report`.
   void RunCheck(int stage, EpisodeReport* report);
   // Records why the current stage ended.

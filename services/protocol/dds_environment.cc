@@ -38,6 +38,7 @@ sim::TwinState DdsEnvironment::Reset(const agent::EpisodeStart& start) {
   reset.mode(msg::TWIN_MODE_LOCKSTEP);
   reset.control_period(start.control_period > 0.0 ? start.control_period : requested_period_);
   reset.undisturbed(start.undisturbed);
+  for (const std::string& id : start.undisturbed_except) reset.undisturbed_except().emplace_back(id);
   if (start.model_options) {
     reset.use_model_options(true);
     reset.mass_scale(ToArray(start.model_options->mass_scale));

@@ -381,6 +381,7 @@ void TwinServer::ApplyReset(const msg::EpisodeReset& reset, const dds::SampleInf
   start.q0 = ToVector(reset.q0());
   start.qd0 = ToVector(reset.qd0());
   start.undisturbed = reset.undisturbed();
+  start.undisturbed_except.assign(reset.undisturbed_except().begin(), reset.undisturbed_except().end());
   start.control_period = reset.control_period();
   if (!reset.use_model_options()) {
     const auto zero = [](const std::array<double, 3>& a) { return a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0; };

@@ -96,30 +96,47 @@ TEST(AgentServiceTest, TrainingInProcessAndOverDdsIsBitIdentical) {
       << "the policies trained in-process and over DDS differ";
 }
 
-// Training under draws from the load envelope (stageN.envelope_fraction):
-// over DDS the trainer publishes each episode's draw to the twin and
-// withdraws it at the episode's end, and the training is the in-process one
-// bit for bit; the draws act (the calm run differs) and none is left held.
+// Training under draws from the load envelope: over DDS the trainer
+// publishes each episode's draw to the twin and withdraws it at the
+// episode's end, and the training is the in-process one bit for bit. Stage
+// 1 on time under the scenario and a draw (stageN.envelope_fraction);
+// stage 2 a period late, calm but for a draw of its own
+// (late_envelope_fraction: EpisodeReset.undisturbed_except). The draws act
+// (the run without them differs) and none is left held.
 TEST(AgentServiceTest, TrainingUnderEnvelopeDrawsIsTheSameOverDds) {
   const std::string dir = TestDir();
   std::string text = kConfig;
   text.replace(text.find("max_episodes: 2, points: 100"), 28, "max_episodes: 2, points: 100, envelope_fraction: 1");
-  text.replace(text.find("max_episodes: 2, points: 400"), 28, "max_episodes: 2, points: 400, envelope_fraction: 1");
+  std::string plain = text;
+  text.replace(text.find("max_episodes: 2, points: 400"), 28,
+               "max_episodes: 2, points: 400, command_delays: [0.01], late_calm_fraction: 1, "
+               "late_envelope_fraction: 1");
+  plain.replace(plain.find("max_episodes: 2, points: 400"), 28,
+                "max_episodes: 2, points: 400, command_delays: [0.01], late_calm_fraction: 1");
   const std::string config = WriteConfig(dir, text);
+  std::ofstream(dir + "/loads.yaml") << "disturbances:\n  - {id: loads, kind: ee_wrench, shape: random_hold, "
+                                        "values: [0, 0, 0, 0.05, 0.05, 0], hold_steps: 30, seed: 9}\n";
   std::string out;
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--in-process", "--out", dir + "/local"},
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--scenario", dir + "/loads.yaml", "--in-process",
+                                      "--out", dir + "/local"},
                     dir + "/local.log", &out),
             0)
       << out;
-  std::ofstream(dir + "/calm.yaml") << kConfig;
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", dir + "/calm.yaml", "--in-process", "--out", dir + "/calm"},
+  std::ofstream(dir + "/calm.yaml") << plain;
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", dir + "/calm.yaml", "--scenario", dir + "/loads.yaml",
+                                      "--in-process", "--out", dir + "/calm"},
                     dir + "/calm.log", &out),
             0)
       << out;
-  EXPECT_NE(MetricsWithoutTimes(dir + "/local/metrics.csv"), MetricsWithoutTimes(dir + "/calm/metrics.csv"));
+  // Stage 1 is the same in both; stage 2's late episodes differ by their draws.
+  const std::string local = MetricsWithoutTimes(dir + "/local/metrics.csv");
+  const std::string calm = MetricsWithoutTimes(dir + "/calm/metrics.csv");
+  EXPECT_EQ(local.substr(0, local.find("\n2,")), calm.substr(0, calm.find("\n2,")));
+  EXPECT_NE(local, calm);
   Process twin("twin_service", {"--domain", "155", "--config", config}, dir + "/twin.log");
   ASSERT_EQ(WaitForTwin(dir, 155), 0) << twin.log();
-  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--domain", "155", "--out", dir + "/dds"},
+  ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--scenario", dir + "/loads.yaml", "--domain", "155",
+                                      "--out", dir + "/dds"},
                     dir + "/dds.log", &out),
             0)
       << out << twin.log();
@@ -129,8 +146,9 @@ TEST(AgentServiceTest, TrainingUnderEnvelopeDrawsIsTheSameOverDds) {
   std::optional<TwinStatus> status;
   ASSERT_EQ(WaitForTwin(dir, 155, "arm0", 0, 60.0, &status, &out), 0) << out;
   ASSERT_TRUE(status.has_value()) << out;
-  EXPECT_EQ(status->active_disturbances, 0) << out;
-  EXPECT_GT(status->disturbances_accepted, 0) << out;
+  EXPECT_EQ(status->active_disturbances, 0) << out;  // the scenario's withdrawn at the end too
+  EXPECT_GT(status->disturbances_accepted, 4) << out;
+  EXPECT_EQ(status->resets_rejected, 0) << out;
 }
 
 // Training under random_hold loads: in-process with --scenario, and over DDS

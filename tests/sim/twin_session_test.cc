@@ -79,6 +79,41 @@ TEST(TwinSessionTest, NowDisturbancesBelongToTheirEpisodeAndUndisturbedEpisodesF
   EXPECT_EQ(session.held_disturbances(), 1u);  // still held for the next episode
 }
 
+// undisturbed_except: an undisturbed episode feels the disturbances with
+// those ids, held before its reset or during it, and no others; the list
+// is refused without undisturbed, beyond 8 ids, or with a bad id, and the
+// session goes on serving.
+TEST(TwinSessionTest, AnUndisturbedEpisodeFeelsOnlyTheIdsItExcepts) {
+  TwinSession session(ArmModel{}, TwinConfig{});
+  session.Reset(StartAt(1));
+  session.Hold("scenario", JointPush(1, 0.05));
+  session.Hold("mine", JointPush(2, 0.03));
+  EpisodeStart calm = StartAt(2);
+  calm.undisturbed = true;
+  calm.undisturbed_except = {"mine", "later"};
+  session.Reset(calm);
+  EXPECT_TRUE(CompareMatrices(session.DisturbanceAt(0).joint_torque, Vector3(0.0, 0.0, 0.03), 0.0));
+  session.Hold("later", JointPush(0, 0.02));
+  session.Hold("other", JointPush(0, 0.5));
+  EXPECT_TRUE(CompareMatrices(session.DisturbanceAt(0).joint_torque, Vector3(0.02, 0.0, 0.03), 0.0));
+  EpisodeStart bad = StartAt(3);
+  bad.undisturbed_except = {"mine"};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { session.Reset(bad); }),
+                                "undisturbed_except: must be empty unless undisturbed"));
+  bad.undisturbed = true;
+  bad.undisturbed_except = {"no spaces"};
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { session.Reset(bad); }),
+                                "undisturbed_except id"));
+  bad.undisturbed_except.assign(9, "a");
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { session.Reset(bad); }), "at most 8"));
+  // Still the calm episode 2, feeling its own.
+  EXPECT_EQ(session.episode(), 2u);
+  EXPECT_TRUE(CompareMatrices(session.DisturbanceAt(0).joint_torque, Vector3(0.02, 0.0, 0.03), 0.0));
+  // A reset without the list feels everything again.
+  session.Reset(StartAt(4));
+  EXPECT_TRUE(CompareMatrices(session.DisturbanceAt(0).joint_torque, Vector3(0.52, 0.05, 0.03), 0.0));
+}
+
 TEST(TwinSessionTest, ModelOptionsGiveTheTwinOfThatModelBitForBit) {
   TwinSession session(ArmModel{}, TwinConfig{});
   EpisodeStart heavy = StartAt(1);

@@ -596,6 +596,46 @@ TEST(TrainerTest, EnvelopeEpisodesHoldAFreshDrawOfTheirOwn) {
       "envelope.tip_force"));
 }
 
+// stageN.late_envelope_fraction: a calm late episode holds a draw from the
+// late envelope and is calm but for it (undisturbed_except names its ids):
+// it feels the draw and not the scenario's load; on-time episodes keep the
+// scenario and draw nothing (envelope_fraction 0).
+TEST(TrainerTest, CalmLateEpisodesCanHoldALoadOfTheirOwn) {
+  TrainingConfig c = DelayedStageOne(30, 10, {0.0, 0.01});
+  c.stage1.late_calm_fraction = 1.0;
+  c.stage1.late_envelope_fraction = 1.0;
+  c.late_envelope.shapes = {LoadShape::kSine};
+  c.late_envelope.channels = {LoadChannel::kJointTorque};
+  c.late_envelope.joint_torque = 0.01;  // below the scenario's 0.3 N*m at joint 2
+  c.late_envelope.pair_fraction = 0.0;
+  testing::RecordingEnvironment env(LooseModel());
+  sim::DisturbanceProfile push;
+  push.target = sim::DisturbanceTarget::kJointTorque;
+  push.values(1) = 0.3;
+  env.HoldDisturbances({{"scenario", push}});
+  Trainer trainer(c, LooseModel(), env);
+  for (int i = 0; i < 30; ++i) trainer.TrainEpisode();
+  int late = 0, on_time = 0;
+  for (std::size_t i = 0; i < env.starts.size(); ++i) {
+    const EpisodeStart& s = env.starts[i];
+    if (s.episode >= sim::kEvaluationEpisodeBase) continue;
+    if (s.undisturbed) {
+      ++late;
+      EXPECT_EQ(s.undisturbed_except, (std::vector<std::string>{"training_load1"}));
+      EXPECT_GT(env.largest_disturbance[i], 0.0);
+      EXPECT_LE(env.largest_disturbance[i], 0.01 + 1e-12);  // the draw's, not the scenario's
+    } else {
+      ++on_time;
+      EXPECT_TRUE(s.undisturbed_except.empty());
+      EXPECT_EQ(env.held_at_reset[i], (std::vector<std::string>{"scenario"}));
+      EXPECT_DOUBLE_EQ(env.largest_disturbance[i], 0.3);
+    }
+  }
+  EXPECT_GT(late, 3);
+  EXPECT_GT(on_time, 3);
+  EXPECT_EQ(env.held_disturbances(), 1u);  // the scenario's, the draws released
+}
+
 // stageN.check_command_delays: every check runs its paths at each delay,
 // each run its own episode id; without it, at the largest training delay.
 TEST(TrainerTest, ChecksRunAtEveryCheckDelay) {
