@@ -80,14 +80,15 @@ EnvelopeLoad DrawLoad(const EnvelopeConfig& c, const std::string& id, std::int64
   const auto uniform_step = [&](std::int64_t lo, std::int64_t hi) {  // [lo, hi]
     return lo + static_cast<std::int64_t>(rng.UniformIndex(static_cast<std::uint64_t>(std::max<std::int64_t>(hi - lo, 0) + 1)));
   };
+  const auto last_start = static_cast<std::int64_t>(std::floor(static_cast<double>(steps) * c.start_fraction));
   switch (load.shape) {
     case LoadShape::kConstant:
       r.shape = sim::DisturbanceShape::kConstant;
-      r.start_step = uniform_step(0, steps / 2);
+      r.start_step = uniform_step(0, last_start);
       break;
     case LoadShape::kStep: {
       r.shape = sim::DisturbanceShape::kConstant;
-      r.start_step = uniform_step(0, steps / 2);
+      r.start_step = uniform_step(0, last_start);
       r.end_step = r.start_step + uniform_step(steps_of(c.min_hold), steps / 2);
       break;
     }

@@ -61,6 +61,9 @@ struct EnvelopeConfig {
   double max_frequency = 2.0;
   /// The share of scenarios with two loads at once.
   double pair_fraction = 0.5;
+  /// A constant or a step comes on at a step uniform in the first
+  /// start_fraction of the episode (0: at step 0).
+  double start_fraction = 0.5;
   /// The channels and shapes drawn from, each equally likely.
   std::vector<LoadChannel> channels = {LoadChannel::kTipForce, LoadChannel::kTipTorque, LoadChannel::kJointTorque};
   std::vector<LoadShape> shapes = {LoadShape::kConstant, LoadShape::kStep, LoadShape::kRandomHold,
@@ -82,6 +85,7 @@ struct EnvelopeConfig {
     a->Visit("min_frequency", &min_frequency, Range::Above(0.0, "Hz"));
     a->Visit("max_frequency", &max_frequency, Range::Above(0.0, "Hz"));
     a->Visit("pair_fraction", &pair_fraction, Range::Closed(0.0, 1.0));
+    a->Visit("start_fraction", &start_fraction, Range::Closed(0.0, 1.0));
     a->Visit("channels", &channels);
     a->Visit("shapes", &shapes);
   }

@@ -96,6 +96,27 @@ TEST(EnvelopeTest, DrawsAreRepeatableBoundedAndReadBack) {
   EXPECT_LT(pairs, 140);
 }
 
+// start_fraction: constants and steps come on within that share of the
+// episode; 0.5 (the default) is the first half, 0 step 0. The default's
+// draws are the suite's as they were.
+TEST(EnvelopeTest, StartFractionPlacesConstantsAndSteps) {
+  EnvelopeConfig c = Shipped();
+  c.shapes = {LoadShape::kConstant, LoadShape::kStep};
+  std::int64_t latest = 0;
+  for (const EnvelopeScenario& s : DrawEnvelope(c, 3, 200, 3999, 0.01)) {
+    for (const EnvelopeLoad& l : s.loads) latest = std::max(latest, l.request.start_step);
+  }
+  EXPECT_LE(latest, 1999);
+  EXPECT_GT(latest, 1800);
+  c.start_fraction = 0.0;
+  for (const EnvelopeScenario& s : DrawEnvelope(c, 3, 50, 3999, 0.01)) {
+    for (const EnvelopeLoad& l : s.loads) EXPECT_EQ(l.request.start_step, 0) << s.Describe();
+  }
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([] { ParseEnvelope("envelope: {start_fraction: 2}\n"); }),
+      "envelope.start_fraction"));
+}
+
 TEST(EnvelopeTest, FiguresAreTheMedianThePercentileAndTheWorst) {
   EXPECT_DOUBLE_EQ(EnvelopeMedian({3, 1, 2}), 2);
   EXPECT_DOUBLE_EQ(EnvelopeMedian({4, 1, 2, 3}), 2.5);
