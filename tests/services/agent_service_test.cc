@@ -40,6 +40,12 @@ stage1: {trajectory: circle2d, threshold: 0.00001, max_episodes: 2, points: 100}
 stage2: {trajectory: helix3d, threshold: 0.00001, max_episodes: 2, points: 400}
 )";
 
+// Small random tip torques about x and y, a new value every 30 steps: the
+// training loads of the tests that train under a scenario.
+const char kRandomTipLoads[] =
+    "disturbances:\n  - {id: loads, kind: ee_wrench, shape: random_hold, "
+    "values: [0, 0, 0, 0.05, 0.05, 0], hold_steps: 30, seed: 9}\n";
+
 std::string WriteConfig(const std::string& dir, const std::string& text = kConfig) {
   std::ofstream(dir + "/config.yaml") << text;
   return dir + "/config.yaml";
@@ -114,8 +120,7 @@ TEST(AgentServiceTest, TrainingUnderEnvelopeDrawsIsTheSameOverDds) {
   plain.replace(plain.find("max_episodes: 2, points: 400"), 28,
                 "max_episodes: 2, points: 400, command_delays: [0.01], late_calm_fraction: 1");
   const std::string config = WriteConfig(dir, text);
-  std::ofstream(dir + "/loads.yaml") << "disturbances:\n  - {id: loads, kind: ee_wrench, shape: random_hold, "
-                                        "values: [0, 0, 0, 0.05, 0.05, 0], hold_steps: 30, seed: 9}\n";
+  std::ofstream(dir + "/loads.yaml") << kRandomTipLoads;
   std::string out;
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--scenario", dir + "/loads.yaml", "--in-process",
                                       "--out", dir + "/local"},
@@ -162,8 +167,7 @@ TEST(AgentServiceTest, TrainingUnderDisturbanceServiceLoadsIsTheSameOverDds) {
   text.replace(text.find("max_episodes: 2, points: 400"), 28,
                "max_episodes: 2, points: 400, evaluate_every: 1, evaluate_undisturbed: true");
   const std::string config = WriteConfig(dir, text);
-  std::ofstream(dir + "/loads.yaml") << "disturbances:\n  - {id: loads, kind: ee_wrench, shape: random_hold, "
-                                        "values: [0, 0, 0, 0.05, 0.05, 0], hold_steps: 30, seed: 9}\n";
+  std::ofstream(dir + "/loads.yaml") << kRandomTipLoads;
   std::string out;
   ASSERT_EQ(RunTool("agent_service", {"train", "--config", config, "--scenario", dir + "/loads.yaml",
                                       "--in-process", "--domain", "88", "--out", dir + "/local"},
