@@ -162,6 +162,17 @@ int main(int argc, char** argv) {
   for (int k = 0; k < 4; ++k) drift.Command(3, k, {0.5, 1.0, -0.5});
   drift.Save(dir + "/drifted_delayed");
 
+  // Calm but for a learner's own loads: one held before the reset, one after.
+  msg::EpisodeReset calm_but = ResetOf(9);
+  calm_but.undisturbed(true);
+  calm_but.undisturbed_except({"load", "later"});
+  Stream own;
+  own.Disturb(Request(constant)).Reset(calm_but);
+  sim::DisturbanceRequest later = sine;
+  later.id = "later";
+  own.Command(9, 0).Disturb(Request(later)).Command(9, 1).Command(9, 2);
+  own.Save(dir + "/calm_but_own_loads");
+
   Stream realtime;
   realtime.Reset(ResetOf(4, msg::TWIN_MODE_REALTIME));
   for (int k = 0; k < 4; ++k) realtime.Command(99, 7 * k, {0.0, 0.3, 0.0});

@@ -115,6 +115,7 @@ void Reset(Twin& twin, const msg::EpisodeReset& reset) {
   start.q0 = services::ToVector(reset.q0());
   start.qd0 = services::ToVector(reset.qd0());
   start.undisturbed = reset.undisturbed();
+  start.undisturbed_except.assign(reset.undisturbed_except().begin(), reset.undisturbed_except().end());
   start.control_period = reset.control_period();
   if (!reset.use_model_options()) {
     const auto zero = [](const std::array<double, 3>& a) { return a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0; };

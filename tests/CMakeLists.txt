@@ -112,6 +112,8 @@ armtwin_test(services/twin_filter_test armtwin_protocol)
 armtwin_test(services/twin_client_test armtwin_protocol)
 # In-process: the message conversions and checks, no participant.
 armtwin_test(services/disturbance_rules_test LABEL unit armtwin_protocol)
+# In-process: what the generated types take from the wire.
+armtwin_test(services/wire_types_test LABEL unit armtwin::idl)
 add_dependencies(twin_service_test twin_service)
 add_dependencies(disturbance_service_test twin_service disturbance_service twinctl)
 add_dependencies(qos_limits_test twin_service disturbance_service twinctl)
