@@ -147,7 +147,10 @@ add_test(NAME tools_doc COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/t
 # context (.dockerignore), where CI runs the suite.
 add_test(NAME container_context COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/context_test.py
          ${PROJECT_SOURCE_DIR})
-set_tests_properties(layers result_keys tools_doc container_context PROPERTIES LABELS scripts)
+# scripts/error-bands.py puts known parts of a trace's error in their bands.
+add_test(NAME error_bands COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/error_bands_test.py
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers result_keys tools_doc container_context error_bands PROPERTIES LABELS scripts)
 set_tests_properties(container_context PROPERTIES SKIP_RETURN_CODE 77)
 
 # Benchmarks: programs that print figures, never run as tests.
