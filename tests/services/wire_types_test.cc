@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <exception>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -47,7 +48,7 @@ void NoCountAllocatesPastTheSample(const T& sample, const std::string& name) {
   for (std::size_t at = 4; at + 4 <= whole.size(); at += 4) {
     for (const std::uint32_t count : {0xffffffffu, 0x80000000u}) {
       std::vector<unsigned char> bytes = whole;
-      std::memcpy(bytes.data() + at, &count, 4);  // the same in either byte order for 2^32 - 1
+      std::memcpy(bytes.data() + at, &count, 4);  // host order; 2^32 - 1 reads the same in either
       SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
       std::memcpy(payload.data, bytes.data(), bytes.size());
       payload.length = static_cast<std::uint32_t>(bytes.size());
