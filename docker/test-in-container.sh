@@ -362,10 +362,13 @@ composed_run() {
   # agent's, when the suite started: its statuses as run.sh kept them
   # (twinctl wait's output). It was set to UDP only, and the agent reached it.
   local st=$out/status
-  grep -qF " disturbances 1 active (1 accepted, 0 rejected)" "$st/train.txt" \
-    && grep -qF " last disturbance 'training_loads'" "$st/train.txt" \
+  # scenarios/all_channels.yaml (compose.yaml's default): tip_wrench and joint_load,
+  # in either order.
+  grep -qF " disturbances 2 active (2 accepted, 0 rejected)" "$st/train.txt" \
+    && grep -qE " last disturbance '(tip_wrench|joint_load)'" "$st/train.txt" \
     || die "composed run: the twin did not hold the loads when training started: $(cat "$st/train.txt" 2>&1)"
-  grep -qF " disturbances 0 active (2 accepted, 0 rejected)" "$st/suite.txt" \
+  # (the training's own envelope draws count as accepted too)
+  grep -qE " disturbances 0 active \([0-9]+ accepted, 0 rejected\)" "$st/suite.txt" \
     && grep -qF " last disturbance '*'" "$st/suite.txt" \
     || die "composed run: the loads were not cancelled before the suite: $(cat "$st/suite.txt" 2>&1)"
   local twin_env
@@ -402,9 +405,13 @@ composed_run_twin_dies() {
   wait "$up" || rc=$?
   local took_up=$(( $(date +%s) - t0 ))
   # compose up must have failed; the agent must fail too, by itself, within
-  # its DDS timeouts, even where compose leaves it running.
-  for i in $(seq 120); do running "$agent" || break; sleep 0.5; done
-  running "$agent" && { show_project "$p"; die "fault run: the agent still runs 60 s after the twin died"; }
+  # its DDS timeouts, even where compose leaves it running: a twin that does
+  # not answer within 10 s is lost, then agent_service train waits
+  # --reconnect-timeout (60 s by default) for it to answer again. Counted
+  # from the kill, with 50 s for run.sh to report; compose may return at once.
+  local limit=$(( 10 + 60 + 50 ))
+  while running "$agent" && [[ $(( $(date +%s) - t0 )) -lt $limit ]]; do sleep 0.5; done
+  running "$agent" && { show_project "$p"; die "fault run: the agent still runs $limit s after the twin died"; }
   local agent_rc
   agent_rc=$(exit_code_of "$agent")
   local agent_log
