@@ -164,8 +164,13 @@ const msg::JointState& TwinClient::AwaitState(std::uint32_t episode, std::int64_
         // A twin never publishes a non-finite state (twin_server.cc); one
         // that says it is not a twin to learn from.
         if (!AllFinite(state)) throw refused("holds a non-finite value");
+        // A status of another twin_service under this id, drained here, is
+        // not dropped: the state may be the found twin's, but from now on
+        // two answer, and no client can tell which it drives.
+        bool other_twin = false;
+        DrainStatus(&rejections, &other_twin);
+        if (other_twin) throw restarted();
         last_state_ = state;
-        DrainStatus(&rejections);
         return last_state_;
       }
     }
