@@ -1,47 +1,52 @@
-# The default agent (scripts/run.sh trains it, over DDS, under the loads of
-# scenarios/training_loads.yaml published by disturbance_service: random tip
-# torques from the first step). It is configs/robust.yaml with these
-# changes, each below with its reason:
-#   1. pair 1 acts in torque increments, through a cubic map;
-#   2. s1 also gets the reference's accelerations (desired_acceleration),
-#      and pair 1's actor does not see the applied torques (its critic does);
-#   3. both actors pay for alternating their output (pairN.smoothness);
-#   4. stage 2 trains on helix3d and cycles:1-20 drawn per episode, for at
-#      least 150 episodes, until its check is under 0.5 mm;
-#   5. both actors are anchored: zero output on the reference (pairN.anchor);
-#   6. the rate error weighs 2 s/rad, not 10 (reward.b), and the yaw pair's
-#      reward is its own joint's (reward.f: 0, scaled like pair 1's).
+# The default agent. scripts/run.sh trains it over DDS under the loads of
+# scenarios/all_channels.yaml, published by disturbance_service: random tip
+# forces and torques on every axis and joint torques, from the first step
+# (docs/envelope.md). What it adds to the paper's method, each below with
+# its reason (docs/experiments.md has what did not work):
+#   1. both pairs train from the first episode (stage1.both_pairs): a load
+#      about the base axis spins an idle yaw within a few steps, so the
+#      paper's order, the yaw after the pitch pair, cannot start under it;
+#   2. every joint acts in torque increments through a cubic map, on top of
+#      a fixed low-gain feedback on the measured errors (task.feedback_kp,
+#      feedback_kd: PD + gravity's gains, without the gravity);
+#   3. the states hold the last period's torque and acceleration, the
+#      reference's, the command still pending and how late the last one
+#      acted; the yaw's also the pitch links' pose, which sets its inertia;
+#   4. both actors are anchored (zero output on the reference) and pay for
+#      alternating their output (pairN.smoothness);
+#   5. half the episodes on time, the others a quarter to a whole control
+#      period late and calm (stageN.command_delays, late_calm_fraction);
+#      half the on-time ones also hold a fresh draw from the load envelope;
+#   6. the checks run calm, on time, half a period and a period late, and
+#      judge the worst; each stage lasts at least 400 episodes.
 # Its seed sweep, in docs/results.md ("The default agent, on every seed"):
 #   scripts/seed-sweep.sh configs/default.yaml 1 2 3 4 5 --jobs 2
 seed: 1
 mode: sequential
 checkpoint_every: 50
 task:
-  # tau bounds per joint, N*m (yaw, shoulder, elbow). The yaw needs only
-  # thousandths (its inertia is a few 1e-3 kg*m^2, and a tip torque about a
-  # horizontal axis does not load it). Joints 2 and 3 hold gravity (about
-  # 0.37 and 0.065 N*m) plus a tip load (the suite's 1 N*m impulse puts
-  # about 0.7 N*m on each), with room left to stop the arm.
-  action_scale: [0.02, 1.5, 1.2]
-  # Joints 2 and 3: the actor's output is a change, added to the torque of
-  # the last period. A torque that holds the arm up against gravity and a
-  # load then stays where it is at no cost to the network, which learns
-  # only how to change it (the structure of time-delay control, with no
-  # model in it). The change goes through the cubic map: 0.48 N*m per unit
-  # of output at zero (fine steps for tracking), the whole 1.2 N*m at the
-  # bound, about what the suite's 1 N*m impulse needs within one period.
-  # The yaw's output stays its torque.
-  action_increment: [0, 1.2, 1.2]
-  action_linear_fraction: [1, 0.4, 0.4]
+  # tau bounds per joint, N*m (yaw, shoulder, elbow). The yaw holds what the
+  # envelope puts on the base axis (a 0.5 N*m tip torque about z, a 1.5 N
+  # sideways push at the tip, 0.4 N*m at the joint) with room to stop it.
+  action_scale: [1.0, 1.5, 1.2]
+  # Every joint's action is a change, added to the torque it last
+  # commanded, through the cubic map (0.4 of the bound's slope at zero):
+  # 0.5 N*m a period at most for the yaw, whose inertia is a few 1e-3
+  # kg*m^2, 1.2 N*m for joints 2-3.
+  action_increment: [0.5, 1.2, 1.2]
+  action_linear_fraction: [0.4, 0.4, 0.4]
   # Training episodes end as the owning pair's terminal state once a joint
   # is this far from the reference, rad: the yaw at 0.1, the pitch joints
   # at 0.4, where r1's clip makes every error look alike anyway.
   termination_error: [0.1, 0.4, 0.4]
+  # PD + gravity's gains (sim/controllers.h), N*m/rad and N*m*s/rad.
+  feedback_kp: [1.0, 2.8, 0.375]
+  feedback_kd: [0.06, 0.225, 0.03]
   # symlog(e / 3 mrad): fine resolution at the sub-millimetre errors that
   # matter, bounded inputs after a fall; s1 gets the reference's sin/cos and
   # rates, not in the paper. Pair 2 (the yaw) keeps the paper's s2.
   observation: {error_scale: 0.003, rate_scale: 0.03, integral_scale: 0.003, integral_limit: 0.05,
-                desired: true, desired_pair2: false, transform: symlog,
+                desired: true, desired_pair2: true, transform: symlog,
                 # The last period's torque and acceleration at joints 2-3
                 # (the torque is also what the increment adds to), and the
                 # accelerations the reference asks for in the next period:
@@ -51,7 +56,9 @@ task:
                 # has no torque in it, so a steady load cannot shift where
                 # the actor's output crosses zero.
                 load: true, torque_scale: 0.1, acceleration_scale: 10, desired_acceleration: true,
-                actor_torque: false}
+                actor_torque: false, load_pair2: true, pending_command: true,
+                # How late the last command acted, in periods (0 or 1 here).
+                command_lateness: true}
   # Rewards (7) and (8) with two changes. b = 2 s/rad instead of 10: with
   # gamma 0.9, b = 10 made a slow return from a large error worth more than
   # a fast one (the fast return pays its rate term at once, the slow one
@@ -77,22 +84,21 @@ pair1: {gamma: 0.9, actor_lr: 3.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size:
 pair2: {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size: 100, buffer_size: 300000,
         warmup_steps: 500, noise: gaussian, noise_sigma: 0.1, td3: true, policy_delay: 2, n_step: 3,
         random_steps: 2000, reward_scale: 0.1, smoothness: 1.0, anchor: true}
-# Stage 1 counts episodes, and during the random steps an episode lasts a
-# few steps: 10000 leaves it the env steps it needs.
-stage1: {trajectory: circle2d, threshold: 0.01, max_episodes: 10000}
-# Stage 2's threshold judges the policy alone (no exploration noise), every
-# 10th episode, on helix3d under the training loads (a fresh draw of them
-# each check); its training episodes draw their path from helix3d and
-# cycles:1-20 (the Fig. 6 shapes are never trained on), under the loads. A
-# policy that reaches the threshold in 50 episodes has barely felt the
-# loads: it waits 150. Checked on the calm arm, the check could not tell a
-# policy that rides the loads from one that gives way (the constant load was
-# missed on two seeds of five); checked under them it can. Under +-0.4 N*m
-# the policies' loaded checks fall to 1.0-1.5 mm: at 1.3 mm a stage ends on
-# a check that good, and a run that never gets there keeps its best check
-# (best.ckpt) after 400 episodes.
-stage2: {trajectory: helix3d, threshold: 0.0013, min_episodes: 150, max_episodes: 400, evaluate_every: 10,
-         evaluate_undisturbed: false,
+# Both stages: half the episodes on time, the others late by a quarter to a
+# whole period (a draw per episode), the late ones without the scenario's
+# loads; half the on-time ones under an envelope draw as well. The checks
+# run calm, on time, half a period and a period late, and judge the worst.
+# Stage 2 goes on with the same learners after stage 1's threshold, at
+# least 400 episodes, until all are within 1.3 mm.
+stage1: {both_pairs: true, trajectory: helix3d, threshold: 0.0013, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
+         command_delays: [0, 0, 0, 0, 0.0025, 0.005, 0.0075, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true,
+         check_command_delays: [0, 0.005, 0.01], envelope_fraction: 0.5,
+         trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
+                          'cycles:8', 'cycles:9', 'cycles:10', 'cycles:11', 'cycles:12', 'cycles:13', 'cycles:14',
+                          'cycles:15', 'cycles:16', 'cycles:17', 'cycles:18', 'cycles:19', 'cycles:20']}
+stage2: {trajectory: helix3d, threshold: 0.0013, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
+         command_delays: [0, 0, 0, 0, 0.0025, 0.005, 0.0075, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true,
+         check_command_delays: [0, 0.005, 0.01], envelope_fraction: 0.5,
          trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
                           'cycles:8', 'cycles:9', 'cycles:10', 'cycles:11', 'cycles:12', 'cycles:13', 'cycles:14',
                           'cycles:15', 'cycles:16', 'cycles:17', 'cycles:18', 'cycles:19', 'cycles:20']}

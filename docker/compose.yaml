@@ -60,7 +60,7 @@
 # Settings (environment or an .env file next to this one):
 #   ARMTWIN_DOMAIN          DDS domain id (42)
 #   ARMTWIN_TRANSPORT       udp (on the bridge), shm, or default
-#   ARMTWIN_TRAIN_SCENARIO  loads to train under (scenarios/training_loads.yaml)
+#   ARMTWIN_TRAIN_SCENARIO  loads to train under (scenarios/all_channels.yaml)
 #   ARMTWIN_AGENT_FLAGS     extra run.sh flags of agent and fleet-agent (--quick; e.g.
 #                           "--seed 1" trains in full, "--policy models/default.ckpt"
 #                           only evaluates)
@@ -95,7 +95,7 @@ services:
     <<: *armtwin
     depends_on: [twin]
     command: ["disturbance_service", "--twin", "arm0", "--domain", "${ARMTWIN_DOMAIN:-42}",
-              "--scenario", "${ARMTWIN_TRAIN_SCENARIO:-scenarios/training_loads.yaml}"]
+              "--scenario", "${ARMTWIN_TRAIN_SCENARIO:-scenarios/all_channels.yaml}"]
 
   agent:
     <<: *armtwin
@@ -103,7 +103,7 @@ services:
     environment:
       ARMTWIN_TRANSPORT: ${ARMTWIN_TRANSPORT:-udp}
       ARMTWIN_DOMAIN: ${ARMTWIN_DOMAIN:-42}
-      ARMTWIN_TRAIN_SCENARIO: ${ARMTWIN_TRAIN_SCENARIO:-scenarios/training_loads.yaml}
+      ARMTWIN_TRAIN_SCENARIO: ${ARMTWIN_TRAIN_SCENARIO:-scenarios/all_channels.yaml}
       ARMTWIN_AGENT_FLAGS: ${ARMTWIN_AGENT_FLAGS:---quick}
       ARMTWIN_RUN: ${ARMTWIN_RUN:-compose}
     volumes:
@@ -138,7 +138,7 @@ services:
     <<: *fleet
     depends_on: [fleet-twin0, fleet-twin1, fleet-twin2, fleet-twin3]
     command: ["disturbance_service", "--twins", "arm0,arm1,arm2,arm3", "--domain", "${ARMTWIN_DOMAIN:-42}",
-              "--scenario", "${ARMTWIN_TRAIN_SCENARIO:-scenarios/training_loads.yaml}"]
+              "--scenario", "${ARMTWIN_TRAIN_SCENARIO:-scenarios/all_channels.yaml}"]
 
   fleet-agent:
     <<: *fleet
@@ -146,7 +146,7 @@ services:
     environment:
       ARMTWIN_TRANSPORT: ${ARMTWIN_TRANSPORT:-udp}
       ARMTWIN_DOMAIN: ${ARMTWIN_DOMAIN:-42}
-      ARMTWIN_TRAIN_SCENARIO: ${ARMTWIN_TRAIN_SCENARIO:-scenarios/training_loads.yaml}
+      ARMTWIN_TRAIN_SCENARIO: ${ARMTWIN_TRAIN_SCENARIO:-scenarios/all_channels.yaml}
       ARMTWIN_AGENT_FLAGS: ${ARMTWIN_AGENT_FLAGS:---quick}
       ARMTWIN_RUN: ${ARMTWIN_RUN:-fleet}
     volumes:

@@ -44,7 +44,7 @@
 #   --require-goals         exit 4 when any goal is missed (after writing the report)
 #   --policy FILE           skip training; evaluate this policy
 #   --config FILE           training config (default configs/default.yaml)
-#   --train-scenario FILE   disturbances to train under (default scenarios/training_loads.yaml;
+#   --train-scenario FILE   disturbances to train under (default scenarios/all_channels.yaml;
 #                           "none" trains without)
 #   --seed N                training seed (default: the config's)
 #   --set KEY=VALUE         a change to the training config (repeatable; agent_service train --set)
@@ -76,7 +76,7 @@ require_goals=0
 policy=""
 sets=()
 config=configs/default.yaml
-train_scenario=scenarios/training_loads.yaml
+train_scenario=scenarios/all_channels.yaml
 seed=""
 domain=${ARMTWIN_DOMAIN:-42}
 out=""
@@ -284,17 +284,24 @@ if [[ -z "$policy" ]]; then
   for kv in ${sets[@]+"${sets[@]}"}; do train_args+=(--set "$kv"); done
   if [[ $quick -eq 1 ]]; then
     # A smoke run: the whole pipeline, not a trained policy.
-    train_args+=(--set stage1.max_episodes=40 --set stage2.max_episodes=2 --set stage2.evaluate_every=1)
+    # One check per round rather than one per delay (the default checks on
+    # time, half and a whole period late).
+    train_args+=(--set stage1.max_episodes=40 --set stage2.max_episodes=2 --set stage2.evaluate_every=1
+                 --set "stage1.check_command_delays=[]" --set "stage2.check_command_delays=[]")
   fi
   if [[ "$train_scenario" != none ]]; then
+    # Every one of the scenario's loads, before the first reset: a training
+    # that began with only some of them would not be the in-process one.
+    loads=$("$bin/disturbance_service" --scenario "$train_scenario" --check) \
+      || die "--train-scenario: $train_scenario is not a scenario disturbance_service can publish"
     if [[ $external -eq 0 ]]; then
       service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twins "$fleet_csv" \
         --domain "$domain"
-      await_twin train 1 disturbance_service
+      await_twin train "$loads" disturbance_service
     else
-      await_twin train 1 ""
+      await_twin train "$loads" ""
     fi
-    train_args+=(--wait-disturbances 1)
+    train_args+=(--wait-disturbances "$loads")
   else
     await_twin train 0 ""
   fi

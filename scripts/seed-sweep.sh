@@ -10,8 +10,9 @@
 #   in-process (the default): `agent_service train --config CONFIG --seed S
 #     --scenario FILE --in-process --out OUT/seed-S/train`, then `agent_service
 #     evaluate --suite paper --policy P --in-process --out OUT/seed-S/suite`,
-#     P the run's best.ckpt if it has one, else its policy.ckpt; the output
-#     of both in OUT/seed-S/log.txt;
+#     P the run's best.ckpt if it has one, else its policy.ckpt, and the
+#     envelope and late suites the same way into OUT/seed-S/envelope and
+#     OUT/seed-S/late (as run.sh does); the output of all in OUT/seed-S/log.txt;
 #   --dds: `scripts/run.sh --no-install --no-build --config CONFIG --seed S
 #     --train-scenario FILE --out OUT/seed-S --domain D`: twin_service,
 #     disturbance_service and agent_service as processes on DDS domain D
@@ -26,13 +27,14 @@
 #
 # Options (anywhere after CONFIG):
 #   --out DIR          output directory (default runs/sweep-CONFIG-YYYYmmdd-HHMMSS, CONFIG's base name)
-#   --scenario FILE    disturbances to train under (default scenarios/training_loads.yaml; "none": calm)
+#   --scenario FILE    disturbances to train under (default scenarios/all_channels.yaml; "none": calm)
 #   --dds              train and evaluate over DDS, through scripts/run.sh
 #   --set KEY=VALUE    a change to the config for training (repeatable; agent_service train --set)
 #   --jobs N           seeds trained and evaluated at once (default 1)
 #   --domain N         DDS domain id of the first seed; the i-th seed (from 0) uses N + i (default 200).
 #                      In-process runs use it too (agent_service publishes training metrics on it)
 #   --build-dir DIR    where the built executables are (default build; BUILD/bin)
+#   --envelope-count N scenarios of each seed's envelope suite (default 64, at its held-out seed)
 #
 # It exits non-zero, naming the seed and its log, if any seed fails (the
 # table is still written from the others); on Ctrl-C it stops every seed.
@@ -47,12 +49,13 @@ need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value"; }
 config=""
 seeds=()
 out=""
-scenario=scenarios/training_loads.yaml
+scenario=scenarios/all_channels.yaml
 dds=0
 sets=()
 jobs=1
 domain=200
 build_dir=build
+envelope_count=64
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --out) need_value "$@"; out=$2; shift ;;
@@ -62,6 +65,7 @@ while [[ $# -gt 0 ]]; do
     --jobs) need_value "$@"; jobs=$2; shift ;;
     --domain) need_value "$@"; domain=$2; shift ;;
     --build-dir) need_value "$@"; build_dir=$2; shift ;;
+    --envelope-count) need_value "$@"; envelope_count=$2; shift ;;
     -h|--help) sed -n '2,/^set -euo pipefail$/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     -*) die "unknown option '$1' (see --help)" ;;
     *) if [[ -z "$config" ]]; then config=$1; else seeds+=("$1"); fi ;;
@@ -81,6 +85,8 @@ done
 [[ "$scenario" == none || -f "$scenario" ]] || die "--scenario: no file '$scenario'"
 [[ "$jobs" =~ ^[0-9]+$ && "$jobs" -ge 1 ]] || die "--jobs must be a whole number >= 1, got '$jobs'"
 [[ "$domain" =~ ^[0-9]+$ ]] || die "--domain must be a DDS domain id, got '$domain'"
+[[ "$envelope_count" =~ ^[0-9]+$ && "$envelope_count" -ge 1 ]] \
+  || die "--envelope-count must be a whole number >= 1, got '$envelope_count'"
 (( domain + ${#seeds[@]} - 1 <= 232 )) || die "--domain $domain + ${#seeds[@]} seeds goes past DDS domain id 232"
 bin=$build_dir/bin
 needed=(agent_service)
@@ -109,17 +115,25 @@ seed_in_process() {
   t0=$(date +%s)
   "$bin/agent_service" "${train_args[@]}" || return $?
   t1=$(date +%s)
-  "$bin/agent_service" evaluate --suite paper --policy "$(policy_of "$dir/train")" --in-process --domain "$dom" \
+  local policy
+  policy=$(policy_of "$dir/train")
+  "$bin/agent_service" evaluate --suite paper --policy "$policy" --in-process --domain "$dom" \
     --out "$dir/suite" || return $?
+  # The envelope (at its held-out defaults) and late suites beside it, as
+  # run.sh runs them: agent_service sweep judges their goals too.
+  "$bin/agent_service" evaluate --suite envelope --count "$envelope_count" --policy "$policy" --in-process \
+    --domain "$dom" --out "$dir/envelope" || return $?
+  "$bin/agent_service" evaluate --suite late --policy "$policy" --in-process --domain "$dom" \
+    --out "$dir/late" || return $?
   t2=$(date +%s)
-  echo "seed-sweep.sh: seed $seed: training $((t1 - t0)) s, suite $((t2 - t1)) s"
+  echo "seed-sweep.sh: seed $seed: training $((t1 - t0)) s, the paper, envelope and late suites $((t2 - t1)) s"
 }
 
 # The same through run.sh, over DDS on domain $2.
 seed_dds() {
   local seed=$1 dom=$2 dir=$out/seed-$1 t0
   local args=(--no-install --no-build --build-dir "$build_dir" --config "$config" --seed "$seed"
-              --train-scenario "$scenario" --out "$dir" --domain "$dom")
+              --train-scenario "$scenario" --out "$dir" --domain "$dom" --envelope-count "$envelope_count")
   local kv
   for kv in ${sets[@]+"${sets[@]}"}; do args+=(--set "$kv"); done
   t0=$(date +%s)

@@ -7,7 +7,7 @@
 # the lateness input tells it which of the two it is in.
 # Trained with (seed 1):
 #   agent_service train --config configs/explore/late_calm.yaml --in-process \
-#     --scenario scenarios/explore/all_channels.yaml --out runs/late_calm
+#     --scenario scenarios/all_channels.yaml --out runs/late_calm
 # Evaluated with:
 #   agent_service evaluate --policy runs/late_calm/policy.ckpt --trajectory helix3d \
 #     --in-process --command-delay D --out runs/eval_D

@@ -7,7 +7,7 @@
 # before either pair had learned anything), 20 k env steps in 2500 episodes.
 # Trained with:
 #   agent_service train --config configs/explore/yaw_delay.yaml --in-process \
-#     --scenario scenarios/explore/all_channels.yaml --out runs/yaw_delay
+#     --scenario scenarios/all_channels.yaml --out runs/yaw_delay
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -4,7 +4,7 @@
 # in 2.5 ms steps over its first 1500 episodes (command_delay_ramp).
 # Trained with (seed 1, 3.5 M env steps):
 #   agent_service train --config configs/explore/yaw_delay_ramp.yaml --in-process \
-#     --scenario scenarios/explore/all_channels.yaml --out runs/yaw_delay_ramp
+#     --scenario scenarios/all_channels.yaml --out runs/yaw_delay_ramp
 # Evaluated with:
 #   agent_service evaluate --policy runs/yaw_delay_ramp/policy.ckpt --trajectory helix3d \
 #     --in-process --command-delay D --out runs/eval_D

@@ -1,6 +1,6 @@
 # Exploration (docs/envelope.md, docs/experiments.md "Loads about the base
 # axis"): configs/default.yaml with a yaw that can hold a load, trained on
-# every channel of the envelope at once (scenarios/explore/all_channels.yaml):
+# every channel of the envelope at once (scenarios/all_channels.yaml):
 #   1. joint mode: both pairs from the first episode (sequential training's
 #      stage 1 trains the pitch pair with the yaw idle, and a load about the
 #      base axis spins an idle yaw in a few steps);
@@ -12,7 +12,7 @@
 #      are a few steps long, until the yaw holds).
 # Trained with:
 #   agent_service train --config configs/explore/yaw_envelope.yaml --in-process \
-#     --scenario scenarios/explore/all_channels.yaml --out runs/yaw_envelope
+#     --scenario scenarios/all_channels.yaml --out runs/yaw_envelope
 seed: 1
 mode: joint
 checkpoint_every: 50

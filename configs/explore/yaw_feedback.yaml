@@ -8,7 +8,7 @@
 # loads.
 # Trained with (seed 1):
 #   agent_service train --config configs/explore/yaw_feedback.yaml --in-process \
-#     --scenario scenarios/explore/all_channels.yaml --out runs/yaw_feedback
+#     --scenario scenarios/all_channels.yaml --out runs/yaw_feedback
 # Evaluated with:
 #   agent_service evaluate --policy runs/yaw_feedback/policy.ckpt --trajectory helix3d \
 #     --in-process --command-delay D --out runs/eval_D

@@ -4,7 +4,7 @@
 # before fell off at exactly one period, its state the same at 0 and
 # 10 ms late. Not trained yet.
 #   agent_service train --config configs/explore/yaw_lateness.yaml --in-process \
-#     --scenario scenarios/explore/all_channels.yaml --out runs/yaw_lateness
+#     --scenario scenarios/all_channels.yaml --out runs/yaw_lateness
 seed: 1
 mode: sequential
 checkpoint_every: 50

@@ -3,11 +3,13 @@
 // available (a twin that starts later still receives them) until stopped.
 //   disturbance_service --scenario FILE.yaml [--twin arm0 | --twins arm0,arm1,...] [--domain N] [--config FILE]
 //                       [--security DIR]
+//   disturbance_service --scenario FILE.yaml --check   (prints its count; no DDS)
 // Secured, it joins as the injector role, which publishes disturbances only:
 // it then publishes no status of its own.
 
 #include <chrono>
 #include <exception>
+#include <iostream>
 #include <optional>
 #include <string>
 #include <thread>
@@ -41,6 +43,9 @@ int main(int argc, char** argv) {
   std::string security_dir;
   app.add_option("--security", security_dir,
                  "DDS Security directory (scripts/make-pki.sh; default $ARMTWIN_SECURITY): join as the injector role");
+  bool check = false;
+  app.add_flag("--check", check,
+               "only read and check the scenario, print how many disturbances each twin gets, and exit (no DDS)");
   if (const auto code = services::ParseCommandLine(app, argc, argv)) return *code;
   spdlog::set_pattern("[%H:%M:%S.%e] [disturbance_service] [%l] %v");
   try {
@@ -49,6 +54,10 @@ int main(int argc, char** argv) {
     for (const std::string& id : twins) sim::CheckId(id, twins.size() > 1 ? "--twins" : "--twin");
     const sim::ArmModel model = config_path.empty() ? sim::ArmModel{} : sim::LoadArmModel(config_path);
     const auto scenario = sim::LoadScenario(scenario_path, model.max_disturbance);
+    if (check) {
+      std::cout << scenario.size() << "\n";
+      return 0;
+    }
     services::InstallStopSignals();
     services::Participant participant(domain, "disturbance_service:" + twins.front());
     services::DisturbanceWriter writer(participant);

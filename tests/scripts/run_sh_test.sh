@@ -101,11 +101,16 @@ case_quick() {
   [[ $(episodes "$out/train/metrics.csv") -ge 40 ]] || fail "train/metrics.csv has too few episodes"
   local s=$out/status/train.txt
   [[ "$(status_field "$s" mode)" == lockstep ]] || fail "no lockstep twin status when training started: $(cat "$s" 2>&1)"
-  [[ "$(status_field "$s" active)" == 1 && "$(status_field "$s" accepted)" == 1 ]] \
-    || fail "the twin did not hold the loads when training started: $(cat "$s" 2>&1)"
-  [[ "$(status_field "$s" last)" == training_loads ]] || fail "the twin's disturbance is not 'training_loads': $(cat "$s")"
+  # scenarios/all_channels.yaml: tip_wrench and joint_load, both held
+  # (run.sh waits for every one), in either order.
+  [[ "$(status_field "$s" active)" == 2 && "$(status_field "$s" accepted)" == 2 ]] \
+    || fail "the twin did not hold both loads when training started: $(cat "$s" 2>&1)"
+  [[ "$(status_field "$s" last)" =~ ^(tip_wrench|joint_load)$ ]] \
+    || fail "the twin's last disturbance is not one of all_channels.yaml's: $(cat "$s")"
   s=$out/status/suite.txt
-  [[ "$(status_field "$s" active)" == 0 && "$(status_field "$s" accepted)" == 2 && "$(status_field "$s" rejected)" == 0 \
+  # (the training's own envelope draws, published with its resets, are
+  # counted as accepted too: at least the scenario's two and the cancel).
+  [[ "$(status_field "$s" active)" == 0 && "$(status_field "$s" accepted)" -ge 3 && "$(status_field "$s" rejected)" == 0 \
      && "$(status_field "$s" last)" == "*" ]] || fail "the loads were not cancelled before the suite: $(cat "$s" 2>&1)"
   grep -q '"environment": "DDS twin' "$out/suite/suite.json" || fail "the suite did not run over DDS"
   # Every result file the run wrote is what its schema says.
@@ -171,7 +176,7 @@ print(" ".join(t["id"] for t in json.load(urllib.request.urlopen(sys.argv[1], ti
   grep -q "^run.sh: view: http://127.0.0.1:$port/ " "$log" || fail "run.sh --view did not print the view's address"
   for twin in arm0 arm1 arm2; do
     s=$out/status/train.txt
-    [[ "$(status_field "$s" active "$twin ")" == 1 && "$(status_field "$s" last "$twin ")" == training_loads ]] \
+    [[ "$(status_field "$s" active "$twin ")" == 2 && "$(status_field "$s" last "$twin ")" =~ ^(tip_wrench|joint_load)$ ]] \
       || fail "twin $twin did not hold the loads when training started: $(cat "$s" 2>&1)"
     s=$out/status/suite.txt
     [[ "$(status_field "$s" active "$twin ")" == 0 && "$(status_field "$s" last "$twin ")" == "*" ]] \

@@ -37,12 +37,14 @@ out=$work/sweep
 log=$work/sweep.log
 rc=0
 "$root/scripts/seed-sweep.sh" "$root/configs/smoke.yaml" 5 6 --jobs 2 --domain 125 --build-dir "$build_dir" \
-  --set stage2.points=400 --out "$out" >"$log" 2>&1 || rc=$?
+  --set stage2.points=400 --envelope-count 1 --out "$out" >"$log" 2>&1 || rc=$?
 [[ $rc -eq 0 ]] || { fail "seed-sweep.sh exited $rc"; tail -n 40 "$log" >&2; }
 grep -q "^# Seed sweep: 2 seeds$" "$log" || fail "sweep.md was not printed"
 grep -q "^seed-sweep.sh: 2 seed(s) in .* s; table: $out/sweep.md" "$log" || fail "no closing line naming the table"
 for s in 5 6; do
   [[ -s "$out/seed-$s/suite/goals.json" ]] || fail "seed $s: no suite/goals.json"
+  [[ -s "$out/seed-$s/late/goals.json" ]] || fail "seed $s: no late/goals.json (the late suite)"
+  grep -q '"scenarios": 1,' "$out/seed-$s/envelope/envelope.json" || fail "seed $s: no envelope suite of 1 scenario"
   [[ -s "$out/seed-$s/train/stages.json" ]] || fail "seed $s: no train/stages.json"
   grep -q "points: 400" "$out/seed-$s/train/config.yaml" || fail "seed $s: --set did not reach training"
   grep -q "^seed: $s$" "$out/seed-$s/train/config.yaml" || fail "seed $s: trained with another seed"
@@ -68,7 +70,17 @@ def check(ok, what):
 names = [s["name"] for s in sweep["seeds"]]
 check(names == ["seed 5", "seed 6"], f"seeds {names}")
 check([s["seed"] for s in sweep["seeds"]] == [5, 6], "seed numbers")
-goals = {5: json.load(open(out / "seed-5/suite/goals.json")), 6: json.load(open(out / "seed-6/suite/goals.json"))}
+# Each seed's goals: the paper suite's, then the envelope's, then the late suite's.
+def seed_goals(seed):
+    paper = json.load(open(out / f"seed-{seed}/suite/goals.json"))["goals"]
+    envelope = json.load(open(out / f"seed-{seed}/envelope/envelope.json"))["goals"]
+    late = json.load(open(out / f"seed-{seed}/late/goals.json"))["goals"]
+    return {"goals": paper + envelope + late}
+
+
+goals = {5: seed_goals(5), 6: seed_goals(6)}
+check(any(g["id"].startswith("envelope_") for g in goals[5]["goals"]), "no envelope goal")
+check(any(g["id"].startswith("late_") for g in goals[5]["goals"]), "no late goal")
 suites = {5: json.load(open(out / "seed-5/suite/suite.json")), 6: json.load(open(out / "seed-6/suite/suite.json"))}
 
 
@@ -115,7 +127,7 @@ for i, row in enumerate(sweep["goals"]):
     met = sum(1 for s in (5, 6) if goals[s]["goals"][i]["met"])
     check(row["met"] == met and row["of"] == 2, f"{gid}: met {row['met']} of {row['of']}, expected {met} of 2")
 
-all_met = sum(1 for s in (5, 6) if goals[s]["all_met"])
+all_met = sum(1 for s in (5, 6) if all(g["met"] for g in goals[s]["goals"]))
 check(sweep["all_goals"] == {"met": all_met, "of": 2}, f"all goals {sweep['all_goals']}")
 # The median seed of two: the better, by goals met, then helix3d RMSE, then name.
 key = {s: (-sum(g["met"] for g in goals[s]["goals"]), goals[s]["goals"][0]["value"], f"seed {s}") for s in (5, 6)}

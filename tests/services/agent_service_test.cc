@@ -772,15 +772,16 @@ TEST(AgentServiceTest, ACommandDelayOverDdsIsTheInProcessOne) {
 namespace armtwin::testing {
 namespace {
 
-// The envelope suite: the shipped default, whose yaw is bounded at 0.02
-// N*m, cannot hold loads about the base axis and misses the envelope's
+// The envelope suite: a policy trained under tip torques about x and y
+// only (models/tip-xy-s5.ckpt), whose yaw is bounded at 0.02 N*m, cannot
+// hold loads about the base axis and misses the envelope's
 // goals where PID+g holds them; over a DDS twin the suite is the
 // in-process one, row for row and trace for trace (scenario 2 of the seed
 // holds two loads at once, which the twin may take in either order).
 TEST(AgentServiceTest, TheEnvelopeSuiteFailsAPolicyWithoutLoadAuthorityAndIsTheSameOverDds) {
   const std::string dir = TestDir();
   std::string out;
-  const std::string policy = std::string(ARMTWIN_SOURCE_DIR) + "/models/default.ckpt";
+  const std::string policy = std::string(ARMTWIN_SOURCE_DIR) + "/models/tip-xy-s5.ckpt";
   const std::vector<std::string> base = {"evaluate", "--suite", "envelope", "--count", "3", "--seed", "42",
                                          "--policy", policy,     "--domain", "145"};
   std::vector<std::string> local = base, dds = base;

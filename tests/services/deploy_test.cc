@@ -44,7 +44,9 @@ std::vector<double> Column(const std::string& out, const std::string& name) {
 
 TEST(DeployTest, TracksAsInLockstepAndLosesAccuracyWhenTheAgentIsSlow) {
   const std::string dir = TestDir();
-  const std::string policy = Source("models/default.ckpt");
+  // A policy trained without delays: a period late costs it many times its
+  // RMSE (the default, trained with them, loses less).
+  const std::string policy = Source("models/tip-xy-s5.ckpt");
   const std::string scenario = Source("scenarios/fig8_constant.yaml");
   Process lockstep("twin_service", {"--domain", std::to_string(kDomain), "--twin", "lockstep"},
                    dir + "/lockstep_twin.log");

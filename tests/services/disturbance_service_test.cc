@@ -160,7 +160,34 @@ TEST(DisturbanceServiceTest, MalformedScenarioNamesTheEntryAndKey) {
                                         dir + "/run.log", &out),
               1);
     EXPECT_NE(out.find(c.needle), std::string::npos) << out;
+    // --check refuses it the same way.
+    EXPECT_EQ(armtwin::testing::RunTool("disturbance_service", {"--scenario", path, "--check"}, dir + "/check.log", &out),
+              1);
+    EXPECT_NE(out.find(c.needle), std::string::npos) << out;
   }
+}
+
+// --check prints how many disturbances each twin gets (what run.sh waits
+// for before the first reset), and nothing else.
+TEST(DisturbanceServiceTest, CheckCountsTheScenario) {
+  const std::string dir = TestDir();
+  std::string out;
+  ASSERT_EQ(armtwin::testing::RunTool("disturbance_service",
+                                      {"--scenario", std::string(ARMTWIN_SOURCE_DIR) + "/scenarios/all_channels.yaml", "--check"},
+                                      dir + "/check.log", &out),
+            0)
+      << out;
+  EXPECT_EQ(out, "2\n");
+  const std::string three = dir + "/three.yaml";
+  std::ofstream(three) << "disturbances:\n"
+                          "  - {id: a, kind: joint_torque, values: [0, 0.1, 0]}\n"
+                          "  - {id: b, kind: joint_torque, values: [0, 0.1, 0]}\n"
+                          "  - {id: c, kind: ee_wrench, values: [0, 0, 0.5, 0, 0, 0]}\n";
+  ASSERT_EQ(armtwin::testing::RunTool("disturbance_service", {"--scenario", three, "--check"},
+                                      dir + "/three.log", &out),
+            0)
+      << out;
+  EXPECT_EQ(out, "3\n");
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-# Exploration (the load envelope, docs/envelope.md): training loads on
+# The default's training loads (configs/default.yaml, docs/envelope.md): on
 # every channel at once, piecewise constant and random, from the first
 # step, fresh every episode: a tip wrench (force components within
 # +-0.8 N, torque components within +-0.3 N*m, held 1 s) and joint torques
