@@ -292,16 +292,16 @@ if [[ -z "$policy" ]]; then
   if [[ "$train_scenario" != none ]]; then
     # Every one of the scenario's loads, before the first reset: a training
     # that began with only some of them would not be the in-process one.
-    loads=$("$bin/disturbance_service" --scenario "$train_scenario" --check) \
+    train_loads=$("$bin/disturbance_service" --scenario "$train_scenario" --check) \
       || die "--train-scenario: $train_scenario is not a scenario disturbance_service can publish"
     if [[ $external -eq 0 ]]; then
       service disturbance_service "$bin/disturbance_service" --scenario "$train_scenario" --twins "$fleet_csv" \
         --domain "$domain"
-      await_twin train "$loads" disturbance_service
+      await_twin train "$train_loads" disturbance_service
     else
-      await_twin train "$loads" ""
+      await_twin train "$train_loads" ""
     fi
-    train_args+=(--wait-disturbances "$loads")
+    train_args+=(--wait-disturbances "$train_loads")
   else
     await_twin train 0 ""
   fi
