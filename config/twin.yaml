@@ -25,6 +25,12 @@ arm:
 twin:
   control_period: 0.01                 # s, one trajectory point a period
   ode_step: 0.00025                    # s, must divide control_period
+  # s each command acts late (0 to two control periods, a multiple of ode_step)
+  command_delay: 0.0
+  # The arm starts at rest, held against gravity and the loads acting at
+  # step 0 until the first command acts (the reset's applied_torque); false:
+  # no torque before the first command.
+  start_held: true
   # Realtime mode (twin_service --mode realtime): how the process keeps
   # time. The first three are asked of Linux at start-up, and the log says
   # what was granted and what refused (docs/deploy.md).

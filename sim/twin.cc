@@ -92,6 +92,14 @@ void ArmTwin::Reset(const Vector3& q, const Vector3& qd) {
   previous_[0] = previous_[1] = Vector3::Zero();
 }
 
+void ArmTwin::HoldStart(const Vector3& torque) {
+  if (state_.step != 0) throw std::logic_error("HoldStart after a step: only a reset's state is held");
+  RequireFinite(torque, "start holding torque");
+  const Vector3 held = torque.cwiseMax(-model_.torque_limit).cwiseMin(model_.torque_limit);
+  previous_[0] = previous_[1] = held;
+  state_.applied_torque = held;
+}
+
 TwinState ArmTwin::Step(const TwinInput& input) {
   RequireFinite(input.torque, "commanded torque");
   RequireFinite(input.joint_disturbance, "joint disturbance");

@@ -66,10 +66,21 @@ struct TwinConfig {
   /// How late a command starts to act, s: from 0 (at once, the default) to
   /// two control periods, a multiple of ode_step. In lockstep the command
   /// answering state k acts from command_delay after state k, and the one
-  /// before it acts until then (after a reset: no torque). A delay of one
+  /// before it acts until then (after a reset: the torque holding the
+  /// start, start_held). A delay of one
   /// period is an agent one period late, as a real arm behind a network or
   /// a slow computer is; the realtime deployment measures the real one.
   double command_delay = 0.0;
+  /// The arm starts held: at rest at the reset's pose against gravity and
+  /// the loads acting at step 0, by the torque that balances them (within
+  /// ±τmax), as a real arm is held by its brake or its previous controller
+  /// when a new one takes over. That torque is the reset state's
+  /// applied_torque, and it acts until the first command does: for
+  /// command_delay in lockstep, and in realtime until a command arrives. A
+  /// load acting at step 0 is one the arm already carries; one that starts
+  /// later arrives as a step. false: no torque before the first command
+  /// (applied_torque zero at a reset), the arm falling for the delay.
+  bool start_held = true;
   /// The realtime loop's settings (realtime mode; twin_service only).
   RealtimeSettings realtime;
 
@@ -91,6 +102,7 @@ struct TwinConfig {
     const std::string two = util::ShowValue(2.0 * control_period);
     a->Visit("command_delay", &command_delay,
              util::Range::Closed(0.0, 2.0 * control_period, "s").Says("in [0, 2 control periods = " + two + "]"));
+    a->Visit("start_held", &start_held);
     a->Section("realtime", &realtime);
   }
 };
@@ -124,8 +136,10 @@ struct TwinInput {
 ///
 /// What is measured: step, t, q, qd and p_WE always. qdd, applied_torque
 /// and disturbance_torque describe the last control period, so right after
-/// a reset (step 0) there is none: they are zero and HasLastPeriod() is
-/// false. A controller or observer that uses them must check it.
+/// a reset (step 0) there is none: qdd and disturbance_torque are zero,
+/// applied_torque is the torque holding the start (TwinConfig::start_held;
+/// zero without it), and HasLastPeriod() is false. A controller or
+/// observer that uses them must check it.
 /// What a twin on DDS says of the command a period applied (JointState's
 /// command_* fields, docs/deploy.md); a twin in-process leaves the defaults.
 struct CommandTiming {
@@ -154,7 +168,8 @@ struct TwinState {
   Vector3 p_WE = Vector3::Zero();
   /// Actuator torque applied during the last period, after saturation, in
   /// N·m: the commanded one, or with a command delay the mean over the
-  /// period of the ones that acted in it. (dim 3)
+  /// period of the ones that acted in it; at step 0 the torque holding the
+  /// start (TwinConfig::start_held). (dim 3)
   Vector3 applied_torque = Vector3::Zero();
   /// The last period's external disturbance expressed as joint torque,
   /// τ_d + Jᵀ(q) w at the period's start, in N·m. (dim 3)
@@ -194,6 +209,13 @@ class ArmTwin {
   ///   unchanged then.
   void Reset(const Vector3& q, const Vector3& qd);
 
+  /// At step 0 only (after Reset, before any Step): `torque` (saturated to
+  /// ±τmax) has held the arm so far, and acts until the first command does
+  /// (TwinConfig::start_held). It becomes the state's applied_torque.
+  /// @throws std::logic_error after a step; std::invalid_argument on a
+  ///   non-finite value.
+  void HoldStart(const Vector3& torque);
+
   /// Advances one control period under `input`, the commanded torque
   /// saturated to ±τmax (and, with a command delay, acting from
   /// command_delay into the period on; TwinConfig::command_delay).
@@ -230,7 +252,7 @@ class ArmTwin {
   TwinConfig config_;
   TwinState state_;
   // The saturated commands of the last two periods (most recent first),
-  // for a command delay; zero after a reset.
+  // for a command delay; after a reset, the torque holding the start.
   Vector3 previous_[2] = {Vector3::Zero(), Vector3::Zero()};
 };
 

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/arm_dynamics.h"
+#include "sim/arm_kinematics.h"
 #include "sim/id.h"
 #include "util/schema.h"
 
@@ -124,6 +126,14 @@ void TwinSession::HeldChanged() {
     if (std::find(undisturbed_except_.begin(), undisturbed_except_.end(), id) != undisturbed_except_.end()) {
       acting_when_undisturbed_.push_back(held.profile);
     }
+  }
+  // Until the first step, the start is held against what acts at step 0,
+  // whatever came first, the reset or the load (TwinConfig::start_held).
+  if (has_episode_ && state().step == 0 && config().start_held) {
+    const DisturbanceSum d = DisturbanceAt(0);
+    const Vector3& q0 = state().q;
+    twin_->HoldStart(GravityTorque(model(), q0) - d.joint_torque -
+                     EndEffectorJacobian(model(), q0).transpose() * d.wrench_WE);
   }
 }
 

@@ -93,7 +93,10 @@ class TwinSession {
 
   /// Starts `start.episode`: builds the arm with the model options and the
   /// period asked for, puts it at (q0, qd0), step 0, and drops the
-  /// disturbances that belonged to the previous episode.
+  /// disturbances that belonged to the previous episode. With
+  /// TwinConfig::start_held the arm is held there against gravity and the
+  /// loads acting at step 0 (the state's applied_torque), and a load held
+  /// or cancelled before the first step updates that torque.
   /// @throws std::invalid_argument for a non-finite or negative period, an
   ///   invalid model option, or an initial state outside the joint limits.
   TwinState Reset(const EpisodeStart& start);

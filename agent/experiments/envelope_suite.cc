@@ -110,6 +110,7 @@ EnvelopeReport RunEnvelopeSuite(const EnvelopeSpec& spec, const std::vector<Envi
   EvaluationSpec probe;
   probe.controller = spec.policy.empty() ? controllers.front() : "policy";
   probe.policy = spec.policy;
+  probe.twin_config_path = spec.twin_config_path;
   const EvaluationTwin twin = TwinOf(probe);
   sim::TrajectoryOptions options;
   options.control_period = twin.config.control_period;
@@ -134,6 +135,7 @@ EnvelopeReport RunEnvelopeSuite(const EnvelopeSpec& spec, const std::vector<Envi
       run.controller = controller;
       run.policy = controller == "policy" ? spec.policy : std::string();
       run.gains_path = controller == "policy" ? std::string() : spec.gains_path;
+      run.twin_config_path = spec.twin_config_path;
       run.trajectory = spec.trajectory;
       run.scenario = file;
       run.command_delay = spec.command_delay;

@@ -50,6 +50,8 @@ struct EnvelopeSpec {
   std::string policy;
   /// The baselines' gains (EvaluationSpec::gains_path).
   std::string gains_path;
+  /// The twin's arm: and twin: sections (EvaluationSpec::twin_config_path).
+  std::string twin_config_path;
   std::optional<double> command_delay;
   std::string out;
 };

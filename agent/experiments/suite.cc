@@ -185,6 +185,7 @@ SuitePlan PlanSuite(const SuiteSpec& spec) {
     run.trajectory = c.trajectory;
     run.mass_scale = c.mass_scale;
     run.command_delay = spec.command_delay;
+    run.twin_config_path = spec.twin_config_path;
     run.label = c.name;
     // A case is judged only under the loads it asks for.
     run.require_calm = true;

@@ -89,6 +89,10 @@ struct SuiteSpec {
   std::string policy;
   /// Gains of the baselines (EvaluationSpec::gains_path).
   std::string gains_path;
+  /// The twin's arm: and twin: sections for every case, in-process
+  /// (EvaluationSpec::twin_config_path); empty: the policy's, else the
+  /// defaults.
+  std::string twin_config_path;
   /// Where the cases' scenario files are; empty: DefaultScenariosDir().
   std::string scenarios_dir;
   /// Only these cases (their names), in the suite's order; empty: all. A

@@ -107,13 +107,16 @@ void TrackingTask::Measure(const sim::TwinState& state) {
 
 void TrackingTask::Begin(const sim::TwinState& state) {
   integral_.setZero();
-  command_.setZero();
-  commands_before_ = {sim::Vector3::Zero(), sim::Vector3::Zero()};
+  // What held the start (sim::TwinConfig::start_held; zero without it)
+  // counts as the last command and the last torque: the increments take
+  // over from it, as a controller taking over without a bump.
+  torque_ = state.applied_torque;
+  command_ = torque_;
+  commands_before_ = {torque_, torque_};
   lateness_ = 0.0;
   commanded_e_.setZero();
   commanded_ed_.setZero();
   qdd_.setZero();
-  torque_.setZero();
   sum_sq_ = max_error_ = 0.0;
   counted_ = 0;
   return1_ = return2_ = 0.0;

@@ -310,7 +310,8 @@ class TrackingTask {
   /// (ActionConfig::feedback_kp).
   const sim::Vector3& commanded_joint_error() const { return commanded_e_; }
   const sim::Vector3& commanded_rate_error() const { return commanded_ed_; }
-  /// The torque applied during the last period (zero before the first),
+  /// The torque applied during the last period (before the first, what
+  /// held the start: sim::TwinConfig::start_held),
   /// N·m: what an incremental action adds to (TrainingConfig::
   /// action_increment). With a command late by a period (a delay, a
   /// realtime deadline missed) it is an older command than the last one,
@@ -319,7 +320,8 @@ class TrackingTask {
   /// command instead took the default policy deployed 6 ms late from 6.5
   /// to 76.6 mm; docs/experiments.md). (dim 3)
   const sim::Vector3& last_torque() const { return torque_; }
-  /// The torque last commanded (RecordCommand; zero before the first), N·m:
+  /// The torque last commanded (RecordCommand; before the first, what held
+  /// the start), N·m:
   /// with last_torque() the part still to act (observation.pending_command).
   const sim::Vector3& last_command() const { return command_; }
   /// The torque just sent to the twin for the period about to start.

@@ -155,6 +155,7 @@ int RunEnvelope(const agent::EvaluationSpec& spec, agent::EnvelopeSpec envelope,
                 const std::vector<agent::EnvironmentProvider*>& twins) {
   envelope.policy = spec.policy;
   envelope.gains_path = spec.gains_path;
+  envelope.twin_config_path = spec.twin_config_path;
   envelope.out = spec.out;
   envelope.command_delay = spec.command_delay;
   if (!spec.trajectory.empty()) envelope.trajectory = spec.trajectory;
@@ -182,6 +183,7 @@ int RunEnvelope(const agent::EvaluationSpec& spec, agent::EnvelopeSpec envelope,
 agent::SuiteSpec SuiteSpecFor(const agent::EvaluationSpec& spec, agent::SuiteSpec suite_spec) {
   suite_spec.policy = spec.policy;
   suite_spec.gains_path = spec.gains_path;
+  suite_spec.twin_config_path = spec.twin_config_path;
   suite_spec.out = spec.out;
   suite_spec.command_delay = spec.command_delay;
   return suite_spec;

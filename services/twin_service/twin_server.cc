@@ -250,7 +250,10 @@ bool TwinServer::AdvanceRealtime() {
   // Fresh when the command held answers the state that begins this period.
   sim::CommandTiming timing = held_command_;
   timing.stale = Driven() && held_command_.step != step;
-  if (!Step(held_torque_)) return false;
+  // Before the first command of an episode the twin goes on applying what
+  // it applied: the torque holding the start (sim::TwinConfig::start_held).
+  const sim::Vector3 torque = held_command_.step < 0 ? session_.state().applied_torque : held_torque_;
+  if (!Step(torque)) return false;
   last_command_ = timing;
   if (timing.stale) ++status_.stale_periods();
   return true;

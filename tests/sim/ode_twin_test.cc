@@ -463,3 +463,43 @@ TEST(OdeTwinTest, ACommandDelayIsCheckedWithItsKeyNamed) {
 
 }  // namespace
 }  // namespace armtwin::sim
+
+namespace armtwin::sim {
+namespace {
+
+// What held the start acts, late by a period, as a command would have: the
+// first delayed period under HoldStart(tau) is a period of tau on time.
+TEST(OdeTwinTest, AHeldStartActsUntilTheFirstCommandDoes) {
+  TwinConfig late;
+  late.command_delay = 0.01;
+  OdeTwin delayed(ArmModel{}, late), on_time;
+  const Vector3 q0(0.2, 0.3, -0.6);
+  delayed.Reset(q0, Vector3::Zero());
+  on_time.Reset(q0, Vector3::Zero());
+  const Vector3 hold(0.01, 0.35, 0.07);
+  delayed.HoldStart(hold);
+  EXPECT_TRUE(CompareMatrices(delayed.state().applied_torque, hold, 0.0));
+  EXPECT_FALSE(delayed.state().HasLastPeriod());
+  TwinInput command;
+  command.torque = Vector3(0.0, 0.9, -0.2);
+  TwinInput held;
+  held.torque = hold;
+  delayed.Step(command);
+  on_time.Step(held);
+  EXPECT_TRUE(CompareMatrices(delayed.state().q, on_time.state().q, 0.0));
+  EXPECT_TRUE(CompareMatrices(delayed.state().applied_torque, hold, 0.0));
+  // Then the first command acts.
+  delayed.Step(held);
+  on_time.Step(command);
+  EXPECT_TRUE(CompareMatrices(delayed.state().qd, on_time.state().qd, 0.0));
+  // Saturated as a command is; only a reset's state can be held.
+  OdeTwin strong;
+  strong.HoldStart(Vector3(0.0, 50.0, -50.0));
+  EXPECT_TRUE(CompareMatrices(strong.state().applied_torque,
+                              Vector3(0.0, strong.model().torque_limit(1), -strong.model().torque_limit(2)), 0.0));
+  EXPECT_THROW(delayed.HoldStart(hold), std::logic_error);
+  EXPECT_THROW(strong.HoldStart(Vector3(0.0, std::nan(""), 0.0)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace armtwin::sim

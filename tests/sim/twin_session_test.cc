@@ -4,6 +4,8 @@
 
 #include <limits>
 
+#include "sim/arm_dynamics.h"
+#include "sim/arm_kinematics.h"
 #include "sim/ode_twin.h"
 #include "test_util.h"
 
@@ -187,6 +189,63 @@ TEST(TwinSessionTest, ACancelAllWinsOverWhatWasPublishedBeforeIt) {
   EXPECT_TRUE(session.Cancel("late"));
   EXPECT_FALSE(session.Cancel("late"));
   EXPECT_EQ(session.held_disturbances(), 1u);
+}
+
+}  // namespace
+}  // namespace armtwin::sim
+
+namespace armtwin::sim {
+namespace {
+
+DisturbanceProfile TipWrench(const Vector6& w) {
+  DisturbanceProfile p;
+  p.target = DisturbanceTarget::kEndEffectorWrench;
+  p.values = w;
+  return p;
+}
+
+// The arm starts held against gravity and what acts at step 0: the reset's
+// applied torque balances them, and one period late (nothing commanded
+// acts yet) the arm stays where it started.
+TEST(TwinSessionTest, TheStartIsHeldAgainstGravityAndTheLoadsAtStepZero) {
+  TwinConfig late;
+  late.command_delay = 0.01;
+  TwinSession session(ArmModel{}, late);
+  Vector6 w;
+  w << 0.3, -0.2, -0.5, 0.1, 0.4, -0.05;
+  ASSERT_TRUE(session.Hold("tip", TipWrench(w)));
+  ASSERT_TRUE(session.Hold("joint", JointPush(0, 0.06)));
+  const EpisodeStart start = StartAt(4);
+  const TwinState s0 = session.Reset(start);
+  const Vector3 expected = GravityTorque(ArmModel{}, start.q0) - Vector3(0.06, 0.0, 0.0) -
+                           EndEffectorJacobian(ArmModel{}, start.q0).transpose() * w;
+  EXPECT_TRUE(CompareMatrices(s0.applied_torque, expected, 1e-12));
+  const TwinState s1 = session.Step(Vector3(0.0, 1.5, -1.0));
+  // The ODE arm's gravity is the model's to rounding: after a period held,
+  // microradians, against 0.1 rad and more unheld (below).
+  EXPECT_LT((s1.q - start.q0).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_TRUE(CompareMatrices(s1.applied_torque, expected, 1e-12));
+
+  // A load held after the reset, before the first step, is held against
+  // too; one cancelled is no longer.
+  session.Reset(start);
+  ASSERT_TRUE(session.Cancel("tip"));
+  EXPECT_TRUE(CompareMatrices(session.state().applied_torque,
+                              GravityTorque(ArmModel{}, start.q0) - Vector3(0.06, 0.0, 0.0), 1e-12));
+  ASSERT_TRUE(session.Hold("tip", TipWrench(w)));
+  EXPECT_TRUE(CompareMatrices(session.state().applied_torque, expected, 1e-12));
+  // A load that starts later is not: it arrives as a step.
+  DisturbanceProfile later = JointPush(1, 0.2);
+  later.start_step = 5;
+  ASSERT_TRUE(session.Hold("later", later));
+  EXPECT_TRUE(CompareMatrices(session.state().applied_torque, expected, 1e-12));
+
+  // Without it the arm falls for the delay (and the reset says no torque).
+  late.start_held = false;
+  TwinSession free(ArmModel{}, late);
+  free.Hold("tip", TipWrench(w));
+  EXPECT_TRUE(CompareMatrices(free.Reset(start).applied_torque, Vector3::Zero(), 0.0));
+  EXPECT_GT((free.Step(Vector3::Zero()).q - start.q0).cwiseAbs().maxCoeff(), 1e-3);
 }
 
 }  // namespace

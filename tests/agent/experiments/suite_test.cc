@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <stdexcept>
 
@@ -95,6 +96,37 @@ TEST(SuiteTest, TheLateSuiteRunsThePaperCasesOnePeriodLate) {
   spec.out = out + "/given";
   RunSuite(spec, twins);
   EXPECT_EQ(ReadSuiteReportFile(spec.out + "/suite.json").cases[0].results.at("pd").episode.position_rmse, late_pd);
+}
+
+// --twin-config reaches every case: a late suite of an arm not held at its
+// start is the single evaluations of that arm, and worse than the held one
+// (PD + gravity on helix3d: the arm falls for the first period).
+TEST(SuiteTest, TheTwinConfigReachesEveryCase) {
+  const std::string out = ::testing::TempDir() + "/suite_twin_config";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  const std::string free_start = out + "/free.yaml";
+  std::ofstream(free_start) << "twin:\n  start_held: false\n";
+  SuiteSpec spec;
+  spec.suite = "late";
+  spec.cases = {"helix3d"};
+  spec.out = out + "/held";
+  InProcessProvider twins;
+  RunSuite(spec, twins);
+  spec.twin_config_path = free_start;
+  spec.out = out + "/free";
+  RunSuite(spec, twins);
+  const auto pd = [](const std::string& dir) {
+    return ReadSuiteReportFile(dir + "/suite.json").cases[0].results.at("pd").episode.position_rmse;
+  };
+  EvaluationSpec one;
+  one.controller = "pd";
+  one.trajectory = "helix3d";
+  one.command_delay = sim::TwinConfig{}.control_period;
+  one.twin_config_path = free_start;
+  one.out = out + "/one";
+  EXPECT_EQ(Evaluate(one, twins).report.position_rmse, pd(out + "/free"));
+  EXPECT_GT(pd(out + "/free"), pd(out + "/held"));
 }
 
 }  // namespace
