@@ -19,6 +19,8 @@
 #      half the on-time ones also hold a fresh draw from the load envelope;
 #   6. the checks run calm, on time, half a period and a period late, and
 #      judge the worst; each stage lasts at least 400 episodes.
+# Every episode starts with the arm held at rest (the twin's
+# twin.start_held): the increments take over from the torque that held it.
 # Its seed sweep, in docs/results.md ("The default agent, on every seed"):
 #   scripts/seed-sweep.sh configs/default.yaml 1 2 3 4 5 --jobs 2
 seed: 1

@@ -425,6 +425,32 @@ TEST(TrackingTaskTest, ThePendingCommandIsWhatWasCommandedLessWhatActed) {
   EXPECT_EQ(TrackingTask(config, traj).actor1_inputs(), (std::vector<int>{0, 1, 2, 3, 4, 5, 8, 9, 10, 11}));
 }
 
+// A held start (sim::TwinConfig::start_held): what held the arm is the
+// last torque and the last command, so the first increment adds to it and
+// nothing is pending.
+TEST(TrackingTaskTest, AHeldStartIsTheLastTorqueAndTheLastCommand) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.load_pair2 = true;
+  config.observation.torque_scale = 0.1;
+  config.observation.pending_command = true;
+  TrackingTask task(config, traj);
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  s.applied_torque = Vector3(0.02, 0.37, 0.06);
+  task.Begin(s);
+  EXPECT_TRUE(testing::CompareMatrices(task.last_torque(), s.applied_torque, 0.0));
+  EXPECT_TRUE(testing::CompareMatrices(task.last_command(), s.applied_torque, 0.0));
+  EXPECT_EQ(task.state1()(10), 0.0f);
+  EXPECT_EQ(task.state1()(11), 0.0f);
+  EXPECT_EQ(task.state2()(5), 0.0f);
+  EXPECT_EQ(task.lateness(), 0.0);
+  // The torque block shows it (0.37 / 0.1 at joint 2).
+  EXPECT_NEAR(task.state1()(6), 3.7, 1e-5);
+}
+
 // load_trend: the load block one period further back, the last change of
 // the torque that acted and the acceleration before the last; the actor
 // sees both (a change is not a torque), and its anchor puts the earlier
