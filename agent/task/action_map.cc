@@ -27,23 +27,39 @@ sim::Vector3 ShapedTorque(const ActionConfig& config, const sim::Vector3& actor_
   return torque;
 }
 
+sim::Vector3 IncrementGain(const ActionConfig& config, double lateness) {
+  sim::Vector3 gain = sim::Vector3::Ones();
+  const double late = std::clamp(lateness, 0.0, 1.0);
+  for (int i = 0; i < 3; ++i) {
+    const double on_time = config.increment(i), a_period_late = config.increment_late(i);
+    if (on_time <= 0.0 || a_period_late <= 0.0) continue;
+    gain(i) = 1.0 + (a_period_late / on_time - 1.0) * late;
+  }
+  return gain;
+}
+
 sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
-                           const sim::Vector3& last_torque) {
+                           const sim::Vector3& last_torque, double lateness) {
   sim::Vector3 torque = ShapedTorque(config, actor_output);
+  const bool scheduled = !config.increment_late.isZero();
+  const sim::Vector3 gain = scheduled ? IncrementGain(config, lateness) : sim::Vector3::Ones();
   for (int i = 0; i < 3; ++i) {
     const double step = config.increment(i);
     if (step <= 0.0) continue;
     const double bound = config.scale(i);
-    torque(i) = std::clamp(last_torque(i) + torque(i), -bound, bound);
+    const double change = scheduled ? gain(i) * torque(i) : torque(i);  // bit for bit without a schedule
+    torque(i) = std::clamp(last_torque(i) + change, -bound, bound);
   }
   return torque;
 }
 
 sim::Vector3 ActionTorque(const ActionConfig& config, const sim::Vector3& actor_output, const sim::Vector3& applied,
                           const sim::Vector3& commanded, const sim::Vector3& commanded_feedback,
-                          const sim::Vector3& feedback) {
-  if (!config.has_feedback()) return CommandTorque(config, actor_output, IncrementBase(config, applied, commanded));
-  const sim::Vector3 actor = CommandTorque(config, actor_output, commanded - commanded_feedback);
+                          const sim::Vector3& feedback, double lateness) {
+  if (!config.has_feedback()) {
+    return CommandTorque(config, actor_output, IncrementBase(config, applied, commanded), lateness);
+  }
+  const sim::Vector3 actor = CommandTorque(config, actor_output, commanded - commanded_feedback, lateness);
   return (actor + feedback).cwiseMax(-config.scale).cwiseMin(config.scale);
 }
 

@@ -41,6 +41,16 @@ struct ActionConfig {
   /// Needs observation.load (the last torque is then in s1), and at joint 1
   /// observation.load_pair2 too (its last torque in s2). (dim 3)
   sim::Vector3 increment = sim::Vector3::Zero();
+  /// Joint i's increment bound a whole period late, where entry i is
+  /// positive (and increment(i) too): the increment's change is scaled by
+  /// 1 + (entry/increment(i) − 1)·min(λ, 1), with λ the lateness the task
+  /// measures (observation.command_lateness, in periods): increment(i) on
+  /// time, this entry a period late or more, linear between. A loop that
+  /// is an integrator on a delay wants less gain the later it acts; the
+  /// lateness is measured from the torques, so this is a gain schedule on
+  /// a measured quantity, not a model. 0 (the default): the same bound at
+  /// every lateness. (dim 3)
+  sim::Vector3 increment_late = sim::Vector3::Zero();
   /// Training episodes also end, as the owning pair's terminal state, when
   /// joint i's tracking error |θd − θ| exceeds entry i (rad); 0: that joint
   /// ends them only at its limits. Early termination keeps the replay buffer
@@ -73,6 +83,7 @@ struct ActionConfig {
     a->Visit("action_scale", &scale, Range::Above(0.0, "N*m"));
     a->Visit("action_linear_fraction", &linear_fraction, Range::OpenClosed(0.0, 1.0));
     a->Visit("action_increment", &increment, Range::AtLeast(0.0, "N*m"));
+    a->Visit("action_increment_late", &increment_late, Range::AtLeast(0.0, "N*m"));
     a->Visit("termination_error", &termination_error, Range::AtLeast(0.0, "rad"));
     a->Visit("action_increment_base", &increment_base, Range::Closed(0.0, 1.0));
     a->Visit("feedback_kp", &feedback_kp, Range::AtLeast(0.0, "N*m/rad"));
@@ -89,12 +100,17 @@ sim::Vector3 ActorScale(const ActionConfig& config);
 /// (N·m), or at the joints of config.increment the torque's change.
 sim::Vector3 ShapedTorque(const ActionConfig& config, const sim::Vector3& actor_output);
 
+/// The factor per joint on the increment's change at lateness `lateness`
+/// (periods; ActionConfig::increment_late): 1 where increment_late is 0.
+sim::Vector3 IncrementGain(const ActionConfig& config, double lateness);
+
 /// The torque (N·m) to command for the actors' outputs (joint order), given
 /// the torque applied during the last period: at the joints of
-/// config.increment, the last torque plus ShapedTorque()'s change, held
-/// within ±scale; at the others, ShapedTorque().
+/// config.increment, the last torque plus ShapedTorque()'s change (times
+/// IncrementGain() at `lateness`), held within ±scale; at the others,
+/// ShapedTorque().
 sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
-                           const sim::Vector3& last_torque);
+                           const sim::Vector3& last_torque, double lateness = 0.0);
 
 /// The torque the increments add to (ActionConfig::increment_base), from
 /// the torque that acted during the last period and the last command.
@@ -113,10 +129,11 @@ inline sim::Vector3 Feedback(const ActionConfig& config, const sim::Vector3& e, 
 /// IncrementBase (`applied`, `commanded`), bit for bit, without a feedback;
 /// with one, CommandTorque on the actor's last part (`commanded` less
 /// `commanded_feedback`, the feedback it carried) plus `feedback`, held
-/// within ±scale.
+/// within ±scale. `lateness`: the measured lateness the increments'
+/// gain follows (IncrementGain()).
 sim::Vector3 ActionTorque(const ActionConfig& config, const sim::Vector3& actor_output, const sim::Vector3& applied,
                           const sim::Vector3& commanded, const sim::Vector3& commanded_feedback,
-                          const sim::Vector3& feedback);
+                          const sim::Vector3& feedback, double lateness = 0.0);
 
 /// The first joint whose tracking error (rad, dim 3) is beyond
 /// config.termination_error, as a training episode's terminal state.

@@ -61,6 +61,18 @@ void Validate(const TrainingConfig& c) {
                                   " delays, got " + std::to_string(stage->check_command_delays.size()));
     }
   }
+  for (int i = 0; i < 3; ++i) {
+    if (c.action.increment_late(i) <= 0.0) continue;
+    if (c.action.increment(i) <= 0.0) {
+      throw std::invalid_argument("task.action_increment_late[" + std::to_string(i) +
+                                  "] > 0 needs task.action_increment[" + std::to_string(i) +
+                                  "] > 0 (it scales that joint's increment)");
+    }
+    if (!c.task.observation.command_lateness) {
+      throw std::invalid_argument("task.action_increment_late[" + std::to_string(i) +
+                                  "] > 0 needs task.observation.command_lateness: true (the lateness it follows)");
+    }
+  }
   for (int i = 1; i < 3; ++i) {
     if (c.action.increment(i) <= 0.0) continue;
     if (!c.task.observation.load) {
@@ -77,7 +89,7 @@ namespace {
 sim::Vector3 TaskTorque(const ActionConfig& config, const sim::Vector3& output, const TrackingTask& task) {
   return ActionTorque(config, output, task.last_torque(), task.last_command(),
                       Feedback(config, task.commanded_joint_error(), task.commanded_rate_error()),
-                      Feedback(config, task.joint_error(), task.rate_error()));
+                      Feedback(config, task.joint_error(), task.rate_error()), task.lateness());
 }
 
 std::vector<FleetTwin> CheckedTwins(std::vector<FleetTwin> twins) {

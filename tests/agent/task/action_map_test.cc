@@ -55,6 +55,39 @@ TEST(ActionMapTest, IncrementalActionsChangeTheLastTorqueWithinTheBound) {
   EXPECT_NEAR(CommandTorque(cubic, sim::Vector3(0.0, 0.3, 0.0), last)(1), 0.7, 1e-12);  // the whole step at the bound
 }
 
+TEST(ActionMapTest, ALateCommandGetsTheLateIncrementAndOnTimeTheUsualOne) {
+  ActionConfig c;
+  c.scale = sim::Vector3(1.0, 1.5, 1.2);
+  c.increment = sim::Vector3(0.5, 1.2, 1.2);
+  c.increment_late = sim::Vector3(0.0, 0.0, 0.4);
+  // The elbow's gain goes from 1 on time to 0.4/1.2 a period late, linearly,
+  // and stays there beyond; the other joints keep theirs.
+  EXPECT_TRUE(testing::CompareMatrices(IncrementGain(c, 0.0), sim::Vector3::Ones(), 0.0));
+  EXPECT_NEAR(IncrementGain(c, 0.5)(2), (1.0 + 1.0 / 3.0) / 2.0, 1e-12);
+  EXPECT_NEAR(IncrementGain(c, 1.0)(2), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(IncrementGain(c, 1.7)(2), 1.0 / 3.0, 1e-12);
+  EXPECT_EQ(IncrementGain(c, 1.0)(1), 1.0);
+  const sim::Vector3 last(0.1, 0.4, -0.3), out(0.05, 0.25, 0.3);
+  // On time: bit for bit the unscheduled map.
+  ActionConfig unscheduled = c;
+  unscheduled.increment_late.setZero();
+  EXPECT_TRUE(testing::CompareMatrices(CommandTorque(c, out, last, 0.0), CommandTorque(unscheduled, out, last), 0.0));
+  // A period late the elbow's change is a third; the others' are unchanged.
+  const sim::Vector3 late = CommandTorque(c, out, last, 1.0);
+  EXPECT_NEAR(late(2), -0.3 + 0.3 / 3.0, 1e-12);
+  EXPECT_NEAR(late(1), 0.65, 1e-12);
+  EXPECT_NEAR(late(0), 0.15, 1e-12);
+  // Without a schedule the lateness changes nothing.
+  EXPECT_TRUE(testing::CompareMatrices(CommandTorque(unscheduled, out, last, 1.0), CommandTorque(unscheduled, out, last),
+                                       0.0));
+  // Through ActionTorque with a feedback too: the schedule is on the actor's change only.
+  c.feedback_kp = sim::Vector3(1.0, 2.8, 0.375);
+  const sim::Vector3 fb(0.01, -0.02, 0.03), commanded(0.2, 0.5, -0.2), commanded_fb(0.1, 0.1, 0.1);
+  const sim::Vector3 expected = CommandTorque(c, out, commanded - commanded_fb, 1.0) + fb;
+  EXPECT_TRUE(testing::CompareMatrices(ActionTorque(c, out, last, commanded, commanded_fb, fb, 1.0),
+                                       expected.cwiseMax(-c.scale).cwiseMin(c.scale), 1e-15));
+}
+
 TEST(ActionMapTest, TrackingFailureNamesTheFirstJointBeyondItsBound) {
   ActionConfig c;
   // No bound: no tracking error ends an episode.

@@ -336,6 +336,27 @@ TEST(TrainerTest, IncrementalActionsNeedTheLoadBlockAndNotTheYaw) {
       "task.action_increment"));
 }
 
+TEST(TrainerTest, ALateIncrementNeedsTheIncrementAndTheLatenessItFollows) {
+  TrainingConfig c;
+  c.action.scale = sim::Vector3(0.02, 1.5, 1.2);
+  c.action.increment = sim::Vector3(0.0, 0.3, 0.2);
+  c.action.increment_late = sim::Vector3(0.0, 0.0, 0.1);
+  c.task.observation.load = true;
+  c.task.observation.command_lateness = true;
+  Validate(c);
+  TrainingConfig blind = c;
+  blind.task.observation.command_lateness = false;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(blind); }),
+                                "task.observation.command_lateness"));
+  TrainingConfig absolute = c;
+  absolute.action.increment_late(0) = 0.01;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(absolute); }),
+                                "task.action_increment_late[0]"));
+  EXPECT_TRUE(testing::Contains(
+      testing::InvalidArgumentMessage([] { ParseTrainingConfig("task: {action_increment_late: [0, -0.1, 0]}\n"); }),
+      "task.action_increment_late"));
+}
+
 TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
   const std::string text = "# a comment\nseed: 5\npair1: &p {actor_lr: 3.0e-5, gamma: 0.9}\npair2: *p\n";
   const TrainingConfig before = ParseTrainingConfig(text);
