@@ -26,6 +26,8 @@ struct ArmModel {
   /// Actuator torque limit τmax per joint in N·m (assumption A4); commands
   /// are saturated to [−τmax, τmax]. (dim 3)
   Vector3 torque_limit{2.0, 2.0, 2.0};
+  /// `torque` saturated to [−τmax, τmax] per joint: what the actuators apply.
+  Vector3 Saturated(const Vector3& torque) const { return torque.cwiseMax(-torque_limit).cwiseMin(torque_limit); }
   /// Lower joint position limits in rad. Joint 1 allows a little more than
   /// one turn each way (the 3D trajectories turn the base once). (dim 3)
   Vector3 position_min{-7.0, -3.14159, -2.9};

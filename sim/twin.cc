@@ -95,7 +95,7 @@ void ArmTwin::Reset(const Vector3& q, const Vector3& qd) {
 void ArmTwin::HoldStart(const Vector3& torque) {
   if (state_.step != 0) throw std::logic_error("HoldStart after a step: only a reset's state is held");
   RequireFinite(torque, "start holding torque");
-  const Vector3 held = torque.cwiseMax(-model_.torque_limit).cwiseMin(model_.torque_limit);
+  const Vector3 held = model_.Saturated(torque);
   previous_[0] = previous_[1] = held;
   state_.applied_torque = held;
 }
@@ -116,7 +116,7 @@ TwinState ArmTwin::Step(const TwinInput& input) {
         << input.wrench_WE.transpose() << ")";
     throw std::invalid_argument(msg.str());
   }
-  const Vector3 applied = input.torque.cwiseMax(-model_.torque_limit).cwiseMin(model_.torque_limit);
+  const Vector3 applied = model_.Saturated(input.torque);
 
   // With a delay of D integration steps (n a period): the command before
   // acts for the period's first D steps and this one after (D <= n), or the

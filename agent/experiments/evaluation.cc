@@ -141,10 +141,8 @@ EpisodeReport EvaluateController(Environment& env, const sim::ArmModel& model, c
   // Held within the actuators' limits, as a real arm's drive holds it: the
   // twin saturates there anyway, and a law that diverges (PID+g a period
   // late) is then a result, not a command the twin refuses as absurd.
-  const sim::Vector3 limit = model.torque_limit;
-  const Actor act = [&, limit](const TrackingTask& task, const sim::TwinState& state) {
-    const sim::Vector3 torque = controller.Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state);
-    return sim::Vector3(torque.cwiseMax(-limit).cwiseMin(limit));
+  const Actor act = [&](const TrackingTask& task, const sim::TwinState& state) {
+    return model.Saturated(controller.Torque(trajectory.points()[static_cast<std::size_t>(task.step())], state));
   };
   return RunEvaluation(env, model, TaskConfig{}, trajectory, start, act, trace);
 }

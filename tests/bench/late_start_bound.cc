@@ -64,7 +64,7 @@ Vector3 Omniscient(const ArmModel& model, const armtwin::sim::Trajectory& path, 
   const armtwin::sim::Matrix63 j = armtwin::sim::EndEffectorJacobian(model, q);
   const Vector3 load = j.transpose() * Load();
   Vector3 tau = m * a + armtwin::sim::CoriolisTorque(model, q, qd) + armtwin::sim::GravityTorque(model, q) - load;
-  return tau.cwiseMax(-model.torque_limit).cwiseMin(model.torque_limit);
+  return model.Saturated(tau);
 }
 
 Figures Run(const ArmModel& model, const armtwin::sim::Trajectory& path, double omega, bool knows_from_start) {
