@@ -41,14 +41,13 @@ sim::Vector3 IncrementGain(const ActionConfig& config, double lateness) {
 sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
                            const sim::Vector3& last_torque, double lateness) {
   sim::Vector3 torque = ShapedTorque(config, actor_output);
-  const bool scheduled = !config.increment_late.isZero();
-  const sim::Vector3 gain = scheduled ? IncrementGain(config, lateness) : sim::Vector3::Ones();
+  // The gain is exactly 1 without a schedule, so the product is bit for bit the change.
+  const sim::Vector3 gain = IncrementGain(config, lateness);
   for (int i = 0; i < 3; ++i) {
     const double step = config.increment(i);
     if (step <= 0.0) continue;
     const double bound = config.scale(i);
-    const double change = scheduled ? gain(i) * torque(i) : torque(i);  // bit for bit without a schedule
-    torque(i) = std::clamp(last_torque(i) + change, -bound, bound);
+    torque(i) = std::clamp(last_torque(i) + gain(i) * torque(i), -bound, bound);
   }
   return torque;
 }
