@@ -110,6 +110,8 @@ armtwin_test(services/qos_limits_test armtwin_protocol)
 armtwin_test(services/twinctl_test)
 armtwin_test(services/twin_filter_test armtwin_protocol)
 armtwin_test(services/twin_client_test armtwin_protocol)
+armtwin_test(services/dds_environment_test armtwin_dds_environment)
+add_dependencies(dds_environment_test twin_service)
 # In-process: the message conversions and checks, no participant.
 armtwin_test(services/disturbance_rules_test LABEL unit armtwin_protocol)
 # In-process: what the generated types take from the wire.

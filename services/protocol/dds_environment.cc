@@ -100,9 +100,19 @@ DisturbanceWriter& DdsEnvironment::disturbance_writer() {
   return *disturbances_;
 }
 
+namespace {
+
+std::vector<std::string> Ids(const std::vector<sim::NamedDisturbance>& scenario) {
+  std::vector<std::string> ids;
+  for (const auto& d : scenario) ids.push_back(d.id);
+  return ids;
+}
+
+}  // namespace
+
 void DdsEnvironment::HoldDisturbances(const std::vector<sim::NamedDisturbance>& scenario) {
-  held_before_ = held_disturbances();
   if (scenario.empty()) return;
+  held_before_[Ids(scenario)] = held_disturbances();
   std::vector<msg::Disturbance> messages;
   for (const auto& d : scenario) messages.push_back(ToDisturbanceMessage(client_.twin_id(), d.id, d.profile));
   DisturbancePublisher publisher(disturbance_writer(), statuses_);
@@ -121,8 +131,11 @@ void DdsEnvironment::ReleaseDisturbances(const std::vector<sim::NamedDisturbance
   // What the twin holds now, less these: more than before HoldDisturbances
   // when someone held another in the meantime (twinctl disturb --now, which
   // lasts until the episode ends).
+  const auto before_it = held_before_.find(Ids(scenario));
+  const std::size_t before = before_it == held_before_.end() ? 0 : before_it->second;
+  if (before_it != held_before_.end()) held_before_.erase(before_it);
   const std::size_t held = held_disturbances();
-  const std::size_t after = held > scenario.size() ? std::max(held_before_, held - scenario.size()) : held_before_;
+  const std::size_t after = held > scenario.size() ? std::max(before, held - scenario.size()) : before;
   for (const auto& d : scenario) {
     msg::Disturbance cancel;
     cancel.twin_id(client_.twin_id());

@@ -6,6 +6,7 @@
 /// error (TwinUnavailable): the learner never trains on a stale state.
 
 #include <chrono>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -92,8 +93,10 @@ class DdsEnvironment final : public agent::Environment {
   std::unique_ptr<ReferenceWriter> references_;
   bool references_refused_ = false;
   std::chrono::microseconds agent_delay_{0};
-  // What the twin held before the last HoldDisturbances.
-  std::size_t held_before_ = 0;
+  // What the twin held before each scenario still held, by its ids: holds
+  // nest (a training's scenario for the run, a draw per episode inside it),
+  // and each release waits for the count its own hold found.
+  std::map<std::vector<std::string>, std::size_t> held_before_;
 };
 
 }  // namespace armtwin::services
