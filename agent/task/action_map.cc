@@ -39,7 +39,7 @@ sim::Vector3 IncrementGain(const ActionConfig& config, double lateness) {
 }
 
 sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
-                           const sim::Vector3& last_torque, double lateness) {
+                           const sim::Vector3& last_torque, double lateness, const sim::Vector3& last_change) {
   sim::Vector3 torque = ShapedTorque(config, actor_output);
   // The gain is exactly 1 without a schedule, so the product is bit for bit the change.
   const sim::Vector3 gain = IncrementGain(config, lateness);
@@ -47,18 +47,25 @@ sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor
     const double step = config.increment(i);
     if (step <= 0.0) continue;
     const double bound = config.scale(i);
-    torque(i) = std::clamp(last_torque(i) + gain(i) * torque(i), -bound, bound);
+    const double momentum = config.increment_momentum(i);
+    // Without momentum the sum is bit for bit the one before it existed.
+    const double change = momentum > 0.0 ? gain(i) * torque(i) + momentum * last_change(i) : gain(i) * torque(i);
+    torque(i) = std::clamp(last_torque(i) + change, -bound, bound);
   }
   return torque;
 }
 
 sim::Vector3 ActionTorque(const ActionConfig& config, const sim::Vector3& actor_output, const sim::Vector3& applied,
                           const sim::Vector3& commanded, const sim::Vector3& commanded_feedback,
-                          const sim::Vector3& feedback, double lateness) {
+                          const sim::Vector3& feedback, double lateness, const sim::Vector3& before,
+                          const sim::Vector3& before_feedback) {
   if (!config.has_feedback()) {
-    return CommandTorque(config, actor_output, IncrementBase(config, applied, commanded), lateness);
+    return CommandTorque(config, actor_output, IncrementBase(config, applied, commanded), lateness,
+                         commanded - before);
   }
-  const sim::Vector3 actor = CommandTorque(config, actor_output, commanded - commanded_feedback, lateness);
+  const sim::Vector3 last_actor = commanded - commanded_feedback;
+  const sim::Vector3 actor =
+      CommandTorque(config, actor_output, last_actor, lateness, last_actor - (before - before_feedback));
   return (actor + feedback).cwiseMax(-config.scale).cwiseMin(config.scale);
 }
 

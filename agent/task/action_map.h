@@ -51,6 +51,19 @@ struct ActionConfig {
   /// a measured quantity, not a model. 0 (the default): the same bound at
   /// every lateness. (dim 3)
   sim::Vector3 increment_late = sim::Vector3::Zero();
+  /// Joint i's increment carries on the last one, where entry i is
+  /// positive (and increment(i) too): the torque is the base plus the
+  /// actor's change plus entry·(the last change of the actor's torque),
+  /// the actor's torque being each command less its fixed feedback. A
+  /// load that moves (a sine, a ramp) asks for the same change period
+  /// after period; an increment that answers only what the last period
+  /// showed follows it a period behind, and the actor cannot learn to
+  /// repeat its last change itself: its anchor (π(s) − π(s̄)) cancels any
+  /// term of the torque features alone. With this the extrapolation is in
+  /// the map (1: linear, 0.5: half of it) and the actor learns what is
+  /// left. A history of the policy's own commands, no model. 0 (the
+  /// default): none. In [0, 1). (dim 3)
+  sim::Vector3 increment_momentum = sim::Vector3::Zero();
   /// Training episodes also end, as the owning pair's terminal state, when
   /// joint i's tracking error |θd − θ| exceeds entry i (rad); 0: that joint
   /// ends them only at its limits. Early termination keeps the replay buffer
@@ -84,6 +97,7 @@ struct ActionConfig {
     a->Visit("action_linear_fraction", &linear_fraction, Range::OpenClosed(0.0, 1.0));
     a->Visit("action_increment", &increment, Range::AtLeast(0.0, "N*m"));
     a->Visit("action_increment_late", &increment_late, Range::AtLeast(0.0, "N*m"));
+    a->Visit("action_increment_momentum", &increment_momentum, Range::ClosedOpen(0.0, 1.0));
     a->Visit("termination_error", &termination_error, Range::AtLeast(0.0, "rad"));
     a->Visit("action_increment_base", &increment_base, Range::Closed(0.0, 1.0));
     a->Visit("feedback_kp", &feedback_kp, Range::AtLeast(0.0, "N*m/rad"));
@@ -107,10 +121,12 @@ sim::Vector3 IncrementGain(const ActionConfig& config, double lateness);
 /// The torque (N·m) to command for the actors' outputs (joint order), given
 /// the torque applied during the last period: at the joints of
 /// config.increment, the last torque plus ShapedTorque()'s change (times
-/// IncrementGain() at `lateness`), held within ±scale; at the others,
-/// ShapedTorque().
+/// IncrementGain() at `lateness`) plus increment_momentum times
+/// `last_change` (the actor's torque's last change), held within ±scale; at
+/// the others, ShapedTorque().
 sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor_output,
-                           const sim::Vector3& last_torque, double lateness = 0.0);
+                           const sim::Vector3& last_torque, double lateness = 0.0,
+                           const sim::Vector3& last_change = sim::Vector3::Zero());
 
 /// The torque the increments add to (ActionConfig::increment_base), from
 /// the torque that acted during the last period and the last command.
@@ -130,10 +146,15 @@ inline sim::Vector3 Feedback(const ActionConfig& config, const sim::Vector3& e, 
 /// with one, CommandTorque on the actor's last part (`commanded` less
 /// `commanded_feedback`, the feedback it carried) plus `feedback`, held
 /// within ±scale. `lateness`: the measured lateness the increments'
-/// gain follows (IncrementGain()).
+/// gain follows (IncrementGain()). `before`, `before_feedback`: the
+/// command before the last and its feedback, for increment_momentum (the
+/// actor's last change is (commanded − commanded_feedback) − (before −
+/// before_feedback)); unused without it.
 sim::Vector3 ActionTorque(const ActionConfig& config, const sim::Vector3& actor_output, const sim::Vector3& applied,
                           const sim::Vector3& commanded, const sim::Vector3& commanded_feedback,
-                          const sim::Vector3& feedback, double lateness = 0.0);
+                          const sim::Vector3& feedback, double lateness = 0.0,
+                          const sim::Vector3& before = sim::Vector3::Zero(),
+                          const sim::Vector3& before_feedback = sim::Vector3::Zero());
 
 /// The first joint whose tracking error (rad, dim 3) is beyond
 /// config.termination_error, as a training episode's terminal state.

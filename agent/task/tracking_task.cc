@@ -73,7 +73,8 @@ TrackingTask::TrackingTask(const TaskConfig& config, const sim::Trajectory& traj
                         config.observation.desired_acceleration,
                         config.observation.load && config.observation.pending_command,
                         config.observation.load && config.observation.command_lateness,
-                        config.observation.load && config.observation.load_trend)),
+                        config.observation.load && config.observation.load_trend &&
+                            config.observation.load_trend_pair1)),
       layout2_(LayoutOf(kPair2.size(), config.observation.desired && config.observation.desired_pair2,
                         config.observation.load && config.observation.load_pair2,
                         config.observation.load && config.observation.load_pair2 &&
@@ -116,6 +117,8 @@ void TrackingTask::Begin(const sim::TwinState& state) {
   lateness_ = 0.0;
   commanded_e_.setZero();
   commanded_ed_.setZero();
+  commanded_e_before_.setZero();
+  commanded_ed_before_.setZero();
   qdd_.setZero();
   sum_sq_ = max_error_ = 0.0;
   counted_ = 0;
@@ -126,6 +129,8 @@ void TrackingTask::Begin(const sim::TwinState& state) {
 
 Rewards TrackingTask::Advance(const sim::TwinState& state) {
   const sim::Vector3 torque_before = torque_;
+  commanded_e_before_ = commanded_e_;
+  commanded_ed_before_ = commanded_ed_;
   commanded_e_ = e_;
   commanded_ed_ = ed_;
   Measure(state);

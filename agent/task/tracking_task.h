@@ -205,6 +205,10 @@ struct ObservationConfig {
   /// load still cannot shift where the actor's output crosses zero (its
   /// actor sees it whatever actor_torque says). Not in the paper.
   bool load_trend = false;
+  /// With `load_trend`: whether s1 gets its block (s2 gets one with
+  /// load_pair2 either way). Off: the trend of the yaw alone, whose
+  /// critic needs it with task.action_increment_momentum at joint 1.
+  bool load_trend_pair1 = true;
 
   /// The keys of `task.observation:` and their checks (util/schema.h).
   template <typename Archive>
@@ -230,6 +234,7 @@ struct ObservationConfig {
     a->Visit("pending_command", &pending_command);
     a->Visit("command_lateness", &command_lateness);
     a->Visit("load_trend", &load_trend);
+    a->Visit("load_trend_pair1", &load_trend_pair1);
     a->Visit("desired", &desired);
   }
 
@@ -310,6 +315,9 @@ class TrackingTask {
   /// (ActionConfig::feedback_kp).
   const sim::Vector3& commanded_joint_error() const { return commanded_e_; }
   const sim::Vector3& commanded_rate_error() const { return commanded_ed_; }
+  /// The same for the command before the last (zero before the second).
+  const sim::Vector3& commanded_joint_error_before() const { return commanded_e_before_; }
+  const sim::Vector3& commanded_rate_error_before() const { return commanded_ed_before_; }
   /// The torque applied during the last period (before the first, what
   /// held the start: sim::TwinConfig::start_held),
   /// N·m: what an incremental action adds to (TrainingConfig::
@@ -324,6 +332,10 @@ class TrackingTask {
   /// the start), N·m:
   /// with last_torque() the part still to act (observation.pending_command).
   const sim::Vector3& last_command() const { return command_; }
+  /// The command before the last one (before the second, what held the
+  /// start): with last_command() the last change (ActionConfig::
+  /// increment_momentum).
+  const sim::Vector3& command_before_last() const { return commands_before_[0]; }
   /// The torque just sent to the twin for the period about to start.
   void RecordCommand(const sim::Vector3& torque) {
     commands_before_[1] = commands_before_[0];
@@ -359,6 +371,7 @@ class TrackingTask {
   std::int64_t step_ = 0;
   sim::Vector3 e_ = sim::Vector3::Zero(), ed_ = sim::Vector3::Zero(), edd_ = sim::Vector3::Zero();
   sim::Vector3 commanded_e_ = sim::Vector3::Zero(), commanded_ed_ = sim::Vector3::Zero();
+  sim::Vector3 commanded_e_before_ = sim::Vector3::Zero(), commanded_ed_before_ = sim::Vector3::Zero();
   sim::Vector3 integral_ = sim::Vector3::Zero();
   sim::Vector3 qdd_ = sim::Vector3::Zero(), torque_ = sim::Vector3::Zero();  // the last period's
   sim::Vector3 qdd_before_ = sim::Vector3::Zero(), torque_before_ = sim::Vector3::Zero();  // the one before

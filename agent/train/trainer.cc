@@ -73,6 +73,13 @@ void Validate(const TrainingConfig& c) {
                                   "] > 0 needs task.observation.command_lateness: true (the lateness it follows)");
     }
   }
+  for (int i = 0; i < 3; ++i) {
+    if (c.action.increment_momentum(i) > 0.0 && c.action.increment(i) <= 0.0) {
+      throw std::invalid_argument("task.action_increment_momentum[" + std::to_string(i) +
+                                  "] > 0 needs task.action_increment[" + std::to_string(i) +
+                                  "] > 0 (it carries on that joint's increment)");
+    }
+  }
   for (int i = 1; i < 3; ++i) {
     if (c.action.increment(i) <= 0.0) continue;
     if (!c.task.observation.load) {
@@ -89,7 +96,9 @@ namespace {
 sim::Vector3 TaskTorque(const ActionConfig& config, const sim::Vector3& output, const TrackingTask& task) {
   return ActionTorque(config, output, task.last_torque(), task.last_command(),
                       Feedback(config, task.commanded_joint_error(), task.commanded_rate_error()),
-                      Feedback(config, task.joint_error(), task.rate_error()), task.lateness());
+                      Feedback(config, task.joint_error(), task.rate_error()), task.lateness(),
+                      task.command_before_last(),
+                      Feedback(config, task.commanded_joint_error_before(), task.commanded_rate_error_before()));
 }
 
 std::vector<FleetTwin> CheckedTwins(std::vector<FleetTwin> twins) {

@@ -88,6 +88,43 @@ TEST(ActionMapTest, ALateCommandGetsTheLateIncrementAndOnTimeTheUsualOne) {
                                        expected.cwiseMax(-c.scale).cwiseMin(c.scale), 1e-15));
 }
 
+// increment_momentum: the actor's last change carried on, times the entry,
+// held within the bound with the rest; nothing where the entry is 0, and
+// bit for bit the map without it when the last change is zero.
+TEST(ActionMapTest, MomentumCarriesOnTheActorsLastChange) {
+  ActionConfig c;
+  c.scale = sim::Vector3(1.0, 1.5, 1.2);
+  c.increment = sim::Vector3(0.5, 1.2, 1.2);
+  c.increment_momentum = sim::Vector3(0.8, 0.0, 0.5);
+  ActionConfig plain = c;
+  plain.increment_momentum.setZero();
+  const sim::Vector3 last(0.1, 0.4, -0.3), out(0.05, 0.25, 0.3), change(0.02, 0.3, -0.1);
+  EXPECT_TRUE(testing::CompareMatrices(CommandTorque(c, out, last, 0.0, sim::Vector3::Zero()),
+                                       CommandTorque(plain, out, last), 0.0));
+  const sim::Vector3 carried = CommandTorque(c, out, last, 0.0, change);
+  const sim::Vector3 without = CommandTorque(plain, out, last, 0.0, change);
+  EXPECT_NEAR(carried(0), without(0) + 0.8 * 0.02, 1e-15);
+  EXPECT_EQ(carried(1), without(1));  // no momentum at the shoulder
+  EXPECT_NEAR(carried(2), without(2) - 0.5 * 0.1, 1e-15);
+  // Held within ±scale with the rest.
+  EXPECT_EQ(CommandTorque(c, sim::Vector3(0.5, 0.0, 0.0), sim::Vector3(0.9, 0.0, 0.0), 0.0,
+                          sim::Vector3(0.4, 0.0, 0.0))(0),
+            1.0);
+  // Through ActionTorque with a feedback: the change is of the actor's own
+  // part, each command less the feedback it carried.
+  c.feedback_kp = sim::Vector3(1.0, 2.8, 0.375);
+  plain.feedback_kp = c.feedback_kp;
+  const sim::Vector3 fb(0.01, -0.02, 0.03), commanded(0.2, 0.5, -0.2), commanded_fb(0.1, 0.1, 0.1);
+  const sim::Vector3 before(0.15, 0.45, -0.1), before_fb(0.08, 0.02, 0.05);
+  const sim::Vector3 actor_change = (commanded - commanded_fb) - (before - before_fb);
+  const sim::Vector3 expected = CommandTorque(c, out, commanded - commanded_fb, 0.0, actor_change) + fb;
+  EXPECT_TRUE(testing::CompareMatrices(ActionTorque(c, out, last, commanded, commanded_fb, fb, 0.0, before, before_fb),
+                                       expected.cwiseMax(-c.scale).cwiseMin(c.scale), 1e-15));
+  EXPECT_NEAR(ActionTorque(c, out, last, commanded, commanded_fb, fb, 0.0, before, before_fb)(0) -
+                  ActionTorque(plain, out, last, commanded, commanded_fb, fb, 0.0, before, before_fb)(0),
+              0.8 * actor_change(0), 1e-15);
+}
+
 TEST(ActionMapTest, TrackingFailureNamesTheFirstJointBeyondItsBound) {
   ActionConfig c;
   // No bound: no tracking error ends an episode.

@@ -507,6 +507,46 @@ TEST(TrackingTaskTest, TheLoadTrendIsTheLastTorqueChangeAndTheAccelerationBefore
   EXPECT_EQ(anchor[6], 8);    // as the last acceleration
 }
 
+// load_trend_pair1 off: the yaw's trend alone (s2), none in s1; and the
+// command before the last and its errors, for the momentum's change.
+TEST(TrackingTaskTest, TheYawsTrendAloneAndTheCommandBeforeTheLast) {
+  const sim::ArmModel model;
+  const sim::Trajectory traj = ShortTrajectory(model, "helix3d", 400);
+  TaskConfig config;
+  config.observation.load = true;
+  config.observation.load_pair2 = true;
+  config.observation.desired_acceleration = true;
+  config.observation.load_trend = true;
+  config.observation.load_trend_pair1 = false;
+  TrackingTask task(config, traj);
+  EXPECT_EQ(task.state1_size(), 12);  // no trend block
+  EXPECT_EQ(task.state2_size(), 8);   // its own
+  sim::TwinState s;
+  s.q = traj.points()[0].q;
+  s.applied_torque = Vector3(0.02, 0.37, 0.06);
+  task.Begin(s);
+  // Before the first command, the hold is the last command and the one before.
+  EXPECT_TRUE(testing::CompareMatrices(task.command_before_last(), s.applied_torque, 0.0));
+  const Vector3 c1(0.05, 0.3, 0.0), c2(0.07, 0.2, 0.1);
+  task.RecordCommand(c1);
+  s.step = 1;
+  s.q = traj.points()[1].q + Vector3(0.01, 0.0, 0.0);
+  s.applied_torque = c1;
+  task.Advance(s);
+  const Vector3 e1 = task.joint_error();
+  EXPECT_TRUE(testing::CompareMatrices(task.command_before_last(), Vector3(0.02, 0.37, 0.06), 0.0));
+  EXPECT_TRUE(testing::CompareMatrices(task.commanded_joint_error_before(), Vector3::Zero(), 0.0));
+  task.RecordCommand(c2);
+  s.step = 2;
+  s.q = traj.points()[2].q;
+  s.applied_torque = c2;
+  task.Advance(s);
+  EXPECT_TRUE(testing::CompareMatrices(task.last_command(), c2, 0.0));
+  EXPECT_TRUE(testing::CompareMatrices(task.command_before_last(), c1, 0.0));
+  EXPECT_TRUE(testing::CompareMatrices(task.commanded_joint_error(), e1, 0.0));
+  EXPECT_NEAR(task.state2()(6), 0.2, 1e-6);  // the yaw's torque change (0.07 - 0.05) / 0.1
+}
+
 // command_lateness: how late the last command acted, read from the torque
 // that acted on the in-process twin, for a twin on time, half a period,
 // one and one and a half periods late; the last input of each state.

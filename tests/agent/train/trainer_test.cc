@@ -357,6 +357,27 @@ TEST(TrainerTest, ALateIncrementNeedsTheIncrementAndTheLatenessItFollows) {
       "task.action_increment_late"));
 }
 
+TEST(TrainerTest, MomentumNeedsTheIncrementItCarriesOn) {
+  TrainingConfig c;
+  c.action.scale = sim::Vector3(1.0, 1.5, 1.2);
+  c.action.increment = sim::Vector3(0.5, 1.2, 0.0);
+  c.action.increment_momentum = sim::Vector3(0.8, 0.0, 0.0);
+  c.task.observation.load = true;
+  c.task.observation.load_pair2 = true;
+  Validate(c);
+  TrainingConfig absolute = c;
+  absolute.action.increment_momentum(2) = 0.5;
+  EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] { Validate(absolute); }),
+                                "task.action_increment_momentum[2]"));
+  for (const char* bad : {"[0, 0, 1]", "[-0.1, 0, 0]"}) {
+    EXPECT_TRUE(testing::Contains(testing::InvalidArgumentMessage([&] {
+                                    ParseTrainingConfig(std::string("task: {action_increment_momentum: ") + bad + "}\n");
+                                  }),
+                                  "task.action_increment_momentum"))
+        << bad;
+  }
+}
+
 TEST(TrainingConfigTest, WithSeedChangesTheSeedAndNothingElse) {
   const std::string text = "# a comment\nseed: 5\npair1: &p {actor_lr: 3.0e-5, gamma: 0.9}\npair2: *p\n";
   const TrainingConfig before = ParseTrainingConfig(text);
