@@ -239,6 +239,40 @@ TEST(TrainerTest, AnchoredPairsCommandNothingWithoutAnError) {
   EXPECT_EQ(trainer.pair2().Act(s2, false, rng), Vector::Zero(1));
 }
 
+// The momentum reaches the twin: two trainers of one seed, one with the
+// yaw's increment carried on by 0.8, act alike on the first command (no
+// change before it) and differ on the second by 0.8 times the first
+// change, the actor's outputs being the same on the same first state.
+TEST(TrainerTest, TheMomentumAddsTheLastChangeToTheNextCommand) {
+  TrainingConfig plain = SmallConfig();
+  plain.action.increment = sim::Vector3(0.2, 0.0, 0.0);
+  plain.task.observation.load = true;
+  plain.task.observation.load_pair2 = true;
+  plain.task.observation.load_trend = true;
+  plain.task.observation.load_trend_pair1 = false;
+  TrainingConfig carried = plain;
+  carried.action.increment_momentum = sim::Vector3(0.8, 0.0, 0.0);
+  sim::TrajectoryOptions options;
+  options.points = 400;
+  const sim::Trajectory traj = sim::MakeTrajectory(sim::ArmModel{}, "helix3d", options);
+  std::vector<sim::Vector3> torques[2];
+  int k = 0;
+  for (const TrainingConfig* config : {&plain, &carried}) {
+    InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
+    Trainer trainer(*config, sim::ArmModel{}, env);
+    trainer.Evaluate(traj, [&](const TraceRow& row) { torques[k].push_back(row.torque); });
+    ++k;
+  }
+  ASSERT_GE(torques[0].size(), 3u);
+  ASSERT_GE(torques[1].size(), 3u);
+  EXPECT_EQ(torques[0][0], torques[1][0]);
+  // The yaw starts at zero torque (the held start has no gravity about z).
+  const double first_change = torques[0][0](0);
+  ASSERT_NE(first_change, 0.0);
+  EXPECT_NEAR(torques[1][1](0) - torques[0][1](0), 0.8 * first_change, 1e-12);
+  EXPECT_EQ(torques[1][1](1), torques[0][1](1));  // joints 2-3: the paper's actor, no momentum
+}
+
 TEST(TrainerTest, EvaluationIsDeterministicAndTraced) {
   TrainingConfig config = SmallConfig();
   InProcessEnvironment env(sim::ArmModel{}, sim::TwinConfig{});
