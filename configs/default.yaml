@@ -18,7 +18,11 @@
 #      period late and calm (stageN.command_delays, late_calm_fraction);
 #      half the on-time ones also hold a fresh draw from the load envelope;
 #   6. the checks run calm, on time, half a period and a period late, and
-#      judge the worst; each stage lasts at least 400 episodes.
+#      judge the worst; each stage lasts at least 400 episodes, and stage 2
+#      until that worst is within 0.5 mm;
+#   7. the elbow's increment is scheduled on the measured lateness
+#      (task.action_increment_late): an integrator on a delay wants less
+#      gain the later it acts.
 # Every episode starts with the arm held at rest (the twin's
 # twin.start_held): the increments take over from the torque that held it.
 # Its seed sweep, in docs/results.md ("The default agent, on every seed"):
@@ -36,6 +40,9 @@ task:
   # 0.5 N*m a period at most for the yaw, whose inertia is a few 1e-3
   # kg*m^2, 1.2 N*m for joints 2-3.
   action_increment: [0.5, 1.2, 1.2]
+  # The elbow's bound a whole period late, linear in the lateness the state
+  # measures (observation.command_lateness) from 1.2 on time.
+  action_increment_late: [0, 0, 0.4]
   action_linear_fraction: [0.4, 0.4, 0.4]
   # Training episodes end as the owning pair's terminal state once a joint
   # is this far from the reference, rad: the yaw at 0.1, the pitch joints
@@ -90,15 +97,16 @@ pair2: {gamma: 0.9, actor_lr: 1.0e-5, critic_lr: 1.0e-3, rho: 0.005, batch_size:
 # whole period (a draw per episode), the late ones without the scenario's
 # loads; half the on-time ones under an envelope draw as well. The checks
 # run calm, on time, half a period and a period late, and judge the worst.
-# Stage 2 goes on with the same learners after stage 1's threshold, at
-# least 400 episodes, until all are within 1.3 mm.
+# Stage 1 ends on a check within 1.3 mm; stage 2 goes on with the same
+# learners, at least 400 episodes, until one is within 0.5 mm (the late
+# goal's bound on helix3d).
 stage1: {both_pairs: true, trajectory: helix3d, threshold: 0.0013, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
          command_delays: [0, 0, 0, 0, 0.0025, 0.005, 0.0075, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true,
          check_command_delays: [0, 0.005, 0.01], envelope_fraction: 0.5,
          trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
                           'cycles:8', 'cycles:9', 'cycles:10', 'cycles:11', 'cycles:12', 'cycles:13', 'cycles:14',
                           'cycles:15', 'cycles:16', 'cycles:17', 'cycles:18', 'cycles:19', 'cycles:20']}
-stage2: {trajectory: helix3d, threshold: 0.0013, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
+stage2: {trajectory: helix3d, threshold: 0.0005, min_episodes: 400, max_episodes: 2500, evaluate_every: 10,
          command_delays: [0, 0, 0, 0, 0.0025, 0.005, 0.0075, 0.01], late_calm_fraction: 1.0, evaluate_undisturbed: true,
          check_command_delays: [0, 0.005, 0.01], envelope_fraction: 0.5,
          trajectory_mix: [helix3d, 'cycles:1', 'cycles:2', 'cycles:3', 'cycles:4', 'cycles:5', 'cycles:6', 'cycles:7',
