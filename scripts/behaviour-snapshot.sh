@@ -12,7 +12,9 @@
 #     best.ckpt, metrics.csv, stages.json, config.yaml;
 #   - the same training on a fleet of two in-process twins;
 #   - every shipped model evaluated on helix3d, and the default one under
-#     scenarios/fig7_impulse.yaml: trace.csv and summary.json;
+#     scenarios/fig7_impulse.yaml and, a period late, under
+#     fig8_constant: trace.csv and summary.json;
+#   - the smoke training with every command a period late;
 #   - each baseline controller on circle3d under fig8_constant;
 #   - the paper suite of models/default.ckpt
 #     (suite.json, goals.json, the traces) and a sweep over it;
@@ -41,6 +43,13 @@ for m in models/*.ckpt; do
 done
 agent evaluate --policy models/default.ckpt --trajectory helix3d --scenario scenarios/fig7_impulse.yaml \
   --in-process --out "$raw/eval_impulse"
+# A period late under a load: the lateness, its schedule and the increments'
+# arithmetic at a gain other than 1, which on time nothing exercises.
+agent evaluate --policy models/default.ckpt --trajectory helix3d --scenario scenarios/fig8_constant.yaml \
+  --command-delay 0.01 --in-process --out "$raw/eval_late"
+# A smoke training with every command a period late.
+agent train --config configs/smoke.yaml --in-process --set 'stage1.command_delays=[0.01]' \
+  --set 'stage2.command_delays=[0.01]' --out "$raw/train_late"
 for c in pd pid ctc ctc-dob; do
   agent evaluate --controller "$c" --trajectory circle3d --scenario scenarios/fig8_constant.yaml \
     --in-process --out "$raw/baseline_$c"

@@ -48,9 +48,15 @@ sim::Vector3 CommandTorque(const ActionConfig& config, const sim::Vector3& actor
     if (step <= 0.0) continue;
     const double bound = config.scale(i);
     const double momentum = config.increment_momentum(i);
-    // Without momentum the sum is bit for bit the one before it existed.
-    const double change = momentum > 0.0 ? gain(i) * torque(i) + momentum * last_change(i) : gain(i) * torque(i);
-    torque(i) = std::clamp(last_torque(i) + change, -bound, bound);
+    // Two statements, each one expression: the compiler may fuse a
+    // multiply and an add (-march=native), so without momentum the sum
+    // must stay the very expression it was for the policies already
+    // trained, bit for bit.
+    if (momentum > 0.0) {
+      torque(i) = std::clamp(last_torque(i) + gain(i) * torque(i) + momentum * last_change(i), -bound, bound);
+    } else {
+      torque(i) = std::clamp(last_torque(i) + gain(i) * torque(i), -bound, bound);
+    }
   }
   return torque;
 }
